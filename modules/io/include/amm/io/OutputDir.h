@@ -1,0 +1,37 @@
+// Atomic outputs: every file of a run is written under a temporary name in the
+// output folder and renamed into place only when the whole run succeeded, so a
+// failed or interrupted run leaves the previous complete outputs (or nothing).
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace amm::io
+{
+class OutputDir
+{
+   public:
+    /// Creates `dir` if needed; throws InputError if it cannot be created or written.
+    explicit OutputDir(std::string dir);
+    /// Removes the temporary files of an uncommitted run.
+    ~OutputDir();
+    OutputDir(const OutputDir&) = delete;
+    OutputDir& operator=(const OutputDir&) = delete;
+
+    const std::string& dir() const { return dir_; }
+
+    /// Temporary path to write output `name` to (e.g. "steps.csv", "plots/err.png");
+    /// it becomes dir/name at commit().
+    std::string stage(const std::string& name);
+    /// Writes `content` to the staged file `name`.
+    void write(const std::string& name, const std::string& content);
+    /// Renames every staged file into place, `summary.json` last.
+    void commit();
+
+   private:
+    std::string dir_;
+    std::vector<std::pair<std::string, std::string>> staged_;  // (tmp, final)
+    bool committed_ = false;
+};
+
+}  // namespace amm::io

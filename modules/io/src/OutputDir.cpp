@@ -1,0 +1,66 @@
+#include "amm/io/OutputDir.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+
+#include "amm/io/InputError.h"
+
+namespace fs = std::filesystem;
+
+namespace amm::io
+{
+OutputDir::OutputDir(std::string dir) : dir_(std::move(dir))
+{
+    std::error_code ec;
+    fs::create_directories(dir_, ec);
+    if (ec || !fs::is_directory(dir_))
+        throw InputError(dir_ + ": cannot create output folder (" + ec.message() + ")");
+    if (::access(dir_.c_str(), W_OK) != 0) throw InputError(dir_ + ": output folder is not writable");
+}
+
+OutputDir::~OutputDir()
+{
+    if (committed_) return;
+    std::error_code ec;
+    for (const auto& [tmp, final] : staged_) fs::remove(tmp, ec);
+}
+
+std::string OutputDir::stage(const std::string& name)
+{
+    const fs::path final = fs::path(dir_) / name;
+    std::error_code ec;
+    fs::create_directories(final.parent_path(), ec);
+    if (ec) throw InputError(final.parent_path().string() + ": cannot create folder (" + ec.message() + ")");
+    const std::string tmp = final.string() + ".partial-" + std::to_string(::getpid());
+    staged_.emplace_back(tmp, final.string());
+    return tmp;
+}
+
+void OutputDir::write(const std::string& name, const std::string& content)
+{
+    const std::string tmp = stage(name);
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    f << content;
+    f.close();
+    if (!f) throw InputError(tmp + ": cannot write output file");
+}
+
+void OutputDir::commit()
+{
+    // summary.json last: its presence marks a complete run.
+    std::stable_partition(staged_.begin(), staged_.end(), [](const auto& p) {
+        return fs::path(p.second).filename() != "summary.json";
+    });
+    for (const auto& [tmp, final] : staged_)
+    {
+        std::error_code ec;
+        fs::rename(tmp, final, ec);
+        if (ec) throw InputError(final + ": cannot move output into place (" + ec.message() + ")");
+    }
+    committed_ = true;
+}
+
+}  // namespace amm::io

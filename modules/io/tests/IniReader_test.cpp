@@ -1,0 +1,89 @@
+#include "amm/io/IniReader.h"
+
+#include <gtest/gtest.h>
+
+using amm::io::Bounds;
+using amm::io::IniReader;
+using amm::io::InputError;
+
+namespace
+{
+std::string errorOf(const std::function<void()>& f)
+{
+    try
+    {
+        f();
+    }
+    catch (const InputError& e)
+    {
+        return e.what();
+    }
+    return "";
+}
+}  // namespace
+
+TEST(IniReader, StrictNumbers)
+{
+    auto ini = IniReader::fromText("[a]\nx = 0.5\ny = abc\nz = 1.5junk\nn = 12\nm = 1e400\nq = nan\nc = 2 // comment\n",
+                                   "f.ini");
+    EXPECT_EQ(ini.getDouble("a", "x", 0), 0.5);
+    EXPECT_EQ(errorOf([&] { ini.getDouble("a", "y", 0); }), "f.ini: [a] y = abc: expected a finite number");
+    EXPECT_EQ(errorOf([&] { ini.getDouble("a", "z", 0); }), "f.ini: [a] z = 1.5junk: expected a finite number");
+    EXPECT_EQ(ini.getInt("a", "n", 0), 12);
+    EXPECT_FALSE(errorOf([&] { ini.getDouble("a", "m", 0); }).empty());
+    EXPECT_FALSE(errorOf([&] { ini.getDouble("a", "q", 0); }).empty());
+    EXPECT_EQ(ini.getDouble("a", "c", 0), 2.0);
+    EXPECT_EQ(ini.getDouble("a", "missing", 7.0), 7.0);
+}
+
+TEST(IniReader, BoundsMessages)
+{
+    auto ini = IniReader::fromText("[pf]\nbeta = 1.5\nn = 0\n", "t.ini");
+    EXPECT_EQ(errorOf([&] { ini.getDouble("pf", "beta", 0.5, Bounds::openClosed(0, 1)); }),
+              "t.ini: [pf] beta = 1.5: must be in (0, 1]");
+    EXPECT_EQ(errorOf([&] { ini.getInt("pf", "n", 1, 1); }), "t.ini: [pf] n = 0: must be >= 1");
+}
+
+TEST(IniReader, UnknownKeysAndSections)
+{
+    auto ini = IniReader::fromText("[pf]\nparticles = 10\nparticels = 5\n[other]\nk = 1\n", "t.ini");
+    ini.getInt("pf", "particles", 1);
+    EXPECT_EQ(errorOf([&] { ini.checkUnknown(); }), "t.ini: [other]: unknown section");
+    ini.claimSection("other");
+    ini.getInt("other", "k", 0);
+    EXPECT_EQ(errorOf([&] { ini.checkUnknown(); }), "t.ini: [pf] particels = 5: unknown key in this section");
+}
+
+TEST(IniReader, OverridesAndEnums)
+{
+    auto ini = IniReader::fromText("[pf]\nresampling = systematic\n", "t.ini");
+    ini.applyOverride("pf.resampling=residual");
+    ini.applyOverride("motion.a_Vv = 0.5");
+    enum class R { systematic, residual };
+    EXPECT_EQ(ini.getEnum("pf", "resampling", R::systematic, {{"systematic", R::systematic}, {"residual", R::residual}}),
+              R::residual);
+    EXPECT_EQ(ini.getDouble("motion", "a_Vv", 0), 0.5);
+    EXPECT_THROW(ini.applyOverride("novalue"), InputError);
+    ini.applyOverride("pf.resampling=bogus");
+    EXPECT_EQ(errorOf([&] { ini.getEnum("pf", "resampling", R::systematic, {{"systematic", R::systematic}}); }),
+              "t.ini: [pf] resampling = bogus: must be one of: systematic");
+}
+
+TEST(IniReader, MissingFile)
+{
+    EXPECT_EQ(errorOf([] { IniReader r("/nonexistent/x.ini"); }), "/nonexistent/x.ini: cannot open configuration file");
+}
+
+TEST(IniReader, ListsAndWriterRoundTrip)
+{
+    amm::io::IniWriter w;
+    w.set("s", "x", 0.1);
+    w.set("s", "n", 3);
+    w.set("s", "b", true);
+    w.set("s", "l", "1, 2 3");
+    auto ini = IniReader::fromText(w.str(), "w.ini");
+    EXPECT_EQ(ini.getDouble("s", "x", 0), 0.1);
+    EXPECT_EQ(ini.getInt("s", "n", 0), 3);
+    EXPECT_TRUE(ini.getBool("s", "b", false));
+    EXPECT_EQ(ini.getDoubleList("s", "l", {}), (std::vector<double>{1, 2, 3}));
+}

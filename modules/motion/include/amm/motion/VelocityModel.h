@@ -1,0 +1,106 @@
+// Velocity motion model with a final rotation (Thrun, Probabilistic Robotics,
+// table 5.3), exact arc integration, exact two-branch inverse and transition
+// density (DESIGN.md §2, correcting thesis eqs. 2.1–2.3 and 3.26–3.31).
+//
+// Glossary
+//   x = (x, y, θ)     pose [m, m, rad]
+//   u = (v, w, Δt)    commanded velocities [m/s, rad/s] held for Δt [s]
+//   (V, W, Γ)         actual velocities and final rotation rate
+//   (a, b)            displacement x'−x rotated into the frame of x
+//   φ = W·Δt          turn along the arc; c = |(a, b)| chord; ℓ = V·Δt arc length
+//
+// Forward:  a = ℓ·sin φ/φ,  b = ℓ·(1−cos φ)/φ,  θ' = θ + φ + Γ·Δt   (series for small φ)
+// Inverse:  the map (V, W) → (a, b) has two preimages with |φ| < 2π:
+//   forward  (V > 0):  φ = 2·atan2(b, a),    ℓ =  c·(φ/2)/sin(φ/2)
+//   backward (V < 0):  φ = 2·atan2(−b, −a),  ℓ = −c·(φ/2)/sin(φ/2)
+// Density:  p(x'|x,u) = Σ_branches N(e_V; s_V)·N(e_W; s_W)·N(e_Γ; s_Γ)·|det J|,
+//   J = ∂(V, W, Γ)/∂(x', y', θ'),  |det J| = 2·g(φ/2)/(c·Δt³),  g(α) = α/sin α.
+#pragma once
+
+#include <array>
+#include <cmath>
+
+#include "amm/motion/MotionParams.h"
+
+namespace mrpt::random
+{
+class CRandomGenerator;
+}
+
+namespace amm::motion
+{
+struct Pose2
+{
+    double x = 0, y = 0, yaw = 0;
+};
+
+struct Control
+{
+    double v = 0;   ///< commanded translational velocity [m/s]
+    double w = 0;   ///< commanded rotational velocity [rad/s]
+    double dt = 1;  ///< duration [s], > 0
+};
+
+/// Actual velocities (V, W, Γ) of one step.
+struct Velocities
+{
+    double V = 0, W = 0, G = 0;
+};
+
+/// One preimage of the inverse model.
+struct Branch
+{
+    Velocities vel;
+    double log_det_jacobian = 0;  ///< log|det ∂(V,W,Γ)/∂(x',y',θ')|
+};
+
+/// Both preimages of (x, x') (forward: V ≥ 0, backward: V ≤ 0).
+struct InverseResult
+{
+    Branch forward, backward;
+};
+
+/// log N(e; 0, s) = −½ (log 2π + log s + e²/s)
+inline double logNormal(double e, double s)
+{
+    constexpr double kLog2Pi = 1.8378770664093454836;
+    return -0.5 * (kLog2Pi + std::log(s) + e * e / s);
+}
+
+/// Wraps an angle to (−π, π].
+double wrapToPi(double a);
+
+class VelocityModel
+{
+   public:
+    /// Exact integration of (V, W, Γ) over dt from `x`. Continuous in W, no
+    /// division by zero (series expansion for |W·dt| < 1e-4).
+    static Pose2 propagate(const Pose2& x, const Velocities& vel, double dt);
+
+    /// Draws (V, W, Γ) from the model at control u.
+    static Velocities sampleVelocities(const Control& u, const MotionParams& p,
+                                       mrpt::random::CRandomGenerator& rng);
+    /// Draws x' ~ p(x' | x, u).
+    static Pose2 sample(const Pose2& x, const Control& u, const MotionParams& p,
+                        mrpt::random::CRandomGenerator& rng);
+
+    /// Both preimages (V, W, Γ) of the move x → x' and their log-Jacobians.
+    static InverseResult inverse(const Pose2& x, const Pose2& xn, double dt);
+
+    /// Jacobian ∂(V, W, Γ)/∂(x', y', θ') of the forward branch (analytic).
+    static std::array<std::array<double, 3>, 3> inverseJacobian(const Pose2& x, const Pose2& xn,
+                                                                double dt);
+
+    /// log of one branch's density term given the noise model.
+    static double branchLogDensity(const Branch& br, const Control& u, const MotionParams& p);
+
+    /// log p(x' | x, u), both branches (log-sum-exp).
+    static double logDensity(const Pose2& x, const Pose2& xn, const Control& u,
+                             const MotionParams& p);
+
+    /// Posterior probability of the forward branch given (x, x', u, p).
+    static double forwardBranchProbability(const InverseResult& inv, const Control& u,
+                                           const MotionParams& p);
+};
+
+}  // namespace amm::motion

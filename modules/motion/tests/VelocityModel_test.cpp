@@ -1,0 +1,252 @@
+#include "amm/motion/VelocityModel.h"
+
+#include <gtest/gtest.h>
+#include <mrpt/random/RandomGenerators.h>
+
+#include <Eigen/Dense>
+
+using namespace amm::motion;
+
+namespace
+{
+MotionParams noise(double sV, double sW, double sG)
+{
+    MotionParams p;
+    p.a = {{{0, 0, sV}, {0, 0, sW}, {0, 0, sG}}};
+    return p;
+}
+
+/// Independent reference: Euler integration of ẋ = V cos θ, ẏ = V sin θ, θ̇ = W.
+Pose2 eulerIntegrate(Pose2 x, const Velocities& vel, double dt, int steps = 200000)
+{
+    const double h = dt / steps;
+    for (int i = 0; i < steps; ++i)
+    {
+        const double th_mid = x.yaw + 0.5 * vel.W * h;
+        x.x += vel.V * h * std::cos(th_mid);
+        x.y += vel.V * h * std::sin(th_mid);
+        x.yaw += vel.W * h;
+    }
+    x.yaw = wrapToPi(x.yaw + vel.G * dt);
+    return x;
+}
+
+/// ∫ p(x'|x,u) dx' on a polar grid around x: (a, b) = c·(cos α, sin α), dA = c dc dα,
+/// θ' over one full period. Midpoint rule (spectrally accurate in the periodic α, θ').
+double integrateDensity(const Control& u, const MotionParams& p, bool forward_only = false)
+{
+    const Pose2 x{0.0, 0.0, 0.0};
+    const double sV = p.variance(Channel::V, u.v, u.w);
+    const double cmax = (std::abs(u.v) + 7.0 * std::sqrt(sV)) * u.dt;
+    // Midpoint rule: spacing in θ' below σ_Γ keeps the periodic error ~exp(−2π²σ²/h²).
+    const int nc = 300, na = 360, nt = 72;
+    const double hc = cmax / nc, ha = 2 * M_PI / na, ht = 2 * M_PI / nt;
+    double sum = 0;
+    for (int i = 0; i < nc; ++i)
+    {
+        const double c = (i + 0.5) * hc;
+        for (int j = 0; j < na; ++j)
+        {
+            const double al = -M_PI + (j + 0.5) * ha;
+            const Pose2 base{c * std::cos(al), c * std::sin(al), 0.0};
+            for (int k = 0; k < nt; ++k)
+            {
+                Pose2 xn = base;
+                xn.yaw = -M_PI + (k + 0.5) * ht;
+                double ld;
+                if (forward_only)
+                    ld = VelocityModel::branchLogDensity(VelocityModel::inverse(x, xn, u.dt).forward, u, p);
+                else
+                    ld = VelocityModel::logDensity(x, xn, u, p);
+                sum += std::exp(ld) * c;
+            }
+        }
+    }
+    return sum * hc * ha * ht;
+}
+}  // namespace
+
+TEST(VelocityModel, PropagateMatchesEulerIntegration)
+{
+    const Pose2 x{1.0, -2.0, 0.7};
+    for (const Velocities vel : {Velocities{3, 0.1, 0.01}, Velocities{1, 1.5, 0}, Velocities{2, -0.8, -0.02},
+                                 Velocities{-1.5, 0.4, 0}, Velocities{2, 0, 0}})
+    {
+        const Pose2 a = VelocityModel::propagate(x, vel, 1.3);
+        const Pose2 b = eulerIntegrate(x, vel, 1.3);
+        EXPECT_NEAR(a.x, b.x, 1e-8);
+        EXPECT_NEAR(a.y, b.y, 1e-8);
+        EXPECT_NEAR(wrapToPi(a.yaw - b.yaw), 0.0, 1e-9);
+    }
+}
+
+TEST(VelocityModel, QuarterCircleByHand)
+{
+    // v = 1, w = π/2 for 1 s from the origin, heading +x: a left quarter circle of
+    // radius 2/π ending at (2/π, 2/π) heading +y.
+    const Pose2 r = VelocityModel::propagate({0, 0, 0}, {1.0, M_PI / 2, 0.0}, 1.0);
+    EXPECT_NEAR(r.x, 2 / M_PI, 1e-12);
+    EXPECT_NEAR(r.y, 2 / M_PI, 1e-12);
+    EXPECT_NEAR(r.yaw, M_PI / 2, 1e-12);
+}
+
+TEST(VelocityModel, ContinuousAcrossZeroTurnRate)
+{
+    const Pose2 x{0.5, 0.5, -1.0};
+    const double dt = 2.0;
+    // Across the series/closed-form switch at |W·dt| = 1e-4 and at W = 0.
+    for (const double W0 : {0.5e-4, -0.5e-4, 0.0})
+    {
+        const Pose2 a = VelocityModel::propagate(x, {3.0, W0 - 1e-12, 0}, dt);
+        const Pose2 b = VelocityModel::propagate(x, {3.0, W0 + 1e-12, 0}, dt);
+        EXPECT_NEAR(a.x, b.x, 1e-10);
+        EXPECT_NEAR(a.y, b.y, 1e-10);
+    }
+    // Straight-line limit.
+    const Pose2 s = VelocityModel::propagate(x, {3.0, 0.0, 0}, dt);
+    EXPECT_NEAR(s.x, x.x + 6.0 * std::cos(x.yaw), 1e-12);
+    EXPECT_NEAR(s.y, x.y + 6.0 * std::sin(x.yaw), 1e-12);
+    // The density is continuous too (series branch of the inverse at b → 0).
+    const Control u{3.0, 0.0, dt};
+    const MotionParams p = noise(0.5, 0.05, 0.01);
+    const double l0 = VelocityModel::logDensity(x, s, u, p);
+    Pose2 s2 = s;
+    s2.x += 1e-9;
+    EXPECT_NEAR(VelocityModel::logDensity(x, s2, u, p), l0, 1e-6);
+    EXPECT_TRUE(std::isfinite(l0));
+}
+
+TEST(VelocityModel, InverseOfSampleReturnsTheSampledNoise)
+{
+    mrpt::random::CRandomGenerator rng(42);
+    const Pose2 x{10.0, -3.0, 2.5};
+    int backward = 0;
+    for (const Control u : {Control{3, 0.1, 1}, Control{0.2, 0.0, 1}, Control{0.0, 0.3, 0.5}, Control{1, -0.5, 2}})
+    {
+        const MotionParams p = noise(0.05, 0.02, 0.01);
+        for (int i = 0; i < 2000; ++i)
+        {
+            const Velocities vel = VelocityModel::sampleVelocities(u, p, rng);
+            const Pose2 xn = VelocityModel::propagate(x, vel, u.dt);
+            const InverseResult inv = VelocityModel::inverse(x, xn, u.dt);
+            const Velocities& r = vel.V >= 0 ? inv.forward.vel : inv.backward.vel;
+            backward += vel.V < 0;
+            ASSERT_NEAR(r.V, vel.V, 1e-9);
+            ASSERT_NEAR(r.W, vel.W, 1e-9);
+            ASSERT_NEAR(r.G, vel.G, 1e-9);
+        }
+    }
+    EXPECT_GT(backward, 100);  // the backward branch was exercised
+}
+
+TEST(VelocityModel, MonteCarloMomentsMatchLinearisedModel)
+{
+    mrpt::random::CRandomGenerator rng(7);
+    const Pose2 x{1.0, 2.0, 0.3};
+    const Control u{3.0, 0.1, 1.0};
+    const MotionParams p = noise(0.01, 1e-4, 1e-4);
+    const int n = 200000;
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d m2 = Eigen::Matrix3d::Zero();
+    for (int i = 0; i < n; ++i)
+    {
+        const Pose2 s = VelocityModel::sample(x, u, p, rng);
+        const Eigen::Vector3d d(s.x, s.y, s.yaw);
+        mean += d;
+        m2 += d * d.transpose();
+    }
+    mean /= n;
+    const Eigen::Matrix3d cov = m2 / n - mean * mean.transpose();
+
+    // Linearised model: x' ≈ f(v, w, 0) + G·ε, Σ = G·diag(s)·Gᵀ, G = ∂f/∂(V, W, Γ).
+    const Pose2 f0 = VelocityModel::propagate(x, {u.v, u.w, 0}, u.dt);
+    Eigen::Matrix3d G;
+    const double h = 1e-6;
+    for (int k = 0; k < 3; ++k)
+    {
+        Velocities vp{u.v, u.w, 0}, vm{u.v, u.w, 0};
+        double* pp = k == 0 ? &vp.V : k == 1 ? &vp.W : &vp.G;
+        double* pm = k == 0 ? &vm.V : k == 1 ? &vm.W : &vm.G;
+        *pp += h;
+        *pm -= h;
+        const Pose2 a = VelocityModel::propagate(x, vp, u.dt), b = VelocityModel::propagate(x, vm, u.dt);
+        G.col(k) << (a.x - b.x) / (2 * h), (a.y - b.y) / (2 * h), wrapToPi(a.yaw - b.yaw) / (2 * h);
+    }
+    const Eigen::Matrix3d S = G * Eigen::Vector3d(0.01, 1e-4, 1e-4).asDiagonal() * G.transpose();
+    for (int r = 0; r < 3; ++r)
+    {
+        const double se = std::sqrt(S(r, r) / n);
+        EXPECT_NEAR(mean(r), (r == 0 ? f0.x : r == 1 ? f0.y : f0.yaw), 5 * se + 1e-3 * std::sqrt(S(r, r)));
+        for (int c = 0; c < 3; ++c)
+            EXPECT_NEAR(cov(r, c), S(r, c), 0.03 * std::sqrt(S(r, r) * S(c, c))) << r << "," << c;
+    }
+}
+
+TEST(VelocityModel, AnalyticJacobianMatchesFiniteDifferences)
+{
+    const Pose2 x{0.3, -0.2, 0.9};
+    for (const Pose2 xn : {Pose2{3.0, 1.5, 1.1}, Pose2{-1.0, 2.0, -2.0}, Pose2{0.31, -0.1, 0.9}, Pose2{2.0, 2.5, 2.0}})
+    {
+        const double dt = 1.5;
+        const auto J = VelocityModel::inverseJacobian(x, xn, dt);
+        const double h = 1e-6;
+        for (int k = 0; k < 3; ++k)
+        {
+            Pose2 p = xn, m = xn;
+            (k == 0 ? p.x : k == 1 ? p.y : p.yaw) += h;
+            (k == 0 ? m.x : k == 1 ? m.y : m.yaw) -= h;
+            const Velocities a = VelocityModel::inverse(x, p, dt).forward.vel;
+            const Velocities b = VelocityModel::inverse(x, m, dt).forward.vel;
+            EXPECT_NEAR(J[0][k], (a.V - b.V) / (2 * h), 1e-6);
+            EXPECT_NEAR(J[1][k], (a.W - b.W) / (2 * h), 1e-6);
+            EXPECT_NEAR(J[2][k], (a.G - b.G) / (2 * h), 1e-6);
+        }
+        Eigen::Matrix3d Jm;
+        for (int r = 0; r < 3; ++r)
+            for (int c = 0; c < 3; ++c) Jm(r, c) = J[r][c];
+        EXPECT_NEAR(VelocityModel::inverse(x, xn, dt).forward.log_det_jacobian, std::log(std::abs(Jm.determinant())),
+                    1e-9);
+    }
+}
+
+TEST(VelocityModel, BackwardJacobianIsForwardJacobianAtMirroredDisplacement)
+{
+    const Pose2 x{0, 0, 0};
+    const Pose2 xn{1.2, 0.4, 0.5}, mirrored{-1.2, -0.4, 0.5};
+    EXPECT_NEAR(VelocityModel::inverse(x, xn, 1.0).backward.log_det_jacobian,
+                VelocityModel::inverse(x, mirrored, 1.0).forward.log_det_jacobian, 1e-12);
+}
+
+TEST(VelocityModel, DensityIntegratesToOne)
+{
+    struct Case
+    {
+        Control u;
+        double sV, sW, sG;
+    };
+    for (const Case& c : {Case{{3, 0.1, 1}, 0.5, 0.05, 0.01}, Case{{3, 0.0, 1}, 0.5, 0.05, 0.01},
+                          Case{{1, 0.5, 1}, 0.1, 0.02, 0.005}, Case{{0.0, 0.3, 1}, 0.01, 0.01, 0.01},
+                          Case{{0.2, 0.0, 1}, 0.05, 0.02, 0.01}, Case{{2.0, -0.3, 0.5}, 0.3, 0.05, 0.02}})
+    {
+        const double I = integrateDensity(c.u, noise(c.sV, c.sW, c.sG));
+        EXPECT_NEAR(I, 1.0, 0.01) << "v=" << c.u.v << " w=" << c.u.w << " dt=" << c.u.dt;
+        std::printf("v=%g w=%g dt=%g: integral %.5f\n", c.u.v, c.u.w, c.u.dt, I);
+    }
+}
+
+TEST(VelocityModel, ForwardBranchAloneLosesMassWhenTheVehicleCanMoveBackwards)
+{
+    // DESIGN.md §2: at v = 0.2, s_V = 0.05 the backward branch holds ~18 % of the mass.
+    const Control u{0.2, 0.0, 1};
+    const MotionParams p = noise(0.05, 0.02, 0.01);
+    const double fwd = integrateDensity(u, p, true);
+    EXPECT_NEAR(1.0 - fwd, 0.186, 0.01);  // P(V < 0) = Φ(−0.2/√0.05)
+}
+
+TEST(VelocityModel, WrapToPi)
+{
+    EXPECT_DOUBLE_EQ(wrapToPi(M_PI), M_PI);
+    EXPECT_NEAR(wrapToPi(-M_PI), M_PI, 1e-15);
+    EXPECT_NEAR(wrapToPi(3 * M_PI / 2), -M_PI / 2, 1e-15);
+    EXPECT_NEAR(wrapToPi(-7.0), -7.0 + 2 * M_PI, 1e-15);
+}
