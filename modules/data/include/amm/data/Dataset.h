@@ -1,0 +1,73 @@
+// The one in-memory form of a mission that every algorithm consumes: a
+// sequence of steps, each a motion input followed by the observations made at
+// the new pose. Built from a rawlog (loadRawlog) or directly by the simulator.
+//
+// Step k (k = 1..T) moves the vehicle from x_{k−1} to x_k with control u_k and
+// then observes from x_k.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "amm/io/BeaconMap.h"
+#include "amm/motion/VelocityModel.h"
+
+namespace mrpt::obs
+{
+class CObservation;
+}
+
+namespace amm::data
+{
+/// Range to a beacon of the map.
+struct RangeMeasurement
+{
+    int beacon_id = 0;
+    double range_m = 0;
+};
+
+/// Range and bearing to a landmark (CObservationBearingRange).
+struct BearingRangeMeasurement
+{
+    int landmark_id = -1;  ///< -1 when the data association is unknown
+    double range_m = 0;
+    double yaw_rad = 0;  ///< bearing in the sensor frame
+};
+
+/// Odometry increment in the robot frame (CActionRobotMovement2D).
+struct OdometryIncrement
+{
+    double dx = 0, dy = 0, dyaw = 0;  ///< [m, m, rad]
+};
+
+struct Step
+{
+    double t = 0;  ///< time of the observations [s]
+    enum class Motion
+    {
+        Velocity,  ///< u is a velocity command (CActionVelocity)
+        Odometry   ///< odo is an odometry increment; u.dt is its duration
+    } motion_kind = Motion::Velocity;
+    motion::Control u;
+    OdometryIncrement odo;
+
+    std::vector<RangeMeasurement> ranges;
+    double range_std_m = 0;  ///< sensor's stated std, 0 if unknown
+    std::vector<BearingRangeMeasurement> bearings;
+    /// Other observations (e.g. side-scan sonar blocks), kept as MRPT objects.
+    std::vector<std::shared_ptr<mrpt::obs::CObservation>> other;
+};
+
+struct Dataset
+{
+    std::string source;  ///< file it came from, for messages
+    std::vector<Step> steps;
+};
+
+/// Builds a dataset from an actions–observations or observations-only rawlog.
+/// Throws io::InputError for unreadable data, NaN/inf values, or a rawlog with
+/// no usable motion input or observations.
+Dataset loadRawlog(const std::string& path);
+
+}  // namespace amm::data

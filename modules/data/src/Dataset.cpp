@@ -1,0 +1,184 @@
+#include "amm/data/Dataset.h"
+
+#include <mrpt/obs/CActionCollection.h>
+#include <mrpt/obs/CActionRobotMovement2D.h>
+#include <mrpt/obs/CObservationBeaconRanges.h>
+#include <mrpt/obs/CObservationBearingRange.h>
+#include <mrpt/obs/CObservationOdometry.h>
+#include <mrpt/obs/CSensoryFrame.h>
+#include <mrpt/poses/CPose2D.h>
+
+#include <cmath>
+#include <optional>
+
+#include "amm/io/InputError.h"
+#include "amm/io/Rawlog.h"
+#include "amm/motion/CActionVelocity.h"
+
+namespace amm::data
+{
+namespace
+{
+class Builder
+{
+   public:
+    explicit Builder(std::string path) : path_(std::move(path)) {}
+
+    void action(const mrpt::obs::CAction& a, size_t record)
+    {
+        Step s;
+        if (const auto* vel = dynamic_cast<const amm::CActionVelocity*>(&a))
+        {
+            if (!std::isfinite(vel->v) || !std::isfinite(vel->w) || !std::isfinite(vel->dt))
+                fail(record, "CActionVelocity has a non-finite value (v, w, dt)");
+            if (!(vel->dt > 0)) fail(record, "CActionVelocity dt = " + std::to_string(vel->dt) + ": must be > 0");
+            s.motion_kind = Step::Motion::Velocity;
+            s.u = {vel->v, vel->w, vel->dt};
+        }
+        else if (const auto* odo = dynamic_cast<const mrpt::obs::CActionRobotMovement2D*>(&a))
+        {
+            const mrpt::poses::CPose2D d = odo->rawOdometryIncrementReading;
+            if (!std::isfinite(d.x()) || !std::isfinite(d.y()) || !std::isfinite(d.phi()))
+                fail(record, "CActionRobotMovement2D has a non-finite odometry increment");
+            s.motion_kind = Step::Motion::Odometry;
+            s.odo = {d.x(), d.y(), d.phi()};
+        }
+        else
+        {
+            ++ignored_;
+            return;
+        }
+        s.t = stampOf(a.timestamp);
+        newStep(std::move(s));
+    }
+
+    void observation(const std::shared_ptr<mrpt::obs::CObservation>& o, size_t record)
+    {
+        if (auto odo = std::dynamic_pointer_cast<mrpt::obs::CObservationOdometry>(o))
+        {
+            // Observations-only rawlogs: successive absolute odometry readings.
+            const mrpt::poses::CPose2D p = odo->odometry;
+            if (!std::isfinite(p.x()) || !std::isfinite(p.y()) || !std::isfinite(p.phi()))
+                fail(record, "CObservationOdometry has a non-finite pose");
+            const double t = stampOf(odo->timestamp);
+            if (lastOdo_)
+            {
+                const mrpt::poses::CPose2D d = p - *lastOdo_;
+                Step s;
+                s.motion_kind = Step::Motion::Odometry;
+                s.odo = {d.x(), d.y(), d.phi()};
+                s.t = t;
+                s.u.dt = lastOdoT_ > 0 && t > lastOdoT_ ? t - lastOdoT_ : 1.0;
+                newStep(std::move(s));
+            }
+            lastOdo_ = p;
+            lastOdoT_ = t;
+            return;
+        }
+        Step& s = current(stampOf(o->timestamp));
+        if (auto br = std::dynamic_pointer_cast<mrpt::obs::CObservationBeaconRanges>(o))
+        {
+            for (const auto& m : br->sensedData)
+            {
+                if (!std::isfinite(m.sensedDistance) || m.sensedDistance < 0)
+                    fail(record, "CObservationBeaconRanges beacon " + std::to_string(m.beaconID) +
+                                     ": range = " + std::to_string(m.sensedDistance) + ": must be finite and >= 0");
+                s.ranges.push_back({m.beaconID, m.sensedDistance});
+            }
+            if (std::isfinite(br->stdError) && br->stdError > 0) s.range_std_m = br->stdError;
+            ++usable_;
+        }
+        else if (auto bro = std::dynamic_pointer_cast<mrpt::obs::CObservationBearingRange>(o))
+        {
+            for (const auto& m : bro->sensedData)
+            {
+                if (!std::isfinite(m.range) || !std::isfinite(m.yaw))
+                    fail(record, "CObservationBearingRange has a non-finite range or yaw");
+                s.bearings.push_back({m.landmarkID, m.range, m.yaw});
+            }
+            ++usable_;
+        }
+        else
+        {
+            s.other.push_back(o);
+            ++usable_;
+        }
+    }
+
+    Dataset finish()
+    {
+        if (ds_.steps.empty() || !sawMotion_)
+            throw io::InputError(path_ + ": no usable motion input (expected amm::CActionVelocity, "
+                                         "mrpt::obs::CActionRobotMovement2D or CObservationOdometry)");
+        if (usable_ == 0)
+            throw io::InputError(path_ + ": no usable observations (expected CObservationBeaconRanges, "
+                                         "CObservationBearingRange or side-scan sonar blocks)");
+        ds_.source = path_;
+        return std::move(ds_);
+    }
+
+   private:
+    [[noreturn]] void fail(size_t record, const std::string& what) const
+    {
+        throw io::InputError(path_ + ": record " + std::to_string(record) + ": " + what);
+    }
+    double stampOf(mrpt::system::TTimeStamp ts) const
+    {
+        return ts == INVALID_TIMESTAMP ? 0.0 : mrpt::Clock::toDouble(ts);
+    }
+    void newStep(Step s)
+    {
+        sawMotion_ = true;
+        ds_.steps.push_back(std::move(s));
+    }
+    /// The step that observations attach to; observations before any motion
+    /// input get a step of their own with no motion.
+    Step& current(double t)
+    {
+        if (ds_.steps.empty())
+        {
+            Step s;
+            s.t = t;
+            s.u = {0.0, 0.0, 1.0};
+            s.motion_kind = Step::Motion::Odometry;
+            ds_.steps.push_back(s);
+        }
+        return ds_.steps.back();
+    }
+
+    std::string path_;
+    Dataset ds_;
+    size_t usable_ = 0, ignored_ = 0;
+    bool sawMotion_ = false;
+    std::optional<mrpt::poses::CPose2D> lastOdo_;
+    double lastOdoT_ = 0;
+};
+}  // namespace
+
+Dataset loadRawlog(const std::string& path)
+{
+    const auto objs = io::readRawlog(path);
+    Builder b(path);
+    for (size_t i = 0; i < objs.size(); ++i)
+    {
+        const auto& o = objs[i];
+        if (auto ac = std::dynamic_pointer_cast<mrpt::obs::CActionCollection>(o))
+        {
+            for (const auto& a : *ac)
+                if (a) b.action(*a, i);
+        }
+        else if (auto sf = std::dynamic_pointer_cast<mrpt::obs::CSensoryFrame>(o))
+        {
+            for (const auto& ob : *sf)
+                if (ob) b.observation(ob, i);
+        }
+        else if (auto ob = std::dynamic_pointer_cast<mrpt::obs::CObservation>(o))
+            b.observation(ob, i);
+        else
+            throw io::InputError(path + ": record " + std::to_string(i) + ": unexpected object of class " +
+                                 o->GetRuntimeClass()->className + " (expected actions, sensory frames or observations)");
+    }
+    return b.finish();
+}
+
+}  // namespace amm::data
