@@ -1,0 +1,61 @@
+// amm-simulate CONFIG.ini --out DIR [--seed S] [--set SECTION.KEY=VALUE ...]
+//
+// Simulates the thesis world (ini/thesis.ini) and writes into DIR:
+// simulation.rawlog, ground_truth.tum, map.ini, true_params.csv, config.ini
+// (the effective configuration, seed included) and summary.json. Outputs
+// appear only when the whole run succeeded.
+#include <chrono>
+#include <iostream>
+
+#include "amm/app/Cli.h"
+#include "amm/io/IniReader.h"
+#include "amm/io/OutputDir.h"
+#include "amm/sim/SimConfig.h"
+#include "amm/sim/Simulator.h"
+#include "amm/sim/Summary.h"
+
+int main(int argc, char** argv)
+{
+    return amm::app::runApp("amm-simulate", [&] {
+        using namespace amm;
+        const app::Cli cli(argc, argv,
+                           {{"out", true, false, "output folder (created if needed)"},
+                            {"seed", true, false, "random seed (default: [simulation] seed)"},
+                            {"set", true, true, "override SECTION.KEY=VALUE of the configuration"}},
+                           "amm-simulate CONFIG.ini --out DIR [--seed S] [--set SECTION.KEY=VALUE ...]");
+        if (cli.helpRequested())
+        {
+            std::cout << cli.usage();
+            return 0;
+        }
+        const auto t0 = std::chrono::steady_clock::now();
+        const std::string config = cli.positional(0, "CONFIG.ini");
+        const std::string outDir = cli.require("out");
+
+        // TODO(lead): switch to app::loadProjectConfig
+        io::IniReader ini(config);
+        for (const auto& s : cli.all("set")) ini.applyOverride(s);
+        sim::SimConfig cfg;
+        cfg.fromIni(ini);
+        ini.checkUnknown();
+        if (cli.has("seed"))
+            cfg.seed = static_cast<uint64_t>(cli.getInt("seed", 0, 0, std::numeric_limits<long long>::max()));
+
+        std::cerr << "amm-simulate: " << cfg.steps << " steps, " << cfg.numLandmarks() << " beacons, "
+                  << cfg.changes.size() << " changes, seed " << cfg.seed << std::endl;
+        const sim::SimResult result = sim::simulate(cfg, cfg.seed);
+
+        io::OutputDir out(outDir);
+        sim::writeOutputs(cfg, result, out);
+        io::IniWriter eff;
+        cfg.toIni(eff);
+        out.write("config.ini", "# Effective configuration of this run (amm-simulate " +
+                                    std::string(sim::projectVersion()) + ")\n" + eff.str());
+        const double wall =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        out.write("summary.json", sim::summaryJson(cfg, result, wall).dump(2) + "\n");
+        out.commit();
+        std::cerr << "amm-simulate: wrote " << outDir << " (" << wall << " s)" << std::endl;
+        return 0;
+    });
+}

@@ -1,0 +1,18 @@
+// summary.json of a simulation run.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include "amm/sim/SimConfig.h"
+#include "amm/sim/Simulator.h"
+
+namespace amm::sim
+{
+/// {seed, steps, dt, landmarks, initial_pose, changes, outputs, wall_seconds,
+///  versions {mrpt, amm}}
+nlohmann::json summaryJson(const SimConfig& cfg, const SimResult& result, double wall_seconds);
+
+/// The project's version ("0.1.0").
+const char* projectVersion();
+
+}  // namespace amm::sim

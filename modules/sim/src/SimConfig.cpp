@@ -1,0 +1,314 @@
+#include "amm/sim/SimConfig.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "amm/io/IniReader.h"
+#include "amm/io/InputError.h"
+
+namespace amm::sim
+{
+namespace
+{
+constexpr const char* kSimulation = "simulation";
+constexpr const char* kTrueMotion = "true_motion";
+constexpr const char* kChanges = "changes";
+constexpr const char* kControls = "controls";
+constexpr double kPi = 3.14159265358979323846;
+constexpr long long kMaxSteps = 100000000;
+
+std::vector<std::string> tokens(const std::string& s)
+{
+    std::istringstream is(s);
+    std::vector<std::string> out;
+    std::string t;
+    while (is >> t) out.push_back(t);
+    return out;
+}
+
+const char* profileName(ControlProfile p)
+{
+    switch (p)
+    {
+        case ControlProfile::Constant: return "constant";
+        case ControlProfile::Piecewise: return "piecewise";
+        case ControlProfile::Sinusoidal: return "sinusoidal";
+    }
+    return "?";
+}
+
+/// Bounds a true motion parameter must satisfy (as motion::MotionParams::fromIni).
+io::Bounds paramBounds(const std::string& name)
+{
+    if (name.rfind("b_", 0) == 0) return io::Bounds::any();
+    return name.back() == '1' ? io::Bounds::gt(0.0) : io::Bounds::ge(0.0);
+}
+
+/// Parses `change_N = STEP ACTION ARGS…` (grammar in ini/thesis.ini).
+Change parseChange(io::IniReader& ini, const std::string& key, int steps)
+{
+    const std::string raw = ini.getString(kChanges, key, "");
+    auto bad = [&](const std::string& what) { ini.fail(kChanges, key, raw, what); };
+    Change c;
+    c.key = key;
+    {
+        long long n = 0;
+        const bool prefixed = key.rfind("change_", 0) == 0 && key.size() > 7;
+        const std::string num = prefixed ? key.substr(7) : std::string();
+        if (!prefixed || !io::parseInt(num, n) || n < 1 || num[0] == '+')
+            bad("unknown key (keys of [changes] are change_1, change_2, …)");
+        c.index = static_cast<int>(std::min<long long>(n, std::numeric_limits<int>::max()));
+    }
+    const auto t = tokens(raw);
+    const std::string grammar =
+        "expected 'STEP set PARAM VALUE', 'STEP range_std VALUE', 'STEP drift_additive A B' or "
+        "'STEP drift_multiplicative A B'";
+    if (t.size() < 2) bad(grammar);
+    long long step = 0;
+    if (!io::parseInt(t[0], step)) bad("STEP '" + t[0] + "' is not an integer; " + grammar);
+    if (step < 1 || step > steps)
+        bad("STEP " + t[0] + " out of range: must be in [1, " + std::to_string(steps) +
+            "] ([simulation] steps)");
+    c.step = static_cast<int>(step);
+    auto number = [&](size_t i, const std::string& what, const io::Bounds& b) {
+        double x = 0;
+        if (!io::parseDouble(t[i], x)) bad(what + " '" + t[i] + "' is not a finite number");
+        if (!b.contains(x)) bad(what + " " + t[i] + ": " + b.describe());
+        return x;
+    };
+    const std::string& action = t[1];
+    if (action == "set")
+    {
+        if (t.size() != 4) bad("expected 'STEP set PARAM VALUE'");
+        c.kind = Change::Kind::Set;
+        c.param = t[2];
+        const auto& names = motion::MotionParams::names();
+        if (std::find(names.begin(), names.end(), c.param) == names.end())
+        {
+            std::string all;
+            for (const auto& n : names) all += (all.empty() ? "" : ", ") + n;
+            bad("unknown parameter '" + c.param + "' (one of: " + all + ")");
+        }
+        c.a = number(3, c.param, paramBounds(c.param));
+    }
+    else if (action == "range_std")
+    {
+        if (t.size() != 3) bad("expected 'STEP range_std VALUE'");
+        c.kind = Change::Kind::RangeStd;
+        c.a = number(2, "range_std", io::Bounds::gt(0.0));
+    }
+    else if (action == "drift_additive" || action == "drift_multiplicative")
+    {
+        if (t.size() != 4) bad("expected 'STEP " + action + " A B'");
+        c.kind = action == "drift_additive" ? Change::Kind::DriftAdditive
+                                            : Change::Kind::DriftMultiplicative;
+        c.a = number(2, "A", io::Bounds::any());
+        c.b = number(3, "B", io::Bounds::any());
+    }
+    else
+        bad("unknown action '" + action + "'; " + grammar);
+    return c;
+}
+}  // namespace
+
+std::string Change::text() const
+{
+    std::string s = std::to_string(step) + " ";
+    switch (kind)
+    {
+        case Kind::Set: return s + "set " + param + " " + io::formatDouble(a);
+        case Kind::RangeStd: return s + "range_std " + io::formatDouble(a);
+        case Kind::DriftAdditive:
+            return s + "drift_additive " + io::formatDouble(a) + " " + io::formatDouble(b);
+        case Kind::DriftMultiplicative:
+            return s + "drift_multiplicative " + io::formatDouble(a) + " " + io::formatDouble(b);
+    }
+    return s;
+}
+
+motion::Control ControlsConfig::at(int k, double dt) const
+{
+    motion::Control u;
+    u.dt = dt;
+    switch (profile)
+    {
+        case ControlProfile::Constant:
+            u.v = v;
+            u.w = w;
+            break;
+        case ControlProfile::Piecewise:
+        {
+            // The last segment starting at or before k (segments[0].step == 1).
+            const Segment* s = segments.empty() ? nullptr : &segments.front();
+            for (const auto& seg : segments)
+                if (seg.step <= k) s = &seg;
+            u.v = s ? s->v : v;
+            u.w = s ? s->w : w;
+            break;
+        }
+        case ControlProfile::Sinusoidal:
+            u.v = v + amp_v * std::sin(2 * kPi * k / period_v);
+            u.w = w + amp_w * std::sin(2 * kPi * k / period_w);
+            break;
+    }
+    return u;
+}
+
+motion::MotionParams SimConfig::defaultTrueMotion()
+{
+    motion::MotionParams p;
+    p.a = {{{0.05, 0.05, 0.05}, {0.05, 0.05, 0.05}, {0.0, 0.0, 1e-4}}};
+    p.b = {{0.0, 0.0, 0.0}};
+    return p;
+}
+
+void SimConfig::fromIni(io::IniReader& ini)
+{
+    source = ini.name();
+
+    // [simulation]
+    ini.claimSection(kSimulation);
+    steps = static_cast<int>(ini.getInt(kSimulation, "steps", steps, 1));
+    if (steps > kMaxSteps)
+        ini.fail(kSimulation, "steps", ini.raw(kSimulation, "steps"),
+                 "must be <= " + std::to_string(kMaxSteps));
+    dt = ini.getDouble(kSimulation, "dt", dt, io::Bounds::gt(0.0));
+    world_size_x = ini.getDouble(kSimulation, "world_size_x", world_size_x, io::Bounds::gt(0.0));
+    world_size_y = ini.getDouble(kSimulation, "world_size_y", world_size_y, io::Bounds::gt(0.0));
+    landmarks = ini.getDoubleList(kSimulation, "landmarks", landmarks);
+    if (landmarks.empty() || landmarks.size() % 2 != 0)
+        ini.fail(kSimulation, "landmarks", ini.raw(kSimulation, "landmarks"),
+                 "expected a non-empty list of pairs x1 y1 x2 y2 …");
+    initial_pose = ini.getEnum<InitialPose>(kSimulation, "initial_pose", initial_pose,
+                                            {{"fixed", InitialPose::Fixed}, {"uniform", InitialPose::Uniform}});
+    initial_x = ini.getDouble(kSimulation, "initial_x", initial_x, io::Bounds::closed(0, world_size_x));
+    initial_y = ini.getDouble(kSimulation, "initial_y", initial_y, io::Bounds::closed(0, world_size_y));
+    initial_yaw = ini.getDouble(kSimulation, "initial_yaw_deg", initial_yaw * 180 / kPi,
+                                io::Bounds::closed(-360, 360)) *
+                  kPi / 180;
+    if (initial_pose == InitialPose::Uniform)
+        for (const char* k : {"initial_x", "initial_y", "initial_yaw_deg"})
+            if (ini.has(kSimulation, k))
+                ini.fail(kSimulation, k, ini.raw(kSimulation, k),
+                         "only used with initial_pose = fixed (initial_pose = uniform draws the pose)");
+    range_std = ini.getDouble(kSimulation, "range_std", range_std, io::Bounds::gt(0.0));
+    max_range = ini.getDouble(kSimulation, "max_range", max_range, io::Bounds::gt(0.0));
+    seed = static_cast<uint64_t>(ini.getInt(kSimulation, "seed", static_cast<long long>(seed), 0));
+
+    // [true_motion]
+    true_motion.fromIni(ini, kTrueMotion);
+
+    // [changes]
+    ini.claimSection(kChanges);
+    changes.clear();
+    for (const auto& key : ini.keys(kChanges)) changes.push_back(parseChange(ini, key, steps));
+    std::stable_sort(changes.begin(), changes.end(), [](const Change& l, const Change& r) {
+        return l.step != r.step ? l.step < r.step : l.index < r.index;
+    });
+
+    // [controls]
+    ini.claimSection(kControls);
+    auto& c = controls;
+    c.profile = ini.getEnum<ControlProfile>(kControls, "profile", c.profile,
+                                            {{"constant", ControlProfile::Constant},
+                                             {"piecewise", ControlProfile::Piecewise},
+                                             {"sinusoidal", ControlProfile::Sinusoidal}});
+    auto onlyFor = [&](const char* key, ControlProfile p) {
+        if (c.profile != p && ini.has(kControls, key))
+            ini.fail(kControls, key, ini.raw(kControls, key),
+                     std::string("only used with profile = ") + profileName(p) + " (profile is " +
+                         profileName(c.profile) + ")");
+    };
+    for (const char* k : {"amp_v", "amp_w", "period_v", "period_w"}) onlyFor(k, ControlProfile::Sinusoidal);
+    onlyFor("segments", ControlProfile::Piecewise);
+    if (c.profile == ControlProfile::Piecewise)
+        for (const char* k : {"v", "w"})
+            if (ini.has(kControls, k))
+                ini.fail(kControls, k, ini.raw(kControls, k),
+                         "not used with profile = piecewise (give (v, w) in segments)");
+    c.v = ini.getDouble(kControls, "v", c.v);
+    c.w = ini.getDouble(kControls, "w", c.w);
+    c.amp_v = ini.getDouble(kControls, "amp_v", c.amp_v);
+    c.amp_w = ini.getDouble(kControls, "amp_w", c.amp_w);
+    c.period_v = ini.getDouble(kControls, "period_v", c.period_v, io::Bounds::gt(0.0));
+    c.period_w = ini.getDouble(kControls, "period_w", c.period_w, io::Bounds::gt(0.0));
+    if (c.profile == ControlProfile::Piecewise)
+    {
+        const std::string raw = ini.raw(kControls, "segments");
+        if (!ini.has(kControls, "segments"))
+            throw io::InputError(ini.name() + ": [controls] segments: missing (profile = piecewise needs "
+                                              "segments = STEP v w STEP v w …)");
+        const auto list = ini.getDoubleList(kControls, "segments", {});
+        if (list.empty() || list.size() % 3 != 0)
+            ini.fail(kControls, "segments", raw, "expected triples STEP v w STEP v w …");
+        c.segments.clear();
+        for (size_t i = 0; i < list.size(); i += 3)
+        {
+            const double s = list[i];
+            const int prev = c.segments.empty() ? 0 : c.segments.back().step;
+            if (s != std::floor(s) || s <= prev || s > steps)
+                ini.fail(kControls, "segments", raw,
+                         "segment " + std::to_string(i / 3 + 1) + ": STEP " + io::formatDouble(s) +
+                             " must be an integer in [" + std::to_string(prev + 1) + ", " +
+                             std::to_string(steps) + "], increasing");
+            if (c.segments.empty() && s != 1)
+                ini.fail(kControls, "segments", raw, "the first segment must start at STEP 1");
+            c.segments.push_back({static_cast<int>(s), list[i + 1], list[i + 2]});
+        }
+    }
+}
+
+void SimConfig::toIni(io::IniWriter& out) const
+{
+    out.set(kSimulation, "steps", steps);
+    out.set(kSimulation, "dt", dt);
+    out.set(kSimulation, "world_size_x", world_size_x);
+    out.set(kSimulation, "world_size_y", world_size_y);
+    std::string lm;
+    for (double x : landmarks) lm += (lm.empty() ? "" : " ") + io::formatDouble(x);
+    out.set(kSimulation, "landmarks", lm);
+    out.set(kSimulation, "initial_pose", initial_pose == InitialPose::Fixed ? "fixed" : "uniform");
+    if (initial_pose == InitialPose::Fixed)
+    {
+        out.set(kSimulation, "initial_x", initial_x);
+        out.set(kSimulation, "initial_y", initial_y);
+        out.set(kSimulation, "initial_yaw_deg", initial_yaw * 180 / kPi);
+    }
+    out.set(kSimulation, "range_std", range_std);
+    out.set(kSimulation, "max_range", max_range);
+    out.set(kSimulation, "seed", static_cast<long long>(seed));
+
+    true_motion.toIni(out, kTrueMotion);
+
+    for (const auto& ch : changes) out.set(kChanges, ch.key, ch.text());
+
+    out.set(kControls, "profile", profileName(controls.profile));
+    switch (controls.profile)
+    {
+        case ControlProfile::Constant:
+            out.set(kControls, "v", controls.v);
+            out.set(kControls, "w", controls.w);
+            break;
+        case ControlProfile::Piecewise:
+        {
+            std::string s;
+            for (const auto& seg : controls.segments)
+                s += (s.empty() ? "" : "  ") + std::to_string(seg.step) + " " + io::formatDouble(seg.v) +
+                     " " + io::formatDouble(seg.w);
+            out.set(kControls, "segments", s);
+            break;
+        }
+        case ControlProfile::Sinusoidal:
+            out.set(kControls, "v", controls.v);
+            out.set(kControls, "w", controls.w);
+            out.set(kControls, "amp_v", controls.amp_v);
+            out.set(kControls, "period_v", controls.period_v);
+            out.set(kControls, "amp_w", controls.amp_w);
+            out.set(kControls, "period_w", controls.period_w);
+            break;
+    }
+}
+
+}  // namespace amm::sim

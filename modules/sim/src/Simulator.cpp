@@ -1,0 +1,190 @@
+#include "amm/sim/Simulator.h"
+
+#include <mrpt/obs/CActionCollection.h>
+#include <mrpt/obs/CObservationBeaconRanges.h>
+#include <mrpt/obs/CSensoryFrame.h>
+#include <mrpt/random/RandomGenerators.h>
+
+#include <cmath>
+
+#include "amm/io/IniReader.h"
+#include "amm/io/InputError.h"
+#include "amm/io/OutputDir.h"
+#include "amm/io/Rawlog.h"
+#include "amm/io/Tum.h"
+#include "amm/motion/CActionVelocity.h"
+
+namespace amm::sim
+{
+namespace
+{
+constexpr double kPi = 3.14159265358979323846;
+
+/// MRPT's generator takes a 32-bit seed; fold the 64-bit seed into it.
+uint32_t foldSeed(uint64_t seed) { return static_cast<uint32_t>(seed ^ (seed >> 32)); }
+
+void applyChange(const Change& c, motion::MotionParams& p, Drift& d, double& range_std)
+{
+    switch (c.kind)
+    {
+        case Change::Kind::Set: p.set(c.param, c.a); break;
+        case Change::Kind::RangeStd: range_std = c.a; break;
+        case Change::Kind::DriftAdditive:
+            d.add_V = c.a;
+            d.add_W = c.b;
+            break;
+        case Change::Kind::DriftMultiplicative:
+            d.mul_V = c.a;
+            d.mul_W = c.b;
+            break;
+    }
+}
+}  // namespace
+
+SimResult simulate(const SimConfig& cfg, uint64_t seed)
+{
+    if (cfg.steps < 1) throw io::InputError(cfg.source + ": [simulation] steps = " + std::to_string(cfg.steps) + ": must be >= 1");
+    if (cfg.landmarks.empty() || cfg.landmarks.size() % 2 != 0)
+        throw io::InputError(cfg.source + ": [simulation] landmarks: expected a non-empty list of pairs x1 y1 x2 y2 …");
+
+    SimResult r;
+    r.seed = seed;
+    r.dataset.source = cfg.source.empty() ? std::string("simulation") : "simulation of " + cfg.source;
+    for (size_t i = 0; i < cfg.numLandmarks(); ++i)
+        r.map.beacons.push_back({static_cast<int>(i + 1), cfg.landmarks[2 * i], cfg.landmarks[2 * i + 1], 0.0});
+
+    mrpt::random::CRandomGenerator rng(foldSeed(seed));
+
+    motion::Pose2 x;
+    if (cfg.initial_pose == InitialPose::Uniform)
+    {
+        x.x = rng.drawUniform(0.0, cfg.world_size_x);
+        x.y = rng.drawUniform(0.0, cfg.world_size_y);
+        x.yaw = rng.drawUniform(-kPi, kPi);
+    }
+    else
+        x = {cfg.initial_x, cfg.initial_y, cfg.initial_yaw};
+
+    const size_t T = static_cast<size_t>(cfg.steps);
+    r.truth.reserve(T + 1);
+    r.truth.push_back(x);
+    r.dataset.steps.reserve(T);
+    r.true_params.reserve(T);
+    r.true_drift.reserve(T);
+    r.true_range_std.reserve(T);
+    r.true_velocities.reserve(T);
+
+    motion::MotionParams params = cfg.true_motion;
+    Drift drift;
+    double range_std = cfg.range_std;
+    size_t next = 0;
+    for (int k = 1; k <= cfg.steps; ++k)
+    {
+        while (next < cfg.changes.size() && cfg.changes[next].step <= k)
+            applyChange(cfg.changes[next++], params, drift, range_std);
+
+        const motion::Control u = cfg.controls.at(k, cfg.dt);
+        // Drift moves the mean, the variance stays that of the commanded control:
+        // E[V] = v·mul_V − add_V + b_V,  E[W] = w·mul_W − add_W + b_W.
+        motion::MotionParams eff = params;
+        eff.b[0] += u.v * (drift.mul_V - 1.0) - drift.add_V;
+        eff.b[1] += u.w * (drift.mul_W - 1.0) - drift.add_W;
+        const motion::Velocities vel = motion::VelocityModel::sampleVelocities(u, eff, rng);
+        x = motion::VelocityModel::propagate(x, vel, u.dt);
+
+        data::Step s;
+        s.t = k * cfg.dt;
+        s.motion_kind = data::Step::Motion::Velocity;
+        s.u = u;
+        // Stored at the rawlog's float precision, so loading simulation.rawlog
+        // gives exactly this dataset.
+        s.range_std_m = static_cast<float>(range_std);
+        for (const auto& b : r.map.beacons)
+        {
+            const double d = std::hypot(b.x - x.x, b.y - x.y) + rng.drawGaussian1D(0.0, range_std);
+            s.ranges.push_back({b.id, static_cast<double>(static_cast<float>(d))});
+        }
+
+        r.truth.push_back(x);
+        r.dataset.steps.push_back(std::move(s));
+        r.true_params.push_back(params);
+        r.true_drift.push_back(drift);
+        r.true_range_std.push_back(range_std);
+        r.true_velocities.push_back(vel);
+    }
+    return r;
+}
+
+std::string trueParamsCsvHeader()
+{
+    std::string h = "step";
+    for (const auto& n : motion::MotionParams::names()) h += "," + n;
+    return h + ",drift_add_V,drift_add_W,drift_mul_V,drift_mul_W,range_std";
+}
+
+std::string formatTrueParamsCsv(const SimResult& r)
+{
+    std::string out = trueParamsCsvHeader() + "\n";
+    for (size_t i = 0; i < r.true_params.size(); ++i)
+    {
+        out += std::to_string(i + 1);
+        for (size_t j = 0; j < motion::MotionParams::names().size(); ++j)
+            out += "," + io::formatDouble(r.true_params[i].value(j));
+        const Drift& d = r.true_drift[i];
+        for (double x : {d.add_V, d.add_W, d.mul_V, d.mul_W, r.true_range_std[i]})
+            out += "," + io::formatDouble(x);
+        out += "\n";
+    }
+    return out;
+}
+
+void writeOutputs(const SimConfig& cfg, const SimResult& r, io::OutputDir& out)
+{
+    {
+        io::RawlogWriter w(out.stage("simulation.rawlog"));
+        for (const auto& s : r.dataset.steps)
+        {
+            const auto ts = mrpt::Clock::fromDouble(s.t);
+            mrpt::obs::CActionCollection acts;
+            CActionVelocity a(s.u.v, s.u.w, s.u.dt);
+            a.timestamp = ts;
+            acts.insert(a);
+            w.write(acts);
+
+            auto obs = mrpt::obs::CObservationBeaconRanges::Create();
+            obs->timestamp = ts;
+            obs->sensorLabel = "BEACON_RANGES";
+            obs->minSensorDistance = 0;
+            obs->maxSensorDistance = static_cast<float>(cfg.max_range);
+            obs->stdError = static_cast<float>(s.range_std_m);
+            for (const auto& m : s.ranges)
+            {
+                mrpt::obs::CObservationBeaconRanges::TMeasurement meas;
+                meas.beaconID = m.beacon_id;
+                meas.sensedDistance = static_cast<float>(m.range_m);
+                meas.sensorLocationOnRobot = mrpt::poses::CPoint3D(0, 0, 0);
+                obs->sensedData.push_back(meas);
+            }
+            mrpt::obs::CSensoryFrame sf;
+            sf.insert(obs);
+            w.write(sf);
+        }
+        w.close();
+    }
+
+    std::vector<io::TimedPose2> traj;
+    traj.reserve(r.truth.size());
+    for (size_t k = 0; k < r.truth.size(); ++k)
+        traj.push_back({k * cfg.dt, r.truth[k].x, r.truth[k].y, r.truth[k].yaw});
+    out.write("ground_truth.tum", io::formatTum(traj));
+
+    io::IniWriter map;
+    r.map.toIni(map);
+    out.write("map.ini", "# Beacons of the simulated world (MRPT beacon-map form, as in\n"
+                         "# config_files/pf-localization/ro-localization-demo.ini).\n" +
+                             map.str());
+
+    out.write("true_params.csv", formatTrueParamsCsv(r));
+}
+
+}  // namespace amm::sim
