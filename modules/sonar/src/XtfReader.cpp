@@ -1,0 +1,275 @@
+#include "amm/sonar/XtfReader.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <ctime>
+#include <fstream>
+#include <iterator>
+#include <sstream>
+
+#include "amm/io/InputError.h"
+
+namespace amm::sonar
+{
+namespace
+{
+constexpr size_t kFileHeaderBytes = 1024;
+constexpr size_t kChanInfoOffset = 256, kChanInfoBytes = 128;
+constexpr size_t kPingHeaderBytes = 256, kChanHeaderBytes = 64;
+constexpr uint16_t kPacketMagic = 0xFACE;
+constexpr uint8_t kFileFormat = 0x7B;
+constexpr int kHeaderSonar = 0;
+constexpr int kChannelPort = 1, kChannelStbd = 2;
+constexpr double kKnotToMps = 1852.0 / 3600.0;
+constexpr double kDegToRad = M_PI / 180.0;
+
+/// Bounds-checked little-endian reads from the file image.
+class Bytes
+{
+   public:
+    Bytes(const std::vector<uint8_t>& b, std::string name) : b_(b), name_(std::move(name)) {}
+    size_t size() const { return b_.size(); }
+
+    template <class T>
+    T get(size_t off, const char* field) const
+    {
+        need(off, sizeof(T), field);
+        T v;
+        std::memcpy(&v, b_.data() + off, sizeof(T));  // XTF is little-endian, like every target here
+        return v;
+    }
+    std::string str(size_t off, size_t n, const char* field) const
+    {
+        need(off, n, field);
+        const char* p = reinterpret_cast<const char*>(b_.data() + off);
+        return std::string(p, strnlen(p, n));
+    }
+    const uint8_t* ptr(size_t off) const { return b_.data() + off; }
+    void need(size_t off, size_t n, const char* field) const
+    {
+        if (off + n > b_.size())
+            fail(off, std::string(field) + ": needs " + std::to_string(n) + " bytes but the file ends at byte " +
+                          std::to_string(b_.size()) + " (truncated file)");
+    }
+    [[noreturn]] void fail(size_t off, const std::string& what) const
+    {
+        throw io::InputError(name_ + ": byte " + std::to_string(off) + ": " + what);
+    }
+
+   private:
+    const std::vector<uint8_t>& b_;
+    std::string name_;
+};
+
+std::string hex(unsigned v)
+{
+    std::ostringstream s;
+    s << "0x" << std::uppercase << std::hex << v;
+    return s.str();
+}
+
+mrpt::Clock::time_point pingTime(const Bytes& b, size_t off)
+{
+    const int year = b.get<uint16_t>(off + 14, "Year");
+    const int month = b.get<uint8_t>(off + 16, "Month"), day = b.get<uint8_t>(off + 17, "Day");
+    const int hour = b.get<uint8_t>(off + 18, "Hour"), minute = b.get<uint8_t>(off + 19, "Minute");
+    const int second = b.get<uint8_t>(off + 20, "Second"), hsec = b.get<uint8_t>(off + 21, "HSeconds");
+    if (year < 1970 || month < 1 || month > 12 || day < 1 || day > 31 || hour > 23 || minute > 59 ||
+        second > 60 || hsec > 99)
+    {
+        std::ostringstream s;
+        s << "ping time " << year << "-" << month << "-" << day << " " << hour << ":" << minute << ":" << second
+          << "." << hsec << " is not a valid date and time";
+        b.fail(off + 14, s.str());
+    }
+    std::tm tm{};
+    tm.tm_year = year - 1900;
+    tm.tm_mon = month - 1;
+    tm.tm_mday = day;
+    tm.tm_hour = hour;
+    tm.tm_min = minute;
+    tm.tm_sec = second;
+    const time_t t = timegm(&tm);
+    return mrpt::Clock::fromDouble(static_cast<double>(t) + hsec / 100.0);
+}
+
+}  // namespace
+
+size_t XtfFile::skipped() const
+{
+    size_t n = 0;
+    for (const auto& [type, count] : skipped_by_type) n += count;
+    return n;
+}
+
+XtfFile readXtf(const std::string& path)
+{
+    std::ifstream f(path, std::ios::binary);
+    if (!f) throw io::InputError(path + ": cannot open XTF file");
+    std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+    if (f.bad()) throw io::InputError(path + ": read error");
+    return parseXtf(bytes, path);
+}
+
+XtfFile parseXtf(const std::vector<uint8_t>& data, const std::string& name)
+{
+    const Bytes b(data, name);
+    XtfFile x;
+    x.path = name;
+
+    // --- XTFFILEHEADER
+    const auto format = b.get<uint8_t>(0, "FileFormat");
+    if (format != kFileFormat)
+        b.fail(0, "FileFormat " + hex(format) + " is not XTF (expected " + hex(kFileFormat) + ")");
+    b.need(0, kFileHeaderBytes, "XTFFILEHEADER");
+    x.recording_program = b.str(2, 8, "RecordingProgramName");
+    x.sonar_name = b.str(18, 16, "SonarName");
+    x.nav_units = b.get<uint16_t>(164, "NavUnits");
+    const size_t nChannels = size_t(b.get<uint16_t>(166, "NumberOfSonarChannels")) +
+                             b.get<uint16_t>(168, "NumberOfBathymetryChannels") +
+                             b.get<uint8_t>(170, "NumberOfSnippetChannels") +
+                             b.get<uint8_t>(171, "NumberOfForwardLookArrays") +
+                             b.get<uint16_t>(172, "NumberOfEchoStrengthChannels") +
+                             b.get<uint8_t>(174, "NumberOfInterferometryChannels");
+    // More than 6 channels continue the CHANINFO array past byte 1024; the
+    // header then fills whole 1024-byte blocks.
+    const size_t chanEnd = kChanInfoOffset + std::max<size_t>(nChannels, 6) * kChanInfoBytes;
+    const size_t headerBytes = (chanEnd + kFileHeaderBytes - 1) / kFileHeaderBytes * kFileHeaderBytes;
+    b.need(0, headerBytes, "XTFFILEHEADER with its CHANINFO");
+    for (size_t c = 0; c < nChannels; ++c)
+    {
+        const size_t o = kChanInfoOffset + c * kChanInfoBytes;
+        XtfChannelInfo ci;
+        ci.type = b.get<uint8_t>(o, "TypeOfChannel");
+        ci.bytes_per_sample = b.get<uint16_t>(o + 6, "BytesPerSample");
+        ci.name = b.str(o + 12, 16, "ChannelName");
+        ci.frequency_khz = b.get<float>(o + 32, "Frequency");
+        x.channels.push_back(ci);
+    }
+
+    // --- packets
+    size_t off = headerBytes;
+    while (off < b.size())
+    {
+        const auto magic = b.get<uint16_t>(off, "MagicNumber");
+        if (magic != kPacketMagic)
+            b.fail(off, "packet MagicNumber " + hex(magic) + " (expected " + hex(kPacketMagic) + ")");
+        const int type = b.get<uint8_t>(off + 2, "HeaderType");
+        const auto nbytes = b.get<uint32_t>(off + 10, "NumBytesThisRecord");
+        if (nbytes < 14)
+            b.fail(off + 10, "NumBytesThisRecord = " + std::to_string(nbytes) + " (expected at least 14)");
+        if (off + nbytes > b.size())
+            b.fail(off, "packet of type " + std::to_string(type) + " claims " + std::to_string(nbytes) +
+                            " bytes but only " + std::to_string(b.size() - off) + " remain (truncated file)");
+        ++x.packets;
+        if (type != kHeaderSonar)
+        {
+            ++x.skipped_by_type[type];
+            off += nbytes;
+            continue;
+        }
+        if (nbytes < kPingHeaderBytes)
+            b.fail(off + 10, "NumBytesThisRecord = " + std::to_string(nbytes) +
+                                 " is smaller than the 256-byte XTFPINGHEADER");
+        const size_t end = off + nbytes;
+        SideScanPing p;
+        p.timestamp = pingTime(b, off);
+        const double lat = b.get<double>(off + 160, "SensorYcoordinate");
+        const double lon = b.get<double>(off + 168, "SensorXcoordinate");
+        p.has_nav = !(lat == 0.0 && lon == 0.0);
+        if (p.has_nav)
+        {
+            if (x.nav_units == 3)
+            {
+                p.lat_deg = lat;
+                p.lon_deg = lon;
+                if (!(std::abs(lat) <= 90.0) || !(std::abs(lon) <= 360.0))
+                    b.fail(off + 160, "SensorYcoordinate/SensorXcoordinate = " + std::to_string(lat) + ", " +
+                                          std::to_string(lon) + " are not latitude/longitude in degrees");
+            }
+            else
+            {
+                p.lat_deg = p.lon_deg = std::nan("");  // projected coordinates: not kept
+            }
+            p.speed_mps = b.get<float>(off + 152, "SensorSpeed") * kKnotToMps;
+            p.heading_rad = b.get<float>(off + 212, "SensorHeading") * kDegToRad;
+            p.depth_m = b.get<float>(off + 192, "SensorDepth");
+            p.pitch_rad = b.get<float>(off + 204, "SensorPitch") * kDegToRad;
+            p.roll_rad = b.get<float>(off + 208, "SensorRoll") * kDegToRad;
+        }
+        p.altitude_m = b.get<float>(off + 196, "SensorPrimaryAltitude");
+
+        const int nchan = b.get<uint16_t>(off + 4, "NumChansToFollow");
+        size_t co = off + kPingHeaderBytes;
+        double rangePort = -1, rangeStbd = -1;
+        size_t rangeStbdOff = 0;
+        for (int c = 0; c < nchan; ++c)
+        {
+            if (co + kChanHeaderBytes > end)
+                b.fail(co, "XTFPINGCHANHEADER " + std::to_string(c) + " of " + std::to_string(nchan) +
+                               " runs past the end of its packet at byte " + std::to_string(end));
+            const int chNum = b.get<uint16_t>(co, "ChannelNumber");
+            if (chNum >= static_cast<int>(x.channels.size()))
+                b.fail(co, "ChannelNumber " + std::to_string(chNum) + " but the file header declares " +
+                               std::to_string(x.channels.size()) + " channels");
+            const auto& ci = x.channels[chNum];
+            const double slant = b.get<float>(co + 4, "SlantRange");
+            const auto ns = b.get<uint32_t>(co + 42, "NumSamples");
+            const int bps = ci.bytes_per_sample;
+            const size_t so = co + kChanHeaderBytes;
+            const bool sideScan = ci.type == kChannelPort || ci.type == kChannelStbd;
+            if (sideScan && bps != 1 && bps != 2)
+                b.fail(kChanInfoOffset + chNum * kChanInfoBytes + 6,
+                       "BytesPerSample = " + std::to_string(bps) + " for side-scan channel " +
+                           std::to_string(chNum) + " (expected 1 or 2)");
+            const size_t dataBytes = size_t(ns) * size_t(std::max(bps, 0));
+            if (so + dataBytes > end)
+                b.fail(co + 42, "NumSamples = " + std::to_string(ns) + " × " + std::to_string(bps) +
+                                    " bytes runs past the end of its packet at byte " + std::to_string(end));
+            if (sideScan)
+            {
+                if (!(slant > 0) || !std::isfinite(slant))
+                    b.fail(co + 4, "SlantRange = " + std::to_string(slant) + " (expected > 0)");
+                std::vector<uint16_t> row(ns);
+                const uint8_t* s = b.ptr(so);
+                for (size_t i = 0; i < ns; ++i)
+                {
+                    if (bps == 1)
+                        row[i] = s[i];
+                    else
+                        std::memcpy(&row[i], s + 2 * i, 2);
+                }
+                if (ci.type == kChannelPort)
+                {
+                    std::reverse(row.begin(), row.end());  // far range first in XTF
+                    p.port = std::move(row);
+                    rangePort = slant;
+                }
+                else
+                {
+                    p.stbd = std::move(row);
+                    rangeStbd = slant;
+                    rangeStbdOff = co + 4;
+                }
+            }
+            co = so + dataBytes;
+        }
+        if (rangePort < 0 && rangeStbd < 0)
+        {
+            ++x.skipped_by_type[type];  // a sonar packet without side-scan channels
+            off = end;
+            continue;
+        }
+        if (rangePort > 0 && rangeStbd > 0 && std::abs(rangePort - rangeStbd) > 1e-3 * rangePort)
+            b.fail(rangeStbdOff, "starboard SlantRange " + std::to_string(rangeStbd) + " m differs from port " +
+                                     std::to_string(rangePort) + " m (one range per ping is supported)");
+        p.slant_range_m = rangePort > 0 ? rangePort : rangeStbd;
+        x.pings_without_nav += p.has_nav ? 0 : 1;
+        x.pings.push_back(std::move(p));
+        off = end;
+    }
+    return x;
+}
+
+}  // namespace amm::sonar
