@@ -56,26 +56,6 @@ double wrapToPi(double a)
     return a - M_PI;
 }
 
-Pose2 VelocityModel::propagate(const Pose2& x, const Velocities& vel, double dt)
-{
-    const double phi = vel.W * dt, ell = vel.V * dt;
-    double s1, s2;  // sin φ / φ and (1 − cos φ) / φ
-    if (std::abs(phi) < kSmallTurn)
-    {
-        const double p2 = phi * phi;
-        s1 = 1.0 - p2 / 6.0;
-        s2 = phi * (0.5 - p2 / 24.0);
-    }
-    else
-    {
-        s1 = std::sin(phi) / phi;
-        s2 = (1.0 - std::cos(phi)) / phi;
-    }
-    const double a = ell * s1, b = ell * s2;
-    const double c0 = std::cos(x.yaw), s0 = std::sin(x.yaw);
-    return {x.x + a * c0 - b * s0, x.y + a * s0 + b * c0, wrapToPi(x.yaw + phi + vel.G * dt)};
-}
-
 Velocities VelocityModel::sampleVelocities(const Control& u, const MotionParams& p,
                                            mrpt::random::CRandomGenerator& rng)
 {

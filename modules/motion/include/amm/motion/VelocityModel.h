@@ -75,7 +75,7 @@ class VelocityModel
    public:
     /// Exact integration of (V, W, Γ) over dt from `x`. Continuous in W, no
     /// division by zero (series expansion for |W·dt| < 1e-4).
-    static Pose2 propagate(const Pose2& x, const Velocities& vel, double dt);
+    static inline Pose2 propagate(const Pose2& x, const Velocities& vel, double dt);
 
     /// Draws (V, W, Γ) from the model at control u.
     static Velocities sampleVelocities(const Control& u, const MotionParams& p,
@@ -102,5 +102,32 @@ class VelocityModel
     static double forwardBranchProbability(const InverseResult& inv, const Control& u,
                                            const MotionParams& p);
 };
+
+inline double wrapToPiInline(double a)
+{
+    if (a > -M_PI && a <= M_PI) return a;
+    return wrapToPi(a);
+}
+
+inline Pose2 VelocityModel::propagate(const Pose2& x, const Velocities& vel, double dt)
+{
+    constexpr double kSmallTurn = 1e-4;  // |φ| below which the series is used
+    const double phi = vel.W * dt, ell = vel.V * dt;
+    double s1, s2;  // sin φ / φ and (1 − cos φ) / φ
+    if (std::abs(phi) < kSmallTurn)
+    {
+        const double p2 = phi * phi;
+        s1 = 1.0 - p2 / 6.0;
+        s2 = phi * (0.5 - p2 / 24.0);
+    }
+    else
+    {
+        s1 = std::sin(phi) / phi;
+        s2 = (1.0 - std::cos(phi)) / phi;
+    }
+    const double a = ell * s1, b = ell * s2;
+    const double c0 = std::cos(x.yaw), s0 = std::sin(x.yaw);
+    return {x.x + a * c0 - b * s0, x.y + a * s0 + b * c0, wrapToPiInline(x.yaw + phi + vel.G * dt)};
+}
 
 }  // namespace amm::motion

@@ -1,0 +1,50 @@
+// Options of the particle filter: INI section [filter].
+#pragma once
+
+#include <string>
+
+#include "amm/filter/Resampling.h"
+
+namespace amm::io
+{
+class IniReader;
+class IniWriter;
+}  // namespace amm::io
+
+namespace amm::filter
+{
+struct FilterConfig
+{
+    static constexpr const char* kSection = "filter";
+
+    /// Number of particles N (thesis: 500).
+    size_t particles = 500;
+    /// Resample when ESS/N < beta, beta ∈ (0, 1] (1 = every step).
+    double resample_beta = 0.5;
+    Resampling resampling = Resampling::Systematic;
+
+    /// Initial distribution: uniform over a box (thesis) or Gaussian around a pose.
+    enum class Init
+    {
+        Uniform,
+        Gaussian
+    } init = Init::Uniform;
+    double init_x_min_m = 0, init_x_max_m = 400, init_y_min_m = 0, init_y_max_m = 400;
+    double init_x_m = 200, init_y_m = 170, init_yaw_deg = 0;
+    double init_std_xy_m = 2, init_std_yaw_deg = 3;
+
+    /// Range likelihood std [m]; used unless range_std_from_observation.
+    double range_std_m = 2.0;
+    /// Use the std stated in each CObservationBeaconRanges instead.
+    bool range_std_from_observation = false;
+    /// Bearing std for CObservationBearingRange [deg].
+    double bearing_std_deg = 2.0;
+
+    /// Keep per-step particles, weights and ancestors for the smoother.
+    bool keep_history = true;
+
+    void fromIni(io::IniReader& ini, const std::string& section = kSection);
+    void toIni(io::IniWriter& out, const std::string& section = kSection) const;
+};
+
+}  // namespace amm::filter

@@ -1,0 +1,209 @@
+#include "amm/filter/ParticleFilter.h"
+
+#include <cmath>
+#include <iostream>
+#include <limits>
+
+#include "amm/io/InputError.h"
+
+namespace amm::filter
+{
+namespace
+{
+constexpr double kNegInf = -std::numeric_limits<double>::infinity();
+constexpr double kDeg = M_PI / 180.0;
+}  // namespace
+
+ParticleFilter::ParticleFilter(FilterConfig cfg, io::BeaconMap map, motion::MotionParams params, uint64_t seed)
+    : cfg_(std::move(cfg)), map_(std::move(map)), params_(params)
+{
+    rng_.randomize(static_cast<uint32_t>(seed ^ (seed >> 32)));
+}
+
+void ParticleFilter::initialize()
+{
+    const size_t N = cfg_.particles;
+    particles_.resize(N);
+    for (size_t i = 0; i < N; ++i)
+    {
+        if (cfg_.init == FilterConfig::Init::Uniform)
+        {
+            particles_.x[i] = rng_.drawUniform(cfg_.init_x_min_m, cfg_.init_x_max_m);
+            particles_.y[i] = rng_.drawUniform(cfg_.init_y_min_m, cfg_.init_y_max_m);
+            particles_.yaw[i] = motion::wrapToPi(rng_.drawUniform(-M_PI, M_PI));
+        }
+        else
+        {
+            particles_.x[i] = cfg_.init_x_m + cfg_.init_std_xy_m * rng_.drawGaussian1D_normalized();
+            particles_.y[i] = cfg_.init_y_m + cfg_.init_std_xy_m * rng_.drawGaussian1D_normalized();
+            particles_.yaw[i] = motion::wrapToPi(cfg_.init_yaw_deg * kDeg +
+                                                 cfg_.init_std_yaw_deg * kDeg * rng_.drawGaussian1D_normalized());
+        }
+    }
+    logw_.assign(N, -std::log(static_cast<double>(N)));
+    ancestors_.resize(N);
+    for (size_t i = 0; i < N; ++i) ancestors_[i] = static_cast<uint32_t>(i);
+    t_ = 0;
+    history_.clear();
+    history_offset_ = 0;
+    if (cfg_.keep_history) history_.push_back({particles_, logw_, {}, {}});
+    normaliseLogWeights(logw_, w_);
+    computeStats();
+}
+
+void ParticleFilter::propagate(const motion::Control& u)
+{
+    using motion::Channel;
+    const double mV = u.v + params_.bias(Channel::V), mW = u.w + params_.bias(Channel::W),
+                 mG = params_.bias(Channel::G);
+    const double sdV = std::sqrt(params_.variance(Channel::V, u.v, u.w));
+    const double sdW = std::sqrt(params_.variance(Channel::W, u.v, u.w));
+    const double sdG = std::sqrt(params_.variance(Channel::G, u.v, u.w));
+    const size_t N = particles_.size();
+    for (size_t i = 0; i < N; ++i)
+    {
+        const motion::Velocities vel{mV + sdV * rng_.drawGaussian1D_normalized(),
+                                     mW + sdW * rng_.drawGaussian1D_normalized(),
+                                     mG + sdG * rng_.drawGaussian1D_normalized()};
+        const motion::Pose2 p = motion::VelocityModel::propagate(particles_.pose(i), vel, u.dt);
+        particles_.x[i] = p.x;
+        particles_.y[i] = p.y;
+        particles_.yaw[i] = p.yaw;
+    }
+}
+
+bool ParticleFilter::observationLogLik(const data::Step& s)
+{
+    const size_t N = particles_.size();
+    loglik_.assign(N, 0.0);
+    bool any = false;
+    const double rstd = cfg_.range_std_from_observation && s.range_std_m > 0 ? s.range_std_m : cfg_.range_std_m;
+    const double kr = 0.5 / (rstd * rstd);
+    const double* px = particles_.x.data();
+    const double* py = particles_.y.data();
+    double* ll = loglik_.data();
+    for (const auto& m : s.ranges)
+    {
+        const int bi = map_.indexOf(m.beacon_id);
+        if (bi < 0)
+        {
+            ++unknown_beacons_;
+            continue;
+        }
+        const auto& b = map_.beacons[bi];
+        const double bz2 = b.z * b.z, r = m.range_m;
+        for (size_t i = 0; i < N; ++i)
+        {
+            const double dx = px[i] - b.x, dy = py[i] - b.y;
+            const double e = std::sqrt(dx * dx + dy * dy + bz2) - r;
+            ll[i] -= kr * e * e;
+        }
+        any = true;
+    }
+    const double kb = 0.5 / std::pow(cfg_.bearing_std_deg * kDeg, 2);
+    for (const auto& m : s.bearings)
+    {
+        const int li = m.landmark_id >= 0 ? map_.indexOf(m.landmark_id) : -1;
+        if (li < 0)
+        {
+            ++unknown_beacons_;
+            continue;
+        }
+        const auto& b = map_.beacons[li];
+        for (size_t i = 0; i < N; ++i)
+        {
+            const double dx = b.x - px[i], dy = b.y - py[i];
+            const double er = std::hypot(dx, dy) - m.range_m;
+            const double eb = motion::wrapToPi(std::atan2(dy, dx) - particles_.yaw[i] - m.yaw_rad);
+            ll[i] -= kr * er * er + kb * eb * eb;
+        }
+        any = true;
+    }
+    return any;
+}
+
+const StepStats& ParticleFilter::step(const data::Step& s)
+{
+    if (particles_.size() == 0) initialize();
+    if (s.motion_kind != data::Step::Motion::Velocity)
+        throw io::InputError("step " + std::to_string(t_ + 1) +
+                             ": odometry motion input needs the odometry motion model, not the velocity filter");
+    ++t_;
+    propagate(s.u);
+    stats_ = {};
+    if (observationLogLik(s))
+    {
+        const size_t N = particles_.size();
+        double best = kNegInf;
+        for (size_t i = 0; i < N; ++i)
+        {
+            if (std::isnan(loglik_[i])) loglik_[i] = kNegInf;
+            best = std::max(best, logw_[i] + loglik_[i]);
+        }
+        if (best == kNegInf)
+        {
+            // No particle explains this observation (outlier, landmarks out of
+            // range): keep the prediction, count and report it.
+            stats_.observation_rejected = true;
+            if (rejected_++ < 10)
+                std::cerr << "warning: step " << t_ << ": every particle has zero likelihood; observation skipped\n";
+        }
+        else
+            for (size_t i = 0; i < N; ++i) logw_[i] += loglik_[i];
+    }
+    // Normalise: log w_i − log Σ_j w_j.
+    const double lse = normaliseLogWeights(logw_, w_);
+    for (auto& l : logw_) l -= lse;
+    if (cfg_.keep_history) history_.push_back({particles_, logw_, ancestors_, s.u});
+    computeStats();
+
+    const size_t N = particles_.size();
+    if (stats_.ess < cfg_.resample_beta * static_cast<double>(N))
+    {
+        const std::vector<uint32_t> a = resample(cfg_.resampling, w_, N, rng_);
+        scratch_.resize(N);
+        for (size_t i = 0; i < N; ++i)
+        {
+            scratch_.x[i] = particles_.x[a[i]];
+            scratch_.y[i] = particles_.y[a[i]];
+            scratch_.yaw[i] = particles_.yaw[a[i]];
+        }
+        std::swap(particles_, scratch_);
+        // MRPT 2.5.8's CParticleFilter leaves weights unequal after resampling;
+        // here they are reset explicitly.
+        logw_.assign(N, -std::log(static_cast<double>(N)));
+        ancestors_ = a;
+        stats_.resampled = true;
+    }
+    else
+        for (size_t i = 0; i < N; ++i) ancestors_[i] = static_cast<uint32_t>(i);
+    return stats_;
+}
+
+void ParticleFilter::computeStats()
+{
+    // w_ holds the normalised weights of logw_.
+    const size_t N = w_.size();
+    double sx = 0, sy = 0, sc = 0, ss = 0, wmax = 0;
+    for (size_t i = 0; i < N; ++i)
+    {
+        sx += w_[i] * particles_.x[i];
+        sy += w_[i] * particles_.y[i];
+        sc += w_[i] * std::cos(particles_.yaw[i]);
+        ss += w_[i] * std::sin(particles_.yaw[i]);
+        wmax = std::max(wmax, w_[i]);
+    }
+    stats_.estimate = {sx, sy, std::atan2(ss, sc)};
+    stats_.ess = effectiveSampleSize(w_);
+    stats_.max_minus_mean_w = wmax - 1.0 / static_cast<double>(N);
+}
+
+void ParticleFilter::trimHistory(size_t keep_last)
+{
+    if (history_.size() <= keep_last) return;
+    const size_t drop = history_.size() - keep_last;
+    history_.erase(history_.begin(), history_.begin() + static_cast<long>(drop));
+    history_offset_ += drop;
+}
+
+}  // namespace amm::filter

@@ -1,0 +1,107 @@
+#include "amm/filter/Resampling.h"
+
+#include <gtest/gtest.h>
+#include <mrpt/random/RandomGenerators.h>
+
+#include <cmath>
+#include <numeric>
+
+using namespace amm::filter;
+
+namespace
+{
+std::vector<double> someWeights(size_t n, mrpt::random::CRandomGenerator& rng)
+{
+    std::vector<double> w(n);
+    for (auto& x : w) x = std::pow(rng.drawUniform(0.0, 1.0), 3);  // uneven, some tiny
+    w[3] = 0.0;                                                      // a dead particle
+    const double s = std::accumulate(w.begin(), w.end(), 0.0);
+    for (auto& x : w) x /= s;
+    return w;
+}
+}  // namespace
+
+class ResamplingScheme : public ::testing::TestWithParam<Resampling>
+{
+};
+
+TEST_P(ResamplingScheme, CountsSumToMAndAreUnbiased)
+{
+    mrpt::random::CRandomGenerator rng(123);
+    const size_t n = 12;
+    const auto w = someWeights(n, rng);
+    const int R = 40000;
+    std::vector<double> mean(n, 0), m2(n, 0);
+    for (int r = 0; r < R; ++r)
+    {
+        const auto a = resample(GetParam(), w, n, rng);
+        ASSERT_EQ(a.size(), n);
+        ASSERT_TRUE(std::is_sorted(a.begin(), a.end()));
+        std::vector<int> c(n, 0);
+        for (auto i : a)
+        {
+            ASSERT_LT(i, n);
+            ++c[i];
+        }
+        ASSERT_EQ(c[3], 0) << "a zero-weight particle was drawn";
+        for (size_t i = 0; i < n; ++i)
+        {
+            mean[i] += c[i];
+            m2[i] += double(c[i]) * c[i];
+        }
+    }
+    for (size_t i = 0; i < n; ++i)
+    {
+        mean[i] /= R;
+        const double var = m2[i] / R - mean[i] * mean[i];
+        const double se = std::sqrt(std::max(var, 1e-12) / R);
+        EXPECT_NEAR(mean[i], n * w[i], 5 * se + 1e-9) << resamplingName(GetParam()) << " particle " << i;
+    }
+}
+
+TEST_P(ResamplingScheme, DifferentOutputSize)
+{
+    mrpt::random::CRandomGenerator rng(5);
+    const auto w = someWeights(50, rng);
+    EXPECT_EQ(resample(GetParam(), w, 7, rng).size(), 7u);
+    EXPECT_EQ(resample(GetParam(), w, 500, rng).size(), 500u);
+}
+
+INSTANTIATE_TEST_SUITE_P(All, ResamplingScheme,
+                         ::testing::Values(Resampling::Multinomial, Resampling::Residual, Resampling::Stratified,
+                                           Resampling::Systematic),
+                         [](const auto& info) { return std::string(resamplingName(info.param)); });
+
+TEST(Resampling, LowVarianceSchemesBeatMultinomial)
+{
+    // Systematic/stratified/residual have a smaller count variance than multinomial.
+    mrpt::random::CRandomGenerator rng(9);
+    const auto w = someWeights(20, rng);
+    auto countVar = [&](Resampling s) {
+        double v = 0;
+        for (int r = 0; r < 5000; ++r)
+        {
+            const auto a = resample(s, w, 20, rng);
+            std::vector<int> c(20, 0);
+            for (auto i : a) ++c[i];
+            for (size_t i = 0; i < 20; ++i) v += std::pow(c[i] - 20 * w[i], 2);
+        }
+        return v;
+    };
+    const double vm = countVar(Resampling::Multinomial);
+    EXPECT_LT(countVar(Resampling::Systematic), 0.5 * vm);
+    EXPECT_LT(countVar(Resampling::Residual), vm);
+}
+
+TEST(Resampling, NormaliseAndEss)
+{
+    std::vector<double> w;
+    const double lse = normaliseLogWeights({std::log(1.0), std::log(3.0), -INFINITY}, w);
+    EXPECT_NEAR(lse, std::log(4.0), 1e-12);
+    EXPECT_NEAR(w[1], 0.75, 1e-12);
+    EXPECT_EQ(w[2], 0.0);
+    EXPECT_NEAR(effectiveSampleSize({0.25, 0.25, 0.25, 0.25}), 4.0, 1e-12);
+    const double all = normaliseLogWeights({-INFINITY, -INFINITY}, w);
+    EXPECT_EQ(all, -INFINITY);
+    EXPECT_EQ(w[0], 0.5);
+}
