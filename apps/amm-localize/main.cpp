@@ -1,0 +1,80 @@
+// amm-localize CONFIG.ini --rawlog FILE --out DIR [--ground-truth FILE] [--map FILE]
+//              [--seed S] [--set SECTION.KEY=VALUE ...]
+// Runs the particle filter over a rawlog (GUI-less playback) and writes
+// trajectory.tum, steps.csv, summary.json and the effective config.ini.
+#include <chrono>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "amm/app/Cli.h"
+#include "amm/app/Localize.h"
+#include "amm/app/ProjectConfig.h"
+#include "amm/io/OutputDir.h"
+
+int main(int argc, char** argv)
+{
+    return amm::app::runApp("amm-localize", [&] {
+        using namespace amm;
+        app::Cli cli(argc, argv,
+                     {{"rawlog", true, false, "input rawlog (required)"},
+                      {"out", true, false, "output folder (required)"},
+                      {"ground-truth", true, false, "TUM trajectory to compare with"},
+                      {"map", true, false, "beacon map file in MRPT's INI form"},
+                      {"seed", true, false, "random seed (default: [simulation] seed)"},
+                      {"set", true, true, "override an INI key: SECTION.KEY=VALUE"}},
+                     "amm-localize CONFIG.ini --rawlog FILE --out DIR [options]");
+        if (cli.helpRequested())
+        {
+            std::cout << cli.usage();
+            return 0;
+        }
+        const std::string ini = cli.positional(0, "CONFIG.ini");
+        const auto cfg = app::loadProjectConfig(ini, cli.all("set"));
+        const std::string rawlog = cli.require("rawlog");
+        const uint64_t seed = static_cast<uint64_t>(cli.getInt("seed", static_cast<long long>(cfg.sim.seed), 0,
+                                                               std::numeric_limits<long long>::max()));
+        const auto map = app::loadMap(cfg, cli.get("map").value_or(""), rawlog);
+        const auto truthFile = cli.get("ground-truth");
+        const auto truthPoses = truthFile ? io::readTum(*truthFile) : std::vector<io::TimedPose2>{};
+        io::OutputDir out(cli.require("out"));
+
+        std::cerr << "amm-localize: reading " << rawlog << "\n";
+        const data::Dataset ds = data::loadRawlog(rawlog);
+        std::cerr << "amm-localize: " << ds.steps.size() << " steps, " << map.beacons.size() << " beacons, "
+                  << cfg.filter.particles << " particles\n";
+        const app::RunTrace run = app::runFilter(cfg, ds, map, seed, cfg.motion);
+        const auto truth = app::alignTruth(truthPoses, run.t);
+        const app::ErrorFigures err = app::errorFigures(run, truth);
+
+        out.write("trajectory.tum", app::formatTrajectory(run));
+        out.write("steps.csv", app::formatStepsCsv(run, truth));
+        out.write("config.ini", cfg.effectiveIni(seed));
+        nlohmann::json j;
+        j["app"] = "amm-localize";
+        j["config"] = ini;
+        j["rawlog"] = rawlog;
+        j["ground_truth"] = truthFile ? nlohmann::json(*truthFile) : nlohmann::json(nullptr);
+        j["mode"] = "static";
+        j["seed"] = seed;
+        j["steps"] = ds.steps.size();
+        j["particles"] = cfg.filter.particles;
+        j["wall_seconds"] = run.wall_seconds;
+        j["steps_with_truth"] = err.steps_with_truth;
+        const bool hasTruth = err.steps_with_truth > 0;
+        j["rmse_xy"] = hasTruth ? nlohmann::json(err.rmse_xy) : nlohmann::json(nullptr);
+        j["mean_err_xy"] = hasTruth ? nlohmann::json(err.mean_err_xy) : nlohmann::json(nullptr);
+        j["rmse_yaw"] = hasTruth ? nlohmann::json(err.rmse_yaw) : nlohmann::json(nullptr);
+        nlohmann::json params = nlohmann::json::object();
+        for (const auto& n : run.param_names) params[n] = run.params.back().get(n);
+        j["params"] = params;
+        j["warnings"] = {{"rejected_observations", run.rejected_observations},
+                         {"unknown_beacon_measurements", run.unknown_beacon_measurements}};
+        j["versions"] = app::versionsJson();
+        out.write("summary.json", j.dump(2) + "\n");
+        out.commit();
+        std::cerr << "amm-localize: done in " << run.wall_seconds << " s";
+        if (hasTruth) std::cerr << ", rmse_xy " << err.rmse_xy;
+        std::cerr << "\n";
+        return 0;
+    });
+}

@@ -1,0 +1,52 @@
+// The whole configuration of a run: every section of the project read from one
+// INI file (plus --set overrides), strictly, with unknown sections and keys
+// rejected. Each app uses the parts it needs; every run writes the effective
+// configuration (defaults included) as config.ini beside its outputs.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "amm/filter/FilterConfig.h"
+#include "amm/io/BeaconMap.h"
+#include "amm/motion/MotionParams.h"
+#include "amm/sim/SimConfig.h"
+
+namespace amm::app
+{
+/// [localize]: where the landmark map comes from.
+struct LocalizeConfig
+{
+    static constexpr const char* kSection = "localize";
+    /// Beacon map file in MRPT's INI form; relative paths are relative to the
+    /// configuration file's folder. Empty: the map section of the configuration
+    /// itself, or map.ini beside the rawlog (what amm-simulate writes).
+    std::string map_file;
+};
+
+struct ProjectConfig
+{
+    std::string path;  ///< the INI file
+    sim::SimConfig sim;
+    motion::MotionParams motion;  ///< [motion]: the filter's (initial) noise parameters
+    filter::FilterConfig filter;
+    LocalizeConfig localize;
+    /// Map given inside the configuration ([MetricMap_landmarksMap_00_creationOpts]).
+    std::optional<io::BeaconMap> inline_map;
+
+    /// Effective configuration as INI text, with `seed` as [simulation] seed.
+    std::string effectiveIni(uint64_t seed) const;
+};
+
+/// Loads `path`, applies `overrides` ("SECTION.KEY=VALUE"), reads every section.
+/// Throws io::InputError naming file, section, key, value and expectation.
+ProjectConfig loadProjectConfig(const std::string& path, const std::vector<std::string>& overrides);
+
+/// Loads the beacon map of a run: `explicit_file` if given, else
+/// [localize] map_file, else the configuration's own map section, else map.ini
+/// beside `rawlog`. Throws io::InputError if none is found or it is invalid.
+io::BeaconMap loadMap(const ProjectConfig& cfg, const std::string& explicit_file, const std::string& rawlog);
+
+}  // namespace amm::app

@@ -1,0 +1,71 @@
+#include "amm/app/ProjectConfig.h"
+
+#include <filesystem>
+
+#include "amm/io/IniReader.h"
+
+namespace fs = std::filesystem;
+
+namespace amm::app
+{
+ProjectConfig loadProjectConfig(const std::string& path, const std::vector<std::string>& overrides)
+{
+    io::IniReader ini(path);
+    for (const auto& o : overrides) ini.applyOverride(o);
+    ProjectConfig c;
+    c.path = path;
+    c.sim.fromIni(ini);
+    c.motion.fromIni(ini, "motion");
+    c.filter.fromIni(ini);
+    ini.claimSection(LocalizeConfig::kSection);
+    c.localize.map_file = ini.getString(LocalizeConfig::kSection, "map_file", "");
+    if (ini.hasSection(io::BeaconMap::kSection))
+    {
+        io::BeaconMap m;
+        m.fromIni(ini);
+        c.inline_map = m;
+    }
+    // MRPT map options that pf-localization configs carry beside the beacons.
+    ini.claimSectionPrefix("MetricMap_landmarksMap_00_likelihoodOpts");
+    ini.claimSectionPrefix("MetricMap_landmarksMap_00_insertOpts");
+    ini.checkUnknown();
+    return c;
+}
+
+std::string ProjectConfig::effectiveIni(uint64_t seed) const
+{
+    io::IniWriter w;
+    sim::SimConfig s = sim;
+    s.seed = seed;
+    s.toIni(w);
+    motion.toIni(w, "motion");
+    filter.toIni(w);
+    w.set(LocalizeConfig::kSection, "map_file", localize.map_file);
+    if (inline_map) inline_map->toIni(w);
+    return "# Effective configuration of this run (defaults included), source: " + path + "\n\n" + w.str();
+}
+
+io::BeaconMap loadMap(const ProjectConfig& cfg, const std::string& explicit_file, const std::string& rawlog)
+{
+    auto fromFile = [](const std::string& f) {
+        io::IniReader ini(f);
+        io::BeaconMap m;
+        m.fromIni(ini);
+        ini.claimSectionPrefix("");  // a map file may carry other MRPT sections
+        return m;
+    };
+    if (!explicit_file.empty()) return fromFile(explicit_file);
+    if (!cfg.localize.map_file.empty())
+    {
+        fs::path p = cfg.localize.map_file;
+        if (p.is_relative()) p = fs::path(cfg.path).parent_path() / p;
+        return fromFile(p.string());
+    }
+    if (cfg.inline_map) return *cfg.inline_map;
+    const fs::path beside = fs::path(rawlog).parent_path() / "map.ini";
+    if (!rawlog.empty() && fs::exists(beside)) return fromFile(beside.string());
+    throw io::InputError(cfg.path + ": no landmark map: give --map FILE, [localize] map_file, a [" +
+                         std::string(io::BeaconMap::kSection) + "] section, or a map.ini beside the rawlog");
+}
+
+}  // namespace amm::app
