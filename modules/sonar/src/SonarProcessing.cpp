@@ -1,0 +1,311 @@
+#include "amm/sonar/SonarProcessing.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <opencv2/core.hpp>
+#include <opencv2/features2d.hpp>
+#include <sstream>
+
+#include "amm/io/IniReader.h"
+#include "amm/io/InputError.h"
+
+namespace amm::sonar
+{
+void ProcessingParams::fromIni(io::IniReader& ini, const std::string& s)
+{
+    ini.claimSection(s);
+    ground_resolution_m = ini.getDouble(s, "ground_resolution_m", ground_resolution_m, io::Bounds::gt(0));
+    max_ground_range_m = ini.getDouble(s, "max_ground_range_m", max_ground_range_m, io::Bounds::ge(0));
+    median_kernel_pings = static_cast<int>(ini.getInt(s, "median_kernel_pings", median_kernel_pings, 1, 99));
+    column_gain_normalisation = ini.getBool(s, "column_gain_normalisation", column_gain_normalisation);
+    clip_low_percent = ini.getDouble(s, "clip_low_percent", clip_low_percent, io::Bounds::closed(0, 100));
+    clip_high_percent = ini.getDouble(s, "clip_high_percent", clip_high_percent, io::Bounds::closed(0, 100));
+    sift_contrast_threshold =
+        ini.getDouble(s, "sift_contrast_threshold", sift_contrast_threshold, io::Bounds::gt(0));
+    sift_edge_threshold = ini.getDouble(s, "sift_edge_threshold", sift_edge_threshold, io::Bounds::gt(0));
+    sift_sigma = ini.getDouble(s, "sift_sigma", sift_sigma, io::Bounds::gt(0));
+    max_keypoints_per_block =
+        static_cast<int>(ini.getInt(s, "max_keypoints_per_block", max_keypoints_per_block, 0, 100000));
+    ping_spacing_m = ini.getDouble(s, "ping_spacing_m", ping_spacing_m, io::Bounds::gt(0));
+    min_pings_per_block = static_cast<int>(ini.getInt(s, "min_pings_per_block", min_pings_per_block, 1, 100000));
+    validate(ini.name() + ": [" + s + "]");
+}
+
+void ProcessingParams::validate(const std::string& where) const
+{
+    auto fail = [&](const std::string& what) { throw io::InputError(where + " " + what); };
+    if (!(ground_resolution_m > 0)) fail("ground_resolution_m = " + io::formatDouble(ground_resolution_m) + ": must be > 0");
+    if (median_kernel_pings < 1 || median_kernel_pings % 2 == 0)
+        fail("median_kernel_pings = " + std::to_string(median_kernel_pings) + ": must be odd and >= 1");
+    if (!(clip_low_percent < clip_high_percent))
+        fail("clip_low_percent = " + io::formatDouble(clip_low_percent) + ", clip_high_percent = " +
+             io::formatDouble(clip_high_percent) + ": must have clip_low_percent < clip_high_percent");
+    if (!(sift_contrast_threshold > 0)) fail("sift_contrast_threshold: must be > 0");
+    if (max_keypoints_per_block < 0) fail("max_keypoints_per_block: must be >= 0");
+    if (!(ping_spacing_m > 0)) fail("ping_spacing_m: must be > 0");
+}
+
+void ProcessingParams::toIni(io::IniWriter& out, const std::string& s) const
+{
+    out.set(s, "ground_resolution_m", ground_resolution_m);
+    out.set(s, "max_ground_range_m", max_ground_range_m);
+    out.set(s, "median_kernel_pings", median_kernel_pings);
+    out.set(s, "column_gain_normalisation", column_gain_normalisation);
+    out.set(s, "clip_low_percent", clip_low_percent);
+    out.set(s, "clip_high_percent", clip_high_percent);
+    out.set(s, "sift_contrast_threshold", sift_contrast_threshold);
+    out.set(s, "sift_edge_threshold", sift_edge_threshold);
+    out.set(s, "sift_sigma", sift_sigma);
+    out.set(s, "max_keypoints_per_block", max_keypoints_per_block);
+    out.set(s, "ping_spacing_m", ping_spacing_m);
+    out.set(s, "min_pings_per_block", min_pings_per_block);
+}
+
+std::vector<float> slantToGround(const std::vector<uint16_t>& row, double slant_range_m, double altitude_m,
+                                 double res_m, int ncols)
+{
+    std::vector<float> out(std::max(ncols, 0), 0.0f);
+    const int n = static_cast<int>(row.size());
+    if (n == 0 || !(slant_range_m > 0)) return out;
+    const double rs = slant_range_m / n;
+    const double h2 = altitude_m * altitude_m;
+    for (int j = 0; j < ncols; ++j)
+    {
+        const double g = (j + 0.5) * res_m;
+        const double s = std::sqrt(g * g + h2);
+        const double f = s / rs - 0.5;  // fractional sample index (centres at (i+0.5)·rs)
+        if (f > n - 1) break;           // beyond the slant range
+        const int i = std::max(0, static_cast<int>(std::floor(f)));
+        const double a = std::clamp(f - i, 0.0, 1.0);
+        const int i1 = std::min(i + 1, n - 1);
+        out[j] = static_cast<float>((1 - a) * row[i] + a * row[i1]);
+    }
+    return out;
+}
+
+void alongTrackMedian(GroundImage& img, int k)
+{
+    if (k <= 1 || img.rows == 0) return;
+    const int h = k / 2;
+    const GroundImage src = img;
+    std::vector<float> win(k);
+    for (int c = 0; c < img.cols; ++c)
+        for (int r = 0; r < img.rows; ++r)
+        {
+            for (int d = -h; d <= h; ++d) win[d + h] = src.at(std::clamp(r + d, 0, img.rows - 1), c);
+            std::nth_element(win.begin(), win.begin() + h, win.end());
+            img.at(r, c) = win[h];
+        }
+}
+
+std::vector<double> alongTrackOffsets(const std::vector<SideScanPing>& pings, size_t begin, size_t end,
+                                      double ping_spacing_m)
+{
+    std::vector<double> x;
+    if (end <= begin) return x;
+    x.reserve(end - begin);
+    x.push_back(0.0);
+    for (size_t i = begin + 1; i < end; ++i)
+    {
+        const auto& p = pings[i];
+        const double dt = mrpt::Clock::toDouble(p.timestamp) - mrpt::Clock::toDouble(pings[i - 1].timestamp);
+        double d = ping_spacing_m;
+        if (p.has_nav && std::isfinite(p.speed_mps) && p.speed_mps >= 0 && dt > 0 && std::isfinite(dt))
+            d = p.speed_mps * dt;
+        x.push_back(x.back() + d);
+    }
+    return x;
+}
+
+double acrossTrack(double col, int port_cols, double res_m)
+{
+    if (col < port_cols - 0.5) return (port_cols - col - 0.5) * res_m;  // port: + (left)
+    return -(col - port_cols + 0.5) * res_m;                       // starboard: −
+}
+
+namespace
+{
+void warn(BlockResult& b, const std::string& kind, const std::string& msg)
+{
+    ++b.warning_counts[kind];
+    b.warnings.push_back(msg);
+}
+
+BlockResult skip(BlockResult b, const std::string& kind, const std::string& reason)
+{
+    b.ok = false;
+    b.skip_reason = reason;
+    ++b.warning_counts[kind];
+    b.warnings.push_back(reason);
+    return b;
+}
+
+bool validAltitude(const SideScanPing& p)
+{
+    return std::isfinite(p.altitude_m) && p.altitude_m > 0 && p.altitude_m < p.slant_range_m;
+}
+}  // namespace
+
+BlockResult processBlock(const std::vector<SideScanPing>& pings, size_t begin, size_t end,
+                         const ProcessingParams& prm)
+{
+    BlockResult b;
+    end = std::min(end, pings.size());
+    b.first_ping = begin;
+    b.num_pings = end > begin ? end - begin : 0;
+    const std::string where = "pings " + std::to_string(begin) + ".." + std::to_string(end == 0 ? 0 : end - 1);
+    if (b.num_pings == 0) return skip(b, "empty_block", "block with no pings");
+    if (static_cast<int>(b.num_pings) < prm.min_pings_per_block)
+        return skip(b, "short_block", where + ": " + std::to_string(b.num_pings) + " pings, fewer than min_pings_per_block = " +
+                                          std::to_string(prm.min_pings_per_block));
+
+    // Rows must be usable: both sides present with equal length, a positive range.
+    for (size_t i = begin; i < end; ++i)
+    {
+        const auto& p = pings[i];
+        if (p.port.empty() || p.stbd.empty() || p.port.size() != p.stbd.size())
+            return skip(b, "mismatched_rows", "ping " + std::to_string(i) + ": port has " + std::to_string(p.port.size()) +
+                                                  " samples, starboard " + std::to_string(p.stbd.size()) +
+                                                  " (expected equal, non-zero)");
+        if (!(p.slant_range_m > 0) || !std::isfinite(p.slant_range_m))
+            return skip(b, "bad_range", "ping " + std::to_string(i) + ": slant range " + std::to_string(p.slant_range_m) +
+                                            " m (expected > 0)");
+    }
+
+    // Altitudes: a ping with altitude outside (0, R) borrows the nearest valid one.
+    std::vector<double> alt(b.num_pings);
+    std::vector<int> valid;
+    for (size_t i = begin; i < end; ++i)
+        if (validAltitude(pings[i])) valid.push_back(static_cast<int>(i));
+    if (valid.empty())
+        return skip(b, "bad_altitude", where + ": no ping has an altitude in (0, slant range) (altitude " +
+                                           std::to_string(pings[begin].altitude_m) + " m, range " +
+                                           std::to_string(pings[begin].slant_range_m) + " m)");
+    double hMax = 0, rMin = pings[begin].slant_range_m;
+    for (size_t i = begin; i < end; ++i)
+    {
+        double h = pings[i].altitude_m;
+        if (!validAltitude(pings[i]))
+        {
+            const int near = *std::min_element(valid.begin(), valid.end(), [&](int a, int c) {
+                return std::abs(a - static_cast<int>(i)) < std::abs(c - static_cast<int>(i));
+            });
+            h = pings[near].altitude_m;
+            std::ostringstream m;
+            m << "ping " << i << ": altitude " << pings[i].altitude_m << " m not in (0, " << pings[i].slant_range_m
+              << ") m; used " << h << " m from ping " << near;
+            warn(b, "altitude_substituted", m.str());
+        }
+        alt[i - begin] = h;
+        hMax = std::max(hMax, h);
+        rMin = std::min(rMin, pings[i].slant_range_m);
+    }
+
+    // Ground image.
+    double swath = std::sqrt(rMin * rMin - hMax * hMax);
+    if (prm.max_ground_range_m > 0) swath = std::min(swath, prm.max_ground_range_m);
+    const int P = static_cast<int>(std::floor(swath / prm.ground_resolution_m));
+    if (P < 8)
+        return skip(b, "narrow_swath", where + ": ground swath " + std::to_string(swath) + " m gives " +
+                                           std::to_string(P) + " columns per side (need >= 8)");
+    GroundImage& g = b.ground;
+    g.rows = static_cast<int>(b.num_pings);
+    g.port_cols = P;
+    g.cols = 2 * P;
+    g.resolution_m = prm.ground_resolution_m;
+    g.data.assign(size_t(g.rows) * g.cols, 0.0f);
+    for (int r = 0; r < g.rows; ++r)
+    {
+        const auto& p = pings[begin + r];
+        const auto port = slantToGround(p.port, p.slant_range_m, alt[r], g.resolution_m, P);
+        const auto stbd = slantToGround(p.stbd, p.slant_range_m, alt[r], g.resolution_m, P);
+        for (int j = 0; j < P; ++j)
+        {
+            g.at(r, P - 1 - j) = port[j];
+            g.at(r, P + j) = stbd[j];
+        }
+    }
+    alongTrackMedian(g, prm.median_kernel_pings);
+
+    // 8-bit normalisation.
+    const auto [mnIt, mxIt] = std::minmax_element(g.data.begin(), g.data.end());
+    if (*mnIt == *mxIt)
+        return skip(b, "no_contrast", where + ": every sample is " + std::to_string(*mnIt) +
+                                          " (all-black or all-saturated block)");
+    std::vector<float> v = g.data;
+    if (prm.column_gain_normalisation)
+        for (int c = 0; c < g.cols; ++c)
+        {
+            double m = 0;
+            for (int r = 0; r < g.rows; ++r) m += v[size_t(r) * g.cols + c];
+            m /= g.rows;
+            for (int r = 0; r < g.rows; ++r) v[size_t(r) * g.cols + c] = m > 0 ? float(v[size_t(r) * g.cols + c] / m) : 0.0f;
+        }
+    std::vector<float> sorted = v;
+    auto pct = [&](double q) {
+        const size_t k = std::min(sorted.size() - 1, static_cast<size_t>(q / 100.0 * (sorted.size() - 1) + 0.5));
+        std::nth_element(sorted.begin(), sorted.begin() + k, sorted.end());
+        return sorted[k];
+    };
+    const float lo = pct(prm.clip_low_percent), hi = pct(prm.clip_high_percent);
+    if (!(hi > lo))
+        return skip(b, "no_contrast", where + ": percentiles " + std::to_string(prm.clip_low_percent) + "% and " +
+                                          std::to_string(prm.clip_high_percent) + "% are equal (" +
+                                          std::to_string(lo) + "): no contrast to normalise");
+    b.image.resize(v.size());
+    for (size_t i = 0; i < v.size(); ++i)
+        b.image[i] = static_cast<uint8_t>(std::lround(std::clamp((v[i] - lo) / (hi - lo), 0.0f, 1.0f) * 255.0f));
+
+    b.along_m = alongTrackOffsets(pings, begin, end, prm.ping_spacing_m);
+
+    // SIFT, strongest `max_keypoints_per_block` by response.
+    const cv::Mat img(g.rows, g.cols, CV_8UC1, b.image.data());
+    auto sift = cv::SIFT::create(0, 3, prm.sift_contrast_threshold, prm.sift_edge_threshold, prm.sift_sigma);
+    std::vector<cv::KeyPoint> all;
+    cv::Mat desc;
+    sift->detectAndCompute(img, cv::noArray(), all, desc);
+    b.keypoints_detected = all.size();  // including orientation duplicates
+    std::vector<int> order(all.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(),
+                     [&](int a, int c) { return all[a].response > all[c].response; });
+    // One landmark per seabed point: SIFT repeats a keypoint once per dominant
+    // orientation; keep the strongest copy of keypoints closer than 1 pixel.
+    std::vector<int> kept;
+    for (const int k : order)
+    {
+        if (static_cast<int>(kept.size()) >= prm.max_keypoints_per_block) break;
+        bool dup = false;
+        for (const int j : kept)
+        {
+            const double dx = all[k].pt.x - all[j].pt.x, dy = all[k].pt.y - all[j].pt.y;
+            dup = dup || (dx * dx + dy * dy < 1.0);
+        }
+        if (!dup) kept.push_back(k);
+    }
+    order = kept;
+    for (const int k : order)
+    {
+        const auto& kp = all[k];
+        SeabedLandmark L;
+        L.row = kp.pt.y;
+        L.col = kp.pt.x;
+        L.response = kp.response;
+        L.size_px = kp.size;
+        L.y_m = acrossTrack(kp.pt.x, P, g.resolution_m);
+        const double rr = std::clamp(static_cast<double>(kp.pt.y), 0.0, double(g.rows - 1));
+        const int r0 = static_cast<int>(std::floor(rr));
+        const int r1 = std::min(r0 + 1, g.rows - 1);
+        L.x_m = b.along_m[r0] + (rr - r0) * (b.along_m[r1] - b.along_m[r0]);
+        for (int d = 0; d < 128; ++d) L.descriptor[d] = desc.at<float>(k, d);
+        b.landmarks.push_back(L);
+    }
+    if (b.landmarks.empty())
+        warn(b, "no_keypoints", where + ": no SIFT keypoint above contrast threshold " +
+                                    std::to_string(prm.sift_contrast_threshold));
+    b.ok = true;
+    return b;
+}
+
+}  // namespace amm::sonar
