@@ -1,0 +1,135 @@
+#include "amm/sonar/BlockMotion.h"
+
+#include <cmath>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/features2d.hpp>
+
+#include "amm/io/IniReader.h"
+
+namespace amm::sonar
+{
+void MatchParams::fromIni(io::IniReader& ini, const std::string& s)
+{
+    ini.claimSection(s);
+    ratio = ini.getDouble(s, "ratio", ratio, io::Bounds::openClosed(0, 1));
+    ransac_threshold_m = ini.getDouble(s, "ransac_threshold_m", ransac_threshold_m, io::Bounds::gt(0));
+    min_inliers = static_cast<int>(ini.getInt(s, "min_inliers", min_inliers, 2, 1000000));
+}
+
+void MatchParams::toIni(io::IniWriter& out, const std::string& s) const
+{
+    out.set(s, "ratio", ratio);
+    out.set(s, "ransac_threshold_m", ransac_threshold_m);
+    out.set(s, "min_inliers", min_inliers);
+}
+
+namespace
+{
+cv::Mat descriptors(const std::vector<SeabedLandmark>& v)
+{
+    cv::Mat d(static_cast<int>(v.size()), 128, CV_32F);
+    for (int i = 0; i < d.rows; ++i)
+        for (int k = 0; k < 128; ++k) d.at<float>(i, k) = v[i].descriptor[k];
+    return d;
+}
+}  // namespace
+
+std::vector<LandmarkMatch> matchLandmarks(const std::vector<SeabedLandmark>& a,
+                                          const std::vector<SeabedLandmark>& b, double ratio)
+{
+    std::vector<LandmarkMatch> out;
+    if (a.empty() || b.empty()) return out;
+    cv::BFMatcher bf(cv::NORM_L2);
+    std::vector<std::vector<cv::DMatch>> knn;
+    bf.knnMatch(descriptors(b), descriptors(a), knn, 2);
+    for (const auto& m : knn)
+    {
+        if (m.empty()) continue;
+        if (m.size() >= 2 && !(m[0].distance < ratio * m[1].distance)) continue;
+        out.push_back({m[0].trainIdx, m[0].queryIdx, m[0].distance, false});
+    }
+    return out;
+}
+
+void fitRigid2D(const std::vector<std::pair<double, double>>& pa, const std::vector<std::pair<double, double>>& pb,
+                double& dx, double& dy, double& dpsi)
+{
+    const size_t n = pa.size();
+    double ax = 0, ay = 0, bx = 0, by = 0;
+    for (size_t i = 0; i < n; ++i) ax += pa[i].first, ay += pa[i].second, bx += pb[i].first, by += pb[i].second;
+    ax /= n, ay /= n, bx /= n, by /= n;
+    double sxx = 0, sxy = 0;  // Σ (b − b̄)·(a − ā) and Σ (b − b̄)×(a − ā)
+    for (size_t i = 0; i < n; ++i)
+    {
+        const double ux = pb[i].first - bx, uy = pb[i].second - by;
+        const double vx = pa[i].first - ax, vy = pa[i].second - ay;
+        sxx += ux * vx + uy * vy;
+        sxy += ux * vy - uy * vx;
+    }
+    dpsi = std::atan2(sxy, sxx);
+    const double c = std::cos(dpsi), s = std::sin(dpsi);
+    dx = ax - (c * bx - s * by);
+    dy = ay - (s * bx + c * by);
+}
+
+BlockMotion estimateBlockMotion(const std::vector<SeabedLandmark>& a, const std::vector<SeabedLandmark>& b,
+                                const MatchParams& prm)
+{
+    BlockMotion r;
+    r.matches = matchLandmarks(a, b, prm.ratio);
+    if (static_cast<int>(r.matches.size()) < prm.min_inliers)
+    {
+        r.why = std::to_string(r.matches.size()) + " matches, fewer than min_inliers = " +
+                std::to_string(prm.min_inliers);
+        return r;
+    }
+    std::vector<cv::Point2f> from, to;
+    for (const auto& m : r.matches)
+    {
+        from.emplace_back(static_cast<float>(b[m.b].x_m), static_cast<float>(b[m.b].y_m));
+        to.emplace_back(static_cast<float>(a[m.a].x_m), static_cast<float>(a[m.a].y_m));
+    }
+    // RANSAC on a similarity (OpenCV's 2-point model) selects the inliers; the
+    // motion itself is then the rigid least-squares fit of the inliers.
+    std::vector<uchar> mask(from.size(), 1);
+    if (from.size() > 2)
+    {
+        const cv::Mat M =
+            cv::estimateAffinePartial2D(from, to, mask, cv::RANSAC, prm.ransac_threshold_m, 2000, 0.99, 10);
+        if (M.empty())
+        {
+            r.why = "RANSAC found no consistent motion";
+            return r;
+        }
+    }
+    std::vector<std::pair<double, double>> pa, pb;
+    for (size_t i = 0; i < r.matches.size(); ++i)
+        if (mask[i])
+        {
+            r.matches[i].inlier = true;
+            pa.emplace_back(to[i].x, to[i].y);
+            pb.emplace_back(from[i].x, from[i].y);
+        }
+    r.inliers = pa.size();
+    if (static_cast<int>(r.inliers) < prm.min_inliers)
+    {
+        r.why = std::to_string(r.inliers) + " RANSAC inliers, fewer than min_inliers = " +
+                std::to_string(prm.min_inliers);
+        return r;
+    }
+    fitRigid2D(pa, pb, r.dx_m, r.dy_m, r.dheading_rad);
+    const double c = std::cos(r.dheading_rad), s = std::sin(r.dheading_rad);
+    double ss = 0;
+    for (size_t i = 0; i < pa.size(); ++i)
+    {
+        const double ex = c * pb[i].first - s * pb[i].second + r.dx_m - pa[i].first;
+        const double ey = s * pb[i].first + c * pb[i].second + r.dy_m - pa[i].second;
+        ss += ex * ex + ey * ey;
+    }
+    r.rms_m = std::sqrt(ss / pa.size());
+    r.ok = true;
+    return r;
+}
+
+}  // namespace amm::sonar
