@@ -1,0 +1,74 @@
+// Expected complete-data log-likelihood of one noise channel (DESIGN.md §3, M-step;
+// corrects the bracket and sign of thesis eq. 3.38).
+//
+// Glossary
+//   c             channel V, W or Γ
+//   r_t           regressor (v_t², w_t², 1)
+//   a             coefficients (a_cv, a_cw, a_c1);  s_t(a) = r_tᵀ a  (variance)
+//   b             bias b_c;  e_t = d_t − b  with d_t = V − v, W − w or Γ
+//   q_t(b)        E[e_t²] over the two branches = m2_t − 2·b·m1_t + b²  (MStepData.h)
+//   η             log a (the M-step's coordinates)
+//
+//   L(a, b) = −½ Σ_t [log 2π + log s_t + q_t(b)/s_t]
+//   ∂L/∂a_k      = −½ Σ r_tk (1/s_t − q_t/s_t²)
+//   ∂²L/∂a_k∂a_l =  ½ Σ r_tk r_tl (1/s_t² − 2 q_t/s_t³)
+//   ∂L/∂b        =    Σ (m1_t − b)/s_t,    ∂²L/∂b² = −Σ 1/s_t
+//   ∂²L/∂a_k∂b   =  − Σ r_tk (m1_t − b)/s_t²
+// In η = log a:  ∂L/∂η_k = a_k ∂L/∂a_k,  ∂²L/∂η_k∂η_l = a_k a_l ∂²L/∂a_k∂a_l + δ_kl a_k ∂L/∂a_k,
+//                ∂²L/∂η_k∂b = a_k ∂²L/∂a_k∂b.
+// Given a, L is quadratic in b with maximiser b*(a) = Σ (m1_t/s_t) / Σ (1/s_t)
+// (weighted least squares).
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "amm/em/MStepData.h"
+
+namespace amm::em
+{
+class ChannelLikelihood
+{
+   public:
+    /// Value, gradient and Hessian in the coordinates (a_v, a_w, a_1, b) or (η_v, η_w, η_1, b).
+    struct Eval
+    {
+        double value = 0;
+        Eigen::Vector4d grad = Eigen::Vector4d::Zero();
+        Eigen::Matrix4d hess = Eigen::Matrix4d::Zero();
+    };
+
+    ChannelLikelihood(const MStepData& data, motion::Channel c);
+
+    size_t size() const { return rows_.size(); }
+    motion::Channel channel() const { return channel_; }
+
+    /// L(a, b); −∞ if some s_t ≤ 0.
+    double value(const Eigen::Vector3d& a, double b) const;
+    /// L with its analytic derivatives in (a, b).
+    Eval evaluate(const Eigen::Vector3d& a, double b) const;
+    /// L with its analytic derivatives in (η = log a, b).
+    Eval evaluateLog(const Eigen::Vector3d& eta, double b) const;
+
+    /// Closed-form maximiser of L over b for fixed a (weighted least squares).
+    double optimalBias(const Eigen::Vector3d& a) const;
+    /// Mean over samples of E[e²](b) — the prototype's effective-variance M-step.
+    double meanSquaredError(double b) const;
+    /// Mean regressor (1/n) Σ r_t.
+    Eigen::Vector3d meanRegressor() const;
+
+    /// Expected Fisher information in (a, b) at (a, b): ½ Σ r rᵀ/s² and Σ 1/s,
+    /// zero cross terms. (The M-step's report uses the observed one, −Hessian.)
+    Eigen::Matrix4d expectedFisher(const Eigen::Vector3d& a) const;
+
+   private:
+    struct Row
+    {
+        Eigen::Vector3d r;
+        double m1, m2;
+    };
+    motion::Channel channel_;
+    std::vector<Row> rows_;
+};
+
+}  // namespace amm::em

@@ -1,0 +1,90 @@
+// Identifiability of one channel's coefficients from the Fisher information
+// (DESIGN.md §3 "Identifiability").
+//
+// Glossary
+//   θ             learned parameters of channel c: (a_cv, a_cw, a_c1) and, with
+//                 learn_bias, b_c
+//   I             observed Fisher information of the data at the optimum,
+//                 I = −∂²L/∂θ² (no prior), in the natural coordinates (a, b)
+//   D             diag(√I_kk);  I_s = D⁻¹ I D⁻¹ the scale-free (unit-diagonal) form
+//   N             null space of I_s: eigenvectors with eigenvalue ≤ null_tol
+//   Σ             D⁻¹ I_s⁺ D⁻¹, covariance of θ̂ on the determined subspace
+//   s_op          effective variance r_opᵀ a at an operating point (v, w),
+//                 r_op = (v², w², 1); se(s_op)² = r_opᵀ Σ r_op
+//
+// A linear function fᵀθ is determined by the data iff D⁻¹f has no component in N
+// (otherwise the data say nothing about it: its standard error is ∞). A
+// coefficient is reported "determined" when se(θ_k)/|θ_k| < rel_se_max (for the
+// bias: se(b)/√s_op). With constant controls r_t ≡ r, I = r rᵀ·κ has rank one:
+// no coefficient is determined, but s = rᵀa is.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <limits>
+#include <string>
+
+#include "amm/motion/MotionParams.h"
+
+namespace amm::em
+{
+struct Identifiability
+{
+    motion::Channel channel = motion::Channel::V;
+    bool has_bias = false;  ///< θ includes b_c (4 coordinates instead of 3)
+    size_t samples = 0;
+
+    Eigen::MatrixXd fisher;       ///< I in (a_v, a_w, a_1[, b])
+    Eigen::VectorXd eigenvalues;  ///< of I, ascending
+    double smallest_eigenvalue = 0;
+    double condition_number = std::numeric_limits<double>::infinity();  ///< of I (unit-dependent)
+    double scaled_condition_number = std::numeric_limits<double>::infinity();  ///< of I_s
+    int rank = 0;  ///< dim θ − dim N
+
+    std::array<double, 3> a{};                 ///< estimate
+    std::array<double, 3> a_std_error{};       ///< ∞ if not determined
+    std::array<bool, 3> a_determined{};        ///< se/a < rel_se_max and no null component
+    std::array<bool, 3> a_at_floor{};          ///< held at a_min by the bound
+    double b = 0, b_std_error = std::numeric_limits<double>::infinity();
+    bool b_determined = false;
+
+    double op_v = 0, op_w = 0;  ///< operating point (mean control unless given)
+    double op_variance = 0, op_variance_std_error = std::numeric_limits<double>::infinity();
+    bool op_variance_determined = false;
+
+    double rel_se_max = 0.3;
+    double null_tol = 1e-9;
+
+    /// Builds the report from the information matrix (3×3 or 4×4) at θ̂.
+    static Identifiability analyse(motion::Channel c, const Eigen::MatrixXd& fisher,
+                                   const std::array<double, 3>& a, double b, bool has_bias,
+                                   size_t samples, double op_v, double op_w, double rel_se_max,
+                                   const std::array<bool, 3>& at_floor = {});
+
+    /// Effective variance r(v, w)ᵀ a and its standard error (∞ when the data do
+    /// not determine it); `determined` tells whether r(v,w) lies in the
+    /// determined subspace and the relative error is below rel_se_max.
+    double variance(double v, double w) const;
+    double varianceStdError(double v, double w) const;
+    bool varianceDetermined(double v, double w) const;
+
+    /// True iff every coefficient a_k (k = 0..2) is determined.
+    bool allCoefficientsDetermined() const
+    {
+        return a_determined[0] && a_determined[1] && a_determined[2];
+    }
+
+    /// Several lines of plain text, e.g. "only the total variance is determined".
+    std::string summary() const;
+
+    // Internals kept for variance(v, w): Σ, D and the null basis in scaled coordinates.
+    Eigen::MatrixXd covariance;
+    Eigen::VectorXd scale;       ///< D
+    Eigen::MatrixXd null_basis;  ///< columns span N (scaled coordinates)
+
+   private:
+    /// Standard error of fᵀθ (∞ if f has a null component).
+    double linearStdError(const Eigen::VectorXd& f) const;
+};
+
+}  // namespace amm::em

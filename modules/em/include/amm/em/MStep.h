@@ -1,0 +1,125 @@
+// M-step of the EM calibration: maximum-likelihood noise coefficients (and
+// optionally biases) given the smoothed trajectories' transition samples
+// (DESIGN.md §3 "M-step" and "Identifiability"; thesis eq. 3.38 corrected).
+//
+// Glossary
+//   c             channel V, W, Γ (Γ only when MotionParams::learn_gamma)
+//   a_c, b_c      coefficients (a_cv, a_cw, a_c1) and bias of channel c
+//   L_c(a, b)     expected complete-data log-likelihood (ChannelLikelihood.h):
+//                 −½ Σ_j Σ_t [log 2π + log s_t(a) + E[e_jt²](b)/s_t(a)], s_t = r_tᵀa
+//   η             log a, the optimisation coordinates, with bound η ≥ log a_min
+//   μ             log max(a_prev, a_min): centre of the prior
+//   λ             prior_weight: precision of the Gaussian prior on each η_k
+//
+// Per channel, maximise  F(η, b) = L_c(e^η, b) − ½ λ ‖η − μ‖²  subject to η ≥ log a_min,
+// jointly in (η, b) when learning the bias (exact joint optimum, not alternation),
+// by projected Newton (Bertsekas 1982): coordinates at the bound whose gradient
+// points outward are held there; on the free ones the Hessian's eigenvalues are
+// clamped to ≤ −δ (negative definite), the step is capped at |Δη| ≤ 5 and an
+// Armijo backtracking line search on the projected path ensures ascent.
+//
+// Why η = log a with a bound, not log(a − a_min): the prior is then exactly the
+// requested Gaussian in log a; a coefficient the data drive to zero reaches
+// a_min in one projected step instead of crawling down log(a − a_min) by one unit
+// per Newton step; and log a_min is finite, so the bound is exact.
+//
+// Why λ = 1 by default: the data's information about log s of a channel is n/2
+// (600 for 3 trajectories × 400 steps), the prior's is λ — about two
+// pseudo-samples. It shifts determined quantities by ~λ/(n/2)·|Δη| (< 0.5 %
+// for n = 1200, far below the Monte Carlo spread √(2/n) ≈ 4 %), yet makes the
+// problem strictly concave along the directions the data cannot see (constant
+// controls), where it keeps the previous estimate's proportions: the optimum
+// then satisfies (η_k − μ_k) ∝ a_k r_k.
+#pragma once
+
+#include <array>
+#include <optional>
+#include <string>
+
+#include "amm/em/Identifiability.h"
+#include "amm/em/MStepData.h"
+#include "amm/motion/MotionParams.h"
+
+namespace amm::io
+{
+class IniReader;
+class IniWriter;
+}  // namespace amm::io
+
+namespace amm::em
+{
+/// Options of the M-step, INI section [em_mstep].
+struct MStepOptions
+{
+    /// Lower bound of every variance coefficient a_ck (> 0; keeps s_t > 0).
+    double a_min = 1e-6;
+    /// Precision λ of the Gaussian prior on log a_ck centred on the previous
+    /// estimate (≥ 0; see the header comment for the default). 0 = pure ML.
+    double prior_weight = 1.0;
+    /// Newton iterations per channel (≥ 1).
+    int max_iterations = 50;
+    /// Stop when the Newton decrement ½ gᵀ(−H)⁻¹g ≤ tolerance·n (n samples). The
+    /// error left in η is ≈ √(2·tolerance) along directions the data determine
+    /// (curvature ≈ n/2) and √(2·tolerance·n/λ) along those only the prior sees;
+    /// 1e-20 puts both near 1e-9, which Newton reaches in a step or two more.
+    double tolerance = 1e-20;
+    /// A coefficient is "determined by the data" when its standard error is
+    /// below this fraction of its value (0.3: ≥ 3.3 standard errors from zero).
+    double determined_rel_se = 0.3;
+
+    /// Reads [section]; unknown keys are reported by IniReader::checkUnknown.
+    void fromIni(io::IniReader& ini, const std::string& section = "em_mstep");
+    void toIni(io::IniWriter& out, const std::string& section = "em_mstep") const;
+    /// Throws io::InputError "<where>: [em_mstep] key = value: must be …".
+    void validate(const std::string& where = "MStepOptions") const;
+};
+
+/// Result of one channel's maximisation.
+struct ChannelReport
+{
+    motion::Channel channel = motion::Channel::V;
+    bool learned = false;       ///< false: parameters copied from the previous estimate
+    bool bias_learned = false;
+    bool converged = false;     ///< decrement ≤ tolerance within max_iterations
+    int iterations = 0;         ///< Newton iterations taken
+    double log_likelihood = 0;  ///< L_c at the optimum (data only)
+    double objective = 0;       ///< L_c − prior at the optimum
+    double decrement = 0;       ///< last Newton decrement ½ gᵀ(−H)⁻¹g
+    std::array<double, 3> a{};
+    double b = 0;
+    Identifiability identifiability;
+};
+
+struct MStepResult
+{
+    motion::MotionParams params;  ///< new estimate (flags copied from the previous)
+    std::array<ChannelReport, motion::kNumChannels> channels;
+    double seconds = 0;  ///< wall time of the whole M-step
+    bool converged() const;
+    /// Human-readable report of all learned channels.
+    std::string summary() const;
+};
+
+class MStep
+{
+   public:
+    explicit MStep(const MStepOptions& opt = {});
+    const MStepOptions& options() const { return opt_; }
+
+    /// New parameters from the transition samples, warm-started at and
+    /// regularised toward `previous`. The operating point of the report is
+    /// `op` (v, w) if given, otherwise the mean control. Throws
+    /// std::invalid_argument if `data` is empty.
+    MStepResult run(const MStepData& data, const motion::MotionParams& previous,
+                    std::optional<motion::Control> op = std::nullopt) const;
+
+    /// One channel (exposed for tests and for EM loops that learn one channel).
+    ChannelReport runChannel(const MStepData& data, motion::Channel c,
+                             const motion::MotionParams& previous, bool learn_bias, double op_v,
+                             double op_w) const;
+
+   private:
+    MStepOptions opt_;
+};
+
+}  // namespace amm::em

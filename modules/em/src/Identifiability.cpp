@@ -1,0 +1,167 @@
+#include "amm/em/Identifiability.h"
+
+#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+namespace amm::em
+{
+namespace
+{
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+std::string fmt(double x)
+{
+    if (std::isinf(x)) return "inf";
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.4g", x);
+    return buf;
+}
+}  // namespace
+
+Identifiability Identifiability::analyse(motion::Channel c, const Eigen::MatrixXd& fisher,
+                                         const std::array<double, 3>& a, double b, bool has_bias,
+                                         size_t samples, double op_v, double op_w,
+                                         double rel_se_max, const std::array<bool, 3>& at_floor)
+{
+    Identifiability id;
+    id.channel = c;
+    id.has_bias = has_bias;
+    id.samples = samples;
+    id.a = a;
+    id.b = b;
+    id.a_at_floor = at_floor;
+    id.op_v = op_v;
+    id.op_w = op_w;
+    id.rel_se_max = rel_se_max;
+    const int n = has_bias ? 4 : 3;
+    id.fisher = 0.5 * (fisher.topLeftCorner(n, n) + fisher.topLeftCorner(n, n).transpose());
+
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> raw(id.fisher, Eigen::EigenvaluesOnly);
+    id.eigenvalues = raw.eigenvalues();
+    id.smallest_eigenvalue = id.eigenvalues(0);
+    id.condition_number =
+        id.eigenvalues(0) > 0 ? id.eigenvalues(n - 1) / id.eigenvalues(0) : kInf;
+
+    // Scale-free form: coefficients of v², w² and 1 differ by orders of magnitude.
+    id.scale.resize(n);
+    for (int k = 0; k < n; ++k)
+    {
+        const double d = id.fisher(k, k);
+        id.scale(k) = d > 0 ? std::sqrt(d) : 0.0;
+    }
+    Eigen::MatrixXd Is = Eigen::MatrixXd::Zero(n, n);
+    for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j)
+            if (id.scale(i) > 0 && id.scale(j) > 0)
+                Is(i, j) = id.fisher(i, j) / (id.scale(i) * id.scale(j));
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Is);
+    const Eigen::VectorXd lam = es.eigenvalues();
+    const Eigen::MatrixXd U = es.eigenvectors();
+    id.scaled_condition_number = lam(0) > id.null_tol ? lam(n - 1) / lam(0) : kInf;
+
+    Eigen::MatrixXd Ipinv = Eigen::MatrixXd::Zero(n, n);
+    std::vector<int> nulls;
+    for (int i = 0; i < n; ++i)
+    {
+        if (lam(i) > id.null_tol)
+            Ipinv += (1.0 / lam(i)) * U.col(i) * U.col(i).transpose();
+        else
+            nulls.push_back(i);
+    }
+    id.rank = n - static_cast<int>(nulls.size());
+    id.null_basis.resize(n, static_cast<Eigen::Index>(nulls.size()));
+    for (size_t i = 0; i < nulls.size(); ++i) id.null_basis.col(static_cast<Eigen::Index>(i)) = U.col(nulls[i]);
+    Eigen::VectorXd Dinv(n);
+    for (int k = 0; k < n; ++k) Dinv(k) = id.scale(k) > 0 ? 1.0 / id.scale(k) : 0.0;
+    id.covariance = Dinv.asDiagonal() * Ipinv * Dinv.asDiagonal();
+
+    for (int k = 0; k < 3; ++k)
+    {
+        Eigen::VectorXd e = Eigen::VectorXd::Zero(n);
+        e(k) = 1.0;
+        id.a_std_error[k] = id.linearStdError(e);
+        id.a_determined[k] = std::isfinite(id.a_std_error[k]) && !at_floor[k] &&
+                             id.a_std_error[k] < rel_se_max * std::abs(a[k]);
+    }
+    id.op_variance = id.variance(op_v, op_w);
+    id.op_variance_std_error = id.varianceStdError(op_v, op_w);
+    id.op_variance_determined = id.varianceDetermined(op_v, op_w);
+    if (has_bias)
+    {
+        Eigen::VectorXd e = Eigen::VectorXd::Zero(n);
+        e(3) = 1.0;
+        id.b_std_error = id.linearStdError(e);
+        id.b_determined = std::isfinite(id.b_std_error) &&
+                          id.b_std_error < rel_se_max * std::sqrt(std::max(id.op_variance, 0.0));
+    }
+    return id;
+}
+
+double Identifiability::linearStdError(const Eigen::VectorXd& f) const
+{
+    const Eigen::Index n = f.size();
+    // f has a null component iff it is not determined; test in scaled coordinates.
+    Eigen::VectorXd fs(n);
+    for (Eigen::Index k = 0; k < n; ++k)
+    {
+        if (scale(k) > 0)
+            fs(k) = f(k) / scale(k);
+        else if (f(k) != 0)
+            return kInf;  // a coordinate the data carry no information about
+        else
+            fs(k) = 0;
+    }
+    const double norm = fs.norm();
+    if (norm == 0) return 0.0;
+    if (null_basis.cols() > 0 && (null_basis.transpose() * fs).norm() > 1e-6 * norm) return kInf;
+    const double var = f.dot(covariance * f);
+    return std::sqrt(std::max(var, 0.0));
+}
+
+double Identifiability::variance(double v, double w) const
+{
+    return v * v * a[0] + w * w * a[1] + a[2];
+}
+
+double Identifiability::varianceStdError(double v, double w) const
+{
+    Eigen::VectorXd f = Eigen::VectorXd::Zero(has_bias ? 4 : 3);
+    f(0) = v * v, f(1) = w * w, f(2) = 1.0;
+    return linearStdError(f);
+}
+
+bool Identifiability::varianceDetermined(double v, double w) const
+{
+    const double se = varianceStdError(v, w);
+    return std::isfinite(se) && se < rel_se_max * variance(v, w);
+}
+
+std::string Identifiability::summary() const
+{
+    const std::string ch = motion::channelName(channel);
+    static const char* suffix[3] = {"v", "w", "1"};
+    std::ostringstream o;
+    o << ch << ": " << samples << " samples, Fisher information rank " << rank << "/"
+      << (has_bias ? 4 : 3) << ", smallest eigenvalue " << fmt(smallest_eigenvalue)
+      << ", condition number " << fmt(condition_number) << " (scaled " << fmt(scaled_condition_number)
+      << ")\n";
+    for (int k = 0; k < 3; ++k)
+        o << "  a_" << ch << suffix[k] << " = " << fmt(a[k]) << " +- " << fmt(a_std_error[k])
+          << (a_at_floor[k] ? " at floor a_min," : "")
+          << (a_determined[k] ? " determined by the data\n" : " NOT determined by the data\n");
+    if (has_bias)
+        o << "  b_" << ch << " = " << fmt(b) << " +- " << fmt(b_std_error)
+          << (b_determined ? " determined by the data\n" : " NOT determined by the data\n");
+    o << "  effective variance s_" << ch << "(v=" << fmt(op_v) << ", w=" << fmt(op_w)
+      << ") = " << fmt(op_variance) << " +- " << fmt(op_variance_std_error)
+      << (op_variance_determined ? " determined by the data" : " NOT determined by the data");
+    const bool any_a = a_determined[0] || a_determined[1] || a_determined[2];
+    if (!any_a && op_variance_determined)
+        o << "\n  only the total variance at the operating point is identifiable; the three "
+             "coefficients are not separately determined (controls do not vary enough)";
+    return o.str();
+}
+
+}  // namespace amm::em

@@ -1,0 +1,94 @@
+// Analytic gradient and Hessian of the M-step objective vs central finite differences.
+#include "amm/em/ChannelLikelihood.h"
+
+#include <gtest/gtest.h>
+
+#include "Synthetic.h"
+
+using namespace amm;
+using amm::motion::Channel;
+
+namespace
+{
+/// Data with varying controls, non-trivial branch weights and non-zero biases.
+em::MStepData mixedData()
+{
+    motion::MotionParams truth;
+    truth.a[0] = {0.05, 0.2, 0.02};
+    truth.a[1] = {0.01, 0.1, 0.005};
+    truth.b = {0.3, -0.05, 0.0};
+    mrpt::random::CRandomGenerator rng(11);
+    em::MStepData d;
+    for (int i = 0; i < 500; ++i)
+    {
+        const motion::Control u = em::test::regionsDesign(rng);
+        motion::InverseResult inv;
+        inv.forward.vel = motion::VelocityModel::sampleVelocities(u, truth, rng);
+        inv.backward.vel = motion::VelocityModel::sampleVelocities(u, truth, rng);
+        d.add(u, inv, rng.drawUniform(0.0, 1.0));
+    }
+    return d;
+}
+
+/// f(x) for x = (θ1, θ2, θ3, b) in either coordinate system.
+template <class F>
+void checkDerivatives(const F& f, const em::ChannelLikelihood::Eval& ev, const Eigen::Vector4d& x,
+                      double h)
+{
+    for (int i = 0; i < 4; ++i)
+    {
+        Eigen::Vector4d xp = x, xm = x;
+        xp(i) += h, xm(i) -= h;
+        const double g_fd = (f(xp).value - f(xm).value) / (2 * h);
+        EXPECT_NEAR(ev.grad(i), g_fd, 1e-6 * (1 + std::abs(g_fd))) << "gradient " << i;
+        for (int j = 0; j < 4; ++j)
+        {
+            const double h_fd = (f(xp).grad(j) - f(xm).grad(j)) / (2 * h);
+            EXPECT_NEAR(ev.hess(i, j), h_fd, 1e-6 * (1 + std::abs(h_fd))) << "Hessian " << i << j;
+        }
+        // Second derivative from values only (independent of the gradient code).
+        const double hii_fd = (f(xp).value - 2 * ev.value + f(xm).value) / (h * h);
+        EXPECT_NEAR(ev.hess(i, i), hii_fd, 1e-3 * (1 + std::abs(hii_fd))) << "Hessian diag " << i;
+    }
+    EXPECT_TRUE(ev.hess.isApprox(ev.hess.transpose(), 1e-14));
+}
+}  // namespace
+
+TEST(ChannelLikelihood, GradientAndHessianMatchFiniteDifferences)
+{
+    const em::MStepData d = mixedData();
+    for (Channel c : {Channel::V, Channel::W})
+    {
+        SCOPED_TRACE(motion::channelName(c));
+        const em::ChannelLikelihood L(d, c);
+        // Away from the optimum, with a bias, in (a, b) and in (log a, b).
+        const Eigen::Vector3d a(0.07, 0.15, 0.03);
+        const double b = 0.1;
+        auto fa = [&](const Eigen::Vector4d& x) { return L.evaluate(x.head<3>(), x(3)); };
+        auto fe = [&](const Eigen::Vector4d& x) { return L.evaluateLog(x.head<3>(), x(3)); };
+        Eigen::Vector4d xa, xe;
+        xa << a, b;
+        xe << a.array().log().matrix(), b;
+        checkDerivatives(fa, fa(xa), xa, 1e-6);
+        checkDerivatives(fe, fe(xe), xe, 1e-5);
+        EXPECT_DOUBLE_EQ(fa(xa).value, L.value(a, b));
+    }
+}
+
+TEST(ChannelLikelihood, ClosedFormBiasMaximisesOverB)
+{
+    const em::MStepData d = mixedData();
+    const em::ChannelLikelihood L(d, Channel::V);
+    const Eigen::Vector3d a(0.05, 0.2, 0.02);
+    const double bs = L.optimalBias(a);
+    EXPECT_NEAR(L.evaluate(a, bs).grad(3), 0.0, 1e-9 * d.size());
+    EXPECT_GT(L.value(a, bs), L.value(a, bs + 1e-3));
+    EXPECT_GT(L.value(a, bs), L.value(a, bs - 1e-3));
+}
+
+TEST(ChannelLikelihood, OutsideTheDomainIsMinusInfinity)
+{
+    const em::MStepData d = mixedData();
+    const em::ChannelLikelihood L(d, Channel::V);
+    EXPECT_EQ(L.value(Eigen::Vector3d(0, 0, -1), 0), -std::numeric_limits<double>::infinity());
+}
