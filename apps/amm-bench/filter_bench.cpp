@@ -1,0 +1,399 @@
+// amm-bench: our bootstrap particle filter vs MRPT's stock
+// CMonteCarloLocalization2D on the thesis world, per particle and step.
+//
+// The job (both filters, same dataset, generated once outside the timed loop):
+//   world    4 range beacons at (100,100), (300,100), (100,300), (300,300) [m]
+//   motion   v = 3 m/s, w = 0.1 rad/s, Δt = 1 s; truth drawn from the velocity
+//            model with MotionParams{} (thesis defaults)
+//   sensing  range to every beacon each step, Gaussian noise σ = 2 m
+//   filter   N particles uniform over [0,400]² × (−π,π], bootstrap proposal,
+//            range likelihood σ = 2 m, systematic resampling when ESS/N < 0.5
+// Ours:  amm::filter::ParticleFilter fed the velocity commands (keep_history off).
+// MRPT:  CParticleFilter::executeOn(pfStandardProposal, prSystematic, BETA 0.5) on a
+//        CMonteCarloLocalization2D whose options.metricMap is a CBeaconMap
+//        (rangeStd 2), fed CActionRobotMovement2D (mmGaussian, computeFromOdometry
+//        of each step's true increment) and a CSensoryFrame holding a
+//        CObservationBeaconRanges.
+//
+// Counter ns_per_particle_step = CPU time / (iterations · N · steps), in ns.
+// Each benchmark iteration re-initialises the filter (untimed) and runs `steps`
+// steps from the uniform start. After the benchmarks, main prints per N the
+// ratio MRPT/ours and the linearity of ours (cost per particle-step at N / at 500).
+//
+// Other benchmark sources linked into this binary (smoother_bench.cpp,
+// sonar_bench.cpp) register with BENCHMARK() and must not define main().
+#include <benchmark/benchmark.h>
+
+#include <mrpt/bayes/CParticleFilter.h>
+#include <mrpt/maps/CBeacon.h>
+#include <mrpt/maps/CBeaconMap.h>
+#include <mrpt/obs/CActionCollection.h>
+#include <mrpt/obs/CActionRobotMovement2D.h>
+#include <mrpt/obs/CObservationBeaconRanges.h>
+#include <mrpt/obs/CSensoryFrame.h>
+#include <mrpt/poses/CPose2D.h>
+#include <mrpt/random/RandomGenerators.h>
+#include <mrpt/slam/CMonteCarloLocalization2D.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "amm/filter/ParticleFilter.h"
+
+using namespace amm;
+
+namespace
+{
+constexpr double kRangeStd_m = 2.0;
+constexpr size_t kDatasetSteps = 100;
+constexpr uint32_t kWorldSeed = 7;
+constexpr int64_t kNs[] = {500, 5000, 50000};
+
+/// Steps per benchmark iteration: fewer for the largest N to keep the run short.
+int64_t stepsFor(int64_t N) { return N >= 50000 ? 20 : 100; }
+
+// ---------------------------------------------------------------- the world
+struct World
+{
+    data::Dataset ds;
+    std::vector<motion::Pose2> truth;  ///< truth[k] = x_k, k = 0..T
+    io::BeaconMap map;
+};
+
+/// The thesis world (§4.1), as in modules/filter/tests/ParticleFilter_test.cpp.
+World thesisWorld(size_t steps, double range_std, uint32_t seed)
+{
+    World w;
+    for (auto [x, y] : {std::pair{100.0, 100.0}, {300.0, 100.0}, {100.0, 300.0}, {300.0, 300.0}})
+        w.map.beacons.push_back({static_cast<int>(w.map.beacons.size()), x, y, 0.0});
+    mrpt::random::CRandomGenerator rng(seed);
+    motion::MotionParams p;
+    motion::Pose2 x{200, 170, 0};
+    w.truth.push_back(x);
+    for (size_t k = 1; k <= steps; ++k)
+    {
+        data::Step s;
+        s.u = {3.0, 0.1, 1.0};
+        s.t = static_cast<double>(k);
+        s.range_std_m = range_std;
+        x = motion::VelocityModel::sample(x, s.u, p, rng);
+        w.truth.push_back(x);
+        for (const auto& b : w.map.beacons)
+            s.ranges.push_back({b.id, std::hypot(x.x - b.x, x.y - b.y) + range_std * rng.drawGaussian1D_normalized()});
+        w.ds.steps.push_back(s);
+    }
+    return w;
+}
+
+const World& world()
+{
+    static const World w = thesisWorld(kDatasetSteps, kRangeStd_m, kWorldSeed);
+    return w;
+}
+
+// ------------------------------------------------------ the same job in MRPT
+struct MrptInputs
+{
+    mrpt::maps::CBeaconMap::Ptr map;
+    std::vector<mrpt::obs::CActionCollection> actions;  ///< actions[k]: x_k → x_{k+1}
+    std::vector<mrpt::obs::CSensoryFrame> frames;       ///< frames[k]: observed at x_{k+1}
+};
+
+const MrptInputs& mrptInputs()
+{
+    static const MrptInputs in = [] {
+        const World& w = world();
+        MrptInputs r;
+        r.map = mrpt::maps::CBeaconMap::Create();
+        for (const auto& b : w.map.beacons)
+        {
+            mrpt::maps::CBeacon beacon;
+            beacon.m_ID = b.id;
+            beacon.m_typePDF = mrpt::maps::CBeacon::pdfGauss;
+            beacon.m_locationGauss.mean = mrpt::poses::CPoint3D(b.x, b.y, b.z);
+            beacon.m_locationGauss.cov.setZero();  // known map: var_z = rangeStd²
+            r.map->push_back(beacon);
+        }
+        r.map->likelihoodOptions.rangeStd = kRangeStd_m;
+
+        // Odometry noise of MRPT's Gaussian model: std_xy = minStdXY + a1·|Δ| + a2·|Δφ|,
+        // std_φ = minStdPHI + a3·|Δ| + a4·|Δφ| (radians throughout).
+        mrpt::obs::CActionRobotMovement2D::TMotionModelOptions mm;
+        mm.modelSelection = mrpt::obs::CActionRobotMovement2D::mmGaussian;
+        mm.gaussianModel = {0.05, 0.05, mrpt::DEG2RAD(1.0), 0.1, 0.3, mrpt::DEG2RAD(3.0)};
+        for (size_t k = 0; k < w.ds.steps.size(); ++k)
+        {
+            const auto& a = w.truth[k];
+            const auto& b = w.truth[k + 1];
+            const mrpt::poses::CPose2D incr = mrpt::poses::CPose2D(b.x, b.y, b.yaw) - mrpt::poses::CPose2D(a.x, a.y, a.yaw);
+            mrpt::obs::CActionRobotMovement2D act;
+            act.computeFromOdometry(incr, mm);
+            act.timestamp = mrpt::Clock::fromDouble(w.ds.steps[k].t);
+            mrpt::obs::CActionCollection acts;
+            acts.insert(act);
+            r.actions.push_back(std::move(acts));
+
+            auto obs = mrpt::obs::CObservationBeaconRanges::Create();
+            obs->minSensorDistance = 0;
+            obs->maxSensorDistance = 1000;
+            obs->stdError = static_cast<float>(kRangeStd_m);
+            obs->timestamp = act.timestamp;
+            for (const auto& m : w.ds.steps[k].ranges)
+            {
+                mrpt::obs::CObservationBeaconRanges::TMeasurement meas;
+                meas.beaconID = m.beacon_id;
+                meas.sensedDistance = static_cast<float>(m.range_m);
+                obs->sensedData.push_back(meas);
+            }
+            mrpt::obs::CSensoryFrame sf;
+            sf.insert(obs);
+            r.frames.push_back(std::move(sf));
+        }
+        return r;
+    }();
+    return in;
+}
+
+mrpt::bayes::CParticleFilter makeMrptFilter()
+{
+    mrpt::bayes::CParticleFilter pf;
+    pf.m_options.PF_algorithm = mrpt::bayes::CParticleFilter::pfStandardProposal;
+    pf.m_options.resamplingMethod = mrpt::bayes::CParticleFilter::prSystematic;
+    pf.m_options.BETA = 0.5;
+    pf.m_options.adaptiveSampleSize = false;
+    pf.setMinLoggingLevel(mrpt::system::LVL_ERROR);
+    return pf;
+}
+
+void resetMrpt(mrpt::slam::CMonteCarloLocalization2D& pdf, size_t N)
+{
+    pdf.options.metricMap = mrptInputs().map;
+    pdf.resetUniform(0, 400, 0, 400, -M_PI, M_PI, static_cast<int>(N));
+}
+
+filter::FilterConfig oursConfig(size_t N)
+{
+    filter::FilterConfig cfg;  // uniform over [0,400]², range_std 2, β 0.5, systematic
+    cfg.particles = N;
+    cfg.range_std_m = kRangeStd_m;
+    cfg.keep_history = false;
+    return cfg;
+}
+
+void setCounters(benchmark::State& st, int64_t N, int64_t T)
+{
+    const double particle_steps = static_cast<double>(st.iterations()) * static_cast<double>(N * T);
+    // kIsRate|kInvert: seconds / value; the 1e-9 makes the result nanoseconds.
+    st.counters["ns_per_particle_step"] =
+        benchmark::Counter(particle_steps * 1e-9, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+    st.counters["N"] = static_cast<double>(N);
+    st.counters["steps"] = static_cast<double>(T);
+}
+
+// --------------------------------------------------------------- benchmarks
+void BM_FilterOurs(benchmark::State& st)
+{
+    const int64_t N = st.range(0), T = st.range(1);
+    const World& w = world();
+    const filter::FilterConfig cfg = oursConfig(static_cast<size_t>(N));
+    std::optional<filter::ParticleFilter> pf;
+    uint64_t seed = 1;
+    for (auto _ : st)
+    {
+        st.PauseTiming();
+        pf.emplace(cfg, w.map, motion::MotionParams{}, seed++);
+        pf->initialize();
+        st.ResumeTiming();
+        for (int64_t k = 0; k < T; ++k) benchmark::DoNotOptimize(pf->step(w.ds.steps[static_cast<size_t>(k)]));
+    }
+    setCounters(st, N, T);
+}
+
+void BM_FilterMrpt(benchmark::State& st)
+{
+    const int64_t N = st.range(0), T = st.range(1);
+    const MrptInputs& in = mrptInputs();
+    const mrpt::bayes::CParticleFilter pf = makeMrptFilter();
+    mrpt::slam::CMonteCarloLocalization2D pdf;
+    mrpt::random::getRandomGenerator().randomize(1);
+    for (auto _ : st)
+    {
+        st.PauseTiming();
+        resetMrpt(pdf, static_cast<size_t>(N));
+        st.ResumeTiming();
+        for (int64_t k = 0; k < T; ++k) pf.executeOn(pdf, &in.actions[static_cast<size_t>(k)], &in.frames[static_cast<size_t>(k)]);
+        benchmark::ClobberMemory();
+    }
+    setCounters(st, N, T);
+}
+
+void registerFilterBenchmarks()
+{
+    for (const char* name : {"BM_FilterOurs", "BM_FilterMrpt"})
+        for (int64_t N : kNs)
+        {
+            auto* b = benchmark::RegisterBenchmark(name, std::strcmp(name, "BM_FilterOurs") == 0 ? BM_FilterOurs : BM_FilterMrpt);
+            b->Args({N, stepsFor(N)})->ArgNames({"N", "steps"})->Unit(benchmark::kMillisecond);
+            if (N >= 50000) b->Iterations(2);  // ~0.1 s (ours) to ~2 s (MRPT) per iteration
+        }
+}
+
+// ------------------------------------------------------ sanity (untimed)
+struct SanityResult
+{
+    double final_err_m = 0, mean_err_last20_m = 0;
+    size_t resampled_steps = 0;
+    double mean_ess_after_resample = 0;  ///< normalised ESS right after resampling (1 = equal weights)
+};
+
+SanityResult sanityOurs(size_t N)
+{
+    const World& w = world();
+    filter::ParticleFilter pf(oursConfig(N), w.map, motion::MotionParams{}, 11);
+    pf.initialize();
+    SanityResult r;
+    double sum = 0;
+    for (size_t k = 0; k < w.ds.steps.size(); ++k)
+    {
+        const auto& s = pf.step(w.ds.steps[k]);
+        const double e = std::hypot(s.estimate.x - w.truth[k + 1].x, s.estimate.y - w.truth[k + 1].y);
+        if (k + 20 >= w.ds.steps.size()) sum += e;
+        r.final_err_m = e;
+        if (s.resampled)
+        {
+            ++r.resampled_steps;
+            r.mean_ess_after_resample += 1.0;  // weights are reset to 1/N
+        }
+    }
+    r.mean_err_last20_m = sum / 20;
+    if (r.resampled_steps) r.mean_ess_after_resample /= static_cast<double>(r.resampled_steps);
+    return r;
+}
+
+SanityResult sanityMrpt(size_t N)
+{
+    const World& w = world();
+    const MrptInputs& in = mrptInputs();
+    const mrpt::bayes::CParticleFilter pf = makeMrptFilter();
+    mrpt::slam::CMonteCarloLocalization2D pdf;
+    mrpt::random::getRandomGenerator().randomize(11);
+    resetMrpt(pdf, N);
+    SanityResult r;
+    double sum = 0;
+    for (size_t k = 0; k < w.ds.steps.size(); ++k)
+    {
+        mrpt::bayes::CParticleFilter::TParticleFilterStats stats;
+        pf.executeOn(pdf, &in.actions[k], &in.frames[k], &stats);
+        // executeOn resamples when ESS/N < BETA (ESS_beforeResample is normalised).
+        if (stats.ESS_beforeResample < pf.m_options.BETA)
+        {
+            ++r.resampled_steps;
+            r.mean_ess_after_resample += pdf.ESS();
+        }
+        mrpt::poses::CPose2D mean;
+        pdf.getMean(mean);
+        const double e = std::hypot(mean.x() - w.truth[k + 1].x, mean.y() - w.truth[k + 1].y);
+        if (k + 20 >= w.ds.steps.size()) sum += e;
+        r.final_err_m = e;
+    }
+    r.mean_err_last20_m = sum / 20;
+    if (r.resampled_steps) r.mean_ess_after_resample /= static_cast<double>(r.resampled_steps);
+    return r;
+}
+
+void printSanity(size_t N)
+{
+    const SanityResult o = sanityOurs(N), m = sanityMrpt(N);
+    std::printf("sanity (untimed), N = %zu, %zu steps from a uniform start, position error vs truth [m]:\n", N,
+                world().ds.steps.size());
+    std::printf("  %-5s final %6.2f  mean(last 20) %6.2f  resampled %3zu steps  ESS/N after resampling %.3f\n", "ours",
+                o.final_err_m, o.mean_err_last20_m, o.resampled_steps, o.mean_ess_after_resample);
+    std::printf("  %-5s final %6.2f  mean(last 20) %6.2f  resampled %3zu steps  ESS/N after resampling %.3f\n", "MRPT",
+                m.final_err_m, m.mean_err_last20_m, m.resampled_steps, m.mean_ess_after_resample);
+    if (m.resampled_steps && m.mean_ess_after_resample < 0.99)
+        std::printf("  note: MRPT 2.5.8 CParticleFilter::executeOn resamples but keeps the ancestors' log-weights\n"
+                    "        (performSubstitution copies log_w), so ESS/N right after resampling is %.3f, not 1.\n",
+                    m.mean_ess_after_resample);
+    std::fflush(stdout);
+}
+
+// ----------------------------------------------------------------- summary
+/// Console output as usual; also keeps ns_per_particle_step of every run.
+class CollectingReporter : public benchmark::ConsoleReporter
+{
+   public:
+    std::map<std::string, double> ns;  ///< run name → ns per particle-step
+
+    void ReportRuns(const std::vector<Run>& runs) override
+    {
+        for (const auto& r : runs)
+        {
+            if (r.run_type != Run::RT_Iteration || r.error_occurred) continue;
+            const auto it = r.counters.find("ns_per_particle_step");
+            if (it != r.counters.end()) ns[r.benchmark_name()] = it->second.value;
+        }
+        ConsoleReporter::ReportRuns(runs);
+    }
+};
+
+std::string runName(const char* family, int64_t N)
+{
+    return std::string(family) + "/N:" + std::to_string(N) + "/steps:" + std::to_string(stepsFor(N)) +
+           (N >= 50000 ? "/iterations:2" : "");
+}
+
+void printSummary(const CollectingReporter& rep)
+{
+    const auto get = [&](const char* fam, int64_t N) {
+        const auto it = rep.ns.find(runName(fam, N));
+        return it == rep.ns.end() ? NAN : it->second;
+    };
+    const double ours500 = get("BM_FilterOurs", 500), mrpt500 = get("BM_FilterMrpt", 500);
+    bool any = false;
+    for (int64_t N : kNs) any = any || !std::isnan(get("BM_FilterOurs", N)) || !std::isnan(get("BM_FilterMrpt", N));
+    if (!any) return;
+    std::printf("\nsummary: ns per particle-step (CPU), thesis world, target: MRPT/ours >= 5 and ours linear in N\n");
+    std::printf("  %7s %10s %10s %10s %18s %18s\n", "N", "ours", "MRPT", "MRPT/ours", "ours(N)/ours(500)",
+                "MRPT(N)/MRPT(500)");
+    for (int64_t N : kNs)
+    {
+        const double o = get("BM_FilterOurs", N), m = get("BM_FilterMrpt", N);
+        std::printf("  %7lld %10.1f %10.1f %10.2f %18.2f %18.2f  %s\n", static_cast<long long>(N), o, m, m / o,
+                    o / ours500, m / mrpt500,
+                    std::isnan(o) || std::isnan(m) ? "" : (m / o >= 5.0 ? "ratio met" : "ratio NOT met"));
+    }
+    const double lin = get("BM_FilterOurs", 50000) / ours500;
+    if (!std::isnan(lin))
+        std::printf("  linearity of ours: cost per particle-step at N = 50000 is %.2f x that at N = 500 (%s)\n", lin,
+                    lin < 1.5 ? "linear within 1.5x" : "NOT linear within 1.5x");
+    std::fflush(stdout);
+}
+}  // namespace
+
+int main(int argc, char** argv)
+{
+    bool sanity = true;
+    std::vector<char*> args;
+    for (int i = 0; i < argc; ++i)
+    {
+        if (std::strcmp(argv[i], "--amm_no_sanity") == 0)
+            sanity = false;
+        else
+            args.push_back(argv[i]);
+    }
+    int n = static_cast<int>(args.size());
+    registerFilterBenchmarks();
+    benchmark::Initialize(&n, args.data());
+    if (benchmark::ReportUnrecognizedArguments(n, args.data())) return 1;
+    if (sanity) printSanity(5000);
+    CollectingReporter rep;
+    benchmark::RunSpecifiedBenchmarks(&rep);
+    printSummary(rep);
+    benchmark::Shutdown();
+    return 0;
+}
