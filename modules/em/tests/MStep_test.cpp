@@ -225,6 +225,9 @@ TEST(MStep, RecoversBiasesAtTheJointOptimum)
         EXPECT_EQ(id.rank, 4);
     }
     EXPECT_EQ(r.params.b[2], 0.0);  // Γ not learned
+    std::printf("bias 1e5: b_V %.5f +- %.5f (true 0.3), b_W %.5f +- %.5f (true -0.05), iterations V %d W %d\n",
+                r.params.b[0], r.channels[0].identifiability.b_std_error, r.params.b[1],
+                r.channels[1].identifiability.b_std_error, r.channels[0].iterations, r.channels[1].iterations);
 
     // Joint optimum: b is the closed-form WLS optimum given â, and the exact
     // coordinate-ascent alternation (a | b, then b | a) converges to the same point.

@@ -23,7 +23,7 @@ struct EffectiveVariance
     /// (s_V, s_W, s_Γ) at (v, w).
     static std::array<double, motion::kNumChannels> all(const motion::MotionParams& p, double v,
                                                         double w);
-    /// Branch-weighted mean squared error of channel c about bias b (default: p's bias).
+    /// Branch-weighted mean squared error of channel c about bias b (default 0).
     static double empirical(const MStepData& data, motion::Channel c, double b = 0.0);
     /// One line "s_V(v=3, w=0.1) = 4.555  s_W(…) = …  s_G(…) = …" for summaries.
     static std::string describe(const motion::MotionParams& p, double v, double w);
