@@ -1,0 +1,152 @@
+// amm-bench: backward smoothers on a thesis-world history — exact FFBSi
+// (O(M·N·T)) vs the independent-MH backward kernel (O(N·T) alias tables plus
+// O(M·(K+1)·T) density evaluations), see modules/filter/include/amm/filter/BackwardSmoother.h.
+//
+// The job (history generated once per N, outside the timed loop):
+//   world    the thesis world of filter_bench.cpp (4 beacons, v = 3, w = 0.1, Δt = 1,
+//            range noise σ = 2 m, truth from MotionParams{}), T = 100 steps
+//   filter   amm::filter::ParticleFilter, N particles uniform over [0,400]², systematic
+//            resampling when ESS/N < 0.5, keep_history on
+//   smoother M = 3 trajectories over the whole window [0, 100], the velocity model's
+//            two-branch VelocityModel::logDensity at MotionParams{}
+//
+// Counters
+//   density_evals     transition-density evaluations per smoothing run
+//   acceptance        IMH: accepted / proposed MH moves (self-proposals count as accepted)
+//   speedup_vs_ffbsi  IMH: (FFBSi CPU time per run) / (IMH CPU time per run), both
+//                     measured by this file with std::clock at the same N; FFBSi's
+//                     time is taken from BM_SmootherFfbsi when it ran first, otherwise
+//                     measured here (untimed by the framework) before the loop.
+// Target: speedup_vs_ffbsi ≥ 5 at N = 5000.
+//
+// No main(): filter_bench.cpp provides it.
+#include <benchmark/benchmark.h>
+
+#include <mrpt/random/RandomGenerators.h>
+
+#include <cmath>
+#include <ctime>
+#include <map>
+#include <memory>
+#include <utility>
+#include <vector>
+
+#include "amm/filter/BackwardSmoother.h"
+#include "amm/filter/ParticleFilter.h"
+
+using namespace amm;
+
+namespace
+{
+constexpr size_t kSteps = 100, kTrajectories = 3;
+constexpr uint32_t kWorldSeed = 7;
+
+/// The filter's history after kSteps thesis-world steps with N particles.
+std::unique_ptr<filter::ParticleFilter> thesisHistory(size_t N)
+{
+    io::BeaconMap map;
+    for (auto [x, y] : {std::pair{100.0, 100.0}, {300.0, 100.0}, {100.0, 300.0}, {300.0, 300.0}})
+        map.beacons.push_back({static_cast<int>(map.beacons.size()), x, y, 0.0});
+    filter::FilterConfig cfg;
+    cfg.particles = N;
+    cfg.keep_history = true;
+    auto pf = std::make_unique<filter::ParticleFilter>(cfg, map, motion::MotionParams{}, 11);
+    pf->initialize();
+    mrpt::random::CRandomGenerator rng(kWorldSeed);
+    const motion::MotionParams p;
+    motion::Pose2 x{200, 170, 0};
+    for (size_t k = 1; k <= kSteps; ++k)
+    {
+        data::Step s;
+        s.u = {3.0, 0.1, 1.0};
+        s.t = static_cast<double>(k);
+        x = motion::VelocityModel::sample(x, s.u, p, rng);
+        for (const auto& b : map.beacons)
+            s.ranges.push_back({b.id, std::hypot(x.x - b.x, x.y - b.y) + 2.0 * rng.drawGaussian1D_normalized()});
+        pf->step(s);
+    }
+    return pf;
+}
+
+const filter::ParticleFilter& historyFor(size_t N)
+{
+    static std::map<size_t, std::unique_ptr<filter::ParticleFilter>> cache;
+    auto& p = cache[N];
+    if (!p) p = thesisHistory(N);
+    return *p;
+}
+
+filter::SmootherResult runSmoother(const filter::ParticleFilter& pf, filter::SmootherMethod m, size_t K,
+                                   mrpt::random::CRandomGenerator& rng)
+{
+    filter::BackwardSmootherConfig c;
+    c.trajectories = kTrajectories;
+    c.method = m;
+    c.mh_steps = K;
+    return filter::backwardSmooth(filter::HistoryWindow::of(pf, 0, kSteps), c, pf.params(), rng);
+}
+
+std::map<size_t, double>& ffbsiSeconds()  // per N, wall seconds per run
+{
+    static std::map<size_t, double> s;
+    return s;
+}
+
+/// Process CPU seconds since `t0` (std::clock; the smoothers are single-threaded,
+/// and CPU time is not inflated by other load on the machine as wall time is).
+double secondsSince(std::clock_t t0) { return static_cast<double>(std::clock() - t0) / CLOCKS_PER_SEC; }
+
+void BM_SmootherFfbsi(benchmark::State& state)
+{
+    const size_t N = static_cast<size_t>(state.range(0));
+    const auto& pf = historyFor(N);
+    mrpt::random::CRandomGenerator rng(1);
+    size_t evals = 0;
+    const std::clock_t t0 = std::clock();
+    for (auto _ : state)
+    {
+        auto r = runSmoother(pf, filter::SmootherMethod::Ffbsi, 1, rng);
+        evals = r.density_evaluations;
+        benchmark::DoNotOptimize(r);
+    }
+    ffbsiSeconds()[N] = secondsSince(t0) / static_cast<double>(state.iterations());
+    state.counters["density_evals"] = static_cast<double>(evals);
+}
+
+void BM_SmootherImh(benchmark::State& state)
+{
+    const size_t N = static_cast<size_t>(state.range(0)), K = static_cast<size_t>(state.range(1));
+    const auto& pf = historyFor(N);
+    mrpt::random::CRandomGenerator rng(2);
+    if (!ffbsiSeconds().count(N))
+    {
+        const int reps = 3;
+        const std::clock_t t0 = std::clock();
+        for (int i = 0; i < reps; ++i) benchmark::DoNotOptimize(runSmoother(pf, filter::SmootherMethod::Ffbsi, 1, rng));
+        ffbsiSeconds()[N] = secondsSince(t0) / reps;
+    }
+    size_t evals = 0, prop = 0, acc = 0;
+    const std::clock_t t0 = std::clock();
+    for (auto _ : state)
+    {
+        auto r = runSmoother(pf, filter::SmootherMethod::Imh, K, rng);
+        evals = r.density_evaluations;
+        prop += r.mh_proposals;
+        acc += r.mh_accepted;
+        benchmark::DoNotOptimize(r);
+    }
+    const double imh = secondsSince(t0) / static_cast<double>(state.iterations());
+    state.counters["density_evals"] = static_cast<double>(evals);
+    state.counters["acceptance"] = prop ? static_cast<double>(acc) / static_cast<double>(prop) : 0.0;
+    state.counters["speedup_vs_ffbsi"] = ffbsiSeconds()[N] / imh;
+}
+}  // namespace
+
+BENCHMARK(BM_SmootherFfbsi)->ArgName("N")->Arg(500)->Arg(5000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SmootherImh)
+    ->ArgNames({"N", "K"})
+    ->Args({500, 2})
+    ->Args({5000, 1})
+    ->Args({5000, 2})
+    ->Args({5000, 3})
+    ->Unit(benchmark::kMillisecond);
