@@ -185,9 +185,8 @@ void SimConfig::fromIni(io::IniReader& ini)
                                             {{"fixed", InitialPose::Fixed}, {"uniform", InitialPose::Uniform}});
     initial_x = ini.getDouble(kSimulation, "initial_x", initial_x, io::Bounds::closed(0, world_size_x));
     initial_y = ini.getDouble(kSimulation, "initial_y", initial_y, io::Bounds::closed(0, world_size_y));
-    initial_yaw = ini.getDouble(kSimulation, "initial_yaw_deg", initial_yaw * 180 / kPi,
-                                io::Bounds::closed(-360, 360)) *
-                  kPi / 180;
+    initial_yaw_deg =
+        ini.getDouble(kSimulation, "initial_yaw_deg", initial_yaw_deg, io::Bounds::closed(-360, 360));
     if (initial_pose == InitialPose::Uniform)
         for (const char* k : {"initial_x", "initial_y", "initial_yaw_deg"})
             if (ini.has(kSimulation, k))
@@ -260,6 +259,41 @@ void SimConfig::fromIni(io::IniReader& ini)
     }
 }
 
+void SimConfig::validate() const
+{
+    const std::string where = (source.empty() ? std::string("simulation config") : source) + ": ";
+    auto bad = [&](const std::string& what) { throw io::InputError(where + what); };
+    if (steps < 1 || steps > kMaxSteps)
+        bad("[simulation] steps = " + std::to_string(steps) + ": must be >= 1 and <= " + std::to_string(kMaxSteps));
+    if (!(dt > 0) || !std::isfinite(dt)) bad("[simulation] dt = " + io::formatDouble(dt) + ": must be > 0");
+    if (landmarks.empty() || landmarks.size() % 2 != 0)
+        bad("[simulation] landmarks: expected a non-empty list of pairs x1 y1 x2 y2 …");
+    for (double x : landmarks)
+        if (!std::isfinite(x)) bad("[simulation] landmarks: expected finite numbers");
+    if (!(range_std > 0) || !std::isfinite(range_std))
+        bad("[simulation] range_std = " + io::formatDouble(range_std) + ": must be > 0");
+    const auto& names = motion::MotionParams::names();
+    for (size_t i = 0; i < names.size(); ++i)
+    {
+        const double x = true_motion.value(i);
+        if (!paramBounds(names[i]).contains(x))
+            bad("[true_motion] " + names[i] + " = " + io::formatDouble(x) + ": " + paramBounds(names[i]).describe());
+    }
+    for (const auto& c : changes)
+    {
+        const std::string what = "[changes] " + c.key + " = " + c.text() + ": ";
+        if (c.step < 1 || c.step > steps) bad(what + "STEP must be in [1, " + std::to_string(steps) + "]");
+        if (c.kind == Change::Kind::Set &&
+            (std::find(names.begin(), names.end(), c.param) == names.end() || !paramBounds(c.param).contains(c.a)))
+            bad(what + "unknown parameter or value out of bounds");
+        if (c.kind == Change::Kind::RangeStd && !(c.a > 0)) bad(what + "range_std must be > 0");
+    }
+    if (controls.profile == ControlProfile::Piecewise && (controls.segments.empty() || controls.segments[0].step != 1))
+        bad("[controls] segments: the first segment must start at STEP 1");
+    if (controls.profile == ControlProfile::Sinusoidal && (!(controls.period_v > 0) || !(controls.period_w > 0)))
+        bad("[controls] period_v, period_w: must be > 0");
+}
+
 void SimConfig::toIni(io::IniWriter& out) const
 {
     out.set(kSimulation, "steps", steps);
@@ -274,7 +308,7 @@ void SimConfig::toIni(io::IniWriter& out) const
     {
         out.set(kSimulation, "initial_x", initial_x);
         out.set(kSimulation, "initial_y", initial_y);
-        out.set(kSimulation, "initial_yaw_deg", initial_yaw * 180 / kPi);
+        out.set(kSimulation, "initial_yaw_deg", initial_yaw_deg);
     }
     out.set(kSimulation, "range_std", range_std);
     out.set(kSimulation, "max_range", max_range);

@@ -43,9 +43,7 @@ void applyChange(const Change& c, motion::MotionParams& p, Drift& d, double& ran
 
 SimResult simulate(const SimConfig& cfg, uint64_t seed)
 {
-    if (cfg.steps < 1) throw io::InputError(cfg.source + ": [simulation] steps = " + std::to_string(cfg.steps) + ": must be >= 1");
-    if (cfg.landmarks.empty() || cfg.landmarks.size() % 2 != 0)
-        throw io::InputError(cfg.source + ": [simulation] landmarks: expected a non-empty list of pairs x1 y1 x2 y2 …");
+    cfg.validate();
 
     SimResult r;
     r.seed = seed;
@@ -63,7 +61,7 @@ SimResult simulate(const SimConfig& cfg, uint64_t seed)
         x.yaw = rng.drawUniform(-kPi, kPi);
     }
     else
-        x = {cfg.initial_x, cfg.initial_y, cfg.initial_yaw};
+        x = {cfg.initial_x, cfg.initial_y, cfg.initial_yaw_deg * kPi / 180};
 
     const size_t T = static_cast<size_t>(cfg.steps);
     r.truth.reserve(T + 1);

@@ -170,7 +170,7 @@ TEST(SimConfig, ToIniRoundTrips)
         b.toIni(w2);
         EXPECT_EQ(w.str(), w2.str());
         EXPECT_EQ(a.steps, b.steps);
-        EXPECT_NEAR(a.initial_yaw, b.initial_yaw, 1e-15);
+        EXPECT_EQ(a.initial_yaw_deg, b.initial_yaw_deg);
         EXPECT_EQ(a.changes.size(), b.changes.size());
         EXPECT_EQ(a.controls.segments.size(), b.controls.segments.size());
         for (size_t i = 0; i < motion::MotionParams::names().size(); ++i)
@@ -188,4 +188,26 @@ TEST(SimConfig, ShippedConfigsParse)
         // Other components' sections may follow ours in these files.
         EXPECT_GE(c.steps, 1) << f;
     }
+}
+
+TEST(SimConfig, ValidateChecksConfigsBuiltInCode)
+{
+    sim::SimConfig c;
+    EXPECT_NO_THROW(c.validate());
+    c.steps = 0;
+    EXPECT_THROW(c.validate(), io::InputError);
+    c = sim::SimConfig{};
+    c.changes.push_back({"change_1", 1, 500, sim::Change::Kind::RangeStd, "", 3, 0});
+    try
+    {
+        c.validate();
+        FAIL();
+    }
+    catch (const io::InputError& e)
+    {
+        EXPECT_NE(std::string(e.what()).find("[changes] change_1 = 500 range_std 3"), std::string::npos) << e.what();
+    }
+    c = sim::SimConfig{};
+    c.true_motion.set("a_V1", 0);
+    EXPECT_THROW(c.validate(), io::InputError);
 }

@@ -61,7 +61,8 @@ class AmmSimulate : public ::testing::Test
 TEST_F(AmmSimulate, WritesEveryOutput)
 {
     const fs::path out = root_ / "out";
-    const auto r = run(kThesis + " --out " + out.string() + " --seed 9", root_ / "err.txt");
+    const auto r = run(kThesis + " --out " + out.string() + " --seed 9 --set simulation.initial_yaw_deg=33.3",
+                       root_ / "err.txt");
     ASSERT_EQ(r.code, 0) << r.err;
     for (const char* f : {"simulation.rawlog", "ground_truth.tum", "map.ini", "true_params.csv", "config.ini",
                           "summary.json"})

@@ -102,7 +102,9 @@ struct SimConfig
     std::vector<double> landmarks{100, 100, 300, 100, 100, 300, 300, 300};
     InitialPose initial_pose = InitialPose::Fixed;
     double initial_x = 200, initial_y = 170;  ///< [m], fixed initial pose (reference prototype)
-    double initial_yaw = 0;                   ///< [rad] (INI: initial_yaw_deg)
+    /// Fixed initial heading [deg], kept as written so config.ini reproduces the
+    /// run exactly; the simulator uses initial_yaw_deg·π/180 [rad].
+    double initial_yaw_deg = 0;
     double range_std = 2.0;  ///< std of the range noise [m] (reference prototype: 2)
     double max_range = 1e4;  ///< CObservationBeaconRanges::maxSensorDistance [m]
     uint64_t seed = 1;       ///< default seed; the command line may override it
@@ -124,6 +126,10 @@ struct SimConfig
     /// Throws io::InputError naming the file, section, key, value and expectation.
     void fromIni(io::IniReader& ini);
     void toIni(io::IniWriter& out) const;
+    /// Checks a configuration built in code (fromIni already checks everything
+    /// it reads): steps, dt, landmarks, noise, change steps and names, segments.
+    /// Throws io::InputError naming `source` and the offending field.
+    void validate() const;
 
     /// Beacon positions as pairs.
     size_t numLandmarks() const { return landmarks.size() / 2; }
