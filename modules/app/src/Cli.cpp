@@ -5,6 +5,7 @@
 #include "amm/io/IniReader.h"
 #include "amm/io/InputError.h"
 #include "amm/motion/registerClasses.h"
+#include "amm/sonar/registerClasses.h"
 
 namespace amm::app
 {
@@ -35,7 +36,7 @@ Cli::Cli(int argc, char** argv, std::vector<OptionSpec> options, std::string usa
         const OptionSpec* spec = nullptr;
         for (const auto& s : specs_)
             if (s.name == name) spec = &s;
-        if (!spec) throw io::InputError("unknown option --" + name + "\n" + this->usage());
+        if (!spec) throw io::InputError("unknown option --" + name + " (see --help)");
         if (spec->takes_value && !inlineValue)
         {
             if (i + 1 >= argc) throw io::InputError("option --" + name + " needs a value");
@@ -51,7 +52,7 @@ Cli::Cli(int argc, char** argv, std::vector<OptionSpec> options, std::string usa
 
 const std::string& Cli::positional(size_t i, const std::string& what) const
 {
-    if (i >= positional_.size()) throw io::InputError("missing argument " + what + "\n" + usage());
+    if (i >= positional_.size()) throw io::InputError("missing argument " + what + " (see --help)");
     return positional_[i];
 }
 
@@ -65,7 +66,7 @@ std::optional<std::string> Cli::get(const std::string& name) const
 std::string Cli::require(const std::string& name) const
 {
     auto v = get(name);
-    if (!v) throw io::InputError("missing required option --" + name + "\n" + usage());
+    if (!v) throw io::InputError("missing required option --" + name + " (see --help)");
     return *v;
 }
 
@@ -98,6 +99,7 @@ std::string Cli::usage() const
 void registerAllClasses()
 {
     motion::registerClasses();
+    sonar::registerClasses();
 }
 
 int runApp(const char* app_name, const std::function<int()>& body)

@@ -1,0 +1,269 @@
+// End-to-end tests of amm-simulate and amm-localize: outputs, determinism, and
+// every class of bad input (one clear message naming file/key/record, exit 2,
+// no partial output).
+#include <gtest/gtest.h>
+#include <mrpt/io/CFileGZOutputStream.h>
+#include <mrpt/obs/CActionCollection.h>
+#include <mrpt/obs/CObservationBeaconRanges.h>
+#include <mrpt/obs/CSensoryFrame.h>
+#include <mrpt/serialization/CArchive.h>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "amm/app/Cli.h"
+#include "amm/motion/CActionVelocity.h"
+
+namespace fs = std::filesystem;
+
+namespace
+{
+const std::string kBin = std::string(AMM_BINARY_DIR) + "/bin/";
+const std::string kIni = std::string(AMM_SOURCE_DIR) + "/ini/thesis.ini";
+
+struct Result
+{
+    int code = 0;
+    std::string err;
+};
+
+/// Runs a command; returns its exit code and stderr.
+Result run(const std::string& cmd)
+{
+    const fs::path errFile = fs::temp_directory_path() / ("amm_e2e_err_" + std::to_string(::getpid()));
+    const int rc = std::system((cmd + " 2>" + errFile.string() + " >/dev/null").c_str());
+    std::ifstream f(errFile);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, ss.str()};
+}
+
+std::string read(const fs::path& p)
+{
+    std::ifstream f(p, std::ios::binary);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    return ss.str();
+}
+
+fs::path freshDir(const std::string& name)
+{
+    const fs::path d = fs::path(AMM_BINARY_DIR) / "test_out" / name;
+    fs::remove_all(d);
+    return d;
+}
+
+bool emptyOrAbsent(const fs::path& d) { return !fs::exists(d) || fs::is_empty(d); }
+
+/// A simulated mission shared by the tests (simulated once).
+const fs::path& simDir()
+{
+    static const fs::path d = [] {
+        const fs::path p = freshDir("sim");
+        const Result r = run(kBin + "amm-simulate " + kIni + " --out " + p.string() + " --seed 11");
+        if (r.code != 0) throw std::runtime_error("amm-simulate failed: " + r.err);
+        return p;
+    }();
+    return d;
+}
+
+std::string localizeCmd(const std::string& rawlog, const fs::path& out, const std::string& extra = "")
+{
+    return kBin + "amm-localize " + kIni + " --rawlog " + rawlog + " --map " + (simDir() / "map.ini").string() +
+           " --out " + out.string() + " " + extra;
+}
+
+/// Writes a small rawlog: velocity actions and beacon ranges (value `range`).
+void writeRawlog(const fs::path& p, int steps, float range, bool observations = true)
+{
+    amm::app::registerAllClasses();
+    mrpt::io::CFileGZOutputStream f(p.string());
+    auto ar = mrpt::serialization::archiveFrom(f);
+    for (int k = 1; k <= steps; ++k)
+    {
+        mrpt::obs::CActionCollection acts;
+        acts.insertPtr(amm::CActionVelocity::Create(3.0, 0.1, 1.0));
+        ar << acts;
+        mrpt::obs::CSensoryFrame sf;
+        if (observations)
+        {
+            auto o = mrpt::obs::CObservationBeaconRanges::Create();
+            o->sensedData.resize(1);
+            o->sensedData[0].beaconID = 1;
+            o->sensedData[0].sensedDistance = range;
+            sf.insert(o);
+        }
+        ar << sf;
+    }
+}
+
+void expectCleanFailure(const Result& r, const fs::path& out, const std::vector<std::string>& mustMention)
+{
+    EXPECT_EQ(r.code, 2) << r.err;
+    // one clear error line, the last thing printed (progress lines may precede it)
+    const std::string trimmed = r.err.substr(0, r.err.find_last_not_of('\n') + 1);
+    const std::string last = trimmed.substr(trimmed.rfind('\n') == std::string::npos ? 0 : trimmed.rfind('\n') + 1);
+    EXPECT_NE(last.find("error: "), std::string::npos) << r.err;
+    EXPECT_EQ(r.err.find("error"), r.err.rfind("error: ")) << "more than one error line: " << r.err;
+    for (const auto& m : mustMention) EXPECT_NE(r.err.find(m), std::string::npos) << "missing '" << m << "' in: " << r.err;
+    EXPECT_TRUE(emptyOrAbsent(out)) << "partial output left in " << out;
+}
+}  // namespace
+
+TEST(Apps, SimulateThenLocalizeWritesEveryOutput)
+{
+    for (const char* f : {"simulation.rawlog", "ground_truth.tum", "map.ini", "true_params.csv", "config.ini", "summary.json"})
+        EXPECT_TRUE(fs::exists(simDir() / f)) << f;
+    const fs::path out = freshDir("loc");
+    const Result r = run(localizeCmd((simDir() / "simulation.rawlog").string(), out,
+                                     "--ground-truth " + (simDir() / "ground_truth.tum").string()));
+    ASSERT_EQ(r.code, 0) << r.err;
+    for (const char* f : {"trajectory.tum", "steps.csv", "summary.json", "config.ini"})
+        EXPECT_TRUE(fs::exists(out / f)) << f;
+    const auto j = nlohmann::json::parse(read(out / "summary.json"));
+    for (const char* k : {"seed", "steps", "particles", "wall_seconds", "rmse_xy", "mean_err_xy", "params"})
+        EXPECT_TRUE(j.contains(k)) << k;
+    EXPECT_EQ(j["steps"], 400);
+    EXPECT_LT(j["rmse_xy"].get<double>(), 10.0);
+    EXPECT_EQ(j["params"]["a_Vv"], 0.05);
+    // steps.csv: header + 400 rows with the documented columns
+    const std::string csv = read(out / "steps.csv");
+    EXPECT_EQ(csv.rfind("step,true_x,true_y,true_yaw,est_x,est_y,est_yaw,err_xy,ess,a_Vv,a_Vw,a_V1,a_Wv,a_Ww,a_W1\n", 0), 0u);
+    EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 401);
+    // the effective config is itself a valid input
+    const fs::path again = freshDir("loc_again");
+    EXPECT_EQ(run(kBin + "amm-localize " + (out / "config.ini").string() + " --rawlog " +
+                  (simDir() / "simulation.rawlog").string() + " --out " + again.string())
+                  .code,
+              0);
+}
+
+TEST(Apps, SameSeedGivesByteIdenticalOutputs)
+{
+    const fs::path a = freshDir("det_a"), b = freshDir("det_b");
+    const std::string rawlog = (simDir() / "simulation.rawlog").string();
+    const std::string gt = "--seed 5 --ground-truth " + (simDir() / "ground_truth.tum").string();
+    ASSERT_EQ(run(localizeCmd(rawlog, a, gt)).code, 0);
+    ASSERT_EQ(run(localizeCmd(rawlog, b, gt)).code, 0);
+    EXPECT_EQ(read(a / "steps.csv"), read(b / "steps.csv"));
+    EXPECT_EQ(read(a / "trajectory.tum"), read(b / "trajectory.tum"));
+    const fs::path c = freshDir("det_c");
+    ASSERT_EQ(run(localizeCmd(rawlog, c, "--seed 6")).code, 0);
+    EXPECT_NE(read(a / "trajectory.tum"), read(c / "trajectory.tum"));
+}
+
+TEST(BadInput, MissingConfigFile)
+{
+    const fs::path out = freshDir("bad_cfg");
+    expectCleanFailure(run(kBin + "amm-localize /nonexistent/x.ini --rawlog r --out " + out.string()), out,
+                       {"/nonexistent/x.ini", "cannot open"});
+}
+
+TEST(BadInput, MissingRawlog)
+{
+    const fs::path out = freshDir("bad_rawlog");
+    expectCleanFailure(run(localizeCmd("/nonexistent/r.rawlog", out)), out, {"/nonexistent/r.rawlog", "not found"});
+}
+
+TEST(BadInput, UnknownKey)
+{
+    const fs::path out = freshDir("bad_key");
+    expectCleanFailure(run(localizeCmd((simDir() / "simulation.rawlog").string(), out, "--set filter.particels=10")),
+                       out, {"thesis.ini", "[filter] particels", "unknown key"});
+}
+
+TEST(BadInput, NonNumericValue)
+{
+    const fs::path out = freshDir("bad_num");
+    expectCleanFailure(run(localizeCmd((simDir() / "simulation.rawlog").string(), out, "--set motion.a_Vv=abc")), out,
+                       {"[motion] a_Vv = abc", "expected a finite number"});
+}
+
+TEST(BadInput, OutOfRangeValues)
+{
+    const std::string rawlog = (simDir() / "simulation.rawlog").string();
+    const std::array<std::array<std::string, 2>, 4> cases{{{"motion.a_Vv=-0.5", "[motion] a_Vv = -0.5: must be >= 0"},
+                                                           {"filter.particles=0", "[filter] particles = 0: must be >= 1"},
+                                                           {"filter.resample_beta=1.5", "must be in (0, 1]"},
+                                                           {"filter.resample_beta=0", "must be in (0, 1]"}}};
+    for (const auto& [set, msg] : cases)
+    {
+        const fs::path out = freshDir("bad_range");
+        expectCleanFailure(run(localizeCmd(rawlog, out, "--set " + set)), out, {msg});
+    }
+    const fs::path out = freshDir("bad_range_sim");
+    expectCleanFailure(run(kBin + "amm-simulate " + kIni + " --out " + out.string() + " --set simulation.steps=0"),
+                       out, {"[simulation] steps = 0"});
+}
+
+TEST(BadInput, TruncatedRawlog)
+{
+    const fs::path plain = fs::path(AMM_BINARY_DIR) / "test_out" / "plain.rawlog";
+    writeRawlog(plain, 10, 5.0f);
+    const fs::path cut = fs::path(AMM_BINARY_DIR) / "test_out" / "truncated.rawlog";
+    {
+        std::string gz = read(plain);
+        std::ofstream(cut, std::ios::binary) << gz.substr(0, gz.size() / 2);
+    }
+    const fs::path out = freshDir("bad_trunc");
+    const Result r = run(localizeCmd(cut.string(), out));
+    expectCleanFailure(r, out, {"truncated.rawlog"});
+    EXPECT_TRUE(r.err.find("truncated") != std::string::npos || r.err.find("corrupt") != std::string::npos) << r.err;
+}
+
+TEST(BadInput, UnknownClassInRawlog)
+{
+    // The classes are known to this test but the rawlog is then edited so that
+    // a class name becomes one no library defines.
+    const fs::path p = fs::path(AMM_BINARY_DIR) / "test_out" / "unknown_plain.rawlog";
+    writeRawlog(p, 3, 5.0f);
+    // decompress to edit the class name; rawlogs may be plain or gz
+    const fs::path edited = fs::path(AMM_BINARY_DIR) / "test_out" / "unknown.rawlog";
+    ASSERT_EQ(std::system(("gzip -dc < " + p.string() + " > " + edited.string()).c_str()), 0);
+    std::string bytes = read(edited);
+    const auto pos = bytes.find("amm::CActionVelocity");
+    ASSERT_NE(pos, std::string::npos);
+    bytes.replace(pos, 20, "amm::CActionVelocitX");
+    std::ofstream(edited, std::ios::binary | std::ios::trunc) << bytes;
+    const fs::path out = freshDir("bad_class");
+    expectCleanFailure(run(localizeCmd(edited.string(), out)), out,
+                       {"unknown.rawlog", "record 0", "amm::CActionVelocitX", "unknown to this program"});
+}
+
+TEST(BadInput, RawlogWithoutObservations)
+{
+    const fs::path p = fs::path(AMM_BINARY_DIR) / "test_out" / "noobs.rawlog";
+    writeRawlog(p, 5, 0.0f, false);
+    const fs::path out = freshDir("bad_noobs");
+    expectCleanFailure(run(localizeCmd(p.string(), out)), out, {"noobs.rawlog", "no usable observations"});
+}
+
+TEST(BadInput, NanAndInfInData)
+{
+    const fs::path p = fs::path(AMM_BINARY_DIR) / "test_out" / "nan.rawlog";
+    writeRawlog(p, 5, std::nanf(""));
+    const fs::path out = freshDir("bad_nan");
+    expectCleanFailure(run(localizeCmd(p.string(), out)), out, {"nan.rawlog", "record 1", "range = nan"});
+
+    const fs::path pinf = fs::path(AMM_BINARY_DIR) / "test_out" / "inf.rawlog";
+    writeRawlog(pinf, 5, INFINITY);
+    expectCleanFailure(run(localizeCmd(pinf.string(), out)), out, {"inf.rawlog", "range = inf"});
+
+    const fs::path gt = fs::path(AMM_BINARY_DIR) / "test_out" / "nan_gt.tum";
+    std::ofstream(gt) << "0 1 2 0 0 0 0 1\n1 nan 2 0 0 0 0 1\n";
+    expectCleanFailure(run(localizeCmd((simDir() / "simulation.rawlog").string(), out, "--ground-truth " + gt.string())),
+                       out, {"nan_gt.tum", "line 2", "field 2 = nan"});
+}
+
+TEST(BadInput, BadCommandLine)
+{
+    const fs::path out = freshDir("bad_cli");
+    expectCleanFailure(run(kBin + "amm-localize " + kIni + " --rawlog x --out " + out.string() + " --bogus 1"), out,
+                       {"unknown option --bogus"});
+    expectCleanFailure(run(kBin + "amm-localize " + kIni + " --out " + out.string()), out, {"--rawlog"});
+}
