@@ -483,7 +483,7 @@ World thesisWorld(size_t steps, double range_std, uint32_t seed)
 TEST(BackwardSmoother, SmoothedTrajectoriesAreCloserToTheTruthOnTheThesisWorld)
 {
     const size_t T = 60, M = 20;
-    double err_f = 0, err_ffbsi = 0, err_imh = 0, acc = 0;
+    double err_f = 0, err_ffbsi = 0, err_imh = 0, acc = 0, distinct_f = 0, distinct_i = 0;
     size_t n = 0;
     const uint32_t seeds = 4;
     for (uint32_t seed = 1; seed <= seeds; ++seed)
@@ -502,6 +502,15 @@ TEST(BackwardSmoother, SmoothedTrajectoriesAreCloserToTheTruthOnTheThesisWorld)
         sc.method = filter::SmootherMethod::Imh;
         const auto ri = filter::backwardSmooth(win, sc, motion::MotionParams{}, rng);
         acc += ri.acceptanceRate() / seeds;
+        // Diversity at the window's start: distinct particles among the M trajectories.
+        for (const auto* r : {&rf, &ri})
+        {
+            std::vector<uint32_t> first;
+            for (const auto& tr : r->trajectories) first.push_back(tr.index[5]);
+            std::sort(first.begin(), first.end());
+            (r == &rf ? distinct_f : distinct_i) +=
+                double(std::unique(first.begin(), first.end()) - first.begin()) / seeds;
+        }
         // Steps 5 .. T−5: away from the start (known) and the end (smoother = filter).
         for (size_t t = 5; t + 5 <= T; ++t)
         {
@@ -525,6 +534,8 @@ TEST(BackwardSmoother, SmoothedTrajectoriesAreCloserToTheTruthOnTheThesisWorld)
     err_imh /= n;
     std::printf("thesis world, mean position error: filter %.3f m, FFBSi %.3f m, IMH K=2 %.3f m (acceptance %.3f)\n",
                 err_f, err_ffbsi, err_imh, acc);
+    std::printf("distinct particles at step 5 among %zu trajectories: FFBSi %.1f, IMH %.1f\n", M, distinct_f,
+                distinct_i);
     // The brief's criterion: closer to the truth on average than the filter. (The
     // IMH kernel's acceptance is low here — the transition density is far narrower
     // than the filtering spread, Γ's std being 0.01 rad — so IMH stays close to

@@ -23,7 +23,16 @@
 // from a Walker/Vose alias table of w_t built once per step in O(N) and shared by
 // all M trajectories; each proposal is then O(1) (two uniforms). Cost:
 // O(N·T) for the tables plus O(M·(K+1)·T) density evaluations — at N = 5000,
-// T = 100, M = 3 the density evaluations, not the tables, dominate FFBSi.
+// T = 100, M = 3 FFBSi costs 1.5 M density evaluations (≈ 0.45 s CPU), IMH with
+// K = 2 costs 900 evaluations plus 100 tables (≈ 10 ms, almost all of it the
+// tables): ≈ 42× faster (apps/amm-bench/smoother_bench.cpp).
+// Mixing caveat, measured on the thesis world: the velocity model's transition
+// density is much narrower than the filtering spread (Γ's std is 0.01 rad/s), so
+// independent proposals from w_t are rarely accepted (≈ 2 % at N = 500, ≈ 0.7 % at
+// N = 5000) and IMH then stays close to the genealogy: unbiased in the sense above
+// but with the genealogy's path degeneracy (20 trajectories over 60 steps met
+// 2.8 distinct particles at the start vs 6.2 for FFBSi). Prefer FFBSi where its
+// O(M·N·T) is affordable (N = 500: ≈ 45 ms per 100-step window), or raise K.
 // Why the ancestor is a valid start (Dau & Chopin 2022, §3): when the filter
 // resampled at step t (multinomially), the ancestor of particle j given x_{t+1}^j
 // is itself distributed as B_t, so the IMH output has the law of FFBSi's for every
