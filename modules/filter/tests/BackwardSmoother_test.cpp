@@ -543,3 +543,33 @@ TEST(BackwardSmoother, SmoothedTrajectoriesAreCloserToTheTruthOnTheThesisWorld)
     EXPECT_LT(err_ffbsi, err_f);
     EXPECT_LT(err_imh, err_f);
 }
+
+TEST(BackwardSmoother, WindowOfATrimmedFilterHistory)
+{
+    World w = thesisWorld(30, 2.0, 9);
+    filter::FilterConfig cfg;
+    cfg.particles = 200;
+    cfg.init = filter::FilterConfig::Init::Gaussian;
+    filter::ParticleFilter pf(cfg, w.map, motion::MotionParams{}, 5);
+    pf.initialize();
+    for (const auto& s : w.ds.steps) pf.step(s);
+    pf.trimHistory(12);  // records are steps 19..30
+    ASSERT_EQ(pf.firstHistoryStep(), 19u);
+    const auto win = filter::HistoryWindow::last(pf, 8);
+    EXPECT_EQ(win.t0, 22u);
+    EXPECT_EQ(win.t1, 30u);
+    const auto all = filter::HistoryWindow::last(pf, 100);  // clamped to the history
+    EXPECT_EQ(all.t0, 19u);
+    EXPECT_THROW(filter::HistoryWindow::of(pf, 18, 30), std::out_of_range);
+    filter::BackwardSmootherConfig sc;
+    sc.method = filter::SmootherMethod::Imh;
+    mrpt::random::CRandomGenerator rng(4);
+    const auto r = filter::backwardSmooth(win, sc, motion::MotionParams{}, rng);
+    ASSERT_EQ(r.trajectories.size(), 3u);
+    for (const auto& tr : r.trajectories)
+        for (size_t k = 0; k < win.length(); ++k)
+        {
+            EXPECT_EQ(tr.pose[k].x, pf.history()[win.t0 - 19 + k].particles.x[tr.index[k]]);
+            EXPECT_LT(std::hypot(tr.pose[k].x - w.truth[win.t0 + k].x, tr.pose[k].y - w.truth[win.t0 + k].y), 15.0);
+        }
+}
