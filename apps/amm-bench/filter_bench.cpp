@@ -20,6 +20,11 @@
 // steps from the uniform start. After the benchmarks, main prints per N the
 // ratio MRPT/ours and the linearity of ours (cost per particle-step at N / at 500).
 //
+// Extra flags besides Google Benchmark's:
+//   --amm_no_sanity              skip the untimed localisation check printed first
+//   --amm_profile=ours|mrpt:N:T  run one filter for T steps without Google Benchmark
+//                                (for valgrind --tool=callgrind), then exit
+//
 // Other benchmark sources linked into this binary (smoother_bench.cpp,
 // sonar_bench.cpp) register with BENCHMARK() and must not define main().
 #include <benchmark/benchmark.h>
@@ -42,6 +47,8 @@
 #include <optional>
 #include <string>
 #include <vector>
+
+#include <unistd.h>
 
 #include "amm/filter/ParticleFilter.h"
 
@@ -188,9 +195,9 @@ filter::FilterConfig oursConfig(size_t N)
 void setCounters(benchmark::State& st, int64_t N, int64_t T)
 {
     const double particle_steps = static_cast<double>(st.iterations()) * static_cast<double>(N * T);
-    // kIsRate|kInvert: seconds / value; the 1e-9 makes the result nanoseconds.
+    // kIsRate|kInvert: CPU seconds per particle-step (printed with an SI prefix, e.g. "150ns").
     st.counters["ns_per_particle_step"] =
-        benchmark::Counter(particle_steps * 1e-9, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+        benchmark::Counter(particle_steps, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
     st.counters["N"] = static_cast<double>(N);
     st.counters["steps"] = static_cast<double>(T);
 }
@@ -322,11 +329,47 @@ void printSanity(size_t N)
     std::fflush(stdout);
 }
 
+// ------------------------------------------------- profiling (untimed)
+/// Runs one filter for `steps` steps outside Google Benchmark, for
+/// `valgrind --tool=callgrind` (which cannot decode the rdtscp of benchmark's clock).
+int profileRun(const std::string& spec)
+{
+    char which[16] = {0};
+    long long N = 0, T = 0;
+    if (std::sscanf(spec.c_str(), "%15[a-z]:%lld:%lld", which, &N, &T) != 3 || N <= 0 || T <= 0 ||
+        T > static_cast<long long>(kDatasetSteps) || (std::strcmp(which, "ours") && std::strcmp(which, "mrpt")))
+    {
+        std::fprintf(stderr, "amm-bench: --amm_profile=%s: expected ours|mrpt:N:steps with 1 <= steps <= %zu\n",
+                     spec.c_str(), kDatasetSteps);
+        return 2;
+    }
+    const World& w = world();
+    if (std::strcmp(which, "ours") == 0)
+    {
+        filter::ParticleFilter pf(oursConfig(static_cast<size_t>(N)), w.map, motion::MotionParams{}, 1);
+        pf.initialize();
+        for (long long k = 0; k < T; ++k) pf.step(w.ds.steps[static_cast<size_t>(k)]);
+        std::printf("ours: N = %lld, %lld steps done\n", N, T);
+    }
+    else
+    {
+        const MrptInputs& in = mrptInputs();
+        const mrpt::bayes::CParticleFilter pf = makeMrptFilter();
+        mrpt::slam::CMonteCarloLocalization2D pdf;
+        resetMrpt(pdf, static_cast<size_t>(N));
+        for (long long k = 0; k < T; ++k)
+            pf.executeOn(pdf, &in.actions[static_cast<size_t>(k)], &in.frames[static_cast<size_t>(k)]);
+        std::printf("mrpt: N = %lld, %lld steps done\n", N, T);
+    }
+    return 0;
+}
+
 // ----------------------------------------------------------------- summary
 /// Console output as usual; also keeps ns_per_particle_step of every run.
 class CollectingReporter : public benchmark::ConsoleReporter
 {
    public:
+    explicit CollectingReporter(OutputOptions opts) : ConsoleReporter(opts) {}
     std::map<std::string, double> ns;  ///< run name → ns per particle-step
 
     void ReportRuns(const std::vector<Run>& runs) override
@@ -335,7 +378,7 @@ class CollectingReporter : public benchmark::ConsoleReporter
         {
             if (r.run_type != Run::RT_Iteration || r.error_occurred) continue;
             const auto it = r.counters.find("ns_per_particle_step");
-            if (it != r.counters.end()) ns[r.benchmark_name()] = it->second.value;
+            if (it != r.counters.end()) ns[r.benchmark_name()] = it->second.value * 1e9;
         }
         ConsoleReporter::ReportRuns(runs);
     }
@@ -378,11 +421,17 @@ void printSummary(const CollectingReporter& rep)
 int main(int argc, char** argv)
 {
     bool sanity = true;
+    // The default reporter would take colour from --benchmark_color; a custom one must do it itself.
+    bool color = isatty(fileno(stdout)) != 0;
     std::vector<char*> args;
     for (int i = 0; i < argc; ++i)
     {
+        if (std::strcmp(argv[i], "--benchmark_color=false") == 0 || std::strcmp(argv[i], "--benchmark_color=no") == 0)
+            color = false;
         if (std::strcmp(argv[i], "--amm_no_sanity") == 0)
             sanity = false;
+        else if (std::strncmp(argv[i], "--amm_profile=", 14) == 0)
+            return profileRun(argv[i] + 14);
         else
             args.push_back(argv[i]);
     }
@@ -391,7 +440,7 @@ int main(int argc, char** argv)
     benchmark::Initialize(&n, args.data());
     if (benchmark::ReportUnrecognizedArguments(n, args.data())) return 1;
     if (sanity) printSanity(5000);
-    CollectingReporter rep;
+    CollectingReporter rep(color ? benchmark::ConsoleReporter::OO_ColorTabular : benchmark::ConsoleReporter::OO_Tabular);
     benchmark::RunSpecifiedBenchmarks(&rep);
     printSummary(rep);
     benchmark::Shutdown();
