@@ -1,7 +1,7 @@
 #include "amm/sonar/BlockMotion.h"
 
+#include <algorithm>
 #include <cmath>
-#include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/features2d.hpp>
 
@@ -84,38 +84,78 @@ BlockMotion estimateBlockMotion(const std::vector<SeabedLandmark>& a, const std:
                 std::to_string(prm.min_inliers);
         return r;
     }
-    std::vector<cv::Point2f> from, to;
+    std::vector<std::pair<double, double>> to, from;  // A and B points of the matches
     for (const auto& m : r.matches)
     {
-        from.emplace_back(static_cast<float>(b[m.b].x_m), static_cast<float>(b[m.b].y_m));
-        to.emplace_back(static_cast<float>(a[m.a].x_m), static_cast<float>(a[m.a].y_m));
+        to.emplace_back(a[m.a].x_m, a[m.a].y_m);
+        from.emplace_back(b[m.b].x_m, b[m.b].y_m);
     }
-    // RANSAC on a similarity (OpenCV's 2-point model) selects the inliers; the
-    // motion itself is then the rigid least-squares fit of the inliers.
-    std::vector<uchar> mask(from.size(), 1);
-    if (from.size() > 2)
-    {
-        const cv::Mat M =
-            cv::estimateAffinePartial2D(from, to, mask, cv::RANSAC, prm.ransac_threshold_m, 2000, 0.99, 10);
-        if (M.empty())
+    // RANSAC with the rigid model itself: every pair of matches (or 2000 random
+    // pairs, fixed seed, when there are many) proposes a motion; the one with
+    // most inliers (residual < ransac_threshold_m) is refitted on its inliers.
+    const size_t n = to.size();
+    auto inliersOf = [&](double dx, double dy, double psi) {
+        std::vector<char> in(n, 0);
+        const double c = std::cos(psi), s = std::sin(psi);
+        for (size_t i = 0; i < n; ++i)
         {
-            r.why = "RANSAC found no consistent motion";
-            return r;
+            const double ex = c * from[i].first - s * from[i].second + dx - to[i].first;
+            const double ey = s * from[i].first + c * from[i].second + dy - to[i].second;
+            in[i] = std::hypot(ex, ey) < prm.ransac_threshold_m;
         }
+        return in;
+    };
+    std::vector<std::pair<size_t, size_t>> hyp;
+    if (n <= 64)
+    {
+        for (size_t i = 0; i < n; ++i)
+            for (size_t j = i + 1; j < n; ++j) hyp.emplace_back(i, j);
+    }
+    else
+    {
+        cv::RNG rng(12345);
+        for (int k = 0; k < 2000; ++k)
+        {
+            const size_t i = rng.uniform(0, static_cast<int>(n)), j = rng.uniform(0, static_cast<int>(n));
+            if (i != j) hyp.emplace_back(i, j);
+        }
+    }
+    std::vector<char> best;
+    size_t bestCount = 0;
+    for (const auto& [i, j] : hyp)
+    {
+        double dx, dy, psi;
+        fitRigid2D({to[i], to[j]}, {from[i], from[j]}, dx, dy, psi);
+        auto in = inliersOf(dx, dy, psi);
+        const size_t c = static_cast<size_t>(std::count(in.begin(), in.end(), 1));
+        if (c > bestCount) bestCount = c, best = std::move(in);
     }
     std::vector<std::pair<double, double>> pa, pb;
-    for (size_t i = 0; i < r.matches.size(); ++i)
-        if (mask[i])
+    for (size_t i = 0; i < n && !best.empty(); ++i)
+        if (best[i])
         {
-            r.matches[i].inlier = true;
-            pa.emplace_back(to[i].x, to[i].y);
-            pb.emplace_back(from[i].x, from[i].y);
+            pa.push_back(to[i]);
+            pb.push_back(from[i]);
         }
+    if (pa.size() >= 2)  // refit on the inliers, then take the final inlier set
+    {
+        double dx, dy, psi;
+        fitRigid2D(pa, pb, dx, dy, psi);
+        best = inliersOf(dx, dy, psi);
+        pa.clear(), pb.clear();
+        for (size_t i = 0; i < n; ++i)
+            if (best[i])
+            {
+                pa.push_back(to[i]);
+                pb.push_back(from[i]);
+            }
+    }
+    for (size_t i = 0; i < n && !best.empty(); ++i) r.matches[i].inlier = best[i];
     r.inliers = pa.size();
     if (static_cast<int>(r.inliers) < prm.min_inliers)
     {
-        r.why = std::to_string(r.inliers) + " RANSAC inliers, fewer than min_inliers = " +
-                std::to_string(prm.min_inliers);
+        r.why = std::to_string(r.inliers) + " RANSAC inliers of " + std::to_string(n) +
+                " matches, fewer than min_inliers = " + std::to_string(prm.min_inliers);
         return r;
     }
     fitRigid2D(pa, pb, r.dx_m, r.dy_m, r.dheading_rad);

@@ -96,6 +96,6 @@ TEST(BlockMotion, TooFewMatches)
     const auto a = randomLandmarks(1, 3);
     const auto m = amm::sonar::estimateBlockMotion(a, a, {});
     EXPECT_FALSE(m.ok);
-    EXPECT_NE(m.why.find("1 matches, fewer than min_inliers = 2"), std::string::npos) << m.why;
+    EXPECT_NE(m.why.find("1 matches, fewer than min_inliers = 3"), std::string::npos) << m.why;
     EXPECT_FALSE(amm::sonar::estimateBlockMotion({}, a, {}).ok);
 }

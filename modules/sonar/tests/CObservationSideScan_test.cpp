@@ -179,7 +179,8 @@ TEST(CObservationSideScan, StockRawlogEditReadsIt)
     std::filesystem::remove(path);
     // rawlog-edit --info prints no class names; it reports the object count, the
     // format and the observations per sensor label (checked against 2.5.8).
-    // Without the library it stops at the first unknown class and finds 0 objects.
+    // Without the library it stops at the first unknown class (it then reports 1
+    // object, the leading empty action collection).
     EXPECT_NE(out.find("Overall number of objects         : 6"), std::string::npos) << out;
     EXPECT_NE(out.find("Actions/SensoryFrame format       : Yes"), std::string::npos) << out;
     EXPECT_NE(out.find("SIDESCAN /      3"), std::string::npos) << out;

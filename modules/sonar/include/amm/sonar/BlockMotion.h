@@ -1,5 +1,6 @@
 // Motion between two side-scan blocks from their SIFT landmarks (DESIGN.md §4,
-// thesis §5.3): kNN matches with Lowe's ratio test → RANSAC → rigid 2-D fit.
+// thesis §5.3): kNN matches with Lowe's ratio test → RANSAC over 2-point rigid
+// hypotheses → least-squares rigid 2-D fit of the inliers.
 //
 // Glossary
 //   p_A, p_B   a matched seabed point in the vehicle frames of blocks A and B
@@ -27,8 +28,9 @@ struct MatchParams
     double ratio = 0.8;
     /// RANSAC inlier distance [m] (about 3 ground cells of 0.1 m).
     double ransac_threshold_m = 0.3;
-    /// Fewest inliers for a fit (2 points fix a 2-D rigid motion).
-    int min_inliers = 2;
+    /// Fewest RANSAC inliers for a fit. 2 points fix a 2-D rigid motion but
+    /// cannot check it; 3 give one independent check.
+    int min_inliers = 3;
 
     void fromIni(io::IniReader& ini, const std::string& section = "sonar_motion");
     void toIni(io::IniWriter& out, const std::string& section = "sonar_motion") const;

@@ -1,0 +1,47 @@
+// The work of the sonar apps (amm-xtf2rawlog, amm-sonar-view, amm-sonar-motion),
+// as functions tests can call; each app's main.cpp only parses its command line.
+// Every output goes through io::OutputDir or a temporary name, so a failed run
+// leaves no partial output.
+#pragma once
+
+#include <string>
+
+#include "amm/sonar/BlockMotion.h"
+#include "amm/sonar/SonarProcessing.h"
+
+namespace amm::sonar
+{
+/// Default block length: 64 pings ≈ 7.3 s ≈ 7.7 m along track on the Iver2
+/// file, comparable with the 2 × ~28 m swath, and long enough for SIFT's
+/// coarser octaves; 461 pings give 7 full blocks and one of 13.
+constexpr size_t kDefaultPingsPerBlock = 64;
+
+/// XTF → rawlog of CObservationSideScan blocks (written to a temporary name,
+/// renamed into place). Returns a one-line report.
+std::string convertXtfToRawlog(const std::string& in, const std::string& out, size_t pings_per_block);
+
+struct SonarViewOptions
+{
+    std::string input, out_dir;
+    size_t pings_per_block = kDefaultPingsPerBlock;  ///< for XTF input
+    ProcessingParams processing;
+    std::string effective_ini;  ///< written as config.ini
+};
+/// Writes waterfall_raw.png, waterfall_processed.png, pings.csv,
+/// landmarks.csv, config.ini, summary.json. Returns a one-line report.
+std::string runSonarView(const SonarViewOptions& o);
+
+struct SonarMotionOptions
+{
+    std::string input, out_dir;
+    size_t pings_per_block = kDefaultPingsPerBlock;
+    size_t step_pings = kDefaultPingsPerBlock / 2;  ///< block start every step pings
+    ProcessingParams processing;
+    MatchParams matching;
+    std::string effective_ini;
+    std::string python = "/usr/bin/python3";  ///< with matplotlib, for the plot
+};
+/// Writes motion.csv, blocks.csv, motion.png, config.ini, summary.json.
+std::string runSonarMotion(const SonarMotionOptions& o);
+
+}  // namespace amm::sonar
