@@ -62,6 +62,8 @@ void ProcessingParams::toIni(io::IniWriter& out, const std::string& s) const
     out.set(s, "min_pings_per_block", min_pings_per_block);
 }
 
+void setOpenCvThreads(int n) { cv::setNumThreads(n); }
+
 std::vector<float> slantToGround(const std::vector<uint16_t>& row, double slant_range_m, double altitude_m,
                                  double res_m, int ncols)
 {

@@ -134,6 +134,10 @@ std::vector<double> alongTrackOffsets(const std::vector<SideScanPing>& pings, si
 /// range y [m] (+ port).
 double acrossTrack(double col, int port_cols, double res_m);
 
+/// Number of threads OpenCV may use (cv::setNumThreads); 1 = one core, for
+/// benchmarks that report single-core figures.
+void setOpenCvThreads(int n);
+
 /// The whole chain on pings [begin, end): ground range, median, 8-bit, SIFT, cap.
 BlockResult processBlock(const std::vector<SideScanPing>& pings, size_t begin, size_t end,
                          const ProcessingParams& params);
