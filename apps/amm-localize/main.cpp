@@ -1,8 +1,10 @@
-// amm-localize CONFIG.ini --rawlog FILE --out DIR [--ground-truth FILE] [--map FILE]
+// amm-localize CONFIG.ini --rawlog FILE --out DIR [--mode static|adaptive|oracle]
+//              [--ground-truth FILE] [--true-params FILE] [--map FILE]
 //              [--seed S] [--set SECTION.KEY=VALUE ...]
 // Runs the particle filter over a rawlog (GUI-less playback) and writes
 // trajectory.tum, steps.csv, summary.json and the effective config.ini.
 #include <chrono>
+#include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
@@ -18,7 +20,9 @@ int main(int argc, char** argv)
         app::Cli cli(argc, argv,
                      {{"rawlog", true, false, "input rawlog (required)"},
                       {"out", true, false, "output folder (required)"},
+                      {"mode", true, false, "static (default), adaptive (online EM) or oracle"},
                       {"ground-truth", true, false, "TUM trajectory to compare with"},
+                      {"true-params", true, false, "true_params.csv for oracle mode (default: beside the rawlog)"},
                       {"map", true, false, "beacon map file in MRPT's INI form"},
                       {"seed", true, false, "random seed (default: [simulation] seed)"},
                       {"set", true, true, "override an INI key: SECTION.KEY=VALUE"}},
@@ -39,10 +43,17 @@ int main(int argc, char** argv)
         io::OutputDir out(cli.require("out"));
 
         std::cerr << "amm-localize: reading " << rawlog << "\n";
+        const app::Mode mode = app::parseMode(cli.get("mode").value_or("static"));
         const data::Dataset ds = data::loadRawlog(rawlog);
+        std::vector<motion::MotionParams> trueParams;
+        if (mode == app::Mode::Oracle)
+            trueParams = app::readTrueParams(
+                cli.get("true-params")
+                    .value_or((std::filesystem::path(rawlog).parent_path() / "true_params.csv").string()),
+                ds);
         std::cerr << "amm-localize: " << ds.steps.size() << " steps, " << map.beacons.size() << " beacons, "
                   << cfg.filter.particles << " particles\n";
-        const app::RunTrace run = app::runFilter(cfg, ds, map, seed, cfg.motion);
+        const app::RunTrace run = app::runFilter(cfg, ds, map, seed, mode, cfg.motion, &trueParams);
         const auto truth = app::alignTruth(truthPoses, run.t);
         const app::ErrorFigures err = app::errorFigures(run, truth);
 
@@ -54,7 +65,9 @@ int main(int argc, char** argv)
         j["config"] = ini;
         j["rawlog"] = rawlog;
         j["ground_truth"] = truthFile ? nlohmann::json(*truthFile) : nlohmann::json(nullptr);
-        j["mode"] = "static";
+        j["mode"] = app::modeName(mode);
+        j["log_evidence"] = run.log_evidence;
+        j["em_updates"] = run.em_updates;
         j["seed"] = seed;
         j["steps"] = ds.steps.size();
         j["particles"] = cfg.filter.particles;
@@ -68,7 +81,8 @@ int main(int argc, char** argv)
         for (const auto& n : run.param_names) params[n] = run.params.back().get(n);
         j["params"] = params;
         j["warnings"] = {{"rejected_observations", run.rejected_observations},
-                         {"unknown_beacon_measurements", run.unknown_beacon_measurements}};
+                         {"unknown_beacon_measurements", run.unknown_beacon_measurements},
+                         {"em_failed_updates", run.em_failed_updates}};
         j["versions"] = app::versionsJson();
         out.write("summary.json", j.dump(2) + "\n");
         out.commit();

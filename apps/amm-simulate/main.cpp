@@ -9,6 +9,7 @@
 
 #include "amm/app/Cli.h"
 #include "amm/io/IniReader.h"
+#include "amm/app/ProjectConfig.h"
 #include "amm/io/OutputDir.h"
 #include "amm/sim/SimConfig.h"
 #include "amm/sim/Simulator.h"
@@ -32,12 +33,10 @@ int main(int argc, char** argv)
         const std::string config = cli.positional(0, "CONFIG.ini");
         const std::string outDir = cli.require("out");
 
-        // TODO(lead): switch to app::loadProjectConfig
-        io::IniReader ini(config);
-        for (const auto& s : cli.all("set")) ini.applyOverride(s);
-        sim::SimConfig cfg;
-        cfg.fromIni(ini);
-        ini.checkUnknown();
+        // The whole project configuration is validated, so the same INI drives
+        // every app; the simulator uses its own sections.
+        const app::ProjectConfig project = app::loadProjectConfig(config, cli.all("set"));
+        sim::SimConfig cfg = project.sim;
         if (cli.has("seed"))
             cfg.seed = static_cast<uint64_t>(cli.getInt("seed", 0, 0, std::numeric_limits<long long>::max()));
 
@@ -47,10 +46,7 @@ int main(int argc, char** argv)
 
         io::OutputDir out(outDir);
         sim::writeOutputs(cfg, result, out);
-        io::IniWriter eff;
-        cfg.toIni(eff);
-        out.write("config.ini", "# Effective configuration of this run (amm-simulate " +
-                                    std::string(sim::projectVersion()) + ")\n" + eff.str());
+        out.write("config.ini", project.effectiveIni(cfg.seed));
         const double wall =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         out.write("summary.json", sim::summaryJson(cfg, result, wall).dump(2) + "\n");

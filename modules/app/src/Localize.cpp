@@ -5,32 +5,118 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "amm/io/IniReader.h"
+#include "amm/io/InputError.h"
 
 #include "amm/sim/Summary.h"
 
 namespace amm::app
 {
+const char* modeName(Mode m)
+{
+    switch (m)
+    {
+        case Mode::Static: return "static";
+        case Mode::Adaptive: return "adaptive";
+        case Mode::Oracle: return "oracle";
+    }
+    return "?";
+}
+
+Mode parseMode(const std::string& s)
+{
+    for (Mode m : {Mode::Static, Mode::Adaptive, Mode::Oracle})
+        if (s == modeName(m)) return m;
+    throw io::InputError("--mode " + s + ": must be one of: static, adaptive, oracle");
+}
+
 RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const io::BeaconMap& map, uint64_t seed,
-                   const motion::MotionParams& params, const std::vector<motion::MotionParams>* per_step_params)
+                   Mode mode, const motion::MotionParams& params, const std::vector<motion::MotionParams>* true_params)
 {
     const auto t0 = std::chrono::steady_clock::now();
+    if (mode == Mode::Oracle && (!true_params || true_params->size() < ds.steps.size()))
+        throw io::InputError(ds.source + ": oracle mode needs the true parameters of every step (" +
+                             std::to_string(ds.steps.size()) + " steps)");
     filter::FilterConfig fc = cfg.filter;
-    fc.keep_history = false;  // static and oracle runs need no smoother
+    fc.keep_history = mode == Mode::Adaptive;  // only EM needs the smoother's history
     filter::ParticleFilter pf(fc, map, params, seed);
     pf.initialize();
+    std::optional<em::OnlineEm> online;
+    if (mode == Mode::Adaptive) online.emplace(cfg.em, cfg.smoother, cfg.mstep, seed);
     RunTrace run;
     run.param_names = params.namesInUse();
     for (size_t k = 0; k < ds.steps.size(); ++k)
     {
-        if (per_step_params) pf.setParams(per_step_params->at(k));
+        if (mode == Mode::Oracle) pf.setParams(true_params->at(k));
         run.stats.push_back(pf.step(ds.steps[k]));
         run.t.push_back(ds.steps[k].t);
         run.params.push_back(pf.params());
+        if (online) online->afterStep(pf);  // the new θ is used from the next step on
     }
+    if (online)
+    {
+        run.em_updates = online->updates();
+        run.em_failed_updates = online->failedUpdates();
+    }
+    run.log_evidence = pf.logEvidence();
     run.rejected_observations = pf.rejectedObservations();
     run.unknown_beacon_measurements = pf.unknownBeaconMeasurements();
     run.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return run;
+}
+
+std::vector<motion::MotionParams> readTrueParams(const std::string& path, const data::Dataset& ds)
+{
+    std::ifstream f(path);
+    if (!f) throw io::InputError(path + ": cannot open true parameters file");
+    std::string line;
+    std::getline(f, line);
+    std::vector<std::string> cols;
+    {
+        std::istringstream is(line);
+        std::string c;
+        while (std::getline(is, c, ',')) cols.push_back(c);
+    }
+    auto col = [&](const std::string& name) {
+        for (size_t i = 0; i < cols.size(); ++i)
+            if (cols[i] == name) return i;
+        throw io::InputError(path + ": line 1: column " + name + " missing");
+    };
+    const auto& names = motion::MotionParams::names();
+    std::vector<size_t> idx;
+    for (const auto& n : names) idx.push_back(col(n));
+    const size_t iaV = col("drift_add_V"), iaW = col("drift_add_W"), imV = col("drift_mul_V"), imW = col("drift_mul_W");
+    std::vector<motion::MotionParams> out;
+    for (int lineNo = 2; std::getline(f, line); ++lineNo)
+    {
+        if (line.empty()) continue;
+        std::vector<double> v;
+        std::istringstream is(line);
+        std::string c;
+        while (std::getline(is, c, ','))
+        {
+            double x = 0;
+            if (!io::parseDouble(c, x))
+                throw io::InputError(path + ": line " + std::to_string(lineNo) + ": field " +
+                                     std::to_string(v.size() + 1) + " = " + c + ": expected a finite number");
+            v.push_back(x);
+        }
+        if (v.size() != cols.size())
+            throw io::InputError(path + ": line " + std::to_string(lineNo) + ": " + std::to_string(v.size()) +
+                                 " fields, expected " + std::to_string(cols.size()));
+        motion::MotionParams p;
+        for (size_t i = 0; i < names.size(); ++i) p.setValue(i, v[idx[i]]);
+        // Drift as the filter's biases: V ~ N(v·m − a, …) ⇒ b_V = v·(m − 1) − a.
+        const size_t k = out.size();
+        const double cv = k < ds.steps.size() ? ds.steps[k].u.v : 0.0, cw = k < ds.steps.size() ? ds.steps[k].u.w : 0.0;
+        p.b[0] += cv * (v[imV] - 1.0) - v[iaV];
+        p.b[1] += cw * (v[imW] - 1.0) - v[iaW];
+        out.push_back(p);
+    }
+    return out;
 }
 
 std::vector<std::optional<motion::Pose2>> alignTruth(const std::vector<io::TimedPose2>& truth,
@@ -85,10 +171,12 @@ ErrorFigures errorFigures(const RunTrace& run, const std::vector<std::optional<m
     return e;
 }
 
-std::string formatStepsCsv(const RunTrace& run, const std::vector<std::optional<motion::Pose2>>& truth)
+std::string formatStepsCsv(const RunTrace& run, const std::vector<std::optional<motion::Pose2>>& truth,
+                           bool weights)
 {
     std::string out = "step,true_x,true_y,true_yaw,est_x,est_y,est_yaw,err_xy,ess";
     for (const auto& n : run.param_names) out += "," + n;
+    if (weights) out += ",max_minus_mean_w";
     out += "\n";
     char buf[64];
     auto num = [&](double x) {
@@ -107,6 +195,7 @@ std::string formatStepsCsv(const RunTrace& run, const std::vector<std::optional<
         out += truth[k] ? "," + num(std::hypot(e.x - truth[k]->x, e.y - truth[k]->y)) : std::string(",");
         out += "," + num(run.stats[k].ess);
         for (const auto& n : run.param_names) out += "," + num(run.params[k].get(n));
+        if (weights) out += "," + num(run.stats[k].max_minus_mean_w);
         out += "\n";
     }
     return out;

@@ -17,6 +17,9 @@ ProjectConfig loadProjectConfig(const std::string& path, const std::vector<std::
     c.sim.fromIni(ini);
     c.motion.fromIni(ini, "motion");
     c.filter.fromIni(ini);
+    c.smoother.fromIni(ini);
+    c.em.fromIni(ini);
+    c.mstep.fromIni(ini);
     ini.claimSection(LocalizeConfig::kSection);
     c.localize.map_file = ini.getString(LocalizeConfig::kSection, "map_file", "");
     if (ini.hasSection(io::BeaconMap::kSection))
@@ -40,6 +43,9 @@ std::string ProjectConfig::effectiveIni(uint64_t seed) const
     s.toIni(w);
     motion.toIni(w, "motion");
     filter.toIni(w);
+    smoother.toIni(w);
+    em.toIni(w);
+    mstep.toIni(w);
     w.set(LocalizeConfig::kSection, "map_file", localize.map_file);
     if (inline_map) inline_map->toIni(w);
     return "# Effective configuration of this run (defaults included), source: " + path + "\n\n" + w.str();

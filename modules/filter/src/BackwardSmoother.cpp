@@ -1,5 +1,7 @@
 #include "amm/filter/BackwardSmoother.h"
 
+#include <optional>
+
 #include <algorithm>
 
 #include "amm/io/IniReader.h"
@@ -170,11 +172,29 @@ void drawTerminal(const HistoryWindow& win, SmootherResult& r, mrpt::random::CRa
 SmootherResult backwardSmooth(const HistoryWindow& win, const BackwardSmootherConfig& cfg,
                               const motion::MotionParams& params, mrpt::random::CRandomGenerator& rng)
 {
-    return backwardSmooth(
-        win, cfg,
-        [&params](const motion::Pose2& x, const motion::Pose2& xn, const motion::Control& u)
-        { return motion::VelocityModel::logDensity(x, xn, u, params); },
-        rng);
+    // Per step: the prepared density for u_{t+1} and cos/sin of every particle's
+    // yaw, shared by all M trajectories.
+    struct VelocityKernel
+    {
+        const ParticleSet* ps;
+        motion::TransitionDensity f;
+        std::vector<double> c, s;
+        double operator()(size_t i, const motion::Pose2& xn) const { return f(ps->pose(i), c[i], s[i], xn); }
+    };
+    auto makeKernel = [&params](const ParticleSet& ps, const motion::Control& u) {
+        VelocityKernel k{&ps, motion::TransitionDensity(u, params), {}, {}};
+        k.c.resize(ps.size());
+        k.s.resize(ps.size());
+        for (size_t i = 0; i < ps.size(); ++i)
+        {
+            k.c[i] = std::cos(ps.yaw[i]);
+            k.s[i] = std::sin(ps.yaw[i]);
+        }
+        return k;
+    };
+    cfg.validate();
+    if (cfg.method == SmootherMethod::Ffbsi) return ffbsiK(win, cfg.trajectories, makeKernel, rng);
+    return imhBackwardK(win, cfg.trajectories, cfg.mh_steps, makeKernel, rng);
 }
 
 }  // namespace amm::filter

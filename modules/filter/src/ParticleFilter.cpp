@@ -44,6 +44,7 @@ void ParticleFilter::initialize()
     ancestors_.resize(N);
     for (size_t i = 0; i < N; ++i) ancestors_[i] = static_cast<uint32_t>(i);
     t_ = 0;
+    log_evidence_ = 0;
     history_.clear();
     history_offset_ = 0;
     if (cfg_.keep_history) history_.push_back({particles_, logw_, {}, {}});
@@ -56,19 +57,25 @@ void ParticleFilter::propagate(const motion::Control& u)
     using motion::Channel;
     const double mV = u.v + params_.bias(Channel::V), mW = u.w + params_.bias(Channel::W),
                  mG = params_.bias(Channel::G);
-    const double sdV = std::sqrt(params_.variance(Channel::V, u.v, u.w));
-    const double sdW = std::sqrt(params_.variance(Channel::W, u.v, u.w));
-    const double sdG = std::sqrt(params_.variance(Channel::G, u.v, u.w));
+    const double kvw = cfg_.proposal_inflation_vw, kg = cfg_.proposal_inflation_g;
+    const double sdV = std::sqrt(kvw * params_.variance(Channel::V, u.v, u.w));
+    const double sdW = std::sqrt(kvw * params_.variance(Channel::W, u.v, u.w));
+    const double sdG = std::sqrt(kg * params_.variance(Channel::G, u.v, u.w));
+    const bool inflated = kvw != 1.0 || kg != 1.0;
+    // Importance weight of the inflated proposal, per channel with z ~ N(0,1):
+    // log N(√κs·z; s) − log N(√κs·z; κs) = ½ log κ − ½ (κ − 1) z².
+    const double hvw = 0.5 * (kvw - 1.0), hg = 0.5 * (kg - 1.0);
     const size_t N = particles_.size();
     for (size_t i = 0; i < N; ++i)
     {
-        const motion::Velocities vel{mV + sdV * rng_.drawGaussian1D_normalized(),
-                                     mW + sdW * rng_.drawGaussian1D_normalized(),
-                                     mG + sdG * rng_.drawGaussian1D_normalized()};
+        const double zV = rng_.drawGaussian1D_normalized(), zW = rng_.drawGaussian1D_normalized(),
+                     zG = rng_.drawGaussian1D_normalized();
+        const motion::Velocities vel{mV + sdV * zV, mW + sdW * zW, mG + sdG * zG};
         const motion::Pose2 p = motion::VelocityModel::propagate(particles_.pose(i), vel, u.dt);
         particles_.x[i] = p.x;
         particles_.y[i] = p.y;
         particles_.yaw[i] = p.yaw;
+        if (inflated) logw_[i] -= hvw * (zV * zV + zW * zW) + hg * zG * zG;  // constants cancel on normalising
     }
 }
 
@@ -151,9 +158,11 @@ const StepStats& ParticleFilter::step(const data::Step& s)
         else
             for (size_t i = 0; i < N; ++i) logw_[i] += loglik_[i];
     }
-    // Normalise: log w_i − log Σ_j w_j.
+    // Normalise: log w_i − log Σ_j w_j. The previous weights were normalised,
+    // so the log-sum is the log predictive likelihood of this observation.
     const double lse = normaliseLogWeights(logw_, w_);
     for (auto& l : logw_) l -= lse;
+    if (!stats_.observation_rejected && std::isfinite(lse)) log_evidence_ += lse;
     if (cfg_.keep_history) history_.push_back({particles_, logw_, ancestors_, s.u});
     computeStats();
 

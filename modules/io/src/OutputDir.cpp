@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <stdexcept>
 
 #include "amm/io/InputError.h"
 
@@ -37,6 +38,27 @@ std::string OutputDir::stage(const std::string& name)
     const std::string tmp = final.string() + ".partial-" + std::to_string(::getpid());
     staged_.emplace_back(tmp, final.string());
     return tmp;
+}
+
+std::string OutputDir::stagedPath(const std::string& name) const
+{
+    const std::string final = (fs::path(dir_) / name).string();
+    for (const auto& [tmp, f] : staged_)
+        if (f == final) return tmp;
+    throw std::logic_error("OutputDir: " + name + " was not staged");
+}
+
+void OutputDir::discard(const std::string& name)
+{
+    const std::string final = (fs::path(dir_) / name).string();
+    for (auto it = staged_.begin(); it != staged_.end(); ++it)
+        if (it->second == final)
+        {
+            std::error_code ec;
+            fs::remove(it->first, ec);
+            staged_.erase(it);
+            return;
+        }
 }
 
 void OutputDir::write(const std::string& name, const std::string& content)

@@ -48,6 +48,21 @@ Branch makeBranch(double alpha, double chord, double sign, double dtheta, double
 }
 }  // namespace
 
+TransitionDensity::TransitionDensity(const Control& u, const MotionParams& p)
+    : dt_(u.dt), inv_dt_(1.0 / u.dt)
+{
+    const double sV = p.variance(Channel::V, u.v, u.w), sW = p.variance(Channel::W, u.v, u.w),
+                 sG = p.variance(Channel::G, u.v, u.w);
+    mV_ = u.v + p.bias(Channel::V);
+    mW_ = u.w + p.bias(Channel::W);
+    mG_ = p.bias(Channel::G);
+    kV_ = 0.5 / sV;
+    kW_ = 0.5 / sW;
+    kG_ = 0.5 / sG;
+    constexpr double kLog2Pi = 1.8378770664093454836;
+    log_const_ = -0.5 * (3 * kLog2Pi + std::log(sV) + std::log(sW) + std::log(sG)) - 3.0 * std::log(u.dt);
+}
+
 double wrapToPi(double a)
 {
     if (a > -M_PI && a <= M_PI) return a;

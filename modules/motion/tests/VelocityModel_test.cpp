@@ -250,3 +250,28 @@ TEST(VelocityModel, WrapToPi)
     EXPECT_NEAR(wrapToPi(3 * M_PI / 2), -M_PI / 2, 1e-15);
     EXPECT_NEAR(wrapToPi(-7.0), -7.0 + 2 * M_PI, 1e-15);
 }
+
+TEST(VelocityModel, PreparedTransitionDensityEqualsLogDensity)
+{
+    mrpt::random::CRandomGenerator rng(3);
+    for (const Control u : {Control{3, 0.1, 1}, Control{0.2, 0.0, 1}, Control{0.0, 0.3, 0.5}, Control{1, -0.5, 2}})
+    {
+        MotionParams p = noise(0.05, 0.02, 0.01);
+        p.b = {0.1, -0.02, 0.003};
+        const TransitionDensity f(u, p);
+        for (int i = 0; i < 3000; ++i)
+        {
+            const Pose2 x{rng.drawUniform(-5, 5), rng.drawUniform(-5, 5), rng.drawUniform(-M_PI, M_PI)};
+            // near the model's mass and far from it (including backward moves)
+            const Pose2 xn = i % 2 ? VelocityModel::sample(x, u, p, rng)
+                                   : Pose2{x.x + rng.drawUniform(-3, 3), x.y + rng.drawUniform(-3, 3),
+                                           rng.drawUniform(-M_PI, M_PI)};
+            const double ref = VelocityModel::logDensity(x, xn, u, p);
+            const double got = f(x, xn);
+            if (std::isinf(ref))
+                EXPECT_EQ(got, ref);
+            else
+                ASSERT_NEAR(got, ref, 1e-9 * std::max(1.0, std::abs(ref))) << i;
+        }
+    }
+}

@@ -24,15 +24,29 @@ struct RunTrace
     std::vector<motion::MotionParams> params;  ///< parameters the filter used at step k
     std::vector<std::string> param_names;      ///< columns of steps.csv
     double wall_seconds = 0;
+    double log_evidence = 0;
+    size_t em_updates = 0, em_failed_updates = 0;
     size_t rejected_observations = 0, unknown_beacon_measurements = 0;
 };
 
-/// The filter with fixed parameters `params` ("static" mode) — or, when
-/// `per_step_params` is given, with parameters switched at every step
-/// ("oracle" mode, the simulator's true parameters).
+enum class Mode
+{
+    Static,    ///< the initial parameters ([motion]) forever
+    Adaptive,  ///< online EM ([em], [smoother], [em_mstep]) feeds the filter
+    Oracle     ///< the simulator's true, changing parameters
+};
+const char* modeName(Mode m);
+Mode parseMode(const std::string& s);  ///< throws io::InputError
+
+/// Runs the filter over `ds` in `mode` starting from `params`. Oracle mode
+/// needs `true_params` (one per step).
 RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const io::BeaconMap& map, uint64_t seed,
-                   const motion::MotionParams& params,
-                   const std::vector<motion::MotionParams>* per_step_params = nullptr);
+                   Mode mode, const motion::MotionParams& params,
+                   const std::vector<motion::MotionParams>* true_params = nullptr);
+
+/// Reads true_params.csv as amm-simulate writes it (one row per step); the
+/// simulated drift becomes the biases b_V, b_W at each step's control.
+std::vector<motion::MotionParams> readTrueParams(const std::string& path, const data::Dataset& ds);
 
 /// Truth at each step's time by linear interpolation of a trajectory (yaw along
 /// the shorter arc); std::nullopt outside its time span (1 ms tolerance).
@@ -50,7 +64,9 @@ ErrorFigures errorFigures(const RunTrace& run, const std::vector<std::optional<m
 
 /// steps.csv: step,true_x,true_y,true_yaw,est_x,est_y,est_yaw,err_xy,ess,<params…>
 /// (truth fields empty where there is no truth).
-std::string formatStepsCsv(const RunTrace& run, const std::vector<std::optional<motion::Pose2>>& truth);
+/// With `weights`, a last column max_minus_mean_w (thesis fig. 4.6) is added.
+std::string formatStepsCsv(const RunTrace& run, const std::vector<std::optional<motion::Pose2>>& truth,
+                           bool weights = false);
 /// trajectory.tum of the estimates.
 std::string formatTrajectory(const RunTrace& run);
 

@@ -9,6 +9,9 @@
 #include <string>
 #include <vector>
 
+#include "amm/em/Em.h"
+#include "amm/em/MStep.h"
+#include "amm/filter/BackwardSmoother.h"
 #include "amm/filter/FilterConfig.h"
 #include "amm/io/BeaconMap.h"
 #include "amm/motion/MotionParams.h"
@@ -32,6 +35,9 @@ struct ProjectConfig
     sim::SimConfig sim;
     motion::MotionParams motion;  ///< [motion]: the filter's (initial) noise parameters
     filter::FilterConfig filter;
+    filter::BackwardSmootherConfig smoother;
+    em::EmConfig em;
+    em::MStepOptions mstep;
     LocalizeConfig localize;
     /// Map given inside the configuration ([MetricMap_landmarksMap_00_creationOpts]).
     std::optional<io::BeaconMap> inline_map;

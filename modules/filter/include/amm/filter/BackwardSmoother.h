@@ -194,9 +194,14 @@ void drawTerminal(const HistoryWindow& win, SmootherResult& r, mrpt::random::CRa
 
 /// FFBSi: M trajectories from the exact backward kernel, O(M·N·T).
 /// `logTrans(x_t, x_next, u_next)` returns log f(x_next | x_t, u_next).
-template <class LogTrans>
-SmootherResult ffbsi(const HistoryWindow& win, size_t M, LogTrans&& logTrans,
-                     mrpt::random::CRandomGenerator& rng)
+///
+/// The *K variants take a kernel factory instead: `makeKernel(particles_t, u_{t+1})`
+/// returns a callable `(i, x_next) → log f(x_next | x_t^i, u_{t+1})`, built once
+/// per step so per-step work (e.g. cos/sin of every particle's yaw) is shared
+/// by all M trajectories.
+template <class MakeKernel>
+SmootherResult ffbsiK(const HistoryWindow& win, size_t M, MakeKernel&& makeKernel,
+                      mrpt::random::CRandomGenerator& rng)
 {
     SmootherResult r;
     detail::initResult(win, M, r);
@@ -210,6 +215,7 @@ SmootherResult ffbsi(const HistoryWindow& win, size_t M, LogTrans&& logTrans,
         const ParticleSet& ps = rec.particles;
         const size_t N = ps.size();
         lp.resize(N);
+        const auto kernel = makeKernel(ps, u);
         for (auto& tr : r.trajectories)
         {
             const motion::Pose2 xn = tr.pose[k + 1];
@@ -220,7 +226,7 @@ SmootherResult ffbsi(const HistoryWindow& win, size_t M, LogTrans&& logTrans,
                     lp[i] = rec.logw[i];
                     continue;
                 }
-                lp[i] = rec.logw[i] + logTrans(ps.pose(i), xn, u);
+                lp[i] = rec.logw[i] + kernel(i, xn);
                 ++r.density_evaluations;
             }
             uint32_t j;
@@ -235,9 +241,9 @@ SmootherResult ffbsi(const HistoryWindow& win, size_t M, LogTrans&& logTrans,
 
 /// IMH backward kernel: M trajectories, K ≥ 1 MH steps per backward draw,
 /// each started from the genealogy ancestor. O(N·T + M·(K+1)·T).
-template <class LogTrans>
-SmootherResult imhBackward(const HistoryWindow& win, size_t M, size_t K, LogTrans&& logTrans,
-                           mrpt::random::CRandomGenerator& rng)
+template <class MakeKernel>
+SmootherResult imhBackwardK(const HistoryWindow& win, size_t M, size_t K, MakeKernel&& makeKernel,
+                            mrpt::random::CRandomGenerator& rng)
 {
     constexpr double kNegInf = -std::numeric_limits<double>::infinity();
     SmootherResult r;
@@ -252,6 +258,7 @@ SmootherResult imhBackward(const HistoryWindow& win, size_t M, size_t K, LogTran
         const motion::Control& u = next.u;
         const ParticleSet& ps = rec.particles;
         if (!alias.build(rec.logw)) detail::failNoWeight(t, "every filtering weight is zero");
+        const auto kernel = makeKernel(ps, u);
         for (auto& tr : r.trajectories)
         {
             const motion::Pose2 xn = tr.pose[k + 1];
@@ -259,7 +266,7 @@ SmootherResult imhBackward(const HistoryWindow& win, size_t M, size_t K, LogTran
             uint32_t j = jn < next.ancestors.size() ? next.ancestors[jn] : alias.draw(rng);
             if (j >= ps.size()) detail::failNoWeight(t + 1, "ancestor index out of range of the previous step");
             if (rec.logw[j] == kNegInf) j = alias.draw(rng);  // defensive: weightless ancestor
-            double lf = logTrans(ps.pose(j), xn, u);
+            double lf = kernel(j, xn);
             ++r.density_evaluations;
             for (size_t s = 0; s < K; ++s)
             {
@@ -270,7 +277,7 @@ SmootherResult imhBackward(const HistoryWindow& win, size_t M, size_t K, LogTran
                     ++r.mh_accepted;
                     continue;
                 }
-                const double lfp = logTrans(ps.pose(jp), xn, u);
+                const double lfp = kernel(jp, xn);
                 ++r.density_evaluations;
                 if (lfp == kNegInf) continue;
                 // accept with probability min(1, f'/f); −inf current always moves
@@ -288,6 +295,33 @@ SmootherResult imhBackward(const HistoryWindow& win, size_t M, size_t K, LogTran
         }
     }
     return r;
+}
+
+namespace detail
+{
+/// Kernel factory over a plain transition log-density `logTrans(x_t, x_next, u)`.
+template <class LogTrans>
+auto pointwiseKernel(LogTrans& logTrans)
+{
+    return [&logTrans](const ParticleSet& ps, const motion::Control& u) {
+        return [&logTrans, &ps, u](size_t i, const motion::Pose2& xn) { return logTrans(ps.pose(i), xn, u); };
+    };
+}
+}  // namespace detail
+
+/// FFBSi with a plain transition log-density `logTrans(x_t, x_next, u_next)`.
+template <class LogTrans>
+SmootherResult ffbsi(const HistoryWindow& win, size_t M, LogTrans&& logTrans, mrpt::random::CRandomGenerator& rng)
+{
+    return ffbsiK(win, M, detail::pointwiseKernel(logTrans), rng);
+}
+
+/// IMH with a plain transition log-density `logTrans(x_t, x_next, u_next)`.
+template <class LogTrans>
+SmootherResult imhBackward(const HistoryWindow& win, size_t M, size_t K, LogTrans&& logTrans,
+                           mrpt::random::CRandomGenerator& rng)
+{
+    return imhBackwardK(win, M, K, detail::pointwiseKernel(logTrans), rng);
 }
 
 /// Runs the configured method with a generic transition log-density.

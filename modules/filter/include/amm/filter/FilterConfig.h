@@ -33,6 +33,13 @@ struct FilterConfig
     double init_x_m = 200, init_y_m = 170, init_yaw_deg = 0;
     double init_std_xy_m = 2, init_std_yaw_deg = 3;
 
+    /// Proposal: particles move with the model's variances multiplied by these
+    /// factors (≥ 1) and are importance-weighted back to the model, so the
+    /// particle system also covers motion errors larger than the current model
+    /// believes (what EM needs to learn a larger noise quickly). 1 = bootstrap.
+    double proposal_inflation_vw = 1.0;
+    double proposal_inflation_g = 1.0;
+
     /// Range likelihood std [m]; used unless range_std_from_observation.
     double range_std_m = 2.0;
     /// Use the std stated in each CObservationBeaconRanges instead.

@@ -81,6 +81,8 @@ class ParticleFilter
     size_t firstHistoryStep() const { return history_offset_; }
     size_t stepCount() const { return t_; }
 
+    /// Estimate of log p(y_1:t | θ): Σ_t log Σ_i w_{t−1}^i p(y_t | x_t^i).
+    double logEvidence() const { return log_evidence_; }
     /// Observations skipped because no particle could explain them.
     size_t rejectedObservations() const { return rejected_; }
     /// Range measurements to beacons missing from the map.
@@ -107,6 +109,7 @@ class ParticleFilter
     size_t t_ = 0;
     StepStats stats_;
     size_t rejected_ = 0, unknown_beacons_ = 0;
+    double log_evidence_ = 0;
 };
 
 }  // namespace amm::filter

@@ -23,6 +23,11 @@ class OutputDir
     /// Temporary path to write output `name` to (e.g. "steps.csv", "plots/err.png");
     /// it becomes dir/name at commit().
     std::string stage(const std::string& name);
+    /// Temporary path of an output staged earlier (for tools that read it
+    /// before commit, e.g. a plotting script); throws std::logic_error if none.
+    std::string stagedPath(const std::string& name) const;
+    /// Removes a staged output (e.g. a scratch file) so it is not committed.
+    void discard(const std::string& name);
     /// Writes `content` to the staged file `name`.
     void write(const std::string& name, const std::string& content);
     /// Renames every staged file into place, `summary.json` last.

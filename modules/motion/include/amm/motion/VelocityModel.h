@@ -18,7 +18,9 @@
 #pragma once
 
 #include <array>
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "amm/motion/MotionParams.h"
 
@@ -103,6 +105,26 @@ class VelocityModel
                                            const MotionParams& p);
 };
 
+/// log p(x' | x, u) for one fixed (u, θ), prepared for evaluation over many
+/// particles (backward smoothing): same value as VelocityModel::logDensity, with
+/// the per-control constants hoisted and the inverse written with
+/// sin α = b/c, so one atan2 serves both branches (α_b = α ∓ π).
+class TransitionDensity
+{
+   public:
+    TransitionDensity(const Control& u, const MotionParams& p);
+    inline double operator()(const Pose2& x, const Pose2& xn) const
+    {
+        return (*this)(x, std::cos(x.yaw), std::sin(x.yaw), xn);
+    }
+    /// With cos θ, sin θ of x given (shared across many x').
+    inline double operator()(const Pose2& x, double cos_yaw, double sin_yaw, const Pose2& xn) const;
+
+   private:
+    inline double branch(double alpha, double c, double bsin, double sign, double dtheta) const;
+    double dt_, inv_dt_, mV_, mW_, mG_, kV_, kW_, kG_, log_const_;
+};
+
 inline double wrapToPiInline(double a)
 {
     if (a > -M_PI && a <= M_PI) return a;
@@ -128,6 +150,41 @@ inline Pose2 VelocityModel::propagate(const Pose2& x, const Velocities& vel, dou
     const double a = ell * s1, b = ell * s2;
     const double c0 = std::cos(x.yaw), s0 = std::sin(x.yaw);
     return {x.x + a * c0 - b * s0, x.y + a * s0 + b * c0, wrapToPiInline(x.yaw + phi + vel.G * dt)};
+}
+
+inline double TransitionDensity::branch(double alpha, double c, double bsin, double sign, double dtheta) const
+{
+    // g = α / sin α with sin α = bsin / c;  log|det J| = log(2g/c) − 3 log Δt = log(2α / bsin) − 3 log Δt
+    double g, logdet;
+    if (std::abs(alpha) < 1e-4)
+    {
+        g = 1.0 + alpha * alpha / 6.0;
+        logdet = std::log(2.0 * g / std::max(c, 1e-12));
+    }
+    else
+    {
+        if (std::abs(bsin) < 1e-12 * c) return -std::numeric_limits<double>::infinity();  // half turn
+        g = alpha * c / bsin;
+        logdet = std::log(2.0 * alpha / bsin);
+    }
+    const double eV = sign * c * g * inv_dt_ - mV_;
+    const double eW = 2.0 * alpha * inv_dt_ - mW_;
+    const double eG = wrapToPiInline(dtheta - 2.0 * alpha) * inv_dt_ - mG_;
+    return logdet - (kV_ * eV * eV + kW_ * eW * eW + kG_ * eG * eG);
+}
+
+inline double TransitionDensity::operator()(const Pose2& x, double c0, double s0, const Pose2& xn) const
+{
+    const double dx = xn.x - x.x, dy = xn.y - x.y;
+    const double a = c0 * dx + s0 * dy, b = -s0 * dx + c0 * dy;
+    const double c = std::sqrt(a * a + b * b);
+    const double alpha = std::atan2(b, a);
+    const double dtheta = xn.yaw - x.yaw;
+    const double lf = branch(alpha, c, b, +1.0, dtheta);
+    const double lb = branch(alpha > 0 ? alpha - M_PI : alpha + M_PI, c, -b, -1.0, dtheta);
+    const double m = std::max(lf, lb);
+    if (m == -std::numeric_limits<double>::infinity()) return m;
+    return log_const_ + m + std::log1p(std::exp(std::min(lf, lb) - m));
 }
 
 }  // namespace amm::motion

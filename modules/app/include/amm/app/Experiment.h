@@ -1,0 +1,40 @@
+// The thesis experiment (chapter 4): simulate, then run the static, adaptive
+// and oracle filters on the same data and seed; over K seeds report medians and
+// interquartile ranges; plots per seed.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+#include <vector>
+
+#include "amm/app/Localize.h"
+#include "amm/sim/Simulator.h"
+
+namespace amm::io
+{
+class OutputDir;
+}
+
+namespace amm::app
+{
+/// The simulator's truth as the filter's parameters at every step: drift
+/// becomes the biases b_V = v·(m_V − 1) − a_V, b_W = w·(m_W − 1) − a_W.
+std::vector<motion::MotionParams> oracleParams(const sim::SimResult& sim);
+
+/// First step of the first scheduled change (the steps count + 1 when none).
+size_t changeStep(const sim::SimConfig& cfg);
+
+struct ExperimentOptions
+{
+    uint64_t first_seed = 1;
+    size_t seeds = 1;
+    bool plots = true;  ///< PNGs via /usr/bin/python3 + matplotlib
+};
+
+/// Runs the experiment and writes everything into `out` (staged; the caller
+/// commits): seed_<S>/{steps_<mode>.csv, true_params.csv, summary.json, *.png}
+/// and the top-level summary.json, which it also returns.
+nlohmann::json runExperiment(const ProjectConfig& cfg, const ExperimentOptions& opt, io::OutputDir& out);
+
+}  // namespace amm::app

@@ -1,0 +1,94 @@
+#!/usr/bin/python3
+"""Plots of one seed of amm-experiment, like the thesis's figures 4.3-4.15.
+
+Usage: plot_experiment.py SPEC.json
+SPEC: {"steps": {"static": csv, "adaptive": csv, "oracle": csv}, "true_params": csv,
+       "change_step": int|null, "title": str,
+       "out": {"error.png": path, "params_V.png": path, "params_W.png": path, "weights.png": path}}
+Run with Debian's /usr/bin/python3 (python3-matplotlib, python3-numpy).
+"""
+import csv
+import json
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+COLORS = {"static": "tab:red", "adaptive": "tab:blue", "oracle": "tab:green"}
+
+
+def read(path):
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    cols = {k: [] for k in rows[0].keys()} if rows else {}
+    for r in rows:
+        for k, v in r.items():
+            cols[k].append(float(v) if v not in ("", None) else float("nan"))
+    return cols
+
+
+def mark_change(ax, change):
+    if change:
+        ax.axvline(change, color="gray", linestyle=":", linewidth=1)
+
+
+def save(fig, path):
+    fig.tight_layout()
+    # the output path is a staged temporary name: give the format explicitly
+    fig.savefig(path, dpi=110, format="png")
+    plt.close(fig)
+
+
+def main():
+    spec = json.load(open(sys.argv[1]))
+    runs = {m: read(p) for m, p in spec["steps"].items()}
+    truth = read(spec["true_params"])
+    change = spec.get("change_step")
+    title = spec.get("title", "")
+
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for m, r in runs.items():
+        ax.plot(r["step"], r["err_xy"], label=m, color=COLORS.get(m), linewidth=1)
+    mark_change(ax, change)
+    ax.set_xlabel("step")
+    ax.set_ylabel("position error [m]")
+    ax.set_title("Localisation error - " + title)
+    ax.legend()
+    save(fig, spec["out"]["error.png"])
+
+    for ch in ("V", "W"):
+        fig, ax = plt.subplots(figsize=(8, 4))
+        for k, style in zip(("v", "w", "1"), ("-", "--", ":")):
+            name = "a_%s%s" % (ch, k)
+            if name in runs["adaptive"]:
+                ax.plot(runs["adaptive"]["step"], runs["adaptive"][name], style, color="tab:blue",
+                        label=name + " learned")
+            if name in truth:
+                ax.plot(truth["step"], truth[name], style, color="black", linewidth=0.8, label=name + " true")
+        mark_change(ax, change)
+        ax.set_yscale("log")
+        ax.set_xlabel("step")
+        ax.set_ylabel("variance coefficient")
+        ax.set_title("Motion noise of %s - %s" % (ch, title))
+        ax.legend(fontsize=8, ncol=2)
+        save(fig, spec["out"]["params_%s.png" % ch])
+
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for m, r in runs.items():
+        if "max_minus_mean_w" in r:
+            ax.plot(r["step"], r["max_minus_mean_w"], label=m, color=COLORS.get(m), linewidth=1)
+        else:
+            ax.plot(r["step"], r["ess"], label=m + " (ESS)", color=COLORS.get(m), linewidth=1)
+    mark_change(ax, change)
+    ax.set_xlabel("step")
+    ax.set_ylabel("max - mean particle weight")
+    ax.set_yscale("log")
+    ax.set_title("Particle weights - " + title)
+    ax.legend()
+    save(fig, spec["out"]["weights.png"])
+
+
+if __name__ == "__main__":
+    main()
