@@ -267,3 +267,15 @@ TEST(BadInput, BadCommandLine)
                        {"unknown option --bogus"});
     expectCleanFailure(run(kBin + "amm-localize " + kIni + " --out " + out.string()), out, {"--rawlog"});
 }
+
+TEST(ShippedConfigs, EveryIniLoadsStrictly)
+{
+    size_t n = 0;
+    for (const auto& e : fs::directory_iterator(fs::path(AMM_SOURCE_DIR) / "ini"))
+    {
+        if (e.path().extension() != ".ini" || e.path().filename() == "sonar.ini") continue;
+        EXPECT_NO_THROW(amm::app::loadProjectConfig(e.path().string(), {})) << e.path();
+        ++n;
+    }
+    EXPECT_GE(n, 7u);
+}

@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "amm/app/Cli.h"
+#include "amm/sonar/BlockMotion.h"
 #include "amm/io/IniReader.h"
 #include "amm/sonar/SonarApps.h"
 
@@ -30,6 +31,8 @@ int main(int argc, char** argv)
                                   : amm::io::IniReader::fromText("", "(defaults)");
         for (const auto& s : cli.all("set")) ini.applyOverride(s);
         o.processing.fromIni(ini);
+        // ini/sonar.ini also holds amm-sonar-motion's section: validate it too.
+        amm::sonar::MatchParams{}.fromIni(ini);
         ini.checkUnknown();
         amm::io::IniWriter w;
         o.processing.toIni(w);

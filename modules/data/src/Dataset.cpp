@@ -80,9 +80,10 @@ class Builder
         {
             for (const auto& m : br->sensedData)
             {
-                if (!std::isfinite(m.sensedDistance) || m.sensedDistance < 0)
+                // Finite only: a simulated noisy range near a beacon may be negative.
+                if (!std::isfinite(m.sensedDistance))
                     fail(record, "CObservationBeaconRanges beacon " + std::to_string(m.beaconID) +
-                                     ": range = " + std::to_string(m.sensedDistance) + ": must be finite and >= 0");
+                                     ": range = " + std::to_string(m.sensedDistance) + ": must be finite");
                 s.ranges.push_back({m.beaconID, m.sensedDistance});
             }
             if (std::isfinite(br->stdError) && br->stdError > 0) s.range_std_m = br->stdError;

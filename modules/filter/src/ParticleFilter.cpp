@@ -18,6 +18,7 @@ ParticleFilter::ParticleFilter(FilterConfig cfg, io::BeaconMap map, motion::Moti
     : cfg_(std::move(cfg)), map_(std::move(map)), params_(params)
 {
     rng_.randomize(static_cast<uint32_t>(seed ^ (seed >> 32)));
+    noise_.seedWith(seed);
 }
 
 void ParticleFilter::initialize()
@@ -40,6 +41,7 @@ void ParticleFilter::initialize()
                                                  cfg_.init_std_yaw_deg * kDeg * rng_.drawGaussian1D_normalized());
         }
     }
+    updateTrig();
     logw_.assign(N, -std::log(static_cast<double>(N)));
     ancestors_.resize(N);
     for (size_t i = 0; i < N; ++i) ancestors_[i] = static_cast<uint32_t>(i);
@@ -68,14 +70,26 @@ void ParticleFilter::propagate(const motion::Control& u)
     const size_t N = particles_.size();
     for (size_t i = 0; i < N; ++i)
     {
-        const double zV = rng_.drawGaussian1D_normalized(), zW = rng_.drawGaussian1D_normalized(),
-                     zG = rng_.drawGaussian1D_normalized();
+        const double zV = noise_.gaussian(), zW = noise_.gaussian(), zG = noise_.gaussian();
         const motion::Velocities vel{mV + sdV * zV, mW + sdW * zW, mG + sdG * zG};
-        const motion::Pose2 p = motion::VelocityModel::propagate(particles_.pose(i), vel, u.dt);
+        const motion::Pose2 p = motion::VelocityModel::propagate(particles_.pose(i), cyaw_[i], syaw_[i], vel, u.dt);
         particles_.x[i] = p.x;
         particles_.y[i] = p.y;
         particles_.yaw[i] = p.yaw;
         if (inflated) logw_[i] -= hvw * (zV * zV + zW * zW) + hg * zG * zG;  // constants cancel on normalising
+    }
+    updateTrig();
+}
+
+void ParticleFilter::updateTrig()
+{
+    const size_t N = particles_.size();
+    cyaw_.resize(N);
+    syaw_.resize(N);
+    for (size_t i = 0; i < N; ++i)
+    {
+        cyaw_[i] = std::cos(particles_.yaw[i]);
+        syaw_[i] = std::sin(particles_.yaw[i]);
     }
 }
 
@@ -171,13 +185,19 @@ const StepStats& ParticleFilter::step(const data::Step& s)
     {
         const std::vector<uint32_t> a = resample(cfg_.resampling, w_, N, rng_);
         scratch_.resize(N);
+        scratch_c_.resize(N);
+        scratch_s_.resize(N);
         for (size_t i = 0; i < N; ++i)
         {
             scratch_.x[i] = particles_.x[a[i]];
             scratch_.y[i] = particles_.y[a[i]];
             scratch_.yaw[i] = particles_.yaw[a[i]];
+            scratch_c_[i] = cyaw_[a[i]];
+            scratch_s_[i] = syaw_[a[i]];
         }
         std::swap(particles_, scratch_);
+        std::swap(cyaw_, scratch_c_);
+        std::swap(syaw_, scratch_s_);
         // MRPT 2.5.8's CParticleFilter leaves weights unequal after resampling;
         // here they are reset explicitly.
         logw_.assign(N, -std::log(static_cast<double>(N)));
@@ -198,8 +218,8 @@ void ParticleFilter::computeStats()
     {
         sx += w_[i] * particles_.x[i];
         sy += w_[i] * particles_.y[i];
-        sc += w_[i] * std::cos(particles_.yaw[i]);
-        ss += w_[i] * std::sin(particles_.yaw[i]);
+        sc += w_[i] * cyaw_[i];
+        ss += w_[i] * syaw_[i];
         wmax = std::max(wmax, w_[i]);
     }
     stats_.estimate = {sx, sy, std::atan2(ss, sc)};

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "amm/data/Dataset.h"
+#include "amm/filter/FastRandom.h"
 #include "amm/filter/FilterConfig.h"
 #include "amm/io/BeaconMap.h"
 #include "amm/motion/MotionParams.h"
@@ -99,9 +100,12 @@ class ParticleFilter
     FilterConfig cfg_;
     io::BeaconMap map_;
     motion::MotionParams params_;
-    mrpt::random::CRandomGenerator rng_;
+    mrpt::random::CRandomGenerator rng_;  ///< initial draws and resampling
+    FastRandom noise_;                    ///< motion noise of the propagation
 
     ParticleSet particles_, scratch_;
+    std::vector<double> cyaw_, syaw_, scratch_c_, scratch_s_;  ///< cos/sin of particles_.yaw
+    void updateTrig();
     std::vector<double> logw_, loglik_, w_;
     std::vector<uint32_t> ancestors_;  // of the current particles, into the previous record
     std::vector<StepRecord> history_;

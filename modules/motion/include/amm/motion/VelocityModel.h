@@ -77,7 +77,12 @@ class VelocityModel
    public:
     /// Exact integration of (V, W, Γ) over dt from `x`. Continuous in W, no
     /// division by zero (series expansion for |W·dt| < 1e-4).
-    static inline Pose2 propagate(const Pose2& x, const Velocities& vel, double dt);
+    static inline Pose2 propagate(const Pose2& x, const Velocities& vel, double dt)
+    {
+        return propagate(x, std::cos(x.yaw), std::sin(x.yaw), vel, dt);
+    }
+    /// The same with cos θ, sin θ of x given (cached by the particle filter).
+    static inline Pose2 propagate(const Pose2& x, double cos_yaw, double sin_yaw, const Velocities& vel, double dt);
 
     /// Draws (V, W, Γ) from the model at control u.
     static Velocities sampleVelocities(const Control& u, const MotionParams& p,
@@ -131,7 +136,7 @@ inline double wrapToPiInline(double a)
     return wrapToPi(a);
 }
 
-inline Pose2 VelocityModel::propagate(const Pose2& x, const Velocities& vel, double dt)
+inline Pose2 VelocityModel::propagate(const Pose2& x, double c0, double s0, const Velocities& vel, double dt)
 {
     constexpr double kSmallTurn = 1e-4;  // |φ| below which the series is used
     const double phi = vel.W * dt, ell = vel.V * dt;
@@ -148,7 +153,6 @@ inline Pose2 VelocityModel::propagate(const Pose2& x, const Velocities& vel, dou
         s2 = (1.0 - std::cos(phi)) / phi;
     }
     const double a = ell * s1, b = ell * s2;
-    const double c0 = std::cos(x.yaw), s0 = std::sin(x.yaw);
     return {x.x + a * c0 - b * s0, x.y + a * s0 + b * c0, wrapToPiInline(x.yaw + phi + vel.G * dt)};
 }
 
