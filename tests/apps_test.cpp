@@ -17,6 +17,7 @@
 #include <sstream>
 
 #include "amm/app/Cli.h"
+#include "amm/app/ProjectConfig.h"
 #include "amm/motion/CActionVelocity.h"
 
 namespace fs = std::filesystem;
