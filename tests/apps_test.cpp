@@ -44,6 +44,8 @@ Result run(const std::string& cmd)
     return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, ss.str()};
 }
 
+fs::path freshDir(const std::string& name);
+
 std::string read(const fs::path& p)
 {
     std::ifstream f(p, std::ios::binary);
@@ -52,11 +54,22 @@ std::string read(const fs::path& p)
     return ss.str();
 }
 
+/// This test process's folder (ctest runs the tests in parallel processes).
+fs::path processDir() { return fs::path(AMM_BINARY_DIR) / "test_out" / ("apps_" + std::to_string(::getpid())); }
+
 fs::path freshDir(const std::string& name)
 {
-    const fs::path d = fs::path(AMM_BINARY_DIR) / "test_out" / name;
+    const fs::path d = processDir() / name;
     fs::remove_all(d);
     return d;
+}
+
+/// A scratch file path of this test process (folder created, not wiped).
+fs::path scratch(const std::string& name)
+{
+    const fs::path d = processDir() / "files";
+    fs::create_directories(d);
+    return d / name;
 }
 
 bool emptyOrAbsent(const fs::path& d) { return !fs::exists(d) || fs::is_empty(d); }
@@ -204,9 +217,9 @@ TEST(BadInput, OutOfRangeValues)
 
 TEST(BadInput, TruncatedRawlog)
 {
-    const fs::path plain = fs::path(AMM_BINARY_DIR) / "test_out" / "plain.rawlog";
+    const fs::path plain = scratch("plain.rawlog");
     writeRawlog(plain, 10, 5.0f);
-    const fs::path cut = fs::path(AMM_BINARY_DIR) / "test_out" / "truncated.rawlog";
+    const fs::path cut = scratch("truncated.rawlog");
     {
         std::string gz = read(plain);
         std::ofstream(cut, std::ios::binary) << gz.substr(0, gz.size() / 2);
@@ -221,10 +234,10 @@ TEST(BadInput, UnknownClassInRawlog)
 {
     // The classes are known to this test but the rawlog is then edited so that
     // a class name becomes one no library defines.
-    const fs::path p = fs::path(AMM_BINARY_DIR) / "test_out" / "unknown_plain.rawlog";
+    const fs::path p = scratch("unknown_plain.rawlog");
     writeRawlog(p, 3, 5.0f);
     // decompress to edit the class name; rawlogs may be plain or gz
-    const fs::path edited = fs::path(AMM_BINARY_DIR) / "test_out" / "unknown.rawlog";
+    const fs::path edited = scratch("unknown.rawlog");
     ASSERT_EQ(std::system(("gzip -dc < " + p.string() + " > " + edited.string()).c_str()), 0);
     std::string bytes = read(edited);
     const auto pos = bytes.find("amm::CActionVelocity");
@@ -238,7 +251,7 @@ TEST(BadInput, UnknownClassInRawlog)
 
 TEST(BadInput, RawlogWithoutObservations)
 {
-    const fs::path p = fs::path(AMM_BINARY_DIR) / "test_out" / "noobs.rawlog";
+    const fs::path p = scratch("noobs.rawlog");
     writeRawlog(p, 5, 0.0f, false);
     const fs::path out = freshDir("bad_noobs");
     expectCleanFailure(run(localizeCmd(p.string(), out)), out, {"noobs.rawlog", "no usable observations"});
@@ -246,16 +259,16 @@ TEST(BadInput, RawlogWithoutObservations)
 
 TEST(BadInput, NanAndInfInData)
 {
-    const fs::path p = fs::path(AMM_BINARY_DIR) / "test_out" / "nan.rawlog";
+    const fs::path p = scratch("nan.rawlog");
     writeRawlog(p, 5, std::nanf(""));
     const fs::path out = freshDir("bad_nan");
     expectCleanFailure(run(localizeCmd(p.string(), out)), out, {"nan.rawlog", "record 1", "range = nan"});
 
-    const fs::path pinf = fs::path(AMM_BINARY_DIR) / "test_out" / "inf.rawlog";
+    const fs::path pinf = scratch("inf.rawlog");
     writeRawlog(pinf, 5, INFINITY);
     expectCleanFailure(run(localizeCmd(pinf.string(), out)), out, {"inf.rawlog", "range = inf"});
 
-    const fs::path gt = fs::path(AMM_BINARY_DIR) / "test_out" / "nan_gt.tum";
+    const fs::path gt = scratch("nan_gt.tum");
     std::ofstream(gt) << "0 1 2 0 0 0 0 1\n1 nan 2 0 0 0 0 1\n";
     expectCleanFailure(run(localizeCmd((simDir() / "simulation.rawlog").string(), out, "--ground-truth " + gt.string())),
                        out, {"nan_gt.tum", "line 2", "field 2 = nan"});

@@ -48,7 +48,7 @@ std::string ProjectConfig::effectiveIni(uint64_t seed) const
     mstep.toIni(w);
     w.set(LocalizeConfig::kSection, "map_file", localize.map_file);
     if (inline_map) inline_map->toIni(w);
-    return "# Effective configuration of this run (defaults included), source: " + path + "\n\n" + w.str();
+    return "# Effective configuration of this run (defaults included)\n\n" + w.str();
 }
 
 io::BeaconMap loadMap(const ProjectConfig& cfg, const std::string& explicit_file, const std::string& rawlog)

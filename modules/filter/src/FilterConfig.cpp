@@ -31,6 +31,7 @@ void FilterConfig::fromIni(io::IniReader& ini, const std::string& s)
     init_std_yaw_deg = ini.getDouble(s, "init_std_yaw_deg", init_std_yaw_deg, Bounds::ge(0));
     proposal_inflation_vw = ini.getDouble(s, "proposal_inflation_vw", proposal_inflation_vw, Bounds::closed(1, 100));
     proposal_inflation_g = ini.getDouble(s, "proposal_inflation_g", proposal_inflation_g, Bounds::closed(1, 1e4));
+    proposal_mixture = ini.getDouble(s, "proposal_mixture", proposal_mixture, Bounds::closed(0, 1));
     range_std_m = ini.getDouble(s, "range_std_m", range_std_m, Bounds::gt(0));
     range_std_from_observation = ini.getBool(s, "range_std_from_observation", range_std_from_observation);
     bearing_std_deg = ini.getDouble(s, "bearing_std_deg", bearing_std_deg, Bounds::gt(0));
@@ -54,6 +55,7 @@ void FilterConfig::toIni(io::IniWriter& o, const std::string& s) const
     o.set(s, "init_std_yaw_deg", init_std_yaw_deg);
     o.set(s, "proposal_inflation_vw", proposal_inflation_vw);
     o.set(s, "proposal_inflation_g", proposal_inflation_g);
+    o.set(s, "proposal_mixture", proposal_mixture);
     o.set(s, "range_std_m", range_std_m);
     o.set(s, "range_std_from_observation", range_std_from_observation);
     o.set(s, "bearing_std_deg", bearing_std_deg);

@@ -59,24 +59,37 @@ void ParticleFilter::propagate(const motion::Control& u)
     using motion::Channel;
     const double mV = u.v + params_.bias(Channel::V), mW = u.w + params_.bias(Channel::W),
                  mG = params_.bias(Channel::G);
+    // Proposal q = (1 − α)·p + α·p_κ in velocity space, p_κ with variances
+    // multiplied by κ; importance weight p/q = 1 / ((1 − α) + α·p_κ/p) with
+    // log(p_κ/p) = Σ_c [½ (1 − 1/κ_c) z_c² − ½ log κ_c],  z_c = e_c / √s_c.
     const double kvw = cfg_.proposal_inflation_vw, kg = cfg_.proposal_inflation_g;
-    const double sdV = std::sqrt(kvw * params_.variance(Channel::V, u.v, u.w));
-    const double sdW = std::sqrt(kvw * params_.variance(Channel::W, u.v, u.w));
-    const double sdG = std::sqrt(kg * params_.variance(Channel::G, u.v, u.w));
-    const bool inflated = kvw != 1.0 || kg != 1.0;
-    // Importance weight of the inflated proposal, per channel with z ~ N(0,1):
-    // log N(√κs·z; s) − log N(√κs·z; κs) = ½ log κ − ½ (κ − 1) z².
-    const double hvw = 0.5 * (kvw - 1.0), hg = 0.5 * (kg - 1.0);
+    const double alpha = (kvw != 1.0 || kg != 1.0) ? cfg_.proposal_mixture : 0.0;
+    const double sdV = std::sqrt(params_.variance(Channel::V, u.v, u.w));
+    const double sdW = std::sqrt(params_.variance(Channel::W, u.v, u.w));
+    const double sdG = std::sqrt(params_.variance(Channel::G, u.v, u.w));
+    const double fvw = std::sqrt(kvw), fg = std::sqrt(kg);
+    const double hvw = 0.5 * (1.0 - 1.0 / kvw), hg = 0.5 * (1.0 - 1.0 / kg);
+    const double logk = -std::log(kvw) - 0.5 * std::log(kg);
     const size_t N = particles_.size();
     for (size_t i = 0; i < N; ++i)
     {
-        const double zV = noise_.gaussian(), zW = noise_.gaussian(), zG = noise_.gaussian();
+        double zV = noise_.gaussian(), zW = noise_.gaussian(), zG = noise_.gaussian();
+        if (alpha > 0.0)
+        {
+            if (alpha >= 1.0 || noise_.uniform() < alpha)
+            {
+                zV *= fvw;  // drawn from p_κ, in units of the model's std
+                zW *= fvw;
+                zG *= fg;
+            }
+            const double logRatio = hvw * (zV * zV + zW * zW) + hg * zG * zG + logk;  // log p_κ/p
+            logw_[i] -= std::log((1.0 - alpha) + alpha * std::exp(logRatio));
+        }
         const motion::Velocities vel{mV + sdV * zV, mW + sdW * zW, mG + sdG * zG};
         const motion::Pose2 p = motion::VelocityModel::propagate(particles_.pose(i), cyaw_[i], syaw_[i], vel, u.dt);
         particles_.x[i] = p.x;
         particles_.y[i] = p.y;
         particles_.yaw[i] = p.yaw;
-        if (inflated) logw_[i] -= hvw * (zV * zV + zW * zW) + hg * zG * zG;  // constants cancel on normalising
     }
     updateTrig();
 }

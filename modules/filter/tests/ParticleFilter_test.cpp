@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
+#include <tuple>
 #include <cmath>
 
 using namespace amm;
@@ -67,4 +69,55 @@ TEST(ParticleFilter, ConvergesFromUniformStartOnThesisWorld)
     for (double e : late_err) std::printf("mean error steps 100-200: %.2f\n", e);
     EXPECT_LT(late_err[2], 2.0);  // median over seeds: below the range noise std
     EXPECT_LT(late_err[4], 5.0);  // every seed converged
+}
+
+TEST(ParticleFilter, InflatedProposalIsReweightedToTheModel)
+{
+    // One prediction step from a fixed pose, no observation: the weighted
+    // particles of an inflated or mixture proposal must have the model's moments.
+    auto moments = [](double kvw, double kg, double alpha) {
+        filter::FilterConfig cfg;
+        cfg.particles = 400000;
+        cfg.init = filter::FilterConfig::Init::Gaussian;
+        cfg.init_std_xy_m = 0;
+        cfg.init_std_yaw_deg = 0;
+        cfg.resample_beta = 1e-9;  // never resample
+        cfg.keep_history = false;
+        cfg.proposal_inflation_vw = kvw;
+        cfg.proposal_inflation_g = kg;
+        cfg.proposal_mixture = alpha;
+        motion::MotionParams p;
+        p.a = {{{0, 0, 0.3}, {0, 0, 0.05}, {0, 0, 0.01}}};
+        filter::ParticleFilter pf(cfg, io::BeaconMap{}, p, 3);
+        pf.initialize();
+        data::Step s;
+        s.u = {2.0, 0.3, 1.0};
+        pf.step(s);
+        std::vector<double> w;
+        filter::normaliseLogWeights(pf.logWeights(), w);
+        const auto& ps = pf.particles();
+        double mx = 0, my = 0, vx = 0, vy = 0;
+        for (size_t i = 0; i < ps.size(); ++i)
+        {
+            mx += w[i] * ps.x[i];
+            my += w[i] * ps.y[i];
+        }
+        for (size_t i = 0; i < ps.size(); ++i)
+        {
+            vx += w[i] * (ps.x[i] - mx) * (ps.x[i] - mx);
+            vy += w[i] * (ps.y[i] - my) * (ps.y[i] - my);
+        }
+        return std::array<double, 4>{mx, my, vx, vy};
+    };
+    const auto ref = moments(1, 1, 0);
+    for (const auto& [k, kg, a] : {std::tuple{4.0, 1.0, 1.0}, std::tuple{4.0, 25.0, 0.5}, std::tuple{9.0, 25.0, 0.3}})
+    {
+        const auto m = moments(k, kg, a);
+        EXPECT_NEAR(m[0], ref[0], 0.01) << k << " " << a;
+        EXPECT_NEAR(m[1], ref[1], 0.01) << k << " " << a;
+        EXPECT_NEAR(m[2] / ref[2], 1.0, 0.05) << k << " " << a;
+        EXPECT_NEAR(m[3] / ref[3], 1.0, 0.05) << k << " " << a;
+    }
+    // An unweighted inflated cloud would be much wider: the test can fail.
+    EXPECT_GT(ref[2], 0.1);
 }

@@ -39,6 +39,9 @@ struct FilterConfig
     /// believes (what EM needs to learn a larger noise quickly). 1 = bootstrap.
     double proposal_inflation_vw = 1.0;
     double proposal_inflation_g = 1.0;
+    /// Fraction α ∈ [0, 1] of particles moved with the inflated variances; the
+    /// others use the model's (a defensive mixture: importance weights ≤ 1/(1−α)).
+    double proposal_mixture = 1.0;
 
     /// Range likelihood std [m]; used unless range_std_from_observation.
     double range_std_m = 2.0;
