@@ -115,7 +115,7 @@ MStepData OnlineEm::windowData(const motion::MotionParams& theta, const filter::
     MStepData data;
     for (const auto& ss : window_)
         for (const auto& ts : ss.samples) data.add(ts.u, ts.inv, 1.0);
-    // Later iterations also use the not-yet-committed part of the lag, re-smoothed under θ.
+    // The not-yet-committed recent steps of the latest smoothing.
     if (lag)
         for (size_t s = committed_upto_ + 1; s <= lag->t1; ++s)
         {
@@ -137,36 +137,30 @@ bool OnlineEm::afterStep(filter::ParticleFilter& pf)
     const size_t t1 = t;
     motion::MotionParams theta = pf.params();
     const bool full = cfg_.resmooth_every && t % cfg_.resmooth_every == 0;
-    if (full)
-    {
-        // Full EM iteration on the window: re-smooth it all under θ and replace
-        // the committed statistics.
-        const size_t f0 = std::max(pf.firstHistoryStep(), t1 > cfg_.window ? t1 - cfg_.window : size_t{0});
-        filter::SmootherResult whole;
-        if (f0 + 1 <= t1 && smoothLag(pf, f0, t1, theta, whole))
-        {
-            window_.clear();
-            committed_upto_ = 0;
-            commit(whole, t1 >= cfg_.lag ? t1 - cfg_.lag + 1 : 0);
-        }
-    }
-    const size_t t0 = std::max(pf.firstHistoryStep(), t1 > cfg_.lag ? t1 - cfg_.lag : size_t{0});
+    // Full EM iteration on the window (every resmooth_every steps): re-smooth it
+    // all under θ and replace the committed statistics. Otherwise smooth the lag.
+    const size_t span = full ? std::max(cfg_.window, cfg_.lag) : cfg_.lag;
+    const size_t t0 = std::max(pf.firstHistoryStep(), t1 > span ? t1 - span : size_t{0});
     if (t1 < t0 + 1) return false;
-
     UpdateReport rep;
     rep.step = t;
     rep.lag_t0 = t0;
     rep.lag_t1 = t1;
     filter::SmootherResult sm;
     if (!smoothLag(pf, t0, t1, theta, sm)) return false;
-    // Commit the transitions that are now `lag` steps old (all of them at the
-    // first update of a run whose history was shorter than the lag).
+    if (full)
+    {
+        window_.clear();
+        committed_upto_ = 0;
+    }
+    // Commit the transitions that are now `lag` steps old.
     commit(sm, t1 >= cfg_.lag ? t1 - cfg_.lag + 1 : 0);
     if (window_.size() < cfg_.min_steps) return false;
     for (size_t it = 0; it < cfg_.iterations; ++it)
     {
         if (it > 0 && !smoothLag(pf, t0, t1, theta, sm)) break;
-        const MStepData data = windowData(theta, it > 0 ? &sm : nullptr);
+        // The window plus the not-yet-committed recent steps of this smoothing.
+        const MStepData data = windowData(theta, &sm);
         rep.transitions = data.size();
         rep.mstep = mstep_.run(data, theta);
         theta = rep.mstep.params;  // (over-relaxing every online update compounds: batch only)

@@ -9,9 +9,10 @@
 //              trajectories over the last `lag` steps (fixed-lag smoothing);
 //              the transitions that have become `lag` steps old are committed
 //              to a sliding window holding the last `window` steps; then
-//              `iterations` M-steps over the window (branch weights recomputed
-//              under the current θ; with iterations > 1 the lag is re-smoothed
-//              under the new θ), warm-started from the current θ. The filter
+//              `iterations` M-steps over the window plus the newest, not yet
+//              committed steps (branch weights recomputed under the current θ;
+//              with iterations > 1 the lag is re-smoothed under the new θ),
+//              warm-started from the current θ. The filter
 //              continues with the new θ. History, lag and window are bounded,
 //              so the cost per step does not grow with the mission's length.
 //              Statistics committed earlier were smoothed under the θ of their
@@ -48,7 +49,7 @@ struct EmConfig
     /// Online: run an update every `every` filter steps (thesis: every step).
     size_t every = 1;
     /// Online: length L of the sliding window of committed steps the M-step uses.
-    size_t window = 200;
+    size_t window = 60;
     /// Online: smoothing lag [steps]: a transition is committed once `lag`
     /// later observations have been smoothed into it.
     size_t lag = 20;
@@ -58,7 +59,7 @@ struct EmConfig
     /// current θ and replaces the committed statistics (a full EM iteration on
     /// the window; 0 = never). Between these, statistics committed under older
     /// θ slow the approach to a new noise level down.
-    size_t resmooth_every = 10;
+    size_t resmooth_every = 2;
     /// Batch: over-relaxation ω of each EM iteration in log space,
     /// log a ← log a + ω·(log M(a) − log a) (ω = 1: plain EM). EM is slow here
     /// (DESIGN.md §3: much of the information on the motion noise is missing);

@@ -37,11 +37,11 @@ struct FilterConfig
     /// factors (≥ 1) and are importance-weighted back to the model, so the
     /// particle system also covers motion errors larger than the current model
     /// believes (what EM needs to learn a larger noise quickly). 1 = bootstrap.
-    double proposal_inflation_vw = 1.0;
+    double proposal_inflation_vw = 9.0;
     double proposal_inflation_g = 1.0;
     /// Fraction α ∈ [0, 1] of particles moved with the inflated variances; the
     /// others use the model's (a defensive mixture: importance weights ≤ 1/(1−α)).
-    double proposal_mixture = 1.0;
+    double proposal_mixture = 0.5;
 
     /// Range likelihood std [m]; used unless range_std_from_observation.
     double range_std_m = 2.0;
