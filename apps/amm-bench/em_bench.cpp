@@ -1,0 +1,67 @@
+// Online EM benchmarks (issue targets):
+//   BM_ThesisExperimentAdaptive/T:400 — the thesis experiment's adaptive filter:
+//       N = 500, M = 3, EM every step, T = 400 steps; wall time per run.
+//   BM_ThesisExperimentAdaptive/T:4000 — the same mission ten times longer; the
+//       counter ms_per_step must stay within 1.3× of T = 400 (bounded window).
+//   BM_ThesisExperimentStatic/T:400 — the static filter on the same data.
+// The dataset is simulated once per T outside the timed loop.
+#include <benchmark/benchmark.h>
+
+#include <map>
+
+#include "amm/em/Em.h"
+#include "amm/sim/Simulator.h"
+
+using namespace amm;
+
+namespace
+{
+const sim::SimResult& mission(int T)
+{
+    static std::map<int, sim::SimResult> cache;
+    auto it = cache.find(T);
+    if (it == cache.end())
+    {
+        sim::SimConfig c;  // the thesis world
+        c.steps = T;
+        sim::Change ch;
+        ch.key = "change_1";
+        ch.index = 1;
+        ch.step = 60;
+        ch.param = "a_Vv";
+        ch.a = 0.5;
+        c.changes.push_back(ch);
+        it = cache.emplace(T, sim::simulate(c, 1)).first;
+    }
+    return it->second;
+}
+
+void runMission(benchmark::State& state, bool adaptive)
+{
+    const auto& s = mission(static_cast<int>(state.range(0)));
+    size_t steps = 0;
+    for (auto _ : state)
+    {
+        filter::FilterConfig fc;  // N = 500, defaults
+        fc.keep_history = adaptive;
+        filter::ParticleFilter pf(fc, s.map, motion::MotionParams{}, 1);
+        pf.initialize();
+        em::OnlineEm online(em::EmConfig{}, filter::BackwardSmootherConfig{}, em::MStepOptions{}, 1);
+        for (const auto& st : s.dataset.steps)
+        {
+            pf.step(st);
+            if (adaptive) online.afterStep(pf);
+        }
+        benchmark::DoNotOptimize(pf.params());
+        steps += s.dataset.steps.size();
+    }
+    state.counters["ms_per_step"] =
+        benchmark::Counter(static_cast<double>(steps) * 1e-3, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
+void BM_ThesisExperimentAdaptive(benchmark::State& state) { runMission(state, true); }
+void BM_ThesisExperimentStatic(benchmark::State& state) { runMission(state, false); }
+}  // namespace
+
+BENCHMARK(BM_ThesisExperimentAdaptive)->ArgName("T")->Arg(400)->Arg(4000)->Unit(benchmark::kSecond)->UseRealTime()->Iterations(1);
+BENCHMARK(BM_ThesisExperimentStatic)->ArgName("T")->Arg(400)->Unit(benchmark::kMillisecond)->UseRealTime();
