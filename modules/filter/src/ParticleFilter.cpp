@@ -153,6 +153,7 @@ bool ParticleFilter::observationLogLik(const data::Step& s)
         }
         any = true;
     }
+    if (extra_ && extra_(s, particles_, loglik_)) any = true;
     return any;
 }
 

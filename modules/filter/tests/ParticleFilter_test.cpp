@@ -121,3 +121,40 @@ TEST(ParticleFilter, InflatedProposalIsReweightedToTheModel)
     // An unweighted inflated cloud would be much wider: the test can fail.
     EXPECT_GT(ref[2], 0.1);
 }
+
+TEST(ParticleFilter, RangeBearingLandmarksLocaliseAndFixHeading)
+{
+    // Same world observed as CObservationBearingRange (range σ 2 m, bearing σ 2°):
+    // the bearing makes the heading observable, so the yaw error must be small too.
+    World w = thesisWorld(150, 2.0, 4);
+    mrpt::random::CRandomGenerator rng(8);
+    for (size_t k = 0; k < w.ds.steps.size(); ++k)
+    {
+        auto& s = w.ds.steps[k];
+        const auto& x = w.truth[k + 1];
+        s.ranges.clear();
+        for (const auto& b : w.map.beacons)
+            s.bearings.push_back({b.id, std::hypot(b.x - x.x, b.y - x.y) + 2.0 * rng.drawGaussian1D_normalized(),
+                                  motion::wrapToPi(std::atan2(b.y - x.y, b.x - x.x) - x.yaw +
+                                                   2.0 * M_PI / 180 * rng.drawGaussian1D_normalized())});
+    }
+    filter::FilterConfig cfg;
+    cfg.particles = 2000;
+    filter::ParticleFilter pf(cfg, w.map, motion::MotionParams{}, 9);
+    pf.initialize();
+    double exy = 0, eyaw = 0;
+    int n = 0;
+    for (size_t k = 0; k < w.ds.steps.size(); ++k)
+    {
+        const auto& st = pf.step(w.ds.steps[k]);
+        if (k >= 50)
+        {
+            exy += std::hypot(st.estimate.x - w.truth[k + 1].x, st.estimate.y - w.truth[k + 1].y);
+            eyaw += std::abs(motion::wrapToPi(st.estimate.yaw - w.truth[k + 1].yaw));
+            ++n;
+        }
+    }
+    std::printf("mean error %.2f m, %.2f deg\n", exy / n, eyaw / n * 180 / M_PI);
+    EXPECT_LT(exy / n, 2.0);
+    EXPECT_LT(eyaw / n, 3.0 * M_PI / 180);
+}

@@ -12,6 +12,7 @@
 #include <mrpt/random/RandomGenerators.h>
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -69,6 +70,15 @@ class ParticleFilter
     const StepStats& step(const data::Step& s);
 
     void setParams(const motion::MotionParams& p) { params_ = p; }
+
+    /// Extra observation model (e.g. sonar dynamic landmarks): called after the
+    /// prediction of every step with the step, the predicted particles and the
+    /// log-likelihood vector to add to; returns true if it applied anything.
+    using ExtraLikelihood =
+        std::function<bool(const data::Step&, const ParticleSet&, std::vector<double>& loglik)>;
+    void setExtraLikelihood(ExtraLikelihood f) { extra_ = std::move(f); }
+    /// The current weighted-mean estimate (what the last step reported).
+    const StepStats& lastStats() const { return stats_; }
     const motion::MotionParams& params() const { return params_; }
     const FilterConfig& config() const { return cfg_; }
 
@@ -112,6 +122,7 @@ class ParticleFilter
     size_t history_offset_ = 0;
     size_t t_ = 0;
     StepStats stats_;
+    ExtraLikelihood extra_;
     size_t rejected_ = 0, unknown_beacons_ = 0;
     double log_evidence_ = 0;
 };
