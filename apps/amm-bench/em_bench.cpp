@@ -2,7 +2,7 @@
 //   BM_ThesisExperimentAdaptive/T:400 — the thesis experiment's adaptive filter:
 //       N = 500, M = 3, EM every step, T = 400 steps; wall time per run.
 //   BM_ThesisExperimentAdaptive/T:4000 — the same mission ten times longer; the
-//       counter ms_per_step must stay within 1.3× of T = 400 (bounded window).
+//       counter s_per_step must stay within 1.3× of T = 400 (bounded window).
 //   BM_ThesisExperimentStatic/T:400 — the static filter on the same data.
 // The dataset is simulated once per T outside the timed loop.
 #include <benchmark/benchmark.h>
@@ -55,13 +55,14 @@ void runMission(benchmark::State& state, bool adaptive)
         benchmark::DoNotOptimize(pf.params());
         steps += s.dataset.steps.size();
     }
-    state.counters["ms_per_step"] =
-        benchmark::Counter(static_cast<double>(steps) * 1e-3, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+    // CPU seconds per filter step (printed with an SI prefix: 5m = 5 ms).
+    state.counters["s_per_step"] =
+        benchmark::Counter(static_cast<double>(steps), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 
 void BM_ThesisExperimentAdaptive(benchmark::State& state) { runMission(state, true); }
 void BM_ThesisExperimentStatic(benchmark::State& state) { runMission(state, false); }
 }  // namespace
 
-BENCHMARK(BM_ThesisExperimentAdaptive)->ArgName("T")->Arg(400)->Arg(4000)->Unit(benchmark::kSecond)->UseRealTime()->Iterations(1);
-BENCHMARK(BM_ThesisExperimentStatic)->ArgName("T")->Arg(400)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_ThesisExperimentAdaptive)->ArgName("T")->Arg(400)->Arg(4000)->Unit(benchmark::kSecond)->Iterations(1);
+BENCHMARK(BM_ThesisExperimentStatic)->ArgName("T")->Arg(400)->Unit(benchmark::kMillisecond);

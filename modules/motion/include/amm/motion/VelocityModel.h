@@ -126,7 +126,9 @@ class TransitionDensity
     inline double operator()(const Pose2& x, double cos_yaw, double sin_yaw, const Pose2& xn) const;
 
    private:
-    inline double branch(double alpha, double c, double bsin, double sign, double dtheta) const;
+    /// One preimage: false if it carries no density (half turn); else g and the exponent.
+    inline bool branch(double alpha, double c, double bsin, double sign, double dtheta, double& g,
+                       double& quad) const;
     double dt_, inv_dt_, mV_, mW_, mG_, kV_, kW_, kG_, log_const_;
 };
 
@@ -156,39 +158,47 @@ inline Pose2 VelocityModel::propagate(const Pose2& x, double c0, double s0, cons
     return {x.x + a * c0 - b * s0, x.y + a * s0 + b * c0, wrapToPiInline(x.yaw + phi + vel.G * dt)};
 }
 
-inline double TransitionDensity::branch(double alpha, double c, double bsin, double sign, double dtheta) const
+inline bool TransitionDensity::branch(double alpha, double c, double bsin, double sign, double dtheta, double& g,
+                                     double& quad) const
 {
-    // g = α / sin α with sin α = bsin / c;  log|det J| = log(2g/c) − 3 log Δt = log(2α / bsin) − 3 log Δt
-    double g, logdet;
+    // g = α / sin α with sin α = bsin / c (series for small α); quad = the
+    // Gaussian exponent. log|det J| = log(2g/c) − 3 log Δt is added by the caller.
     if (std::abs(alpha) < 1e-4)
-    {
         g = 1.0 + alpha * alpha / 6.0;
-        logdet = std::log(2.0 * g / std::max(c, 1e-12));
-    }
     else
     {
-        if (std::abs(bsin) < 1e-12 * c) return -std::numeric_limits<double>::infinity();  // half turn
+        if (std::abs(bsin) < 1e-12 * c) return false;  // half turn: zero density
         g = alpha * c / bsin;
-        logdet = std::log(2.0 * alpha / bsin);
     }
     const double eV = sign * c * g * inv_dt_ - mV_;
     const double eW = 2.0 * alpha * inv_dt_ - mW_;
     const double eG = wrapToPiInline(dtheta - 2.0 * alpha) * inv_dt_ - mG_;
-    return logdet - (kV_ * eV * eV + kW_ * eW * eW + kG_ * eG * eG);
+    quad = kV_ * eV * eV + kW_ * eW * eW + kG_ * eG * eG;
+    return true;
 }
 
 inline double TransitionDensity::operator()(const Pose2& x, double c0, double s0, const Pose2& xn) const
 {
+    constexpr double kNegInf = -std::numeric_limits<double>::infinity();
     const double dx = xn.x - x.x, dy = xn.y - x.y;
     const double a = c0 * dx + s0 * dy, b = -s0 * dx + c0 * dy;
     const double c = std::sqrt(a * a + b * b);
     const double alpha = std::atan2(b, a);
     const double dtheta = xn.yaw - x.yaw;
-    const double lf = branch(alpha, c, b, +1.0, dtheta);
-    const double lb = branch(alpha > 0 ? alpha - M_PI : alpha + M_PI, c, -b, -1.0, dtheta);
+    const double logc = std::log(2.0 / std::max(c, 1e-12));  // log(2/c), shared by both branches
+    double gf, qf, gb, qb;
+    const bool hf = branch(alpha, c, b, +1.0, dtheta, gf, qf);
+    const bool hb = branch(alpha > 0 ? alpha - M_PI : alpha + M_PI, c, -b, -1.0, dtheta, gb, qb);
+    if (!hf && !hb) return kNegInf;
+    if (!hb) return log_const_ + logc + std::log(gf) - qf;
+    if (!hf) return log_const_ + logc + std::log(gb) - qb;
+    // Usually one branch is negligible: log(g_b/g_f) <= g_b/g_f − 1 bounds its
+    // term without a logarithm; below e^−40 of the other it cannot change the sum.
+    if (qb - qf > 40.0 + (gb / gf - 1.0)) return log_const_ + logc + std::log(gf) - qf;
+    if (qf - qb > 40.0 + (gf / gb - 1.0)) return log_const_ + logc + std::log(gb) - qb;
+    const double lf = std::log(gf) - qf, lb = std::log(gb) - qb;
     const double m = std::max(lf, lb);
-    if (m == -std::numeric_limits<double>::infinity()) return m;
-    return log_const_ + m + std::log1p(std::exp(std::min(lf, lb) - m));
+    return log_const_ + logc + m + std::log1p(std::exp(std::min(lf, lb) - m));
 }
 
 }  // namespace amm::motion
