@@ -81,6 +81,27 @@ std::string Bounds::describe() const
     return "must be a finite number";
 }
 
+namespace
+{
+/// MRPT's parser (it expands @define, ${var}, $env{...}, $eval{...}) throws
+/// std::runtime_error on malformed text; that is bad user input, not an
+/// internal error (found by fuzz/fuzz_ini.cpp).
+std::unique_ptr<mrpt::config::CConfigFileMemory> parseIni(const std::string& text, const std::string& name)
+{
+    // MRPT stops reading at a NUL byte and silently ignores the rest.
+    if (const auto nul = text.find('\0'); nul != std::string::npos)
+        throw InputError(name + ": byte " + std::to_string(nul) + ": NUL byte (expected a text file)");
+    try
+    {
+        return std::make_unique<mrpt::config::CConfigFileMemory>(text);
+    }
+    catch (const std::exception& e)
+    {
+        throw InputError(name + ": malformed configuration file (" + e.what() + ")");
+    }
+}
+}  // namespace
+
 IniReader::IniReader(const std::string& path) : name_(path)
 {
     std::ifstream f(path, std::ios::binary);
@@ -88,14 +109,14 @@ IniReader::IniReader(const std::string& path) : name_(path)
     std::stringstream ss;
     ss << f.rdbuf();
     if (f.bad()) throw InputError(path + ": cannot read configuration file");
-    cfg_ = std::make_unique<mrpt::config::CConfigFileMemory>(ss.str());
+    cfg_ = parseIni(ss.str(), path);
 }
 
 IniReader IniReader::fromText(const std::string& text, const std::string& name)
 {
     IniReader r;
     r.name_ = name;
-    r.cfg_ = std::make_unique<mrpt::config::CConfigFileMemory>(text);
+    r.cfg_ = parseIni(text, name);
     return r;
 }
 

@@ -32,6 +32,10 @@ std::vector<mrpt::serialization::CSerializable::Ptr> readRawlog(const std::strin
             throw InputError(path + ": corrupt compressed data after byte " + std::to_string(mem.getTotalBytesCount()) +
                              " (" + e.what() + ")");
         }
+        // CFileGZInputStream::Read returns gzread()'s int: -1 (a corrupt gz
+        // stream) arrives as SIZE_MAX (found by fuzz/fuzz_rawlog.cpp).
+        if (n > chunk.size())
+            throw InputError(path + ": corrupt compressed data after byte " + std::to_string(mem.getTotalBytesCount()));
         if (n == 0) break;
         mem.Write(chunk.data(), n);
     }

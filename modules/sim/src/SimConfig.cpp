@@ -1,5 +1,7 @@
 #include "amm/sim/SimConfig.h"
 
+#include <tuple>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -187,6 +189,14 @@ void SimConfig::fromIni(io::IniReader& ini)
     initial_y = ini.getDouble(kSimulation, "initial_y", initial_y, io::Bounds::closed(0, world_size_y));
     initial_yaw_deg =
         ini.getDouble(kSimulation, "initial_yaw_deg", initial_yaw_deg, io::Bounds::closed(-360, 360));
+    // A defaulted initial pose must lie inside a world smaller than the default
+    // one, or the effective config.ini would not load again (fuzz/fuzz_ini.cpp).
+    if (initial_pose == InitialPose::Fixed)
+        for (auto [k, w, v] : {std::tuple{"x", world_size_x, initial_x}, std::tuple{"y", world_size_y, initial_y}})
+            if (v > w)
+                ini.fail(kSimulation, std::string("world_size_") + k, ini.raw(kSimulation, std::string("world_size_") + k),
+                         "must be >= initial_" + std::string(k) + " = " + io::formatDouble(v) +
+                             " (the default initial pose; set initial_" + k + ")");
     if (initial_pose == InitialPose::Uniform)
         for (const char* k : {"initial_x", "initial_y", "initial_yaw_deg"})
             if (ini.has(kSimulation, k))

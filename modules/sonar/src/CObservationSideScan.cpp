@@ -24,6 +24,25 @@ void CObservationSideScan::serializeTo(mrpt::serialization::CArchive& out) const
     }
 }
 
+namespace
+{
+/// Reads what `out << std::vector<uint16_t>` wrote (uint32 count, samples), in
+/// bounded chunks.
+void readSamples(mrpt::serialization::CArchive& in, std::vector<uint16_t>& v)
+{
+    const auto n = in.ReadAs<uint32_t>();
+    v.clear();
+    constexpr size_t kChunk = size_t{1} << 16;
+    for (size_t done = 0; done < n;)
+    {
+        const size_t k = std::min<size_t>(kChunk, n - done);
+        v.resize(done + k);
+        in.ReadBufferFixEndianness(v.data() + done, k);
+        done += k;
+    }
+}
+}  // namespace
+
 void CObservationSideScan::serializeFrom(mrpt::serialization::CArchive& in, uint8_t version)
 {
     switch (version)
@@ -31,12 +50,18 @@ void CObservationSideScan::serializeFrom(mrpt::serialization::CArchive& in, uint
         case 1:
         {
             in >> sensorLabel >> timestamp >> sensorPose;
+            // Counts come from the file: grow as data actually arrives, so a
+            // corrupt count ends in EOF (a truncated record), not in a
+            // multi-gigabyte allocation (found by fuzz/fuzz_rawlog.cpp).
             const auto n = in.ReadAs<uint32_t>();
-            pings.assign(n, {});
-            for (auto& p : pings)
+            pings.clear();
+            for (uint32_t i = 0; i < n; ++i)
             {
+                auto& p = pings.emplace_back();
                 in >> p.timestamp >> p.slant_range_m >> p.altitude_m >> p.has_nav >> p.lat_deg >> p.lon_deg >>
-                    p.heading_rad >> p.speed_mps >> p.depth_m >> p.pitch_rad >> p.roll_rad >> p.port >> p.stbd;
+                    p.heading_rad >> p.speed_mps >> p.depth_m >> p.pitch_rad >> p.roll_rad;
+                readSamples(in, p.port);
+                readSamples(in, p.stbd);
             }
             break;
         }

@@ -1,0 +1,70 @@
+// Regressions found by the fuzzers (fuzz/): each committed input must end in
+// io::InputError, never a crash or another exception type.
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "amm/io/IniReader.h"
+#include "amm/io/InputError.h"
+#include "amm/io/Rawlog.h"
+
+using namespace amm;
+
+namespace
+{
+std::string regression(const std::string& target, const std::string& file)
+{
+    return std::string(AMM_SOURCE_DIR) + "/fuzz/regressions/" + target + "/" + file;
+}
+}  // namespace
+
+TEST(IoRobustness, CorruptGzipStreamIsAnInputError)
+{
+    // gzread() returned -1, which arrived as SIZE_MAX bytes read: memcpy of -1 bytes.
+    try
+    {
+        io::readRawlog(regression("rawlog", "corrupt-gzip-stream.rawlog.gz"));
+        FAIL() << "expected InputError";
+    }
+    catch (const io::InputError& e)
+    {
+        EXPECT_NE(std::string(e.what()).find("corrupt compressed data"), std::string::npos) << e.what();
+    }
+}
+
+TEST(IoRobustness, MalformedMrptIniSyntaxIsAnInputError)
+{
+    // MRPT's $env{...} expansion threw std::runtime_error ("internal error", exit 1).
+    for (const char* f : {"mrpt-env-unclosed.ini", "mrpt-env-unclosed-found-by-fuzzer.ini"})
+    {
+        const std::string path = regression("ini", f);
+        try
+        {
+            io::IniReader r(path);
+            FAIL() << f << ": expected InputError";
+        }
+        catch (const io::InputError& e)
+        {
+            EXPECT_NE(std::string(e.what()).find(path + ": malformed configuration file"), std::string::npos)
+                << e.what();
+        }
+    }
+    EXPECT_THROW(io::IniReader::fromText("[a]\nb = $env{X\n", "text"), io::InputError);
+}
+
+TEST(IoRobustness, NulByteInIniIsAnInputError)
+{
+    // MRPT stopped at the NUL and ignored the rest of the file silently.
+    const std::string path = regression("ini", "nul-byte-truncates-and-default-pose-outside-world.ini");
+    try
+    {
+        io::IniReader r(path);
+        FAIL() << "expected InputError";
+    }
+    catch (const io::InputError& e)
+    {
+        EXPECT_NE(std::string(e.what()).find("NUL byte"), std::string::npos) << e.what();
+    }
+    const char text[] = "[a]\nb = 1\0\nc = 2\n";
+    EXPECT_THROW(io::IniReader::fromText(std::string(text, sizeof text - 1), "text"), io::InputError);
+}
