@@ -1,8 +1,12 @@
 #include "amm/io/OutputDir.h"
 
+#include <signal.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
@@ -13,8 +17,68 @@ namespace fs = std::filesystem;
 
 namespace amm::io
 {
+namespace
+{
+// Interrupted runs (SIGINT, SIGTERM): every staged temporary file of every live
+// OutputDir is in this table; the handler unlinks them (async-signal-safe) and
+// exits with 128 + signal, so a ^C leaves the previous complete outputs and no
+// *.partial-PID files. Final files are only ever produced by rename().
+constexpr int kMaxStaged = 4096;
+std::atomic<char*> g_staged[kMaxStaged];
+
+void onSignal(int sig)
+{
+    for (auto& slot : g_staged)
+        if (char* p = slot.load()) ::unlink(p);
+    ::_exit(128 + sig);
+}
+
+void installHandlers()
+{
+    static const bool installed = [] {
+        for (int sig : {SIGINT, SIGTERM})
+        {
+            struct sigaction old{};
+            ::sigaction(sig, nullptr, &old);
+            if (old.sa_handler == SIG_IGN) continue;  // e.g. started with nohup / in the background of sh
+            struct sigaction sa{};
+            sa.sa_handler = onSignal;
+            sigemptyset(&sa.sa_mask);
+            ::sigaction(sig, &sa, nullptr);
+        }
+        return true;
+    }();
+    (void)installed;
+}
+
+void track(const std::string& tmp)
+{
+    char* p = ::strdup(tmp.c_str());
+    for (auto& slot : g_staged)
+    {
+        char* expected = nullptr;
+        if (slot.compare_exchange_strong(expected, p)) return;
+    }
+    std::free(p);  // table full: that file is still removed by ~OutputDir, just not on a signal
+}
+
+void untrack(const std::string& tmp)
+{
+    for (auto& slot : g_staged)
+    {
+        char* p = slot.load();
+        if (p && tmp == p && slot.compare_exchange_strong(p, nullptr))
+        {
+            std::free(p);
+            return;
+        }
+    }
+}
+}  // namespace
+
 OutputDir::OutputDir(std::string dir) : dir_(std::move(dir))
 {
+    installHandlers();
     std::error_code ec;
     fs::create_directories(dir_, ec);
     if (ec || !fs::is_directory(dir_))
@@ -26,7 +90,11 @@ OutputDir::~OutputDir()
 {
     if (committed_) return;
     std::error_code ec;
-    for (const auto& [tmp, final] : staged_) fs::remove(tmp, ec);
+    for (const auto& [tmp, final] : staged_)
+    {
+        fs::remove(tmp, ec);
+        untrack(tmp);
+    }
 }
 
 std::string OutputDir::stage(const std::string& name)
@@ -37,6 +105,7 @@ std::string OutputDir::stage(const std::string& name)
     if (ec) throw InputError(final.parent_path().string() + ": cannot create folder (" + ec.message() + ")");
     const std::string tmp = final.string() + ".partial-" + std::to_string(::getpid());
     staged_.emplace_back(tmp, final.string());
+    track(tmp);
     return tmp;
 }
 
@@ -56,6 +125,7 @@ void OutputDir::discard(const std::string& name)
         {
             std::error_code ec;
             fs::remove(it->first, ec);
+            untrack(it->first);
             staged_.erase(it);
             return;
         }
@@ -80,6 +150,7 @@ void OutputDir::commit()
     {
         std::error_code ec;
         fs::rename(tmp, final, ec);
+        if (!ec) untrack(tmp);
         if (ec) throw InputError(final + ": cannot move output into place (" + ec.message() + ")");
     }
     committed_ = true;
