@@ -10,6 +10,7 @@
 #include "amm/app/Cli.h"
 #include "amm/app/Localize.h"
 #include "amm/app/ProjectConfig.h"
+#include "amm/app/RawlogRun.h"
 #include "amm/em/EffectiveVariance.h"
 #include "amm/io/IniReader.h"
 #include "amm/io/OutputDir.h"
@@ -18,33 +19,22 @@ int main(int argc, char** argv)
 {
     return amm::app::runApp("amm-calibrate", [&] {
         using namespace amm;
-        app::Cli cli(argc, argv,
-                     {{"rawlog", true, false, "input rawlog (required)"},
-                      {"out", true, false, "output folder (required)"},
-                      {"ground-truth", true, false, "TUM trajectory to evaluate the learned noise against"},
-                      {"map", true, false, "beacon map file in MRPT's INI form"},
-                      {"seed", true, false, "random seed (default: [simulation] seed)"},
-                      {"set", true, true, "override an INI key: SECTION.KEY=VALUE"}},
-                     "amm-calibrate CONFIG.ini --rawlog FILE --out DIR [options]");
+        app::Cli cli(argc, argv, app::rawlogRunOptions(), "amm-calibrate CONFIG.ini --rawlog FILE --out DIR [options]");
         if (cli.helpRequested())
         {
             std::cout << cli.usage();
             return 0;
         }
-        const std::string ini = cli.positional(0, "CONFIG.ini");
-        const auto cfg = app::loadProjectConfig(ini, cli.all("set"));
-        const std::string rawlog = cli.require("rawlog");
-        const uint64_t seed = static_cast<uint64_t>(cli.getInt("seed", static_cast<long long>(cfg.sim.seed), 0,
-                                                               std::numeric_limits<long long>::max()));
-        const auto map = app::loadMap(cfg, cli.get("map").value_or(""), rawlog);
-        const auto truthFile = cli.get("ground-truth");
-        const auto truthPoses = truthFile ? io::readTum(*truthFile) : std::vector<io::TimedPose2>{};
+        const app::RawlogRun in = app::loadRawlogRun(cli);
+        const auto& cfg = in.cfg;
+        const auto& ds = in.ds;
+        const auto& map = in.map;
+        const auto& rawlog = in.rawlog;
+        const auto& ini = in.ini;
+        const uint64_t seed = in.seed;
+        const auto truth = in.truthAtSteps();
         io::OutputDir out(cli.require("out"));
 
-        const data::Dataset ds = data::loadRawlog(rawlog);
-        std::vector<double> times;
-        for (const auto& s : ds.steps) times.push_back(s.t);
-        const auto truth = app::alignTruth(truthPoses, times);
         std::cerr << "amm-calibrate: " << ds.steps.size() << " steps; batch EM, up to " << cfg.em.batch_iterations
                   << " iterations\n";
 

@@ -11,50 +11,42 @@
 #include "amm/app/Cli.h"
 #include "amm/app/Localize.h"
 #include "amm/app/ProjectConfig.h"
+#include "amm/app/RawlogRun.h"
 #include "amm/io/OutputDir.h"
 
 int main(int argc, char** argv)
 {
     return amm::app::runApp("amm-localize", [&] {
         using namespace amm;
-        app::Cli cli(argc, argv,
-                     {{"rawlog", true, false, "input rawlog (required)"},
-                      {"out", true, false, "output folder (required)"},
-                      {"mode", true, false, "static (default), adaptive (online EM) or oracle"},
-                      {"ground-truth", true, false, "TUM trajectory to compare with"},
-                      {"true-params", true, false, "true_params.csv for oracle mode (default: beside the rawlog)"},
-                      {"map", true, false, "beacon map file in MRPT's INI form"},
-                      {"seed", true, false, "random seed (default: [simulation] seed)"},
-                      {"set", true, true, "override an INI key: SECTION.KEY=VALUE"}},
-                     "amm-localize CONFIG.ini --rawlog FILE --out DIR [options]");
+        auto options = app::rawlogRunOptions();
+        options.push_back({"mode", true, false, "static (default), adaptive (online EM) or oracle"});
+        options.push_back({"true-params", true, false, "true_params.csv for oracle mode (default: beside the rawlog)"});
+        app::Cli cli(argc, argv, options, "amm-localize CONFIG.ini --rawlog FILE --out DIR [options]");
         if (cli.helpRequested())
         {
             std::cout << cli.usage();
             return 0;
         }
-        const std::string ini = cli.positional(0, "CONFIG.ini");
-        const auto cfg = app::loadProjectConfig(ini, cli.all("set"));
-        const std::string rawlog = cli.require("rawlog");
-        const uint64_t seed = static_cast<uint64_t>(cli.getInt("seed", static_cast<long long>(cfg.sim.seed), 0,
-                                                               std::numeric_limits<long long>::max()));
-        const auto map = app::loadMap(cfg, cli.get("map").value_or(""), rawlog);
-        const auto truthFile = cli.get("ground-truth");
-        const auto truthPoses = truthFile ? io::readTum(*truthFile) : std::vector<io::TimedPose2>{};
-        io::OutputDir out(cli.require("out"));
-
-        std::cerr << "amm-localize: reading " << rawlog << "\n";
         const app::Mode mode = app::parseMode(cli.get("mode").value_or("static"));
-        const data::Dataset ds = data::loadRawlog(rawlog);
+        const app::RawlogRun in = app::loadRawlogRun(cli);
+        const auto& cfg = in.cfg;
+        const auto& ds = in.ds;
+        const auto& map = in.map;
+        const auto& rawlog = in.rawlog;
+        const auto& ini = in.ini;
+        const auto& truthFile = in.truth_file;
+        const uint64_t seed = in.seed;
+        std::cerr << "amm-localize: " << ds.steps.size() << " steps, " << map.beacons.size() << " beacons, "
+                  << cfg.filter.particles << " particles\n";
         std::vector<motion::MotionParams> trueParams;
         if (mode == app::Mode::Oracle)
             trueParams = app::readTrueParams(
                 cli.get("true-params")
                     .value_or((std::filesystem::path(rawlog).parent_path() / "true_params.csv").string()),
                 ds);
-        std::cerr << "amm-localize: " << ds.steps.size() << " steps, " << map.beacons.size() << " beacons, "
-                  << cfg.filter.particles << " particles\n";
+        io::OutputDir out(cli.require("out"));
         const app::RunTrace run = app::runFilter(cfg, ds, map, seed, mode, cfg.motion, &trueParams);
-        const auto truth = app::alignTruth(truthPoses, run.t);
+        const auto truth = in.truthAtSteps();
         const app::ErrorFigures err = app::errorFigures(run, truth);
 
         out.write("trajectory.tum", app::formatTrajectory(run));
