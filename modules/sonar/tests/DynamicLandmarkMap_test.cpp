@@ -34,8 +34,8 @@ Run circleRun(uint64_t seed, int steps, double along_std, double dvl_v = 0.1, do
     s.true_motion.a[2] = {0.0, 0.0, 1e-8};
     auto r = sim::simulate(s, seed);
     SonarSimConfig sc;
-    sc.dvl_std_v = getenv("AMM_DVL_V") ? atof(getenv("AMM_DVL_V")) : dvl_v;
-    sc.dvl_std_w = getenv("AMM_DVL_W") ? atof(getenv("AMM_DVL_W")) : dvl_w;
+    sc.dvl_std_v = dvl_v;
+    sc.dvl_std_w = dvl_w;
     addSonar(r, sc, seed);
 
     filter::FilterConfig fc;
@@ -49,9 +49,6 @@ Run circleRun(uint64_t seed, int steps, double along_std, double dvl_v = 0.1, do
     pf.initialize();
     LandmarkConfig lc;
     lc.along_std_m = along_std;
-    if (getenv("AMM_GATE")) lc.gate_m = atof(getenv("AMM_GATE"));
-    if (getenv("AMM_DESC")) lc.max_descriptor_distance = atof(getenv("AMM_DESC"));
-    if (getenv("AMM_RSTD")) lc.range_std_m = lc.along_std_m = atof(getenv("AMM_RSTD"));
     DynamicLandmarkMap lm(lc, std::make_shared<FeatureCache>(ProcessingParams{}));
     lm.install(pf);
     std::vector<motion::Control> u;
@@ -66,8 +63,6 @@ Run circleRun(uint64_t seed, int steps, double along_std, double dvl_v = 0.1, do
         out.rmse += err * err / steps;
         out.rmse_dr += errd * errd / steps;
         out.final_err = err, out.final_dr = errd;
-        if (getenv("AMM_TRACE") && k % 10 == 0)
-            std::printf("k %d err %.2f dr %.2f matched %zu lm %zu ess %.0f\n", k, err, errd, lm.matched(), lm.landmarks().size(), pf.lastStats().ess);
     }
     out.rmse = std::sqrt(out.rmse);
     out.rmse_dr = std::sqrt(out.rmse_dr);
