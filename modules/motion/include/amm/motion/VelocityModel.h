@@ -167,7 +167,7 @@ inline bool TransitionDensity::branch(double alpha, double c, double bsin, doubl
         g = 1.0 + alpha * alpha / 6.0;
     else
     {
-        if (std::abs(bsin) < 1e-12 * c) return false;  // half turn: zero density
+        if (std::abs(bsin) <= 1e-12 * c) return false;  // half turn, or c = 0 (0/0): zero density
         g = alpha * c / bsin;
     }
     const double eV = sign * c * g * inv_dt_ - mV_;
