@@ -110,7 +110,24 @@ bool ParticleFilter::observationLogLik(const data::Step& s)
 {
     const size_t N = particles_.size();
     loglik_.assign(N, 0.0);
+    term_.resize(N);
     bool any = false;
+    // Outlier gate: a measurement whose residual exceeds kOutlierGate standard
+    // deviations at every particle (or is not finite) is skipped and counted;
+    // otherwise one such value would put all the weight on the particle
+    // least far from it (a collapse, not a rejection). The gate is far beyond
+    // any plausible error, so it never touches usable data.
+    constexpr double kOutlierGate = 1000.0;
+    constexpr double kMinTerm = -0.5 * kOutlierGate * kOutlierGate;
+    auto accept = [&](double best, const char* kind, int id, double value) {
+        if (best >= kMinTerm) return true;
+        stats_.observation_rejected = true;
+        if (rejected_++ < 10)
+            std::cerr << "warning: step " << t_ << ": " << kind << " measurement to landmark " << id << " ("
+                      << value << " m) is more than " << kOutlierGate
+                      << " standard deviations from every particle; skipped\n";
+        return false;
+    };
     const double rstd = cfg_.range_std_from_observation && s.range_std_m > 0 ? s.range_std_m : cfg_.range_std_m;
     const double kr = 0.5 / (rstd * rstd);
     const double* px = particles_.x.data();
@@ -126,12 +143,17 @@ bool ParticleFilter::observationLogLik(const data::Step& s)
         }
         const auto& b = map_.beacons[bi];
         const double bz2 = b.z * b.z, r = m.range_m;
+        double* t = term_.data();
+        double best = kNegInf;
         for (size_t i = 0; i < N; ++i)
         {
             const double dx = px[i] - b.x, dy = py[i] - b.y;
             const double e = std::sqrt(dx * dx + dy * dy + bz2) - r;
-            ll[i] -= kr * e * e;
+            t[i] = -kr * e * e;
+            best = t[i] > best ? t[i] : best;  // NaN never counts
         }
+        if (!accept(best, "range", m.beacon_id, m.range_m)) continue;
+        for (size_t i = 0; i < N; ++i) ll[i] += t[i];
         any = true;
     }
     const double kb = 0.5 / std::pow(cfg_.bearing_std_deg * kDeg, 2);
@@ -144,13 +166,18 @@ bool ParticleFilter::observationLogLik(const data::Step& s)
             continue;
         }
         const auto& b = map_.beacons[li];
+        double* t = term_.data();
+        double best = kNegInf;
         for (size_t i = 0; i < N; ++i)
         {
             const double dx = b.x - px[i], dy = b.y - py[i];
             const double er = std::hypot(dx, dy) - m.range_m;
             const double eb = motion::wrapToPi(std::atan2(dy, dx) - particles_.yaw[i] - m.yaw_rad);
-            ll[i] -= kr * er * er + kb * eb * eb;
+            t[i] = -(kr * er * er + kb * eb * eb);
+            best = t[i] > best ? t[i] : best;
         }
+        if (!accept(best, "range-bearing", m.landmark_id, m.range_m)) continue;
+        for (size_t i = 0; i < N; ++i) ll[i] += t[i];
         any = true;
     }
     if (extra_ && extra_(s, particles_, loglik_)) any = true;
@@ -166,6 +193,7 @@ const StepStats& ParticleFilter::step(const data::Step& s)
     ++t_;
     propagate(s.u);
     stats_ = {};
+    bool zero_likelihood = false;
     if (observationLogLik(s))
     {
         const size_t N = particles_.size();
@@ -177,6 +205,7 @@ const StepStats& ParticleFilter::step(const data::Step& s)
         }
         if (best == kNegInf)
         {
+            zero_likelihood = true;
             // No particle explains this observation (outlier, landmarks out of
             // range): keep the prediction, count and report it.
             stats_.observation_rejected = true;
@@ -190,7 +219,7 @@ const StepStats& ParticleFilter::step(const data::Step& s)
     // so the log-sum is the log predictive likelihood of this observation.
     const double lse = normaliseLogWeights(logw_, w_);
     for (auto& l : logw_) l -= lse;
-    if (!stats_.observation_rejected && std::isfinite(lse)) log_evidence_ += lse;
+    if (!zero_likelihood && std::isfinite(lse)) log_evidence_ += lse;
     if (cfg_.keep_history) history_.push_back({particles_, logw_, ancestors_, s.u});
     computeStats();
 

@@ -55,7 +55,9 @@ struct StepStats
     double ess = 0;             ///< before resampling
     double max_minus_mean_w = 0;///< max_i w_i − 1/N (thesis fig. 4.6)
     bool resampled = false;
-    bool observation_rejected = false;  ///< every particle had zero likelihood
+    /// A measurement was skipped: every particle had zero likelihood, or a
+    /// measurement was > 1000 σ from every particle (an outlier)
+    bool observation_rejected = false;
 };
 
 class ParticleFilter
@@ -94,7 +96,9 @@ class ParticleFilter
 
     /// Estimate of log p(y_1:t | θ): Σ_t log Σ_i w_{t−1}^i p(y_t | x_t^i).
     double logEvidence() const { return log_evidence_; }
-    /// Observations skipped because no particle could explain them.
+    /// Observations skipped because no particle could explain them: outlier
+    /// measurements (each counts) and steps whose combined likelihood was zero
+    /// at every particle.
     size_t rejectedObservations() const { return rejected_; }
     /// Range measurements to beacons missing from the map.
     size_t unknownBeaconMeasurements() const { return unknown_beacons_; }
@@ -116,7 +120,7 @@ class ParticleFilter
     ParticleSet particles_, scratch_;
     std::vector<double> cyaw_, syaw_, scratch_c_, scratch_s_;  ///< cos/sin of particles_.yaw
     void updateTrig();
-    std::vector<double> logw_, loglik_, w_;
+    std::vector<double> logw_, loglik_, w_, term_;
     std::vector<uint32_t> ancestors_;  // of the current particles, into the previous record
     std::vector<StepRecord> history_;
     size_t history_offset_ = 0;
