@@ -52,14 +52,14 @@ struct EmConfig
     size_t window = 60;
     /// Online: smoothing lag [steps]: a transition is committed once `lag`
     /// later observations have been smoothed into it.
-    size_t lag = 20;
+    size_t lag = 10;
     /// Online: EM iterations per update (each re-smooths the lag under the new θ).
     size_t iterations = 1;
     /// Online: every this many steps the whole window is re-smoothed under the
     /// current θ and replaces the committed statistics (a full EM iteration on
     /// the window; 0 = never). Between these, statistics committed under older
     /// θ slow the approach to a new noise level down.
-    size_t resmooth_every = 2;
+    size_t resmooth_every = 3;
     /// Batch: over-relaxation ω of each EM iteration in log space,
     /// log a ← log a + ω·(log M(a) − log a) (ω = 1: plain EM). EM is slow here
     /// (DESIGN.md §3: much of the information on the motion noise is missing);
