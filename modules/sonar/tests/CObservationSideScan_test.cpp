@@ -152,6 +152,9 @@ TEST(CObservationSideScan, StockRawlogEditReadsIt)
 {
     const std::string tool = "/usr/bin/rawlog-edit";
     if (!std::filesystem::exists(tool)) GTEST_SKIP() << tool << " not installed";
+#ifdef AMM_SANITIZE_BUILD
+    GTEST_SKIP() << "sanitizer build: the stock rawlog-edit cannot load an instrumented library";
+#endif
     amm::sonar::registerClasses();
     const std::string path =
         (std::filesystem::temp_directory_path() / ("amm_sonar_" + std::to_string(::getpid()) + ".rawlog")).string();
