@@ -143,17 +143,23 @@ bool ParticleFilter::observationLogLik(const data::Step& s)
         }
         const auto& b = map_.beacons[bi];
         const double bz2 = b.z * b.z, r = m.range_m;
+        // Added in place (one pass); undone in the rare case the gate rejects it.
         double* t = term_.data();
         double best = kNegInf;
         for (size_t i = 0; i < N; ++i)
         {
             const double dx = px[i] - b.x, dy = py[i] - b.y;
             const double e = std::sqrt(dx * dx + dy * dy + bz2) - r;
-            t[i] = -kr * e * e;
-            best = t[i] > best ? t[i] : best;  // NaN never counts
+            t[i] = ll[i];
+            ll[i] -= kr * e * e;
+            const double ti = -kr * e * e;
+            best = ti > best ? ti : best;  // NaN never counts
         }
-        if (!accept(best, "range", m.beacon_id, m.range_m)) continue;
-        for (size_t i = 0; i < N; ++i) ll[i] += t[i];
+        if (!accept(best, "range", m.beacon_id, m.range_m))
+        {
+            std::copy(t, t + N, ll);
+            continue;
+        }
         any = true;
     }
     const double kb = 0.5 / std::pow(cfg_.bearing_std_deg * kDeg, 2);
