@@ -5,6 +5,7 @@
 // Model (x in ParticleSet::x, y = yaw = 0):
 //   x_0 ~ N(0, P0),  x_t = ρ x_{t−1} + N(0, q),  y_t = x_t + N(0, r),  t = 1..T
 // (no observation at t = 0, as in the filter: record 0 is the initial set).
+#include "ThesisWorld.h"
 #include "amm/filter/BackwardSmoother.h"
 
 #include <gtest/gtest.h>
@@ -447,37 +448,8 @@ TEST(BackwardSmootherConfig, IniRoundTripAndStrictErrors)
 // The real motion model on the thesis world.
 namespace
 {
-struct World
-{
-    data::Dataset ds;
-    std::vector<motion::Pose2> truth;
-    io::BeaconMap map;
-};
-
-/// The thesis world (§4.1): 4 landmarks, v = 3, w = 0.1, Δt = 1, range noise
-/// (copied from ParticleFilter_test.cpp).
-World thesisWorld(size_t steps, double range_std, uint32_t seed)
-{
-    World w;
-    for (auto [x, y] : {std::pair{100.0, 100.0}, {300.0, 100.0}, {100.0, 300.0}, {300.0, 300.0}})
-        w.map.beacons.push_back({static_cast<int>(w.map.beacons.size()), x, y, 0.0});
-    mrpt::random::CRandomGenerator rng(seed);
-    motion::MotionParams p;
-    motion::Pose2 x{200, 170, 0};
-    w.truth.push_back(x);
-    for (size_t k = 1; k <= steps; ++k)
-    {
-        data::Step s;
-        s.u = {3.0, 0.1, 1.0};
-        s.t = static_cast<double>(k);
-        x = motion::VelocityModel::sample(x, s.u, p, rng);
-        w.truth.push_back(x);
-        for (const auto& b : w.map.beacons)
-            s.ranges.push_back({b.id, std::hypot(x.x - b.x, x.y - b.y) + range_std * rng.drawGaussian1D_normalized()});
-        w.ds.steps.push_back(s);
-    }
-    return w;
-}
+using test::World;
+using test::thesisWorld;
 }  // namespace
 
 TEST(BackwardSmoother, SmoothedTrajectoriesAreCloserToTheTruthOnTheThesisWorld)

@@ -2,6 +2,7 @@
 // (issue 6 "Numerics"): observations no particle can explain are counted and
 // skipped, estimates and weights never become NaN, and the filter recovers when
 // good data return; a smoother window without weight throws naming the step.
+#include "ThesisWorld.h"
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -17,36 +18,9 @@ using namespace amm;
 
 namespace
 {
-struct World
-{
-    data::Dataset ds;
-    std::vector<motion::Pose2> truth;
-    io::BeaconMap map;
-};
-
-/// The thesis world (§4.1): 4 landmarks, v = 3, w = 0.1, Δt = 1, range σ 2 m.
-World thesisWorld(size_t steps, uint32_t seed)
-{
-    World w;
-    for (auto [x, y] : {std::pair{100.0, 100.0}, {300.0, 100.0}, {100.0, 300.0}, {300.0, 300.0}})
-        w.map.beacons.push_back({static_cast<int>(w.map.beacons.size()), x, y, 0.0});
-    mrpt::random::CRandomGenerator rng(seed);
-    const motion::MotionParams p;
-    motion::Pose2 x{200, 170, 0};
-    w.truth.push_back(x);
-    for (size_t k = 1; k <= steps; ++k)
-    {
-        data::Step s;
-        s.u = {3.0, 0.1, 1.0};
-        s.t = static_cast<double>(k);
-        x = motion::VelocityModel::sample(x, s.u, p, rng);
-        w.truth.push_back(x);
-        for (const auto& b : w.map.beacons)
-            s.ranges.push_back({b.id, std::hypot(x.x - b.x, x.y - b.y) + 2.0 * rng.drawGaussian1D_normalized()});
-        w.ds.steps.push_back(s);
-    }
-    return w;
-}
+using test::World;
+/// The thesis world with range σ 2 m (ThesisWorld.h).
+World thesisWorld(size_t steps, uint32_t seed) { return test::thesisWorld(steps, 2.0, seed); }
 
 constexpr size_t kSteps = 140, kBadFrom = 60, kBadTo = 70;  // bad data on steps [60, 70)
 

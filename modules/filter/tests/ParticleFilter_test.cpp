@@ -1,3 +1,4 @@
+#include "ThesisWorld.h"
 #include "amm/filter/ParticleFilter.h"
 
 #include <gtest/gtest.h>
@@ -11,36 +12,8 @@ using namespace amm;
 
 namespace
 {
-struct World
-{
-    data::Dataset ds;
-    std::vector<motion::Pose2> truth;
-    io::BeaconMap map;
-};
-
-/// The thesis world (§4.1): 4 landmarks, v = 3, w = 0.1, Δt = 1, range noise.
-World thesisWorld(size_t steps, double range_std, uint32_t seed)
-{
-    World w;
-    for (auto [x, y] : {std::pair{100.0, 100.0}, {300.0, 100.0}, {100.0, 300.0}, {300.0, 300.0}})
-        w.map.beacons.push_back({static_cast<int>(w.map.beacons.size()), x, y, 0.0});
-    mrpt::random::CRandomGenerator rng(seed);
-    motion::MotionParams p;  // thesis defaults: 0.05 everywhere
-    motion::Pose2 x{200, 170, 0};
-    w.truth.push_back(x);
-    for (size_t k = 1; k <= steps; ++k)
-    {
-        data::Step s;
-        s.u = {3.0, 0.1, 1.0};
-        s.t = static_cast<double>(k);
-        x = motion::VelocityModel::sample(x, s.u, p, rng);
-        w.truth.push_back(x);
-        for (const auto& b : w.map.beacons)
-            s.ranges.push_back({b.id, std::hypot(x.x - b.x, x.y - b.y) + range_std * rng.drawGaussian1D_normalized()});
-        w.ds.steps.push_back(s);
-    }
-    return w;
-}
+using test::World;
+using test::thesisWorld;
 }  // namespace
 
 TEST(ParticleFilter, ConvergesFromUniformStartOnThesisWorld)
