@@ -5,6 +5,8 @@
 #include <mrpt/obs/CObservationBeaconRanges.h>
 #include <mrpt/obs/CObservationBearingRange.h>
 #include <mrpt/obs/CObservationOdometry.h>
+
+#include "amm/motion/OdometryModel.h"
 #include <mrpt/obs/CSensoryFrame.h>
 #include <mrpt/poses/CPose2D.h>
 
@@ -42,6 +44,7 @@ class Builder
                 fail(record, "CActionRobotMovement2D has a non-finite odometry increment");
             s.motion_kind = Step::Motion::Odometry;
             s.odo = {d.x(), d.y(), d.phi()};
+            s.u = motion::OdometryModel::control(d.x(), d.y(), d.phi());
         }
         else
         {
@@ -68,7 +71,8 @@ class Builder
                 s.motion_kind = Step::Motion::Odometry;
                 s.odo = {d.x(), d.y(), d.phi()};
                 s.t = t;
-                s.u.dt = lastOdoT_ > 0 && t > lastOdoT_ ? t - lastOdoT_ : 1.0;
+                s.u = motion::OdometryModel::control(d.x(), d.y(), d.phi(),
+                                                     lastOdoT_ > 0 && t > lastOdoT_ ? t - lastOdoT_ : 1.0);
                 newStep(std::move(s));
             }
             lastOdo_ = p;

@@ -15,9 +15,9 @@ ChannelLikelihood::ChannelLikelihood(const MStepData& data, motion::Channel c) :
     rows_.reserve(data.size());
     for (size_t i = 0; i < data.size(); ++i)
     {
-        const auto& u = data[i].u;
+        const motion::Regressor r = regressor(data[i]);
         const ChannelMoments m = data.moments(c, i);
-        rows_.push_back({Eigen::Vector3d(u.v * u.v, u.w * u.w, 1.0), m.m1, m.m2});
+        rows_.push_back({Eigen::Vector3d(r.v2, r.w2, r.one), m.m1, m.m2});
     }
 }
 

@@ -92,7 +92,7 @@ bool OnlineEm::smoothLag(const filter::ParticleFilter& pf, size_t t0, size_t t1,
     }
 }
 
-void OnlineEm::commit(const filter::SmootherResult& sm, size_t upto)
+void OnlineEm::commit(const filter::SmootherResult& sm, size_t upto, motion::MotionModel model)
 {
     // Transition into step s is pose[s−1−t0] → pose[s−t0] with control u_s = controls[s−t0].
     const size_t first = std::max({committed_upto_ + 1, cfg_.start_step, sm.t0 + 1});
@@ -103,7 +103,7 @@ void OnlineEm::commit(const filter::SmootherResult& sm, size_t upto)
         const size_t k = s - sm.t0;
         const motion::Control& u = sm.controls[k];
         for (const auto& tr : sm.trajectories)
-            ss.samples.push_back({u, motion::VelocityModel::inverse(tr.pose[k - 1], tr.pose[k], u.dt), 1.0});
+            ss.samples.push_back(MStepData::transition(u, tr.pose[k - 1], tr.pose[k], model));
         window_.push_back(std::move(ss));
         committed_upto_ = s;
     }
@@ -114,7 +114,7 @@ MStepData OnlineEm::windowData(const motion::MotionParams& theta, const filter::
 {
     MStepData data;
     for (const auto& ss : window_)
-        for (const auto& ts : ss.samples) data.add(ts.u, ts.inv, 1.0);
+        for (const auto& ts : ss.samples) data.add(ts);
     // The not-yet-committed recent steps of the latest smoothing.
     if (lag)
         for (size_t s = committed_upto_ + 1; s <= lag->t1; ++s)
@@ -122,8 +122,7 @@ MStepData OnlineEm::windowData(const motion::MotionParams& theta, const filter::
             if (s <= lag->t0 || s < cfg_.start_step) continue;
             const size_t k = s - lag->t0;
             for (const auto& tr : lag->trajectories)
-                data.add(lag->controls[k], motion::VelocityModel::inverse(tr.pose[k - 1], tr.pose[k], lag->controls[k].dt),
-                         1.0);
+                data.add(MStepData::transition(lag->controls[k], tr.pose[k - 1], tr.pose[k], theta.model));
         }
     data.reweight(theta);  // branch posteriors under the current θ
     return data;
@@ -154,7 +153,7 @@ bool OnlineEm::afterStep(filter::ParticleFilter& pf)
         committed_upto_ = 0;
     }
     // Commit the transitions that are now `lag` steps old.
-    commit(sm, t1 >= cfg_.lag ? t1 - cfg_.lag + 1 : 0);
+    commit(sm, t1 >= cfg_.lag ? t1 - cfg_.lag + 1 : 0, theta.model);
     if (window_.size() < cfg_.min_steps) return false;
     for (size_t it = 0; it < cfg_.iterations; ++it)
     {

@@ -140,8 +140,11 @@ bool Identifiability::varianceDetermined(double v, double w) const
 
 std::string Identifiability::summary() const
 {
-    const std::string ch = motion::channelName(channel);
-    static const char* suffix[3] = {"v", "w", "1"};
+    const bool odo = model == motion::MotionModel::Odometry;
+    const std::string ch = motion::channelName(model, channel);
+    static const char* vel_suffix[3] = {"v", "w", "1"};
+    static const char* odo_suffix[3] = {"t", "r", "1"};
+    const char* const* suffix = odo ? odo_suffix : vel_suffix;
     std::ostringstream o;
     o << ch << ": " << samples << " samples, Fisher information rank " << rank << "/"
       << (has_bias ? 4 : 3) << ", smallest eigenvalue " << fmt(smallest_eigenvalue)
@@ -154,7 +157,7 @@ std::string Identifiability::summary() const
     if (has_bias)
         o << "  b_" << ch << " = " << fmt(b) << " +- " << fmt(b_std_error)
           << (b_determined ? " determined by the data\n" : " NOT determined by the data\n");
-    o << "  effective variance s_" << ch << "(v=" << fmt(op_v) << ", w=" << fmt(op_w)
+    o << "  effective variance s_" << ch << (odo ? "(d=" : "(v=") << fmt(op_v) << (odo ? ", dphi=" : ", w=") << fmt(op_w)
       << ") = " << fmt(op_variance) << " +- " << fmt(op_variance_std_error)
       << (op_variance_determined ? " determined by the data" : " NOT determined by the data");
     const bool any_a = a_determined[0] || a_determined[1] || a_determined[2];

@@ -106,7 +106,7 @@ ChannelReport MStep::runChannel(const MStepData& data, motion::Channel c,
 
     ChannelLikelihood::Eval ev = obj.eval(eta, b);
     if (!std::isfinite(ev.value))
-        throw std::runtime_error(std::string("MStep: channel ") + motion::channelName(c) +
+        throw std::runtime_error(std::string("MStep: channel ") + motion::channelName(previous.model, c) +
                                  ": log-likelihood not finite at the start");
     for (int it = 0; it < opt_.max_iterations; ++it)
     {
@@ -186,11 +186,12 @@ ChannelReport MStep::runChannel(const MStepData& data, motion::Channel c,
     rep.log_likelihood = at_opt.value;
     rep.objective = obj.value(eta, b);
     if (!std::isfinite(rep.log_likelihood))
-        throw std::runtime_error(std::string("MStep: channel ") + motion::channelName(c) +
+        throw std::runtime_error(std::string("MStep: channel ") + motion::channelName(previous.model, c) +
                                  ": log-likelihood not finite at the optimum");
     const Eigen::MatrixXd fisher = -at_opt.hess.topLeftCorner(dim, dim);
     rep.identifiability = Identifiability::analyse(c, fisher, rep.a, rep.b, learn_bias, L.size(),
                                                    op_v, op_w, opt_.determined_rel_se, at_floor);
+    rep.identifiability.model = previous.model;
     return rep;
 }
 
@@ -207,7 +208,7 @@ MStepResult MStep::run(const MStepData& data, const motion::MotionParams& previo
         const auto c = static_cast<motion::Channel>(ci);
         ChannelReport& rep = res.channels[ci];
         rep.channel = c;
-        if (c == motion::Channel::G && !previous.learn_gamma)
+        if (c == motion::Channel::G && !previous.learnsThirdChannel())
         {
             rep.a = previous.a[ci];
             rep.b = previous.b[ci];
@@ -234,7 +235,7 @@ std::string MStepResult::summary() const
     for (const auto& c : channels)
     {
         if (!c.learned) continue;
-        o << "channel " << motion::channelName(c.channel) << ": " << c.iterations
+ o << "channel " << motion::channelName(params.model, c.channel) << ": " << c.iterations
           << " Newton iterations, " << (c.converged ? "converged" : "NOT converged")
           << ", log-likelihood " << io::formatDouble(c.log_likelihood) << "\n"
           << c.identifiability.summary() << "\n";

@@ -192,7 +192,31 @@ SmootherResult backwardSmooth(const HistoryWindow& win, const BackwardSmootherCo
         }
         return k;
     };
+    // The odometry model's density (OdometryModel.h), with the same sharing.
+    struct OdometryKernel
+    {
+        const ParticleSet* ps;
+        motion::OdometryDensity f;
+        std::vector<double> c, s;
+        double operator()(size_t i, const motion::Pose2& xn) const { return f(ps->pose(i), c[i], s[i], xn); }
+    };
+    auto makeOdometryKernel = [&params](const ParticleSet& ps, const motion::Control& u) {
+        OdometryKernel k{&ps, motion::OdometryDensity(u, params), {}, {}};
+        k.c.resize(ps.size());
+        k.s.resize(ps.size());
+        for (size_t i = 0; i < ps.size(); ++i)
+        {
+            k.c[i] = std::cos(ps.yaw[i]);
+            k.s[i] = std::sin(ps.yaw[i]);
+        }
+        return k;
+    };
     cfg.validate();
+    if (params.model == motion::MotionModel::Odometry)
+    {
+        if (cfg.method == SmootherMethod::Ffbsi) return ffbsiK(win, cfg.trajectories, makeOdometryKernel, rng);
+        return imhBackwardK(win, cfg.trajectories, cfg.mh_steps, makeOdometryKernel, rng);
+    }
     if (cfg.method == SmootherMethod::Ffbsi) return ffbsiK(win, cfg.trajectories, makeKernel, rng);
     return imhBackwardK(win, cfg.trajectories, cfg.mh_steps, makeKernel, rng);
 }

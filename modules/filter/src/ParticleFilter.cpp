@@ -94,6 +94,46 @@ void ParticleFilter::propagate(const motion::Control& u)
     updateTrig();
 }
 
+void ParticleFilter::propagateOdometry(const motion::Control& u)
+{
+    using motion::Channel;
+    // As propagate(), in the increment channels X, Y, P of OdometryModel.h:
+    // the mixture component p_κ inflates X and Y by κ_vw and P by κ_g.
+    const double d = motion::OdometryModel::translation(u), r = motion::OdometryModel::rotation(u);
+    const double mX = u.odo_x + params_.bias(Channel::V), mY = u.odo_y + params_.bias(Channel::W),
+                 mP = u.odo_yaw + params_.bias(Channel::G);
+    const double kvw = cfg_.proposal_inflation_vw, kg = cfg_.proposal_inflation_g;
+    const double alpha = (kvw != 1.0 || kg != 1.0) ? cfg_.proposal_mixture : 0.0;
+    const double sdX = std::sqrt(params_.variance(Channel::V, d, r));
+    const double sdY = std::sqrt(params_.variance(Channel::W, d, r));
+    const double sdP = std::sqrt(params_.variance(Channel::G, d, r));
+    const double fvw = std::sqrt(kvw), fg = std::sqrt(kg);
+    const double hvw = 0.5 * (1.0 - 1.0 / kvw), hg = 0.5 * (1.0 - 1.0 / kg);
+    const double logk = -std::log(kvw) - 0.5 * std::log(kg);
+    const size_t N = particles_.size();
+    for (size_t i = 0; i < N; ++i)
+    {
+        double zX = noise_.gaussian(), zY = noise_.gaussian(), zP = noise_.gaussian();
+        if (alpha > 0.0)
+        {
+            if (alpha >= 1.0 || noise_.uniform() < alpha)
+            {
+                zX *= fvw;
+                zY *= fvw;
+                zP *= fg;
+            }
+            const double logRatio = hvw * (zX * zX + zY * zY) + hg * zP * zP + logk;
+            logw_[i] -= std::log((1.0 - alpha) + alpha * std::exp(logRatio));
+        }
+        const motion::Pose2 p = motion::OdometryModel::compose(
+            particles_.pose(i), cyaw_[i], syaw_[i], {mX + sdX * zX, mY + sdY * zY, mP + sdP * zP});
+        particles_.x[i] = p.x;
+        particles_.y[i] = p.y;
+        particles_.yaw[i] = p.yaw;
+    }
+    updateTrig();
+}
+
 void ParticleFilter::updateTrig()
 {
     const size_t N = particles_.size();
@@ -193,11 +233,22 @@ bool ParticleFilter::observationLogLik(const data::Step& s)
 const StepStats& ParticleFilter::step(const data::Step& s)
 {
     if (particles_.size() == 0) initialize();
-    if (s.motion_kind != data::Step::Motion::Velocity)
-        throw io::InputError("step " + std::to_string(t_ + 1) +
-                             ": odometry motion input needs the odometry motion model, not the velocity filter");
+    const bool odometry = s.motion_kind == data::Step::Motion::Odometry;
+    if (odometry != (params_.model == motion::MotionModel::Odometry))
+        throw io::InputError("step " + std::to_string(t_ + 1) + ": " +
+                             (odometry ? "odometry" : "velocity") + " motion input needs [motion] model = " +
+                             (odometry ? "odometry" : "velocity") + " (the configuration has " +
+                             motion::motionModelName(params_.model) + ")");
     ++t_;
-    propagate(s.u);
+    if (propagator_)
+    {
+        propagator_(s, particles_);
+        updateTrig();
+    }
+    else if (odometry)
+        propagateOdometry(s.u);
+    else
+        propagate(s.u);
     stats_ = {};
     bool zero_likelihood = false;
     if (observationLogLik(s))

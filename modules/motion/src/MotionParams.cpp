@@ -1,5 +1,6 @@
 #include "amm/motion/MotionParams.h"
 
+#include <cmath>
 #include <stdexcept>
 
 #include "amm/io/IniReader.h"
@@ -15,6 +16,42 @@ const char* channelName(Channel c)
         case Channel::G: return "G";
     }
     return "?";
+}
+
+const char* motionModelName(MotionModel m) { return m == MotionModel::Odometry ? "odometry" : "velocity"; }
+
+const char* channelName(MotionModel m, Channel c)
+{
+    if (m == MotionModel::Velocity) return channelName(c);
+    switch (c)
+    {
+        case Channel::V: return "X";
+        case Channel::W: return "Y";
+        case Channel::G: return "P";
+    }
+    return "?";
+}
+
+const std::vector<std::string>& MotionParams::names(MotionModel model)
+{
+    static const std::vector<std::string> odo{"a_Xt", "a_Xr", "a_X1", "a_Yt", "a_Yr", "a_Y1",
+                                              "a_Pt", "a_Pr", "a_P1", "b_X",  "b_Y",  "b_P"};
+    return model == MotionModel::Odometry ? odo : names();
+}
+
+MotionParams MotionParams::odometryDefaults()
+{
+    // MRPT's default odometry noise (CActionRobotMovement2D mmGaussian:
+    // σ_xy = 0.01 m + 0.01·d + 0.0573 m/rad·|Δφ|, σ_φ = 0.2° + 1°/m·d + 0.05·|Δφ|)
+    // in variance form: the squares of its terms, cross terms dropped.
+    constexpr double kDeg = M_PI / 180.0;
+    const double a2 = 0.001 / kDeg;  // RAD2DEG(0.001), applied per radian by MRPT
+    MotionParams p;
+    p.model = MotionModel::Odometry;
+    p.a = {{{0.01 * 0.01, a2 * a2, 0.01 * 0.01},
+            {0.01 * 0.01, a2 * a2, 0.01 * 0.01},
+            {kDeg * kDeg, 0.05 * 0.05, (0.2 * kDeg) * (0.2 * kDeg)}}};
+    return p;
 }
 
 const std::vector<std::string>& MotionParams::names()
@@ -43,7 +80,7 @@ void MotionParams::setValue(size_t i, double x)
 
 bool MotionParams::set(const std::string& name, double x)
 {
-    const auto& n = names();
+    const auto& n = names(model);
     for (size_t i = 0; i < n.size(); ++i)
         if (n[i] == name)
         {
@@ -55,7 +92,7 @@ bool MotionParams::set(const std::string& name, double x)
 
 double MotionParams::get(const std::string& name) const
 {
-    const auto& n = names();
+    const auto& n = names(model);
     for (size_t i = 0; i < n.size(); ++i)
         if (n[i] == name) return value(i);
     throw std::invalid_argument("unknown motion parameter " + name);
@@ -63,14 +100,14 @@ double MotionParams::get(const std::string& name) const
 
 std::vector<std::string> MotionParams::namesInUse() const
 {
-    const auto& n = names();
+    const auto& n = names(model);
     std::vector<std::string> out(n.begin(), n.begin() + 6);
-    if (learn_gamma) out.insert(out.end(), n.begin() + 6, n.begin() + 9);
+    if (learnsThirdChannel()) out.insert(out.end(), n.begin() + 6, n.begin() + 9);
     if (learn_bias)
     {
-        out.push_back("b_V");
-        out.push_back("b_W");
-        if (learn_gamma) out.push_back("b_G");
+        out.push_back(n[9]);
+        out.push_back(n[10]);
+        if (learnsThirdChannel()) out.push_back(n[11]);
     }
     return out;
 }
@@ -78,7 +115,10 @@ std::vector<std::string> MotionParams::namesInUse() const
 void MotionParams::fromIni(io::IniReader& ini, const std::string& section)
 {
     ini.claimSection(section);
-    const auto& n = names();
+    const MotionModel m = ini.getEnum(section, "model", model,
+                                      {{"velocity", MotionModel::Velocity}, {"odometry", MotionModel::Odometry}});
+    if (m != model) *this = m == MotionModel::Odometry ? odometryDefaults() : MotionParams{};
+    const auto& n = names(model);
     for (size_t i = 0; i < 9; ++i)
     {
         // Constant terms keep every variance > 0 (also at v = w = 0).
@@ -87,15 +127,20 @@ void MotionParams::fromIni(io::IniReader& ini, const std::string& section)
                                   constant ? io::Bounds::gt(0.0) : io::Bounds::ge(0.0)));
     }
     for (size_t i = 9; i < 12; ++i) setValue(i, ini.getDouble(section, n[i], value(i)));
-    learn_gamma = ini.getBool(section, "learn_gamma", learn_gamma);
+    if (model == MotionModel::Velocity)
+        learn_gamma = ini.getBool(section, "learn_gamma", learn_gamma);
+    else if (ini.has(section, "learn_gamma"))
+        ini.fail(section, "learn_gamma", ini.getString(section, "learn_gamma", ""),
+                 "is a velocity-model key; with model = odometry every channel (X, Y, P) is learned");
     learn_bias = ini.getBool(section, "learn_bias", learn_bias);
 }
 
 void MotionParams::toIni(io::IniWriter& out, const std::string& section) const
 {
-    const auto& n = names();
+    out.set(section, "model", motionModelName(model));
+    const auto& n = names(model);
     for (size_t i = 0; i < n.size(); ++i) out.set(section, n[i], value(i));
-    out.set(section, "learn_gamma", learn_gamma);
+    if (model == MotionModel::Velocity) out.set(section, "learn_gamma", learn_gamma);
     out.set(section, "learn_bias", learn_bias);
 }
 

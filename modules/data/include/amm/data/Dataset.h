@@ -47,7 +47,7 @@ struct Step
     enum class Motion
     {
         Velocity,  ///< u is a velocity command (CActionVelocity)
-        Odometry   ///< odo is an odometry increment; u.dt is its duration
+        Odometry   ///< odo is an odometry increment, also in u.odo_*; u.dt is its duration
     } motion_kind = Motion::Velocity;
     motion::Control u;
     OdometryIncrement odo;

@@ -118,7 +118,7 @@ class OnlineEm
     bool smoothLag(const filter::ParticleFilter& pf, size_t t0, size_t t1, const motion::MotionParams& theta,
                    filter::SmootherResult& out);
     /// Commits the transitions of steps (committed_upto_, upto] from `sm`.
-    void commit(const filter::SmootherResult& sm, size_t upto);
+    void commit(const filter::SmootherResult& sm, size_t upto, motion::MotionModel model);
     MStepData windowData(const motion::MotionParams& theta, const filter::SmootherResult* lag) const;
 
     EmConfig cfg_;

@@ -31,6 +31,8 @@ namespace amm::em
 struct Identifiability
 {
     motion::Channel channel = motion::Channel::V;
+    /// Names in summary(): a_Vv … (velocity) or a_Xt … (odometry; op = (d, |Δφ|)).
+    motion::MotionModel model = motion::MotionModel::Velocity;
     bool has_bias = false;  ///< θ includes b_c (4 coordinates instead of 3)
     size_t samples = 0;
 

@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "amm/motion/MotionParams.h"
+#include "amm/motion/OdometryModel.h"
 #include "amm/motion/VelocityModel.h"
 
 namespace amm::em
@@ -30,7 +31,19 @@ struct TransitionSample
     motion::Control u;
     motion::InverseResult inv;  ///< both branches (velocities and log|det J|)
     double p_forward = 1.0;     ///< posterior of the forward branch, in [0, 1]
+    /// Odometry model: inv.forward.vel holds the true increment (X, Y, P), the
+    /// backward branch is empty (log-Jacobian −∞) and p_forward = 1.
+    motion::MotionModel model = motion::MotionModel::Velocity;
 };
+
+/// Regressor of the variances at a sample's control: (v², w², 1), or for the
+/// odometry model (d², Δφ², 1).
+inline motion::Regressor regressor(const TransitionSample& s)
+{
+    if (s.model == motion::MotionModel::Odometry)
+        return {s.u.odo_x * s.u.odo_x + s.u.odo_y * s.u.odo_y, s.u.odo_yaw * s.u.odo_yaw, 1.0};
+    return motion::regressor(s.u.v, s.u.w);
+}
 
 /// Branch-weighted moments of one channel's deviation d = (velocity − command).
 struct ChannelMoments
@@ -45,6 +58,16 @@ class MStepData
     /// Adds one transition. Throws std::invalid_argument if a velocity is not
     /// finite, dt ≤ 0 or p_forward ∉ [0, 1] (a programming error upstream).
     void add(const motion::Control& u, const motion::InverseResult& inv, double p_forward);
+
+    /// Adds a sample as it is (e.g. one kept from an earlier window).
+    void add(const TransitionSample& s) { samples_.push_back(s); }
+    /// The sample of the move x → x' under control u and `model` (p_forward = 1
+    /// until reweight()).
+    static TransitionSample transition(const motion::Control& u, const motion::Pose2& x,
+                                       const motion::Pose2& xn, motion::MotionModel model);
+
+    /// Adds one odometry-model transition with true increment d = x' ⊖ x.
+    void addOdometry(const motion::Control& u, const motion::Increment& d);
 
     /// Adds the transitions of one trajectory: controls[t] moves poses[t] to
     /// poses[t+1] (so poses.size() == controls.size() + 1), steps t ≥ first_step
@@ -67,7 +90,8 @@ class MStepData
     /// Branch-weighted moments of channel c for sample i.
     ChannelMoments moments(motion::Channel c, size_t i) const;
 
-    /// Mean commanded (v̄, w̄) over all samples (the default operating point).
+    /// Mean commanded (v̄, w̄) over all samples (the default operating point);
+    /// odometry model: (mean d, mean |Δφ|) in v, w.
     motion::Control meanControl() const;
 
     /// Mean expected forward-branch probability (diagnostic: 1 − fraction of
@@ -78,9 +102,21 @@ class MStepData
     std::vector<TransitionSample> samples_;
 };
 
-/// Raw deviation of channel c for velocities `vel` under control u (no bias).
-inline double deviation(motion::Channel c, const motion::Velocities& vel, const motion::Control& u)
+/// Raw deviation of channel c for velocities `vel` under control u (no bias);
+/// odometry model: the true increment in `vel` minus the odometry's.
+inline double deviation(motion::Channel c, const motion::Velocities& vel, const motion::Control& u,
+                        motion::MotionModel model = motion::MotionModel::Velocity)
 {
+    if (model == motion::MotionModel::Odometry)
+    {
+        switch (c)
+        {
+            case motion::Channel::V: return vel.V - u.odo_x;
+            case motion::Channel::W: return vel.W - u.odo_y;
+            case motion::Channel::G: return motion::wrapToPi(vel.G - u.odo_yaw);
+        }
+        return 0.0;
+    }
     switch (c)
     {
         case motion::Channel::V: return vel.V - u.v;

@@ -61,6 +61,7 @@
 
 #include "amm/filter/ParticleFilter.h"
 #include "amm/motion/MotionParams.h"
+#include "amm/motion/OdometryModel.h"
 #include "amm/motion/VelocityModel.h"
 
 namespace amm::io
@@ -336,7 +337,8 @@ SmootherResult backwardSmooth(const HistoryWindow& win, const BackwardSmootherCo
     return imhBackward(win, cfg.trajectories, cfg.mh_steps, logTrans, rng);
 }
 
-/// Convenience: the velocity model's two-branch density VelocityModel::logDensity with `params`.
+/// Convenience: the density of `params.model` — the velocity model's
+/// two-branch VelocityModel::logDensity, or OdometryModel::logDensity.
 SmootherResult backwardSmooth(const HistoryWindow& win, const BackwardSmootherConfig& cfg,
                               const motion::MotionParams& params, mrpt::random::CRandomGenerator& rng);
 

@@ -1,4 +1,4 @@
-// Bootstrap particle filter over the velocity motion model (DESIGN.md §3),
+// Bootstrap particle filter over the velocity or odometry motion model (DESIGN.md §3),
 // with log-domain weights, ESS-triggered resampling and the per-step history
 // that backward smoothing needs.
 //
@@ -21,6 +21,7 @@
 #include "amm/filter/FilterConfig.h"
 #include "amm/io/BeaconMap.h"
 #include "amm/motion/MotionParams.h"
+#include "amm/motion/OdometryModel.h"
 #include "amm/motion/VelocityModel.h"
 
 namespace amm::filter
@@ -79,6 +80,11 @@ class ParticleFilter
     using ExtraLikelihood =
         std::function<bool(const data::Step&, const ParticleSet&, std::vector<double>& loglik)>;
     void setExtraLikelihood(ExtraLikelihood f) { extra_ = std::move(f); }
+    /// Replaces the motion model's propagation (e.g. MRPT's own odometry
+    /// sampler for a baseline): called with the step and the particles to move
+    /// in place. Weights are left as they are (a bootstrap proposal).
+    using Propagator = std::function<void(const data::Step&, ParticleSet&)>;
+    void setPropagator(Propagator f) { propagator_ = std::move(f); }
     /// The current weighted-mean estimate (what the last step reported).
     const StepStats& lastStats() const { return stats_; }
     const motion::MotionParams& params() const { return params_; }
@@ -107,6 +113,7 @@ class ParticleFilter
 
    private:
     void propagate(const motion::Control& u);
+    void propagateOdometry(const motion::Control& u);
     /// Adds the observations' log-likelihoods to loglik_; false if none applied.
     bool observationLogLik(const data::Step& s);
     void computeStats();
@@ -127,6 +134,7 @@ class ParticleFilter
     size_t t_ = 0;
     StepStats stats_;
     ExtraLikelihood extra_;
+    Propagator propagator_;
     size_t rejected_ = 0, unknown_beacons_ = 0;
     double log_evidence_ = 0;
 };

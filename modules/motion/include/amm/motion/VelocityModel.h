@@ -36,11 +36,15 @@ struct Pose2
     double x = 0, y = 0, yaw = 0;
 };
 
+/// The motion input of one step: a velocity command, or (odometry model,
+/// OdometryModel.h) an odometry increment.
 struct Control
 {
     double v = 0;   ///< commanded translational velocity [m/s]
     double w = 0;   ///< commanded rotational velocity [rad/s]
     double dt = 1;  ///< duration [s], > 0
+    /// Odometry increment (Δx, Δy, Δφ) in the robot frame [m, m, rad]; odometry model only.
+    double odo_x = 0, odo_y = 0, odo_yaw = 0;
 };
 
 /// Actual velocities (V, W, Γ) of one step.
