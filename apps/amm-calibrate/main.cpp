@@ -4,16 +4,24 @@
 // them as an INI section to paste (learned_motion.ini), the EM trace
 // (em_trace.csv), the filter run with the learned noise (steps.csv,
 // trajectory.tum), summary.json and the effective config.ini.
+#include <mrpt/obs/CActionRobotMovement2D.h>
+
+#include <algorithm>
+#include <cmath>
 #include <iostream>
+#include <optional>
 #include <nlohmann/json.hpp>
 
 #include "amm/app/Cli.h"
 #include "amm/app/Localize.h"
+#include "amm/app/OdometryBaseline.h"
 #include "amm/app/ProjectConfig.h"
 #include "amm/app/RawlogRun.h"
 #include "amm/em/EffectiveVariance.h"
 #include "amm/io/IniReader.h"
 #include "amm/io/OutputDir.h"
+#include "amm/motion/MrptNoise.h"
+#include "amm/motion/OdometryModel.h"
 
 int main(int argc, char** argv)
 {
@@ -48,9 +56,26 @@ int main(int argc, char** argv)
         const em::BatchResult br =
             em::batchEm(ds, map, cfg.filter, cfg.motion, cfg.em, cfg.smoother, cfg.mstep, seed, rmseOf);
 
-        // The filter with the learned noise and, as the baseline, with the initial one.
+        // The filter with the learned noise and, as the baseline, with the
+        // initial one — for the odometry model MRPT's default noise, sampled
+        // by MRPT itself (and the noise recorded in the rawlog, when present).
+        const bool odometry = cfg.motion.model == motion::MotionModel::Odometry;
         const app::RunTrace learned = app::runFilter(cfg, ds, map, seed, app::Mode::Static, br.params);
-        const app::RunTrace baseline = app::runFilter(cfg, ds, map, seed, app::Mode::Static, cfg.motion);
+        const motion::MrptMotionOptions mrpt_default;
+        const app::RunTrace baseline =
+            odometry ? app::runFilter(cfg, ds, map, seed, app::Mode::Static, cfg.motion, nullptr,
+                                      app::mrptPropagator(mrpt_default, seed))
+                     : app::runFilter(cfg, ds, map, seed, app::Mode::Static, cfg.motion);
+        std::optional<app::RunTrace> recorded;
+        if (odometry && !ds.steps.empty() &&
+            std::all_of(ds.steps.begin() + 1, ds.steps.end(), [](const data::Step& s) { return s.odometry_action != nullptr; }))
+        {
+            data::Dataset moving = ds;  // step 0 (observations before the first action) has no action
+            if (!moving.steps.front().odometry_action)
+                moving.steps.front().odometry_action = std::make_shared<mrpt::obs::CActionRobotMovement2D>();
+            recorded = app::runFilter(cfg, moving, map, seed, app::Mode::Static, cfg.motion, nullptr,
+                                      app::rawlogPropagator(seed));
+        }
         const auto eL = app::errorFigures(learned, truth), eB = app::errorFigures(baseline, truth);
 
         std::string trace = "iteration,log_evidence,mstep_objective,rmse_xy";
@@ -66,11 +91,55 @@ int main(int argc, char** argv)
         }
         io::IniWriter pasted;
         br.params.toIni(pasted, "motion");
-        const motion::Control op = ds.steps.empty() ? motion::Control{} : ds.steps.front().u;
+        motion::Control op = ds.steps.empty() ? motion::Control{} : ds.steps.front().u;
+        std::string mrpt_sections;
+        nlohmann::json mrpt_fit;
+        if (odometry)
+        {
+            // The operating point of the odometry model: mean (d, |Δφ|) of the increments.
+            const auto us = app::odometryControls(ds);
+            op = {0, 0, 1};
+            for (const auto& u : us)
+                op.v += motion::OdometryModel::translation(u) / us.size(), op.w += motion::OdometryModel::rotation(u) / us.size();
+            using Mrpt = mrpt::obs::CActionRobotMovement2D;
+            const auto g = motion::fitMrpt(br.params, us, Mrpt::mmGaussian);
+            const auto t = motion::fitMrpt(br.params, us, Mrpt::mmThrun);
+            const auto d = motion::fitMrptDummyOdometry(br.params, us);
+            io::IniWriter dummy;
+            dummy.set("DummyOdometryParams", "minStdXY", d.options.gaussianModel.minStdXY);
+            dummy.set("DummyOdometryParams", "minStdPHI", d.options.gaussianModel.minStdPHI * 180.0 / M_PI);
+            mrpt_sections =
+                "\n# MRPT's parameterisations of the same noise (fits; errors are per-axis std).\n"
+                "# pf-localization / ro-localization, observations-only rawlogs (minStdPHI in degrees,\n"
+                "# a1..a4 at MRPT's defaults):\n" +
+                motion::mrptFitIni(d, "x").substr(0, motion::mrptFitIni(d, "x").find('\n') + 1) + dummy.str() +
+                "\n# CActionRobotMovement2D::TMotionModelOptions::gaussianModel (modelSelection = mmGaussian;\n"
+                "# radians), for computeFromOdometry():\n" +
+                motion::mrptFitIni(g, "mrpt_mmGaussian") +
+                "\n# CActionRobotMovement2D::TMotionModelOptions::thrunModel (modelSelection = mmThrun; radians):\n" +
+                motion::mrptFitIni(t, "mrpt_mmThrun");
+            auto fitJson = [](const motion::MrptFit& f) {
+                const auto& gm = f.options.gaussianModel;
+                const auto& th = f.options.thrunModel;
+                nlohmann::json j = f.options.modelSelection == Mrpt::mmGaussian
+                                       ? nlohmann::json{{"a1", gm.a1}, {"a2", gm.a2}, {"a3", gm.a3}, {"a4", gm.a4},
+                                                        {"minStdXY", gm.minStdXY}, {"minStdPHI", gm.minStdPHI}}
+                                       : nlohmann::json{{"alfa1_rot_rot", th.alfa1_rot_rot},
+                                                        {"alfa2_rot_trans", th.alfa2_rot_trans},
+                                                        {"alfa3_trans_trans", th.alfa3_trans_trans},
+                                                        {"alfa4_trans_rot", th.alfa4_trans_rot},
+                                                        {"additional_std_XY", th.additional_std_XY},
+                                                        {"additional_std_phi", th.additional_std_phi}};
+                j["rms_rel_error"] = f.rms_rel_error;
+                j["max_rel_error"] = f.max_rel_error;
+                return j;
+            };
+            mrpt_fit = {{"mmGaussian", fitJson(g)}, {"mmThrun", fitJson(t)}, {"DummyOdometryParams", fitJson(d)}};
+        }
         out.write("learned_motion.ini",
                   "# Motion noise learned by amm-calibrate from " + rawlog + " (batch EM, " +
                       std::to_string(br.trace.size()) + " iterations" + (br.converged ? ", converged" : "") +
-                      ").\n# Paste this section into your configuration.\n" + pasted.str());
+                      ").\n# Paste this section into your configuration.\n" + pasted.str() + mrpt_sections);
         out.write("em_trace.csv", trace);
         out.write("mstep_report.txt", br.last_mstep.summary() + "\n");
         out.write("steps.csv", app::formatStepsCsv(learned, truth));
@@ -95,15 +164,49 @@ int main(int argc, char** argv)
         j["params"] = params;
         j["params_initial"] = initial;
         nlohmann::json ev;
-        for (auto c : {motion::Channel::V, motion::Channel::W})
-            ev[motion::channelName(c)] = {{"v", op.v}, {"w", op.w}, {"learned", em::EffectiveVariance::of(br.params, c, op.v, op.w)}};
+        if (odometry)
+            for (auto c : {motion::Channel::V, motion::Channel::W, motion::Channel::G})
+            {
+                // Also the mean over the moving steps (d > 0 or Δφ ≠ 0) of each
+                // step's variance: the noise per step of this robot on this log.
+                double sum = 0, sum0 = 0;
+                size_t n = 0;
+                for (const auto& u : app::odometryControls(ds))
+                {
+                    const double d = motion::OdometryModel::translation(u), r = motion::OdometryModel::rotation(u);
+                    if (d == 0 && r == 0) continue;
+                    sum += br.params.variance(c, d, r), sum0 += cfg.motion.variance(c, d, r), ++n;
+                }
+                ev[motion::channelName(cfg.motion.model, c)] = {
+                    {"d", op.v}, {"dphi", op.w}, {"learned", br.params.variance(c, op.v, op.w)},
+                    {"initial", cfg.motion.variance(c, op.v, op.w)},
+                    {"moving_steps", n},
+                    {"learned_mean_over_moving_steps", n ? sum / n : 0.0},
+                    {"initial_mean_over_moving_steps", n ? sum0 / n : 0.0}};
+            }
+        else
+            for (auto c : {motion::Channel::V, motion::Channel::W})
+                ev[motion::channelName(c)] = {{"v", op.v}, {"w", op.w}, {"learned", em::EffectiveVariance::of(br.params, c, op.v, op.w)}};
         j["effective_variance"] = ev;
+        j["model"] = motion::motionModelName(cfg.motion.model);
+        if (odometry) j["mrpt"] = mrpt_fit;
         auto num = [](bool ok, double x) { return ok ? nlohmann::json(x) : nlohmann::json(nullptr); };
         j["rmse_xy"] = num(eL.steps_with_truth > 0, eL.rmse_xy);
         j["rmse_yaw"] = num(eL.steps_with_truth > 0, eL.rmse_yaw);
-        j["baseline"] = {{"params", "initial [motion] section"},
+        j["baseline"] = {{"params", odometry ? "MRPT's default odometry noise (TMotionModelOptions{}: mmGaussian, "
+                                               "sampled by CActionRobotMovement2D)"
+                                             : "initial [motion] section"},
                          {"rmse_xy", num(eB.steps_with_truth > 0, eB.rmse_xy)},
                          {"rmse_yaw", num(eB.steps_with_truth > 0, eB.rmse_yaw)}};
+        if (recorded)
+        {
+            const auto eR = app::errorFigures(*recorded, truth);
+            j["baseline_rawlog"] = {{"params", "the noise recorded in each CActionRobotMovement2D of the rawlog "
+                                               "(what MRPT's pf-localization uses)"},
+                                    {"rmse_xy", num(eR.steps_with_truth > 0, eR.rmse_xy)},
+                                    {"rmse_yaw", num(eR.steps_with_truth > 0, eR.rmse_yaw)}};
+        }
+        j["steps_with_truth"] = eL.steps_with_truth;
         j["log_evidence"] = {{"learned", learned.log_evidence}, {"baseline", baseline.log_evidence}};
         j["wall_seconds"] = learned.wall_seconds;
         j["versions"] = app::versionsJson();

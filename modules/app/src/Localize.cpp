@@ -34,7 +34,8 @@ Mode parseMode(const std::string& s)
 }
 
 RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const io::BeaconMap& map, uint64_t seed,
-                   Mode mode, const motion::MotionParams& params, const std::vector<motion::MotionParams>* true_params)
+                   Mode mode, const motion::MotionParams& params, const std::vector<motion::MotionParams>* true_params,
+                   const filter::ParticleFilter::Propagator& propagator)
 {
     const auto t0 = std::chrono::steady_clock::now();
     if (mode == Mode::Oracle && (!true_params || true_params->size() < ds.steps.size()))
@@ -43,6 +44,7 @@ RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const io::
     filter::FilterConfig fc = cfg.filter;
     fc.keep_history = mode == Mode::Adaptive;  // only EM needs the smoother's history
     filter::ParticleFilter pf(fc, map, params, seed);
+    if (propagator) pf.setPropagator(propagator);
     pf.initialize();
     std::optional<em::OnlineEm> online;
     if (mode == Mode::Adaptive) online.emplace(cfg.em, cfg.smoother, cfg.mstep, seed);

@@ -3,6 +3,7 @@
 #include <filesystem>
 
 #include "amm/io/IniReader.h"
+#include "amm/io/MrptText.h"
 
 namespace fs = std::filesystem;
 
@@ -22,6 +23,10 @@ ProjectConfig loadProjectConfig(const std::string& path, const std::vector<std::
     c.mstep.fromIni(ini);
     ini.claimSection(LocalizeConfig::kSection);
     c.localize.map_file = ini.getString(LocalizeConfig::kSection, "map_file", "");
+    c.localize.truth_origin_x_m = ini.getDouble(LocalizeConfig::kSection, "truth_origin_x_m", 0.0);
+    c.localize.truth_origin_y_m = ini.getDouble(LocalizeConfig::kSection, "truth_origin_y_m", 0.0);
+    c.localize.truth_origin_yaw_deg = ini.getDouble(LocalizeConfig::kSection, "truth_origin_yaw_deg", 0.0);
+    c.localize.truth_frame_offset = ini.getInt(LocalizeConfig::kSection, "truth_frame_offset", 0);
     if (ini.hasSection(io::BeaconMap::kSection))
     {
         io::BeaconMap m;
@@ -31,6 +36,10 @@ ProjectConfig loadProjectConfig(const std::string& path, const std::vector<std::
     // MRPT map options that pf-localization configs carry beside the beacons.
     ini.claimSectionPrefix("MetricMap_landmarksMap_00_likelihoodOpts");
     ini.claimSectionPrefix("MetricMap_landmarksMap_00_insertOpts");
+    // MRPT's odometry-noise sections amm-calibrate writes beside [motion]
+    // (learned_motion.ini), so that file can be pasted whole.
+    ini.claimSectionPrefix("DummyOdometryParams");
+    ini.claimSectionPrefix("mrpt_mm");
     ini.checkUnknown();
     return c;
 }
@@ -47,6 +56,10 @@ std::string ProjectConfig::effectiveIni(uint64_t seed) const
     em.toIni(w);
     mstep.toIni(w);
     w.set(LocalizeConfig::kSection, "map_file", localize.map_file);
+    w.set(LocalizeConfig::kSection, "truth_origin_x_m", localize.truth_origin_x_m);
+    w.set(LocalizeConfig::kSection, "truth_origin_y_m", localize.truth_origin_y_m);
+    w.set(LocalizeConfig::kSection, "truth_origin_yaw_deg", localize.truth_origin_yaw_deg);
+    w.set(LocalizeConfig::kSection, "truth_frame_offset", localize.truth_frame_offset);
     if (inline_map) inline_map->toIni(w);
     return "# Effective configuration of this run (defaults included)\n\n" + w.str();
 }
@@ -54,6 +67,7 @@ std::string ProjectConfig::effectiveIni(uint64_t seed) const
 io::BeaconMap loadMap(const ProjectConfig& cfg, const std::string& explicit_file, const std::string& rawlog)
 {
     auto fromFile = [](const std::string& f) {
+        if (fs::path(f).extension() != ".ini") return io::readLandmarkMap(f);
         io::IniReader ini(f);
         io::BeaconMap m;
         m.fromIni(ini);

@@ -1,8 +1,10 @@
 #include "amm/app/RawlogRun.h"
 
+#include <cmath>
 #include <limits>
 
 #include "amm/app/Localize.h"
+#include "amm/io/MrptText.h"
 
 namespace amm::app
 {
@@ -10,8 +12,8 @@ std::vector<OptionSpec> rawlogRunOptions()
 {
     return {{"rawlog", true, false, "input rawlog (required)"},
             {"out", true, false, "output folder (required)"},
-            {"ground-truth", true, false, "TUM trajectory to compare with"},
-            {"map", true, false, "beacon map file in MRPT's INI form"},
+            {"ground-truth", true, false, "trajectory to compare with: TUM or an MRPT ground-truth text file"},
+            {"map", true, false, "landmark map: MRPT INI (.ini) or landmark text file"},
             {"seed", true, false, "random seed (default: [simulation] seed)"},
             {"set", true, true, "override an INI key: SECTION.KEY=VALUE"}};
 }
@@ -27,13 +29,45 @@ RawlogRun loadRawlogRun(const Cli& cli)
         cli.getInt("seed", static_cast<long long>(r.cfg.sim.seed), 0, std::numeric_limits<long long>::max()));
     r.map = loadMap(r.cfg, cli.get("map").value_or(""), r.rawlog);
     r.truth_file = cli.get("ground-truth");
-    if (r.truth_file) r.truth_poses = io::readTum(*r.truth_file);
+    if (r.truth_file)
+    {
+        io::PathForm form;
+        r.truth_poses = io::readGroundTruthPath(*r.truth_file, &form);
+        // Indexed by frame: the 3/6-column forms, or a first column of integers.
+        r.truth_by_frame = form == io::PathForm::XYPhi || form == io::PathForm::XYZYawPitchRoll;
+        if (form == io::PathForm::TimeXYPhi || form == io::PathForm::TimeXYZYawPitchRoll)
+        {
+            r.truth_by_frame = true;
+            for (const auto& p : r.truth_poses)
+                if (p.t != std::floor(p.t)) r.truth_by_frame = false;
+        }
+        const auto& L = r.cfg.localize;
+        const double c = std::cos(L.truth_origin_yaw_deg * M_PI / 180), s = std::sin(L.truth_origin_yaw_deg * M_PI / 180);
+        for (auto& p : r.truth_poses)
+        {
+            const double x = p.x, y = p.y;
+            p.x = L.truth_origin_x_m + c * x - s * y;
+            p.y = L.truth_origin_y_m + s * x + c * y;
+            p.yaw = motion::wrapToPi(p.yaw + L.truth_origin_yaw_deg * M_PI / 180);
+        }
+    }
     r.ds = data::loadRawlog(r.rawlog);
     return r;
 }
 
 std::vector<std::optional<motion::Pose2>> RawlogRun::truthAtSteps() const
 {
+    if (truth_by_frame)
+    {
+        std::vector<std::optional<motion::Pose2>> out(ds.steps.size());
+        for (size_t i = 0; i < truth_poses.size(); ++i)
+        {
+            const long long k = static_cast<long long>(truth_poses[i].t) + cfg.localize.truth_frame_offset;
+            if (k >= 0 && k < static_cast<long long>(out.size()))
+                out[static_cast<size_t>(k)] = motion::Pose2{truth_poses[i].x, truth_poses[i].y, truth_poses[i].yaw};
+        }
+        return out;
+    }
     std::vector<double> t;
     for (const auto& s : ds.steps) t.push_back(s.t);
     return alignTruth(truth_poses, t);

@@ -45,6 +45,7 @@ class Builder
             s.motion_kind = Step::Motion::Odometry;
             s.odo = {d.x(), d.y(), d.phi()};
             s.u = motion::OdometryModel::control(d.x(), d.y(), d.phi());
+            s.odometry_action = std::make_shared<mrpt::obs::CActionRobotMovement2D>(*odo);
         }
         else
         {

@@ -34,6 +34,9 @@ void FilterConfig::fromIni(io::IniReader& ini, const std::string& s)
     proposal_mixture = ini.getDouble(s, "proposal_mixture", proposal_mixture, Bounds::closed(0, 1));
     range_std_m = ini.getDouble(s, "range_std_m", range_std_m, Bounds::gt(0));
     range_std_from_observation = ini.getBool(s, "range_std_from_observation", range_std_from_observation);
+    range_outlier_probability =
+        ini.getDouble(s, "range_outlier_probability", range_outlier_probability, Bounds{0.0, 1.0, false, true});
+    range_outlier_span_m = ini.getDouble(s, "range_outlier_span_m", range_outlier_span_m, Bounds::gt(0));
     bearing_std_deg = ini.getDouble(s, "bearing_std_deg", bearing_std_deg, Bounds::gt(0));
     keep_history = ini.getBool(s, "keep_history", keep_history);
 }
@@ -58,6 +61,8 @@ void FilterConfig::toIni(io::IniWriter& o, const std::string& s) const
     o.set(s, "proposal_mixture", proposal_mixture);
     o.set(s, "range_std_m", range_std_m);
     o.set(s, "range_std_from_observation", range_std_from_observation);
+    o.set(s, "range_outlier_probability", range_outlier_probability);
+    o.set(s, "range_outlier_span_m", range_outlier_span_m);
     o.set(s, "bearing_std_deg", bearing_std_deg);
     o.set(s, "keep_history", keep_history);
 }

@@ -97,12 +97,15 @@ void ParticleFilter::propagate(const motion::Control& u)
 void ParticleFilter::propagateOdometry(const motion::Control& u)
 {
     using motion::Channel;
-    // As propagate(), in the increment channels X, Y, P of OdometryModel.h:
-    // the mixture component p_κ inflates X and Y by κ_vw and P by κ_g.
+    // As propagate(), in the increment channels X, Y, P of OdometryModel.h.
+    // The mixture component p_κ inflates all three by κ_vw: unlike Γ, the
+    // heading channel P carries much of the odometry's error, and EM can only
+    // learn a larger variance than the current one from particles that
+    // explored it.
     const double d = motion::OdometryModel::translation(u), r = motion::OdometryModel::rotation(u);
     const double mX = u.odo_x + params_.bias(Channel::V), mY = u.odo_y + params_.bias(Channel::W),
                  mP = u.odo_yaw + params_.bias(Channel::G);
-    const double kvw = cfg_.proposal_inflation_vw, kg = cfg_.proposal_inflation_g;
+    const double kvw = cfg_.proposal_inflation_vw, kg = cfg_.proposal_inflation_vw;
     const double alpha = (kvw != 1.0 || kg != 1.0) ? cfg_.proposal_mixture : 0.0;
     const double sdX = std::sqrt(params_.variance(Channel::V, d, r));
     const double sdY = std::sqrt(params_.variance(Channel::W, d, r));
@@ -170,6 +173,9 @@ bool ParticleFilter::observationLogLik(const data::Step& s)
     };
     const double rstd = cfg_.range_std_from_observation && s.range_std_m > 0 ? s.range_std_m : cfg_.range_std_m;
     const double kr = 0.5 / (rstd * rstd);
+    const double eps = cfg_.range_outlier_probability;
+    const double log_c = eps > 0 ? std::log(eps / cfg_.range_outlier_span_m * rstd * std::sqrt(2 * M_PI) / (1 - eps))
+                                 : kNegInf;
     const double* px = particles_.x.data();
     const double* py = particles_.y.data();
     double* ll = loglik_.data();
@@ -199,6 +205,17 @@ bool ParticleFilter::observationLogLik(const data::Step& s)
         {
             std::copy(t, t + N, ll);
             continue;
+        }
+        if (eps > 0)
+        {
+            // Robust form: (1 − ε)·N(e; 0, σ²) + ε/span. Relative to the
+            // Gaussian's kernel exp(−k e²): log(1 + c·exp(k e²)) with
+            // c = ε/span · σ√(2π)/(1 − ε), i.e. log(exp(−k e²) + c) + k e².
+            for (size_t i = 0; i < N; ++i)
+            {
+                const double g = ll[i] - t[i];  // −k e²
+                ll[i] = t[i] + (g > log_c ? g + std::log1p(std::exp(log_c - g)) : log_c + std::log1p(std::exp(g - log_c)));
+            }
         }
         any = true;
     }

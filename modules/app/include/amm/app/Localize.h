@@ -39,10 +39,12 @@ const char* modeName(Mode m);
 Mode parseMode(const std::string& s);  ///< throws io::InputError
 
 /// Runs the filter over `ds` in `mode` starting from `params`. Oracle mode
-/// needs `true_params` (one per step).
+/// needs `true_params` (one per step). A `propagator` replaces the motion
+/// model's propagation (OdometryBaseline.h; static mode only).
 RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const io::BeaconMap& map, uint64_t seed,
                    Mode mode, const motion::MotionParams& params,
-                   const std::vector<motion::MotionParams>* true_params = nullptr);
+                   const std::vector<motion::MotionParams>* true_params = nullptr,
+                   const filter::ParticleFilter::Propagator& propagator = {});
 
 /// Reads true_params.csv as amm-simulate writes it (one row per step); the
 /// simulated drift becomes the biases b_V, b_W at each step's control.

@@ -27,6 +27,15 @@ struct LocalizeConfig
     /// configuration file's folder. Empty: the map section of the configuration
     /// itself, or map.ini beside the rawlog (what amm-simulate writes).
     std::string map_file;
+    /// Pose of the ground-truth file's frame in the map frame: truth poses are
+    /// composed origin ⊕ pose (e.g. ro-localization's [OdometryEstimation]
+    /// start for uwb_ro-localization_demo_GT.txt) [m, m, deg].
+    double truth_origin_x_m = 0, truth_origin_y_m = 0, truth_origin_yaw_deg = 0;
+    /// Ground truth indexed by rawlog frame (3/6-column MRPT paths, or a first
+    /// column of integers): row index (or first column) + this = dataset step.
+    /// Step k of a dataset holds sensory frame k (frame 0 before the first
+    /// action is step 0). uwb_ro-localization_demo_GT.txt: 1.
+    long long truth_frame_offset = 0;
 };
 
 struct ProjectConfig
@@ -52,7 +61,10 @@ ProjectConfig loadProjectConfig(const std::string& path, const std::vector<std::
 
 /// Loads the beacon map of a run: `explicit_file` if given, else
 /// [localize] map_file, else the configuration's own map section, else map.ini
-/// beside `rawlog`. Throws io::InputError if none is found or it is invalid.
+/// beside `rawlog`. A file ending in .ini is read for MRPT's map section; any
+/// other as a landmark text file (io::readLandmarkMap: MRPT's CBeaconMap /
+/// CLandmarksMap text, or ID x y z). Throws io::InputError if none is found or
+/// it is invalid.
 io::BeaconMap loadMap(const ProjectConfig& cfg, const std::string& explicit_file, const std::string& rawlog);
 
 }  // namespace amm::app

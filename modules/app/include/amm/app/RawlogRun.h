@@ -24,7 +24,9 @@ struct RawlogRun
     uint64_t seed = 0;
     io::BeaconMap map;
     std::optional<std::string> truth_file;
-    std::vector<io::TimedPose2> truth_poses;
+    std::vector<io::TimedPose2> truth_poses;  ///< in the map frame ([localize] truth_origin_*)
+    /// truth_poses[i].t is a frame index (see [localize] truth_frame_offset), not a time.
+    bool truth_by_frame = false;
     data::Dataset ds;
     /// Truth at each step's time (std::nullopt where there is none).
     std::vector<std::optional<motion::Pose2>> truthAtSteps() const;

@@ -16,6 +16,7 @@
 namespace mrpt::obs
 {
 class CObservation;
+class CActionRobotMovement2D;
 }
 
 namespace amm::data
@@ -51,6 +52,9 @@ struct Step
     } motion_kind = Motion::Velocity;
     motion::Control u;
     OdometryIncrement odo;
+    /// The rawlog's CActionRobotMovement2D of an odometry step (with the noise
+    /// model it was recorded with), or null.
+    std::shared_ptr<const mrpt::obs::CActionRobotMovement2D> odometry_action;
 
     std::vector<RangeMeasurement> ranges;
     double range_std_m = 0;  ///< sensor's stated std, 0 if unknown

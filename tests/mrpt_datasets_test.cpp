@@ -1,0 +1,157 @@
+// amm-calibrate and amm-localize on MRPT's own example datasets (Debian
+// package mrpt-common): the odometry model learns known noise, beats MRPT's
+// default noise in the same filter, and its learned_motion.ini is pasteable.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+
+#include "amm/app/ProjectConfig.h"
+
+namespace fs = std::filesystem;
+
+namespace
+{
+const std::string kBin = std::string(AMM_BINARY_DIR) + "/bin/";
+const std::string kSrc = std::string(AMM_SOURCE_DIR);
+const std::string kData = std::string(AMM_MRPT_DATASETS);
+
+struct Result
+{
+    int code = 0;
+    std::string err;
+};
+
+Result run(const std::string& cmd)
+{
+    const fs::path errFile = fs::temp_directory_path() / ("amm_mrpt_err_" + std::to_string(::getpid()));
+    const int rc = std::system((cmd + " 2>" + errFile.string() + " >/dev/null").c_str());
+    std::ifstream f(errFile);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, ss.str()};
+}
+
+fs::path outDir(const std::string& name)
+{
+    const fs::path d = fs::path(AMM_BINARY_DIR) / "test_out" / ("mrpt_" + std::to_string(::getpid())) / name;
+    fs::remove_all(d);
+    return d;
+}
+
+std::string read(const fs::path& p)
+{
+    std::ifstream f(p);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    return ss.str();
+}
+
+nlohmann::json summary(const fs::path& d) { return nlohmann::json::parse(read(d / "summary.json")); }
+
+bool haveDatasets() { return fs::exists(kData + "/kf-slam_demo.rawlog"); }
+}  // namespace
+
+TEST(MrptDatasets, KfSlamDemoLearnsTheSimulatorsOdometryNoise)
+{
+    if (!haveDatasets()) GTEST_SKIP() << "mrpt-common datasets not installed";
+    const fs::path out = outDir("kf");
+    const Result r = run(kBin + "amm-calibrate " + kSrc + "/ini/mrpt_kf_slam_demo.ini --rawlog " + kData +
+                         "/kf-slam_demo.rawlog --ground-truth " + kData +
+                         "/kf-slam_demo_ground_truth_robot_path.txt --out " + out.string() +
+                         " --set filter.particles=1000 --set em.batch_iterations=12");
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto j = summary(out);
+    EXPECT_EQ(j["model"], "odometry");
+    EXPECT_EQ(j["steps_with_truth"], 250);
+    // The simulator's noise: N(0, 0.04²) on x and y of every moving step.
+    for (const char* c : {"X", "Y"})
+    {
+        const double v = j["effective_variance"][c]["learned_mean_over_moving_steps"];
+        EXPECT_NEAR(v / 0.0016, 1.0, 0.2) << c;
+        EXPECT_LT(j["effective_variance"][c]["initial_mean_over_moving_steps"].get<double>() / 0.0016, 0.5) << c;
+    }
+    // The learned noise localises better than MRPT's default in the same filter.
+    EXPECT_LT(j["rmse_xy"].get<double>(), 0.5 * j["baseline"]["rmse_xy"].get<double>());
+    EXPECT_LT(j["rmse_yaw"].get<double>(), j["baseline"]["rmse_yaw"].get<double>());
+    // MRPT's parameterisations are written and the file can be pasted whole.
+    const std::string learned = read(out / "learned_motion.ini");
+    for (const char* s : {"[motion]", "model = odometry", "[DummyOdometryParams]", "[mrpt_mmGaussian]", "[mrpt_mmThrun]"})
+        EXPECT_NE(learned.find(s), std::string::npos) << s;
+    const fs::path pasted = out / "pasted.ini";
+    std::ofstream(pasted) << learned;
+    EXPECT_NO_THROW(amm::app::loadProjectConfig(pasted.string(), {}));
+    EXPECT_GT(j["mrpt"]["mmGaussian"]["minStdXY"].get<double>(), 0.0);
+}
+
+TEST(MrptDatasets, UwbRealRobotLearnedNoiseBeatsMrptsDefault)
+{
+    if (!haveDatasets()) GTEST_SKIP() << "mrpt-common datasets not installed";
+    const fs::path out = outDir("uwb");
+    const Result r = run(kBin + "amm-calibrate " + kSrc + "/ini/mrpt_uwb.ini --rawlog " + kData +
+                         "/uwb_ro-localization_demo.rawlog --ground-truth " + kData +
+                         "/uwb_ro-localization_demo_GT.txt --out " + out.string());
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto j = summary(out);
+    EXPECT_EQ(j["steps_with_truth"], 342);
+    EXPECT_LT(j["rmse_xy"].get<double>(), 0.5);  // ro-localization: 0.32–0.96 m when it converges
+    EXPECT_LT(j["rmse_xy"].get<double>(), j["baseline"]["rmse_xy"].get<double>());
+    EXPECT_LT(j["rmse_xy"].get<double>(), j["baseline_rawlog"]["rmse_xy"].get<double>());
+
+    // amm-localize runs unchanged with the learned file as its configuration.
+    const fs::path loc = outDir("uwb_localize");
+    const fs::path cfg = out / "learned_as_config.ini";
+    std::ofstream(cfg) << read(kSrc + "/ini/mrpt_uwb.ini").substr(0, read(kSrc + "/ini/mrpt_uwb.ini").find("[motion]"))
+                       << read(out / "learned_motion.ini")
+                       << read(kSrc + "/ini/mrpt_uwb.ini").substr(read(kSrc + "/ini/mrpt_uwb.ini").find("[filter]"));
+    const Result l = run(kBin + "amm-localize " + cfg.string() + " --rawlog " + kData +
+                         "/uwb_ro-localization_demo.rawlog --ground-truth " + kData +
+                         "/uwb_ro-localization_demo_GT.txt --out " + loc.string());
+    ASSERT_EQ(l.code, 0) << l.err;
+    EXPECT_TRUE(fs::exists(loc / "trajectory.tum"));
+    EXPECT_NEAR(summary(loc)["rmse_xy"].get<double>(), j["rmse_xy"].get<double>(), 1e-9);
+}
+
+TEST(MrptDatasets, RoSlamDemoRunsWithTheDerivedGroundTruth)
+{
+    if (!haveDatasets()) GTEST_SKIP() << "mrpt-common datasets not installed";
+    const fs::path out = outDir("roslam");
+    const Result r = run(kBin + "amm-calibrate " + kSrc + "/ini/mrpt_ro_slam_demo.ini --rawlog " + kData +
+                         "/RO-SLAM_demo.rawlog --ground-truth " + kSrc +
+                         "/data/mrpt/RO-SLAM_demo_ground_truth_robot_path.txt --out " + out.string() +
+                         " --set em.batch_iterations=6");
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto j = summary(out);
+    EXPECT_EQ(j["steps_with_truth"], 100);
+    EXPECT_LT(j["rmse_xy"].get<double>(), 0.01);
+    // From MRPT's default (≈ 1e-4 m² per step) toward the simulator's 1e-6 m².
+    EXPECT_LT(j["effective_variance"]["X"]["learned_mean_over_moving_steps"].get<double>(),
+              0.3 * j["effective_variance"]["X"]["initial_mean_over_moving_steps"].get<double>());
+}
+
+TEST(MrptDatasets, BadInputNamesTheProblem)
+{
+    if (!haveDatasets()) GTEST_SKIP() << "mrpt-common datasets not installed";
+    // A velocity-model configuration on an odometry rawlog.
+    const fs::path out = outDir("bad1");
+    Result r = run(kBin + "amm-localize " + kSrc + "/ini/thesis.ini --rawlog " + kData +
+                   "/uwb_ro-localization_demo.rawlog --map " + kData + "/RO-SLAM_demo_ground_truth.txt --out " + out.string());
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find("model = odometry"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out / "summary.json"));
+    // A malformed ground-truth file: file and line named.
+    const fs::path gt = fs::path(AMM_BINARY_DIR) / "test_out" / ("bad_gt_" + std::to_string(::getpid()) + ".txt");
+    fs::create_directories(gt.parent_path());
+    std::ofstream(gt) << "0 0 0 0\n1 0.1 nan 0\n";
+    r = run(kBin + "amm-calibrate " + kSrc + "/ini/mrpt_uwb.ini --rawlog " + kData +
+            "/uwb_ro-localization_demo.rawlog --ground-truth " + gt.string() + " --out " + outDir("bad2").string());
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find(gt.string()), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("line 2"), std::string::npos) << r.err;
+}
