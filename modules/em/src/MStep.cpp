@@ -104,74 +104,119 @@ ChannelReport MStep::runChannel(const MStepData& data, motion::Channel c,
     rep.bias_learned = learn_bias;
     const int dim = learn_bias ? 4 : 3;
 
-    ChannelLikelihood::Eval ev = obj.eval(eta, b);
-    if (!std::isfinite(ev.value))
-        throw std::runtime_error(std::string("MStep: channel ") + motion::channelName(previous.model, c) +
-                                 ": log-likelihood not finite at the start");
-    for (int it = 0; it < opt_.max_iterations; ++it)
+    // Projected Newton from (eta, b); returns the final objective.
+    struct Run
     {
-        // Free set: coordinates not held at the bound by an outward gradient.
-        std::vector<int> free;
-        for (int k = 0; k < dim; ++k)
-            if (k == 3 || !(eta(k) <= eta_lo + kBoundMargin && ev.grad(k) < 0)) free.push_back(k);
-        const int m = static_cast<int>(free.size());
-        Eigen::VectorXd d = Eigen::VectorXd::Zero(4);
+        Eigen::Vector3d eta;
+        double b;
+        ChannelLikelihood::Eval ev;
+        int iterations = 0;
+        bool converged = false;
         double decrement = 0;
-        if (m > 0)
+    };
+    auto optimise = [&](Eigen::Vector3d eta0, double b0) {
+        Run run{eta0, b0, obj.eval(eta0, b0)};
+        Eigen::Vector3d& eta = run.eta;
+        double& b = run.b;
+        ChannelLikelihood::Eval& ev = run.ev;
+        if (!std::isfinite(ev.value))
+            throw std::runtime_error(std::string("MStep: channel ") + motion::channelName(previous.model, c) +
+                                     ": log-likelihood not finite at the start");
+        for (int it = 0; it < opt_.max_iterations; ++it)
         {
-            Eigen::MatrixXd H(m, m);
-            Eigen::VectorXd g(m);
-            for (int i = 0; i < m; ++i)
+            // Free set: coordinates not held at the bound by an outward gradient.
+            std::vector<int> free;
+            for (int k = 0; k < dim; ++k)
+                if (k == 3 || !(eta(k) <= eta_lo + kBoundMargin && ev.grad(k) < 0)) free.push_back(k);
+            const int m = static_cast<int>(free.size());
+            Eigen::VectorXd d = Eigen::VectorXd::Zero(4);
+            double decrement = 0;
+            if (m > 0)
             {
-                g(i) = ev.grad(free[i]);
-                for (int j = 0; j < m; ++j) H(i, j) = ev.hess(free[i], free[j]);
+                Eigen::MatrixXd H(m, m);
+                Eigen::VectorXd g(m);
+                for (int i = 0; i < m; ++i)
+                {
+                    g(i) = ev.grad(free[i]);
+                    for (int j = 0; j < m; ++j) H(i, j) = ev.hess(free[i], free[j]);
+                }
+                // Negative-definite model: eigenvalues λ → −max(|λ|, δ).
+                Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(H);
+                const Eigen::VectorXd lam = es.eigenvalues();
+                const double delta = 1e-10 * std::max(lam.cwiseAbs().maxCoeff(), 1e-300);
+                Eigen::VectorXd inv(m);
+                for (int i = 0; i < m; ++i) inv(i) = 1.0 / std::max(std::abs(lam(i)), delta);
+                const Eigen::MatrixXd& U = es.eigenvectors();
+                const Eigen::VectorXd df = U * inv.asDiagonal() * (U.transpose() * g);  // = (−H')⁻¹ g
+                decrement = 0.5 * g.dot(df);
+                for (int i = 0; i < m; ++i) d(free[i]) = df(i);
             }
-            // Negative-definite model: eigenvalues λ → −max(|λ|, δ).
-            Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(H);
-            const Eigen::VectorXd lam = es.eigenvalues();
-            const double delta = 1e-10 * std::max(lam.cwiseAbs().maxCoeff(), 1e-300);
-            Eigen::VectorXd inv(m);
-            for (int i = 0; i < m; ++i) inv(i) = 1.0 / std::max(std::abs(lam(i)), delta);
-            const Eigen::MatrixXd& U = es.eigenvectors();
-            const Eigen::VectorXd df = U * inv.asDiagonal() * (U.transpose() * g);  // = (−H')⁻¹ g
-            decrement = 0.5 * g.dot(df);
-            for (int i = 0; i < m; ++i) d(free[i]) = df(i);
-        }
-        rep.decrement = decrement;
-        if (decrement <= opt_.tolerance * n)
-        {
-            rep.converged = true;
-            break;
-        }
-        const double step_max = d.head<3>().cwiseAbs().maxCoeff();
-        if (step_max > kMaxLogStep) d *= kMaxLogStep / step_max;
-
-        double alpha = 1.0;
-        bool accepted = false;
-        Eigen::Vector3d eta_new;
-        double b_new = b;
-        for (int bt = 0; bt < kMaxBacktracks; ++bt, alpha *= 0.5)
-        {
-            eta_new = (eta + alpha * d.head<3>()).cwiseMax(eta_lo);
-            b_new = learn_bias ? b + alpha * d(3) : b;
-            const double f_new = obj.value(eta_new, b_new);
-            Eigen::Vector4d dx;
-            dx << eta_new - eta, b_new - b;
-            // Armijo, with slack for rounding of F near the optimum (else the last,
-            // quadratically convergent steps would be refused for noise).
-            const double slack = 1e-14 * (1.0 + std::abs(ev.value));
-            if (std::isfinite(f_new) && f_new >= ev.value + kArmijo * ev.grad.dot(dx) - slack)
+            run.decrement = decrement;
+            if (decrement <= opt_.tolerance * n)
             {
-                accepted = true;
+                run.converged = true;
                 break;
             }
+            const double step_max = d.head<3>().cwiseAbs().maxCoeff();
+            if (step_max > kMaxLogStep) d *= kMaxLogStep / step_max;
+
+            double alpha = 1.0;
+            bool accepted = false;
+            Eigen::Vector3d eta_new;
+            double b_new = b;
+            for (int bt = 0; bt < kMaxBacktracks; ++bt, alpha *= 0.5)
+            {
+                eta_new = (eta + alpha * d.head<3>()).cwiseMax(eta_lo);
+                b_new = learn_bias ? b + alpha * d(3) : b;
+                const double f_new = obj.value(eta_new, b_new);
+                Eigen::Vector4d dx;
+                dx << eta_new - eta, b_new - b;
+                // Armijo, with slack for rounding of F near the optimum (else the last,
+                // quadratically convergent steps would be refused for noise).
+                const double slack = 1e-14 * (1.0 + std::abs(ev.value));
+                if (std::isfinite(f_new) && f_new >= ev.value + kArmijo * ev.grad.dot(dx) - slack)
+                {
+                    accepted = true;
+                    break;
+                }
+            }
+            run.iterations = it + 1;
+            if (!accepted) break;  // no ascent possible at machine precision: stop here
+            eta = eta_new;
+            b = b_new;
+            ev = obj.eval(eta, b);
         }
-        rep.iterations = it + 1;
-        if (!accepted) break;  // no ascent possible at machine precision: stop here
-        eta = eta_new;
-        b = b_new;
-        ev = obj.eval(eta, b);
+        return run;
+    };
+    Run best = optimise(eta, b);
+    // A coefficient at (or near) the floor is sticky in η = log a: its
+    // gradient there is a·∂L/∂a ≈ 0, so the decrement test passes although the
+    // data call for a larger value (e.g. after EM drove it down on
+    // uninformative data). Start once more with every coefficient that carries
+    // < 0.1 % of the mean squared error lifted to a third of it, and keep the
+    // better objective.
+    bool floored = false;
+    Eigen::Vector3d lifted = best.eta;
+    {
+        const double mse = L.meanSquaredError(learn_bias ? best.b : previous.b[ci]);
+        const Eigen::Vector3d rbar = L.meanRegressor();
+        for (int k = 0; k < 3; ++k)
+            if (rbar(k) > 0 && mse > 0 && std::exp(best.eta(k)) * rbar(k) < 1e-3 * mse)
+            {
+                lifted(k) = std::max(eta_lo, std::log(mse / (3.0 * rbar(k))));
+                floored = floored || lifted(k) > best.eta(k) + kBoundMargin;
+            }
     }
+    if (floored)
+    {
+        Run again = optimise(lifted, best.b);
+        if (again.ev.value > best.ev.value) best = again;
+    }
+    rep.iterations = best.iterations;
+    rep.converged = best.converged;
+    rep.decrement = best.decrement;
+    eta = best.eta;
+    b = best.b;
 
     std::array<bool, 3> at_floor{};
     for (int k = 0; k < 3; ++k)

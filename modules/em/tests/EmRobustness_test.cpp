@@ -186,15 +186,14 @@ TEST(EmRobustness, FloorThenGoodDataStaysFinite)
     }
 }
 
-// KNOWN PROBLEM (reported, not fixed): warm-started at the floor the projected
-// Newton M-step reports convergence at a_Vv ≈ a_Vw ≈ a_min, a_V1 ≈ 0.24 (the
-// variance of the mixed regions lumped into the constant term) although the data
-// (truth 0.05 everywhere, three control regions) determine all three
-// coefficients; after 3–4 more M-steps a_Vv escapes (0.042) but a_Vw stays at
-// the floor: in η = log a the gradient of a coefficient at the floor is ∝ a, so
-// the decrement test passes there. Enable when MStep restarts floored
-// coordinates (e.g. from a lifted start, keeping the better objective).
-TEST(EmRobustness, DISABLED_FloorThenGoodDataRecovers)
+// Warm-started at the floor, the projected Newton M-step used to report
+// convergence at a_Vv ≈ a_Vw ≈ a_min, a_V1 ≈ 0.24 (the variance of the mixed
+// regions lumped into the constant term) although the data (truth 0.05
+// everywhere, three control regions) determine all three coefficients: in
+// η = log a the gradient of a coefficient at the floor is ∝ a, so the
+// decrement test passed there. MStep now restarts floored coefficients from a
+// lifted start and keeps the better objective; the first M-step recovers.
+TEST(EmRobustness, FloorThenGoodDataRecovers)
 {
     // After an estimate at the floor, data with real noise bring it back up.
     MotionParams floor;
@@ -213,6 +212,14 @@ TEST(EmRobustness, DISABLED_FloorThenGoodDataRecovers)
                     theta.a[0][2], theta.a[1][0], theta.a[1][1], theta.a[1][2]);
     }
     for (int c = 0; c < 2; ++c)
+    {
         EXPECT_NEAR(theta.variance(static_cast<Channel>(c), 3.0, 0.1), truth.variance(static_cast<Channel>(c), 3.0, 0.1),
                     0.2 * truth.variance(static_cast<Channel>(c), 3.0, 0.1));
+        // Every coefficient off the floor and near the truth (0.05).
+        for (int k = 0; k < 3; ++k) EXPECT_NEAR(theta.a[c][k], 0.05, 0.015) << "channel " << c << " coefficient " << k;
+    }
+    // And already after one M-step.
+    const auto once = em::MStep(opt).run(d, floor);
+    for (int c = 0; c < 2; ++c)
+        for (int k = 0; k < 3; ++k) EXPECT_GT(once.params.a[c][k], 0.02) << "channel " << c << " coefficient " << k;
 }
