@@ -12,7 +12,14 @@
 #include <sstream>
 #include <string>
 
+#include <mrpt/obs/CActionCollection.h>
+#include <mrpt/obs/CActionRobotMovement2D.h>
+#include <mrpt/obs/CObservationOdometry.h>
+#include <mrpt/obs/CSensoryFrame.h>
+
+#include "amm/app/Cli.h"
 #include "amm/app/ProjectConfig.h"
+#include "amm/io/Rawlog.h"
 
 namespace fs = std::filesystem;
 
@@ -154,4 +161,48 @@ TEST(MrptDatasets, BadInputNamesTheProblem)
     EXPECT_EQ(r.code, 2) << r.err;
     EXPECT_NE(r.err.find(gt.string()), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("line 2"), std::string::npos) << r.err;
+}
+
+TEST(MrptDatasets, ObservationsOnlyFormGivesTheSameRun)
+{
+    if (!haveDatasets()) GTEST_SKIP() << "mrpt-common datasets not installed";
+    // The uwb rawlog rewritten in MRPT's observations-only form: absolute
+    // CObservationOdometry readings instead of CActionRobotMovement2D increments.
+    amm::app::registerAllClasses();
+    const fs::path obsOnly = fs::path(AMM_BINARY_DIR) / "test_out" / ("uwb_obsonly_" + std::to_string(::getpid()) + ".rawlog");
+    fs::create_directories(obsOnly.parent_path());
+    {
+        amm::io::RawlogWriter w(obsOnly.string());
+        mrpt::poses::CPose2D odo(0, 0, 0);
+        for (const auto& o : amm::io::readRawlog(kData + "/uwb_ro-localization_demo.rawlog"))
+        {
+            if (auto ac = std::dynamic_pointer_cast<mrpt::obs::CActionCollection>(o))
+            {
+                for (const auto& a : *ac)
+                    if (auto m = dynamic_cast<const mrpt::obs::CActionRobotMovement2D*>(a.get()))
+                        odo = odo + m->rawOdometryIncrementReading;
+            }
+            else if (auto sf = std::dynamic_pointer_cast<mrpt::obs::CSensoryFrame>(o))
+            {
+                auto reading = mrpt::obs::CObservationOdometry::Create();
+                reading->odometry = odo;
+                w.write(*reading);
+                for (const auto& ob : *sf) w.write(*ob);
+            }
+        }
+        w.close();
+    }
+    const fs::path a = outDir("uwb_actions"), b = outDir("uwb_obsonly");
+    const std::string common = " --ground-truth " + kData + "/uwb_ro-localization_demo_GT.txt --set em.batch_iterations=3";
+    ASSERT_EQ(run(kBin + "amm-calibrate " + kSrc + "/ini/mrpt_uwb.ini --rawlog " + kData +
+                  "/uwb_ro-localization_demo.rawlog --out " + a.string() + common).code, 0);
+    const Result r = run(kBin + "amm-calibrate " + kSrc + "/ini/mrpt_uwb.ini --rawlog " + obsOnly.string() +
+                         " --out " + b.string() + common);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto ja = summary(a), jb = summary(b);
+    // The rawlog ends with an action after its last sensory frame: one step more.
+    EXPECT_EQ(ja["steps"].get<int>(), jb["steps"].get<int>() + 1);
+    // Same increments up to the rounding of composing and differencing poses.
+    EXPECT_NEAR(ja["rmse_xy"].get<double>(), jb["rmse_xy"].get<double>(), 0.02);
+    EXPECT_FALSE(jb.contains("baseline_rawlog"));  // no recorded noise in that form
 }
