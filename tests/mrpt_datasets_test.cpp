@@ -103,10 +103,20 @@ TEST(MrptDatasets, UwbRealRobotLearnedNoiseBeatsMrptsDefault)
     const fs::path out = outDir("uwb");
     const Result r = run(kBin + "amm-calibrate " + kSrc + "/ini/mrpt_uwb.ini --rawlog " + kData +
                          "/uwb_ro-localization_demo.rawlog --ground-truth " + kData +
-                         "/uwb_ro-localization_demo_GT.txt --out " + out.string());
+                         "/uwb_ro-localization_demo_GT.txt --out " + out.string() + " --calibrated-rawlog");
     ASSERT_EQ(r.code, 0) << r.err;
     const auto j = summary(out);
     EXPECT_EQ(j["steps_with_truth"], 342);
+    // calibrated.rawlog: every action now carries the fitted mmGaussian noise.
+    EXPECT_EQ(j["mrpt"]["calibrated_rawlog_actions"], 343);
+    const auto objs = amm::io::readRawlog((out / "calibrated.rawlog").string());
+    EXPECT_EQ(objs.size(), amm::io::readRawlog(kData + "/uwb_ro-localization_demo.rawlog").size());
+    for (const auto& o : objs)
+        if (auto ac = std::dynamic_pointer_cast<mrpt::obs::CActionCollection>(o))
+            for (const auto& a : *ac)
+                if (auto m = dynamic_cast<const mrpt::obs::CActionRobotMovement2D*>(a.get()))
+                    EXPECT_NEAR(m->motionModelConfiguration.gaussianModel.minStdXY /
+                                    j["mrpt"]["mmGaussian"]["minStdXY"].get<double>(), 1.0, 1e-6);  // stored as float
     EXPECT_LT(j["rmse_xy"].get<double>(), 0.5);  // ro-localization: 0.32–0.96 m when it converges
     EXPECT_LT(j["rmse_xy"].get<double>(), j["baseline"]["rmse_xy"].get<double>());
     EXPECT_LT(j["rmse_xy"].get<double>(), j["baseline_rawlog"]["rmse_xy"].get<double>());

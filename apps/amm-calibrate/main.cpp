@@ -4,6 +4,7 @@
 // them as an INI section to paste (learned_motion.ini), the EM trace
 // (em_trace.csv), the filter run with the learned noise (steps.csv,
 // trajectory.tum), summary.json and the effective config.ini.
+#include <mrpt/obs/CActionCollection.h>
 #include <mrpt/obs/CActionRobotMovement2D.h>
 
 #include <algorithm>
@@ -20,6 +21,7 @@
 #include "amm/em/EffectiveVariance.h"
 #include "amm/io/IniReader.h"
 #include "amm/io/OutputDir.h"
+#include "amm/io/Rawlog.h"
 #include "amm/motion/MrptNoise.h"
 #include "amm/motion/OdometryModel.h"
 
@@ -27,7 +29,12 @@ int main(int argc, char** argv)
 {
     return amm::app::runApp("amm-calibrate", [&] {
         using namespace amm;
-        app::Cli cli(argc, argv, app::rawlogRunOptions(), "amm-calibrate CONFIG.ini --rawlog FILE --out DIR [options]");
+        auto options = app::rawlogRunOptions();
+        options.push_back({"calibrated-rawlog", false, false,
+                           "odometry model: also write calibrated.rawlog, the input with every "
+                           "CActionRobotMovement2D's noise recomputed with the fitted mmGaussian "
+                           "(for MRPT's pf-localization / ro-localization)"});
+        app::Cli cli(argc, argv, options, "amm-calibrate CONFIG.ini --rawlog FILE --out DIR [options]");
         if (cli.helpRequested())
         {
             std::cout << cli.usage();
@@ -135,7 +142,31 @@ int main(int argc, char** argv)
                 return j;
             };
             mrpt_fit = {{"mmGaussian", fitJson(g)}, {"mmThrun", fitJson(t)}, {"DummyOdometryParams", fitJson(d)}};
+            if (cli.has("calibrated-rawlog"))
+            {
+                // MRPT's localisers sample each action's stored noise: store the learned one.
+                size_t recomputed = 0;
+                io::RawlogWriter w(out.stage("calibrated.rawlog"));
+                for (const auto& o : io::readRawlog(rawlog))
+                {
+                    if (auto ac = std::dynamic_pointer_cast<mrpt::obs::CActionCollection>(o))
+                        for (auto& a : *ac)
+                            if (auto* m = dynamic_cast<mrpt::obs::CActionRobotMovement2D*>(a.get()))
+                            {
+                                m->computeFromOdometry(m->rawOdometryIncrementReading, g.options);
+                                ++recomputed;
+                            }
+                    w.write(*o);
+                }
+                w.close();
+                if (recomputed == 0)
+                    throw io::InputError(rawlog + ": --calibrated-rawlog: no CActionRobotMovement2D to recompute "
+                                                  "(observations-only rawlogs: use [DummyOdometryParams])");
+                mrpt_fit["calibrated_rawlog_actions"] = recomputed;
+            }
         }
+        else if (cli.has("calibrated-rawlog"))
+            throw io::InputError(ini + ": --calibrated-rawlog needs [motion] model = odometry");
         out.write("learned_motion.ini",
                   "# Motion noise learned by amm-calibrate from " + rawlog + " (batch EM, " +
                       std::to_string(br.trace.size()) + " iterations" + (br.converged ? ", converged" : "") +

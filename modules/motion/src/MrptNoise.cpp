@@ -6,7 +6,7 @@
 #include <Eigen/Dense>
 #include <array>
 #include <cmath>
-#include <sstream>
+#include <cstdio>
 #include <stdexcept>
 
 #include "amm/io/IniReader.h"
@@ -210,10 +210,10 @@ std::string mrptFitIni(const MrptFit& fit, const std::string& section)
         w.set(section, "additional_std_XY", static_cast<double>(t.additional_std_XY));
         w.set(section, "additional_std_phi", static_cast<double>(t.additional_std_phi));
     }
-    std::ostringstream c;
-    c << "# Fitted over " << fit.increments << " increments: per-axis std within " << io::formatDouble(fit.rms_rel_error * 100)
-      << " % RMS (max " << io::formatDouble(fit.max_rel_error * 100) << " %) of the learned model.\n";
-    return c.str() + w.str();
+    char c[200];
+    std::snprintf(c, sizeof c, "# Fitted over %zu increments: per-axis std within %.1f %% RMS (max %.1f %%) of the learned model.\n",
+                  fit.increments, fit.rms_rel_error * 100, fit.max_rel_error * 100);
+    return c + w.str();
 }
 
 }  // namespace amm::motion
