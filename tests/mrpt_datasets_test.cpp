@@ -216,3 +216,40 @@ TEST(MrptDatasets, ObservationsOnlyFormGivesTheSameRun)
     EXPECT_NEAR(ja["rmse_xy"].get<double>(), jb["rmse_xy"].get<double>(), 0.02);
     EXPECT_FALSE(jb.contains("baseline_rawlog"));  // no recorded noise in that form
 }
+
+TEST(MrptDatasets, FreshSimulLandmarksDataWithKnownNoise)
+{
+    // Data generated here by MRPT's own simulator with odometry noise 0.02 m
+    // (a different noise and seed from kf-slam_demo's 0.04 m, seed 123).
+    const std::string cfg = "/usr/share/mrpt/config_files/simul-landmarks/simul_landmarks_demo_EKF-SLAM.ini";
+    if (std::system("command -v simul-landmarks >/dev/null") != 0 || !fs::exists(cfg))
+        GTEST_SKIP() << "simul-landmarks (mrpt-apps) not installed";
+    const fs::path dir = outDir("simul_landmarks");
+    fs::create_directories(dir);
+    {
+        std::ifstream in(cfg);
+        std::ofstream o(dir / "simul.ini");
+        for (std::string line; std::getline(in, line);)
+        {
+            auto starts = [&](const char* k) { return line.rfind(k, 0) == 0; };
+            if (starts("random_seed")) line = "random_seed = 7";
+            else if (starts("odometryNoiseXY_std")) line = "odometryNoiseXY_std=0.02";
+            else if (starts("outFile")) line = "outFile=simul.rawlog";
+            else if (starts("outDir")) line = "outDir=" + (dir / "sim").string();
+            else if (starts("show_in_3d")) line = "show_in_3d = false";
+            o << line << "\n";
+        }
+    }
+    ASSERT_EQ(run("cd " + dir.string() + " && simul-landmarks simul.ini </dev/null").code, 0);
+    const fs::path sim = dir / "sim";
+    const fs::path out = dir / "calibrated";
+    const Result r = run(kBin + "amm-calibrate " + kSrc + "/ini/mrpt_kf_slam_demo.ini --rawlog " + (sim / "simul.rawlog").string() +
+                         " --ground-truth " + (sim / "simul.rawlog_ground_truth_robot_path.txt").string() + " --map " +
+                         (sim / "simul.rawlog_ground_truth.txt").string() + " --out " + out.string() +
+                         " --set filter.particles=1000 --set em.batch_iterations=12");
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto j = summary(out);
+    for (const char* c : {"X", "Y"})
+        EXPECT_NEAR(j["effective_variance"][c]["learned_mean_over_moving_steps"].get<double>() / (0.02 * 0.02), 1.0, 0.2) << c;
+    EXPECT_LT(j["rmse_xy"].get<double>(), j["baseline"]["rmse_xy"].get<double>());
+}
