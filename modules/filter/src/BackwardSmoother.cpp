@@ -169,56 +169,47 @@ void drawTerminal(const HistoryWindow& win, SmootherResult& r, mrpt::random::CRa
 }
 }  // namespace detail
 
+namespace
+{
+/// Per step: the prepared density for u_{t+1} (motion::TransitionDensity or
+/// motion::OdometryDensity) and cos/sin of every particle's yaw, shared by all
+/// M trajectories.
+template <class Density>
+struct CachedKernel
+{
+    const ParticleSet* ps;
+    Density f;
+    std::vector<double> c, s;
+    double operator()(size_t i, const motion::Pose2& xn) const { return f(ps->pose(i), c[i], s[i], xn); }
+};
+
+template <class Density>
+SmootherResult smoothWith(const HistoryWindow& win, const BackwardSmootherConfig& cfg,
+                          const motion::MotionParams& params, mrpt::random::CRandomGenerator& rng)
+{
+    auto makeKernel = [&params](const ParticleSet& ps, const motion::Control& u) {
+        CachedKernel<Density> k{&ps, Density(u, params), {}, {}};
+        k.c.resize(ps.size());
+        k.s.resize(ps.size());
+        for (size_t i = 0; i < ps.size(); ++i)
+        {
+            k.c[i] = std::cos(ps.yaw[i]);
+            k.s[i] = std::sin(ps.yaw[i]);
+        }
+        return k;
+    };
+    if (cfg.method == SmootherMethod::Ffbsi) return ffbsiK(win, cfg.trajectories, makeKernel, rng);
+    return imhBackwardK(win, cfg.trajectories, cfg.mh_steps, makeKernel, rng);
+}
+}  // namespace
+
 SmootherResult backwardSmooth(const HistoryWindow& win, const BackwardSmootherConfig& cfg,
                               const motion::MotionParams& params, mrpt::random::CRandomGenerator& rng)
 {
-    // Per step: the prepared density for u_{t+1} and cos/sin of every particle's
-    // yaw, shared by all M trajectories.
-    struct VelocityKernel
-    {
-        const ParticleSet* ps;
-        motion::TransitionDensity f;
-        std::vector<double> c, s;
-        double operator()(size_t i, const motion::Pose2& xn) const { return f(ps->pose(i), c[i], s[i], xn); }
-    };
-    auto makeKernel = [&params](const ParticleSet& ps, const motion::Control& u) {
-        VelocityKernel k{&ps, motion::TransitionDensity(u, params), {}, {}};
-        k.c.resize(ps.size());
-        k.s.resize(ps.size());
-        for (size_t i = 0; i < ps.size(); ++i)
-        {
-            k.c[i] = std::cos(ps.yaw[i]);
-            k.s[i] = std::sin(ps.yaw[i]);
-        }
-        return k;
-    };
-    // The odometry model's density (OdometryModel.h), with the same sharing.
-    struct OdometryKernel
-    {
-        const ParticleSet* ps;
-        motion::OdometryDensity f;
-        std::vector<double> c, s;
-        double operator()(size_t i, const motion::Pose2& xn) const { return f(ps->pose(i), c[i], s[i], xn); }
-    };
-    auto makeOdometryKernel = [&params](const ParticleSet& ps, const motion::Control& u) {
-        OdometryKernel k{&ps, motion::OdometryDensity(u, params), {}, {}};
-        k.c.resize(ps.size());
-        k.s.resize(ps.size());
-        for (size_t i = 0; i < ps.size(); ++i)
-        {
-            k.c[i] = std::cos(ps.yaw[i]);
-            k.s[i] = std::sin(ps.yaw[i]);
-        }
-        return k;
-    };
     cfg.validate();
     if (params.model == motion::MotionModel::Odometry)
-    {
-        if (cfg.method == SmootherMethod::Ffbsi) return ffbsiK(win, cfg.trajectories, makeOdometryKernel, rng);
-        return imhBackwardK(win, cfg.trajectories, cfg.mh_steps, makeOdometryKernel, rng);
-    }
-    if (cfg.method == SmootherMethod::Ffbsi) return ffbsiK(win, cfg.trajectories, makeKernel, rng);
-    return imhBackwardK(win, cfg.trajectories, cfg.mh_steps, makeKernel, rng);
+        return smoothWith<motion::OdometryDensity>(win, cfg, params, rng);
+    return smoothWith<motion::TransitionDensity>(win, cfg, params, rng);
 }
 
 }  // namespace amm::filter

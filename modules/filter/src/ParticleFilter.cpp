@@ -54,39 +54,36 @@ void ParticleFilter::initialize()
     computeStats();
 }
 
-void ParticleFilter::propagate(const motion::Control& u)
+template <class Move>
+void ParticleFilter::propagateWith(const double (&m)[3], const double (&sd)[3], double kvw, double kg, Move move)
 {
-    using motion::Channel;
-    const double mV = u.v + params_.bias(Channel::V), mW = u.w + params_.bias(Channel::W),
-                 mG = params_.bias(Channel::G);
-    // Proposal q = (1 − α)·p + α·p_κ in velocity space, p_κ with variances
-    // multiplied by κ; importance weight p/q = 1 / ((1 − α) + α·p_κ/p) with
+    // Proposal q = (1 − α)·p + α·p_κ in the noise channels, p_κ with variances
+    // multiplied by κ (κ_vw for the first two channels, κ_g for the third);
+    // importance weight p/q = 1 / ((1 − α) + α·p_κ/p) with
     // log(p_κ/p) = Σ_c [½ (1 − 1/κ_c) z_c² − ½ log κ_c],  z_c = e_c / √s_c.
-    const double kvw = cfg_.proposal_inflation_vw, kg = cfg_.proposal_inflation_g;
     const double alpha = (kvw != 1.0 || kg != 1.0) ? cfg_.proposal_mixture : 0.0;
-    const double sdV = std::sqrt(params_.variance(Channel::V, u.v, u.w));
-    const double sdW = std::sqrt(params_.variance(Channel::W, u.v, u.w));
-    const double sdG = std::sqrt(params_.variance(Channel::G, u.v, u.w));
     const double fvw = std::sqrt(kvw), fg = std::sqrt(kg);
     const double hvw = 0.5 * (1.0 - 1.0 / kvw), hg = 0.5 * (1.0 - 1.0 / kg);
     const double logk = -std::log(kvw) - 0.5 * std::log(kg);
+    // Local copies: the writes to logw_ below could otherwise alias m and sd.
+    const double m0 = m[0], m1 = m[1], m2 = m[2], sd0 = sd[0], sd1 = sd[1], sd2 = sd[2];
     const size_t N = particles_.size();
     for (size_t i = 0; i < N; ++i)
     {
-        double zV = noise_.gaussian(), zW = noise_.gaussian(), zG = noise_.gaussian();
+        double z0 = noise_.gaussian(), z1 = noise_.gaussian(), z2 = noise_.gaussian();
         if (alpha > 0.0)
         {
             if (alpha >= 1.0 || noise_.uniform() < alpha)
             {
-                zV *= fvw;  // drawn from p_κ, in units of the model's std
-                zW *= fvw;
-                zG *= fg;
+                z0 *= fvw;  // drawn from p_κ, in units of the model's std
+                z1 *= fvw;
+                z2 *= fg;
             }
-            const double logRatio = hvw * (zV * zV + zW * zW) + hg * zG * zG + logk;  // log p_κ/p
+            const double logRatio = hvw * (z0 * z0 + z1 * z1) + hg * z2 * z2 + logk;  // log p_κ/p
             logw_[i] -= std::log((1.0 - alpha) + alpha * std::exp(logRatio));
         }
-        const motion::Velocities vel{mV + sdV * zV, mW + sdW * zW, mG + sdG * zG};
-        const motion::Pose2 p = motion::VelocityModel::propagate(particles_.pose(i), cyaw_[i], syaw_[i], vel, u.dt);
+        const motion::Pose2 p =
+            move(particles_.pose(i), cyaw_[i], syaw_[i], m0 + sd0 * z0, m1 + sd1 * z1, m2 + sd2 * z2);
         particles_.x[i] = p.x;
         particles_.y[i] = p.y;
         particles_.yaw[i] = p.yaw;
@@ -94,47 +91,34 @@ void ParticleFilter::propagate(const motion::Control& u)
     updateTrig();
 }
 
-void ParticleFilter::propagateOdometry(const motion::Control& u)
+void ParticleFilter::propagate(const motion::Control& u)
 {
     using motion::Channel;
-    // As propagate(), in the increment channels X, Y, P of OdometryModel.h.
-    // The mixture component p_κ inflates all three by κ_vw: unlike Γ, the
-    // heading channel P carries much of the odometry's error, and EM can only
-    // learn a larger variance than the current one from particles that
-    // explored it.
-    const double d = motion::OdometryModel::translation(u), r = motion::OdometryModel::rotation(u);
-    const double mX = u.odo_x + params_.bias(Channel::V), mY = u.odo_y + params_.bias(Channel::W),
-                 mP = u.odo_yaw + params_.bias(Channel::G);
-    const double kvw = cfg_.proposal_inflation_vw, kg = cfg_.proposal_inflation_vw;
-    const double alpha = (kvw != 1.0 || kg != 1.0) ? cfg_.proposal_mixture : 0.0;
-    const double sdX = std::sqrt(params_.variance(Channel::V, d, r));
-    const double sdY = std::sqrt(params_.variance(Channel::W, d, r));
-    const double sdP = std::sqrt(params_.variance(Channel::G, d, r));
-    const double fvw = std::sqrt(kvw), fg = std::sqrt(kg);
-    const double hvw = 0.5 * (1.0 - 1.0 / kvw), hg = 0.5 * (1.0 - 1.0 / kg);
-    const double logk = -std::log(kvw) - 0.5 * std::log(kg);
-    const size_t N = particles_.size();
-    for (size_t i = 0; i < N; ++i)
+    const bool odometry = params_.model == motion::MotionModel::Odometry;
+    // Regressor values of the variances: (v, w), or (d, |Δφ|) for odometry.
+    const double r1 = odometry ? motion::OdometryModel::translation(u) : u.v;
+    const double r2 = odometry ? motion::OdometryModel::rotation(u) : u.w;
+    double sd[3];
+    for (int c = 0; c < 3; ++c) sd[c] = std::sqrt(params_.variance(static_cast<Channel>(c), r1, r2));
+    if (odometry)
     {
-        double zX = noise_.gaussian(), zY = noise_.gaussian(), zP = noise_.gaussian();
-        if (alpha > 0.0)
-        {
-            if (alpha >= 1.0 || noise_.uniform() < alpha)
-            {
-                zX *= fvw;
-                zY *= fvw;
-                zP *= fg;
-            }
-            const double logRatio = hvw * (zX * zX + zY * zY) + hg * zP * zP + logk;
-            logw_[i] -= std::log((1.0 - alpha) + alpha * std::exp(logRatio));
-        }
-        const motion::Pose2 p = motion::OdometryModel::compose(
-            particles_.pose(i), cyaw_[i], syaw_[i], {mX + sdX * zX, mY + sdY * zY, mP + sdP * zP});
-        particles_.x[i] = p.x;
-        particles_.y[i] = p.y;
-        particles_.yaw[i] = p.yaw;
+        // Channels X, Y, P of OdometryModel.h. The mixture inflates all three
+        // by κ_vw: unlike Γ, the heading channel P carries much of the
+        // odometry's error, and EM can only learn a larger variance than the
+        // current one from particles that explored it.
+        const double m[3] = {u.odo_x + params_.b[0], u.odo_y + params_.b[1], u.odo_yaw + params_.b[2]};
+        propagateWith(m, sd, cfg_.proposal_inflation_vw, cfg_.proposal_inflation_vw,
+                      [](const motion::Pose2& x, double c, double s, double X, double Y, double P) {
+                          return motion::OdometryModel::compose(x, c, s, {X, Y, P});
+                      });
+        return;
     }
-    updateTrig();
+    const double m[3] = {u.v + params_.bias(Channel::V), u.w + params_.bias(Channel::W), params_.bias(Channel::G)};
+    const double dt = u.dt;
+    propagateWith(m, sd, cfg_.proposal_inflation_vw, cfg_.proposal_inflation_g,
+                  [dt](const motion::Pose2& x, double c, double s, double V, double W, double G) {
+                      return motion::VelocityModel::propagate(x, c, s, {V, W, G}, dt);
+                  });
 }
 
 void ParticleFilter::updateTrig()
@@ -262,8 +246,6 @@ const StepStats& ParticleFilter::step(const data::Step& s)
         propagator_(s, particles_);
         updateTrig();
     }
-    else if (odometry)
-        propagateOdometry(s.u);
     else
         propagate(s.u);
     stats_ = {};

@@ -112,8 +112,12 @@ class ParticleFilter
     mrpt::random::CRandomGenerator& rng() { return rng_; }
 
    private:
+    /// Moves every particle with the motion model of params_ (velocity or odometry).
     void propagate(const motion::Control& u);
-    void propagateOdometry(const motion::Control& u);
+    /// The shared loop: noise (mean m_c, std sd_c) in three channels through
+    /// the defensive mixture proposal, then move(x, cos θ, sin θ, n0, n1, n2).
+    template <class Move>
+    void propagateWith(const double (&m)[3], const double (&sd)[3], double kvw, double kg, Move move);
     /// Adds the observations' log-likelihoods to loglik_; false if none applied.
     bool observationLogLik(const data::Step& s);
     void computeStats();
