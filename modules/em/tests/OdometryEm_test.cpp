@@ -98,3 +98,31 @@ TEST(OdometryEm, OnlineEmRunsOnOdometryAndMovesTowardTheTruth)
     std::cout << "online: s_X(straight) learned/true " << ratio << "\n";
     EXPECT_NEAR(ratio, 1.0, 0.35);
 }
+
+TEST(OdometryEm, StandingRobotAndHugeIncrementsStayFinite)
+{
+    // Zero odometry increments (a robot standing still: d = Δφ = 0, only the
+    // constant terms act) and a 1 km jump in the odometry: EM keeps running,
+    // never produces NaN and keeps every coefficient at or above its floor.
+    motion::MotionParams truth = truthParams();
+    auto w = test::odometryWorld(120, truth, 0.02, 21);
+    for (size_t k = 0; k < 60; ++k)
+    {
+        auto& s = w.ds.steps[k];
+        s.u = motion::OdometryModel::control(0, 0, 0);
+        s.odo = {0, 0, 0};
+    }
+    w.ds.steps[90].u = motion::OdometryModel::control(1000.0, 0, 0);
+    em::EmConfig ec;
+    ec.batch_iterations = 3;
+    const em::MStepOptions mo;
+    const em::BatchResult br =
+        em::batchEm(w.ds, w.map, filterConfig(), motion::MotionParams::odometryDefaults(), ec, {}, mo, 5, {});
+    for (int c = 0; c < 3; ++c)
+        for (int k = 0; k < 3; ++k)
+        {
+            EXPECT_TRUE(std::isfinite(br.params.a[c][k]));
+            EXPECT_GE(br.params.a[c][k], mo.a_min);
+        }
+    for (const auto& it : br.trace) EXPECT_TRUE(std::isfinite(it.log_evidence));
+}
