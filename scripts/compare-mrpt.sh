@@ -5,12 +5,14 @@
 #   RO-SLAM  pf-localization (ro-localization-demo.ini, as shipped and with the
 #            initial box around the true start)
 #   kf-slam  kf-slam, EKF-SLAM (pf-localization cannot use range-bearing data)
-# for seeds 1..S, and writes OUT/comparison.md, OUT/comparison.csv, OUT/runs.csv
-# and every run under OUT/<dataset>/ (see scripts/compare_mrpt.py).
+# each on the dataset's rawlog and on amm-calibrate's calibrated.rawlog (the
+# learned noise in every action), for seeds 1..S, and writes OUT/comparison.md,
+# OUT/comparison.csv, OUT/runs.csv and every run under OUT/<dataset>/ (see
+# scripts/compare_mrpt.py).
 #
 #   scripts/compare-mrpt.sh [--build DIR] [--out DIR] [--seeds S] [--datasets uwb,RO-SLAM,kf-slam]
 #
-# Builds nothing: DIR (default build/) must hold bin/amm-calibrate. Installs
+# S defaults to 8. Builds nothing: DIR (default build/) must hold bin/amm-calibrate. Installs
 # mrpt-apps / mrpt-common through scripts/install-deps.sh only if missing. OUT
 # (default out/compare-mrpt) is replaced as a whole at the end; a failed run
 # leaves the previous OUT untouched.
@@ -19,11 +21,11 @@ here=$(cd "$(dirname "$0")" && pwd)
 root=$(dirname "$here")
 build=build
 out=out/compare-mrpt
-seeds=5
+seeds=8
 datasets=uwb,RO-SLAM,kf-slam
 
 die() { echo "compare-mrpt: error: $*" >&2; exit 1; }
-usage() { sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,18p' "$0" | sed 's/^# \{0,1\}//'; }
 
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -46,6 +48,9 @@ or pass --build DIR"
 # The odometry comparison (baseline_rawlog in summary.json) came with commit d61704e.
 grep -qa baseline_rawlog "$calib" ||
   die "$calib is older than the odometry-noise work of issue 5 (it writes no baseline_rawlog); rebuild it"
+# calibrated.rawlog (amm-calibrate --calibrated-rawlog) came with commit 08dc465.
+grep -qa calibrated-rawlog "$calib" ||
+  die "$calib has no --calibrated-rawlog (older than commit 08dc465); rebuild it"
 
 [ -x /usr/bin/python3 ] || die "missing /usr/bin/python3 (Debian python3)"
 /usr/bin/python3 -c 'import numpy' 2>/dev/null ||

@@ -4,12 +4,16 @@
 Run through scripts/compare-mrpt.sh (it checks the binaries and installs
 mrpt-apps if missing). For each dataset and seed s = 1..S this runs
 
-  * amm-calibrate with the shipped config (ini/mrpt_*.ini, --seed s), which
-    reports three filter runs: the learned noise, MRPT's default noise
-    (summary.json "baseline") and the noise recorded in the rawlog
-    ("baseline_rawlog");
+  * amm-calibrate with the shipped config (ini/mrpt_*.ini, --seed s,
+    --calibrated-rawlog), which reports three filter runs: the learned noise,
+    MRPT's default noise (summary.json "baseline") and the noise recorded in
+    the rawlog ("baseline_rawlog"), and writes calibrated.rawlog (the rawlog
+    with every action's noise recomputed with the mmGaussian fit of the
+    learned noise);
   * MRPT's own app with its shipped config, adapted only to run headless with
-    absolute dataset paths (and a seed where the app has one):
+    absolute dataset paths (and a seed where the app has one), once on the
+    dataset's rawlog and once on that seed's calibrated.rawlog (only the
+    rawlog path differs):
       uwb      ro-localization  config_files/ro-localization/UWB_localization_demo.ini
       RO-SLAM  pf-localization  config_files/pf-localization/ro-localization-demo.ini,
                as shipped and with the initial box moved around the true start
@@ -143,9 +147,11 @@ def key_line(key):
     return r"\s*#?\s*" + re.escape(key) + r"\s*=.*"
 
 
-def ro_localization_config(run, seed, dest):
+# Every config function takes the rawlog to run on: the dataset's own, or amm-calibrate's
+# calibrated.rawlog (the same file with the learned noise in its actions); nothing else differs.
+def ro_localization_config(run, seed, rawlog, dest):
     adapt(run["shipped"], [
-        (key_line("rawlog_file"), f"rawlog_file={DS}/uwb_ro-localization_demo.rawlog"),
+        (key_line("rawlog_file"), f"rawlog_file={rawlog}"),
         (key_line("groundTruthFile"), f"groundTruthFile={DS}/uwb_ro-localization_demo_GT.txt"),
         (key_line("gridmap_file"), f"gridmap_file={DS}/uwb_ro-localization_demo_map.gridmap.gz"),
         # headless: no 3D scene files (they do not feed the filter)
@@ -154,9 +160,9 @@ def ro_localization_config(run, seed, dest):
     ], dest)
 
 
-def pf_localization_config(run, seed, dest):
+def pf_localization_config(run, seed, rawlog, dest):
     edits = [
-        (key_line("rawlog_file"), f"rawlog_file={DS}/RO-SLAM_demo.rawlog"),
+        (key_line("rawlog_file"), f"rawlog_file={rawlog}"),
         (key_line("SHOW_PROGRESS_3D_REAL_TIME"), "SHOW_PROGRESS_3D_REAL_TIME = false"),
         # no 3D scenes / particle dumps per step (-1: none; they do not feed the filter)
         (key_line("3DSceneFrequency"), "3DSceneFrequency=-1"),
@@ -168,7 +174,8 @@ def pf_localization_config(run, seed, dest):
     adapt(run["shipped"], edits, dest)
 
 
-def kf_slam_config(run, seed, dest):
+def kf_slam_config(run, seed, rawlog, dest):
+    # kf-slam takes the rawlog on its command line (argv), not from the config
     adapt(run["shipped"], [
         # optional GT files: the app then reports its landmark-map error in the log
         (key_line("ground_truth_file"), f"ground_truth_file={DS}/kf-slam_demo_ground_truth.txt"),
@@ -230,6 +237,9 @@ def datasets(root):
     return {
         "uwb": dict(
             rawlog=f"{DS}/uwb_ro-localization_demo.rawlog",
+            actions=343,  # CActionRobotMovement2D in the rawlog (one per ActionCollection)
+            # mmGaussian options stored in every action (checked with /work/notes/mrpt_runs/opts.cpp)
+            recorded=dict(a1=0.01, a2=0.0572958, a3=0.0174533, a4=0.05, minStdXY=0.02, minStdPHI=0.00349066),
             amm_ini=f"{root}/ini/mrpt_uwb.ini",
             gt=f"{DS}/uwb_ro-localization_demo_GT.txt",
             gt_reader=gt_uwb,
@@ -238,11 +248,13 @@ def datasets(root):
             amm_gt="shipped",  # the shipped GT file covers exactly these SFs
             mrpt_runs=[dict(method="mrpt_ro-localization", app="ro-localization", variant="shipped",
                             shipped=f"{CF}/ro-localization/UWB_localization_demo.ini",
-                            config=ro_localization_config, argv=lambda cfg: ["ro-localization", cfg],
+                            config=ro_localization_config, argv=lambda cfg, rawlog: ["ro-localization", cfg],
                             estimates=est_ro_localization, prune=["**/*.3Dscene"],
                             seeded="random_seed=s")]),
         "RO-SLAM": dict(
             rawlog=f"{DS}/RO-SLAM_demo.rawlog",
+            actions=100,
+            recorded=dict(a1=0, a2=0, a3=0, a4=0, minStdXY=0.001, minStdPHI=3.49066e-5),
             amm_ini=f"{root}/ini/mrpt_ro_slam_demo.ini",
             gt=f"{root}/data/mrpt/RO-SLAM_demo_ground_truth_robot_path.txt",
             gt_reader=gt_frame_x_y_phi,
@@ -251,13 +263,15 @@ def datasets(root):
             amm_gt="frame",  # the same file, rows of SF >= first_sf
             mrpt_runs=[dict(method=f"mrpt_pf-localization_{v}", app="pf-localization", variant=v,
                             shipped=f"{CF}/pf-localization/ro-localization-demo.ini",
-                            config=pf_localization_config, argv=lambda cfg: ["pf-localization", cfg],
+                            config=pf_localization_config, argv=lambda cfg, rawlog: ["pf-localization", cfg],
                             estimates=est_pf_localization,
                             prune=["*_0*/particles", "*_0*/3D", "**/*.3Dscene"],
                             seeded="none (no seed key; std::random_device)")
                        for v in ("as_shipped", "init_near_start")]),
         "kf-slam": dict(
             rawlog=f"{DS}/kf-slam_demo.rawlog",
+            actions=250,
+            recorded=dict(a1=0, a2=0, a3=0, a4=0, minStdXY=0.04, minStdPHI=1.74533e-4),
             amm_ini=f"{root}/ini/mrpt_kf_slam_demo.ini",
             gt=f"{DS}/kf-slam_demo_ground_truth_robot_path.txt",
             gt_reader=gt_x_y_z_yaw_pitch_roll,
@@ -266,7 +280,7 @@ def datasets(root):
             mrpt_runs=[dict(method="mrpt_kf-slam_ekf", app="kf-slam", variant="shipped",
                             shipped=f"{CF}/kf-slam/EKF-SLAM_test_2d.ini",
                             config=kf_slam_config,
-                            argv=lambda cfg: ["kf-slam", cfg, f"{DS}/kf-slam_demo.rawlog"],
+                            argv=lambda cfg, rawlog: ["kf-slam", cfg, rawlog],
                             estimates=est_kf_slam,
                             prune=["LOG_EKF-SLAM/full_cov_*", "LOG_EKF-SLAM/slam_state_*",
                                    "LOG_EKF-SLAM/*.3Dscene"],
@@ -356,6 +370,11 @@ METHOD_TEXT = {
     "mrpt_pf-localization_init_near_start": "MRPT pf-localization, same config, init box x,y ∈ [−1, 1] around the start",
     "mrpt_kf-slam_ekf": "MRPT kf-slam (EKF-SLAM), EKF-SLAM_test_2d.ini",
 }
+# MRPT's apps run twice per seed: on the dataset's rawlog and on amm-calibrate's calibrated.rawlog.
+for _m in list(METHOD_TEXT):
+    if _m.startswith("mrpt_"):
+        METHOD_TEXT[_m + "_calibrated"] = METHOD_TEXT[_m] + ": learned noise (calibrated.rawlog)"
+        METHOD_TEXT[_m] += ": rawlog's noise"
 
 
 def main():
@@ -363,9 +382,11 @@ def main():
     ap.add_argument("--root", required=True, help="repository root")
     ap.add_argument("--build", required=True, help="build dir holding bin/amm-calibrate")
     ap.add_argument("--out", required=True)
-    ap.add_argument("--seeds", type=int, default=5)
+    ap.add_argument("--seeds", type=int, default=8)
     ap.add_argument("--datasets", default="uwb,RO-SLAM,kf-slam")
     ap.add_argument("--timeout", type=int, default=3600, help="per run, seconds")
+    ap.add_argument("--diverged-m", type=float, default=2.0,
+                    help="a run counts as diverged when its rmse_xy exceeds this [m]")
     a = ap.parse_args()
     if a.seeds < 1:
         raise Failure("--seeds must be >= 1")
@@ -402,7 +423,8 @@ def main():
     tmp = TMP = os.path.join(parent, "." + os.path.basename(out) + f".tmp-{os.getpid()}")
     os.makedirs(os.path.join(tmp, "gt"))
 
-    rows, runs, noise, notes = [], [], {}, {}
+    t_start = time.monotonic()
+    rows, runs, noise, notes, fits = [], [], {}, {}, {}
     seeds = range(1, a.seeds + 1)
     for n in names:
         d = all_ds[n]
@@ -425,12 +447,13 @@ def main():
                 f.write(f"{k} {gt[k][0]:.9f} {gt[k][1]:.9f} {gt[k][2]:.9f}\n")
         notes[n] = dict(sfs=sfs, gt=d["gt"], amm_gt=amm_gt)
         noise[n] = {c: [] for c in "XYP"}
+        fits[n] = []
         for s in seeds:
             # ours
             od = os.path.join(tmp, n, f"amm_seed{s}")
             os.makedirs(od)
             argv = [calib, d["amm_ini"], "--rawlog", d["rawlog"], "--ground-truth", amm_gt, "--out", od,
-                    "--seed", str(s)]
+                    "--seed", str(s), "--calibrated-rawlog"]
             print(f"compare-mrpt: {n} seed {s}: amm-calibrate", flush=True)
             wall, cpu = run(argv, root, os.path.join(od, "run_"), a.timeout)
             sj = json.load(open(need_file(os.path.join(od, "summary.json"), "amm-calibrate summary")))
@@ -440,6 +463,12 @@ def main():
             if sj["steps_with_truth"] != len(sfs):
                 raise Failure(f"{od}: scored {sj['steps_with_truth']} frames, expected {len(sfs)}")
             steps_csv_check(os.path.join(od, "steps.csv"), gt, sfs, sj, f"{n} amm seed {s}")
+            calibrated = need_file(os.path.join(od, "calibrated.rawlog"), "amm-calibrate --calibrated-rawlog output")
+            if sj.get("mrpt", {}).get("calibrated_rawlog_actions") != d["actions"]:
+                raise Failure(f"{od}/summary.json: mrpt.calibrated_rawlog_actions = "
+                              f"{sj.get('mrpt', {}).get('calibrated_rawlog_actions')}, expected {d['actions']} "
+                              f"(every CActionRobotMovement2D of {d['rawlog']})")
+            fits[n].append(sj["mrpt"]["mmGaussian"])
             runs.append(dict(dataset=n, run=f"amm_seed{s}", seed=s, wall_s=wall, cpu_s=cpu,
                              filter_pass_wall_s=sj["wall_seconds"], frames=len(sfs)))
             rows.append(dict(dataset=n, method="amm_learned", seed=s, rmse_xy=sj["rmse_xy"], rmse_yaw=sj["rmse_yaw"],
@@ -451,28 +480,35 @@ def main():
             for c in "XYP":
                 noise[n][c].append(sj["effective_variance"][c]["learned_mean_over_moving_steps"])
             # MRPT's
+            # MRPT's, on the rawlog (its recorded noise) and on calibrated.rawlog (the learned noise)
             for r in d["mrpt_runs"]:
-                rd = os.path.join(tmp, n, f"{r['method']}_seed{s}")
-                os.makedirs(rd)
-                cfg = os.path.join(rd, "config.ini")
-                r["config"](r, s, cfg)
-                print(f"compare-mrpt: {n} seed {s}: {r['app']} ({r['variant']})", flush=True)
-                wall, cpu = run(r["argv"](cfg), rd, os.path.join(rd, ""), a.timeout)
-                est, their_gt = r["estimates"](rd)
-                if their_gt:  # the app's own GT columns must be ours (checks origin and frame offset)
-                    bad = [k for k in sfs if k in their_gt and math.hypot(their_gt[k][0] - gt[k][0],
-                                                                          their_gt[k][1] - gt[k][1]) > 1e-4]
-                    if bad:
-                        raise Failure(f"{rd}: the app's ground truth differs from ours at SF {bad[:5]}")
-                with open(os.path.join(rd, "estimate_SF_x_y_yaw.txt"), "w") as f:
-                    f.write(f"% {r['app']} estimate per sensory frame (world frame, rad), parsed from its output\n")
-                    for k in sorted(est):
-                        f.write(f"{k} {est[k][0]:.9g} {est[k][1]:.9g} {est[k][2]:.9g}\n")
-                prune(rd, r["prune"])
-                xy, yaw = rmse(est, gt, sfs, f"{n} {r['method']} seed {s}")
-                runs.append(dict(dataset=n, run=f"{r['method']}_seed{s}", seed=s, wall_s=wall, cpu_s=cpu,
-                                 filter_pass_wall_s=None, frames=len(sfs)))
-                rows.append(dict(dataset=n, method=r["method"], seed=s, rmse_xy=xy, rmse_yaw=yaw, wall_s=wall))
+                for noise_src in ("rawlog", "learned"):
+                    method = r["method"] + ("_calibrated" if noise_src == "learned" else "")
+                    rd = os.path.join(tmp, n, f"{method}_seed{s}")
+                    os.makedirs(rd)
+                    # relative to the run directory (the app's cwd), so config.ini stays valid after OUT moves
+                    rawlog = d["rawlog"] if noise_src == "rawlog" else os.path.relpath(calibrated, rd)
+                    cfg = os.path.join(rd, "config.ini")
+                    r["config"](r, s, rawlog, cfg)
+                    print(f"compare-mrpt: {n} seed {s}: {r['app']} ({r['variant']}, "
+                          f"{'calibrated.rawlog' if noise_src == 'learned' else 'rawlog'})", flush=True)
+                    wall, cpu = run(r["argv"](cfg, rawlog), rd, os.path.join(rd, ""), a.timeout)
+                    est, their_gt = r["estimates"](rd)
+                    if their_gt:  # the app's own GT columns must be ours (checks origin and frame offset)
+                        bad = [k for k in sfs if k in their_gt and math.hypot(their_gt[k][0] - gt[k][0],
+                                                                              their_gt[k][1] - gt[k][1]) > 1e-4]
+                        if bad:
+                            raise Failure(f"{rd}: the app's ground truth differs from ours at SF {bad[:5]}")
+                    with open(os.path.join(rd, "estimate_SF_x_y_yaw.txt"), "w") as f:
+                        f.write(f"% {r['app']} estimate per sensory frame (world frame, rad), parsed from its output; "
+                                f"rawlog {rawlog}\n")
+                        for k in sorted(est):
+                            f.write(f"{k} {est[k][0]:.9g} {est[k][1]:.9g} {est[k][2]:.9g}\n")
+                    prune(rd, r["prune"])
+                    xy, yaw = rmse(est, gt, sfs, f"{n} {method} seed {s}")
+                    runs.append(dict(dataset=n, run=f"{method}_seed{s}", seed=s, wall_s=wall, cpu_s=cpu,
+                                     filter_pass_wall_s=None, frames=len(sfs)))
+                    rows.append(dict(dataset=n, method=method, seed=s, rmse_xy=xy, rmse_yaw=yaw, wall_s=wall))
 
     # comparison.csv, runs.csv
     with open(os.path.join(tmp, "comparison.csv"), "w", newline="") as f:
@@ -487,7 +523,8 @@ def main():
             w.writerow([r["dataset"], r["run"], r["seed"], fmt(r["wall_s"]), fmt(r["cpu_s"]),
                         fmt(r["filter_pass_wall_s"]), r["frames"]])
 
-    open(os.path.join(tmp, "comparison.md"), "w").write(report(a, root, calib, names, all_ds, rows, runs, noise, notes))
+    open(os.path.join(tmp, "comparison.md"), "w").write(
+        report(a, root, calib, names, all_ds, rows, runs, noise, notes, fits, time.monotonic() - t_start))
 
     # atomic replace
     old = None
@@ -500,7 +537,7 @@ def main():
     print(f"compare-mrpt: wrote {out}/comparison.md, comparison.csv, runs.csv")
 
 
-def report(a, root, calib, names, all_ds, rows, runs, noise, notes):
+def report(a, root, calib, names, all_ds, rows, runs, noise, notes, fits, total_wall):
     def sh(*cmd):
         try:
             return subprocess.run(cmd, capture_output=True, text=True, cwd=root).stdout.strip()
@@ -526,12 +563,16 @@ def report(a, root, calib, names, all_ds, rows, runs, noise, notes):
     p(f"Generated by `scripts/compare-mrpt.sh --seeds {a.seeds}` on {time.strftime('%Y-%m-%d %H:%M %Z')}. "
       f"`{calib}` (linked {built}) built from {describe(src) if src else 'an unknown source tree'}; configs "
       f"from {describe(root)}; mrpt-apps {mrpt}; {os.cpu_count()} CPUs, shared (load average at the end "
-      f"{os.getloadavg()[0]:.1f}).\n")
+      f"{os.getloadavg()[0]:.1f}). The whole run took {total_wall:.0f} s wall.\n")
     p("Each cell: median [min–max] over the seeds. RMSE of the xy error [m] and of the wrapped yaw error [rad] of "
       "each method's pose estimate at every sensory frame (SF) of the evaluated range, against the same world-frame "
-      "ground truth (`gt/*_evaluated_SF_x_y_yaw_world.txt`), computed the same way for all methods.\n")
-    p("| dataset | method | runs | rmse_xy [m] | rmse_yaw [rad] | wall [s] |")
-    p("|---|---|---|---|---|---|")
+      "ground truth (`gt/*_evaluated_SF_x_y_yaw_world.txt`), computed the same way for all methods. "
+      f"diverged: runs with rmse_xy > {a.diverged_m:g} m. Each MRPT app runs twice per seed, with the same adapted "
+      "config: on the dataset's rawlog (the noise recorded in its actions) and on the seed's "
+      "`amm_seed<s>/calibrated.rawlog` (the same rawlog, every action's noise recomputed by amm-calibrate with "
+      "the mmGaussian fit of the learned noise; see below).\n")
+    p(f"| dataset | method | runs | rmse_xy [m] | rmse_yaw [rad] | diverged (> {a.diverged_m:g} m) | wall [s] |")
+    p("|---|---|---|---|---|---|---|")
     for n in names:
         methods = list(dict.fromkeys(r["method"] for r in rows if r["dataset"] == n))
         for m in methods:
@@ -539,6 +580,7 @@ def report(a, root, calib, names, all_ds, rows, runs, noise, notes):
             walls = [r["wall_s"] for r in rr if r["wall_s"] is not None]
             p(f"| {n} | {METHOD_TEXT.get(m, m)} | {len(rr)} | {med_range([r['rmse_xy'] for r in rr])} | "
               f"{med_range([r['rmse_yaw'] for r in rr])} | "
+              f"{sum(r['rmse_xy'] > a.diverged_m for r in rr)} of {len(rr)} | "
               f"{med_range(walls, 3) if walls else '(in the amm-calibrate call)'} |")
     p("\nWall time of ours = the whole `amm-calibrate` call (batch EM, then the learned, default-noise and "
       "rawlog-noise filter passes). One filter pass with the learned noise (summary.json `wall_seconds`), median "
@@ -566,18 +608,51 @@ def report(a, root, calib, names, all_ds, rows, runs, noise, notes):
             rng = f" [{min(v):.3g}–{max(v):.3g}]" if len(v) > 1 else ""
             p(f"| {n} | {c} | {m:.4g}{rng} | {math.sqrt(m):.4g} {unit} | {tt} | {ratio} |")
 
-    p("\n## How each method was run\n")
-    p("- **Ours**: `amm-calibrate <ini> --rawlog <rawlog> --ground-truth <truth> --out <dataset>/amm_seed<s> "
-      "--seed <s>` with the shipped `ini/mrpt_*.ini` (unchanged). The truth file only scores the runs (EM never "
-      "reads it); so that all methods are scored on the same frames it is the dataset's ground truth restricted to "
-      "the evaluated frames (`gt/`). The learned run's RMSE is also recomputed here from its `steps.csv` and checked "
-      "against summary.json, and its truth against the comparison's, at every frame.")
+    p("\n## MRPT's apps with the learned noise (calibrated.rawlog)\n")
+    p("`amm-calibrate --calibrated-rawlog` fits MRPT's mmGaussian parameterisation to the learned noise "
+      "(summary.json `mrpt.mmGaussian`, per-axis std fit error `rms_rel_error`) and writes the input rawlog with "
+      "every CActionRobotMovement2D recomputed with it (`computeFromOdometry`; the odometry increments are "
+      "unchanged). MRPT's apps read each action's stored noise, so only the rawlog path differs between the two "
+      "runs of an app (`config.diff` of `<method>_calibrated_seed<s>` vs `<method>_seed<s>`). The fitted "
+      "options (median [min–max] over the seeds; std in m and rad, a2 in m/rad, a3 in rad/m) and the options "
+      "recorded in the dataset's actions:\n")
+    keys = ("a1", "a2", "a3", "a4", "minStdXY", "minStdPHI")
+    p("| dataset | options | " + " | ".join(keys) + " | fit rms_rel_error |")
+    p("|---|---|" + "---|" * (len(keys) + 1))
+    for n in names:
+        rec = all_ds[n]["recorded"]
+        p(f"| {n} | recorded in the rawlog | " + " | ".join(f"{rec[k]:.4g}" for k in keys) + " | – |")
+        p(f"| {n} | learned (calibrated.rawlog) | " + " | ".join(med_range([f[k] for f in fits[n]], 3) for k in keys)
+          + f" | {med_range([f['rms_rel_error'] for f in fits[n]], 2)} |")
+    p("\nPer seed, rmse_xy [m] of each MRPT app with the rawlog's noise → with the learned noise "
+      "(calibrated.rawlog of that seed). The two runs of a seed are not a paired experiment: ro-localization is "
+      "not reproducible even with a fixed `random_seed`, pf-localization is unseeded, and only kf-slam (a "
+      "deterministic EKF) repeats exactly; there the rawlog-noise run is identical for every seed and the "
+      "learned-noise run differs only through the seed's learned noise.\n")
     for n in names:
         for r in all_ds[n]["mrpt_runs"]:
-            p(f"- **{r['method']}** ({n}): `{' '.join(r['argv']('config.ini'))}` in its run directory; `config.ini` "
+            pairs = []
+            for s in range(1, a.seeds + 1):
+                v = {m: next(x["rmse_xy"] for x in rows if x["dataset"] == n and x["method"] == m and x["seed"] == s)
+                     for m in (r["method"], r["method"] + "_calibrated")}
+                pairs.append(f"{s}: {v[r['method']]:.3g} → {v[r['method'] + '_calibrated']:.3g}")
+            p(f"- {n}, {r['method']}: " + "; ".join(pairs) + ".")
+
+    p("\n## How each method was run\n")
+    p("- **Ours**: `amm-calibrate <ini> --rawlog <rawlog> --ground-truth <truth> --out <dataset>/amm_seed<s> "
+      "--seed <s> --calibrated-rawlog` with the shipped `ini/mrpt_*.ini` (unchanged). The truth file only scores the runs (EM never "
+      "reads it); so that all methods are scored on the same frames it is the dataset's ground truth restricted to "
+      "the evaluated frames (`gt/`). The learned run's RMSE is also recomputed here from its `steps.csv` and checked "
+      "against summary.json, and its truth against the comparison's, at every frame. `calibrated.rawlog` must hold "
+      "as many recomputed actions (summary.json `mrpt.calibrated_rawlog_actions`) as the dataset has.")
+    for n in names:
+        for r in all_ds[n]["mrpt_runs"]:
+            p(f"- **{r['method']}** ({n}): `{' '.join(r['argv']('config.ini', all_ds[n]['rawlog']))}` in its run directory; `config.ini` "
               f"is `{r['shipped']}` with the edits in `config.diff` (absolute dataset paths, no GUI / 3D scene "
               f"output{', the initial box' if r['variant'] == 'init_near_start' else ''}"
-              f"{', a robot pose log per step' if r['app'] == 'kf-slam' else ''}). Seed: {r['seeded']}.")
+              f"{', a robot pose log per step' if r['app'] == 'kf-slam' else ''}). Seed: {r['seeded']}. "
+              f"**{r['method']}_calibrated**: the same, with the rawlog path replaced by "
+              f"`../amm_seed<s>/calibrated.rawlog`.")
     p("")
     for n in names:
         sfs = notes[n]["sfs"]
@@ -609,9 +684,11 @@ Notes:
   CLandmarksMap/CBeaconMap likelihood ignores CObservationBearingRange and returns a constant. So
   MRPT's method here is its EKF-SLAM app (kf-slam), which estimates the landmark map at the same
   time and so does not know it in advance; ours localises in the known landmark map. The EKF is
-  deterministic (the repeated runs only measure time). robot_pose_k is the pose at SF k+1.
-- The MRPT apps use the noise recorded in the rawlog's actions (as does our `baseline_rawlog`
-  run), not MRPT's default noise.
+  deterministic: on the dataset's rawlog the repeated runs only measure time; on calibrated.rawlog
+  they differ through each seed's learned noise. robot_pose_k is the pose at SF k+1.
+- The MRPT apps use the noise recorded in the actions of the rawlog they are given (as does our
+  `baseline_rawlog` run with the dataset's rawlog), not MRPT's default noise and no INI key; the
+  `_calibrated` runs are therefore MRPT's apps with the learned noise.
 """)
     return o.getvalue()
 
