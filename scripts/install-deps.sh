@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Installs the Debian 12 packages the project needs, only those missing.
+# Installs the Debian 12 packages the project needs, only those missing, plus
+# any packages given as arguments (scripts/build-san.sh: clang-14 ...).
 # Runs apt-get as root, or through sudo otherwise. Idempotent.
 set -euo pipefail
 packages=(
@@ -8,6 +9,7 @@ packages=(
   libopencv-dev libeigen3-dev nlohmann-json3-dev
   googletest libgtest-dev libbenchmark-dev
   python3-matplotlib python3-numpy
+  "$@"
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -1,20 +1,14 @@
 #!/usr/bin/env bash
-# Builds the project with AddressSanitizer + UndefinedBehaviorSanitizer (gcc,
-# -DAMM_SANITIZE=ON; MRPT, OpenCV and the standard library stay uninstrumented)
-# in build-asan/ and runs the unit tests there (ctest -L unit). Extra
-# arguments go to ctest. Idempotent.
+# Runs the unit tests (ctest -L unit: every module's GoogleTest binary) under
+# AddressSanitizer + UndefinedBehaviorSanitizer in build-san/ (clang-14, -O1;
+# built by scripts/build-san.sh). A sanitizer report fails the test that made
+# it. Extra arguments go to ctest. Idempotent.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-scripts/install-deps.sh
-# Leak checking is off: MRPT's class registry and OpenCV's globals live until exit.
-# (Set before the build: test discovery runs the instrumented binaries.)
-# Container-overflow checks need the whole program instrumented; MRPT is not.
-export ASAN_OPTIONS="detect_leaks=0:detect_container_overflow=0:abort_on_error=1:${ASAN_OPTIONS:-}"
-export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1:${UBSAN_OPTIONS:-}"
 start=$(date +%s)
-cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DAMM_SANITIZE=ON ${AMM_CMAKE_ARGS:-} >/dev/null
-cmake --build build-asan -j"$(nproc)"
+scripts/build-san.sh unit
 built=$(date +%s)
-cd build-asan
-ctest --output-on-failure -j"$(nproc)" -L unit "$@"
+source scripts/sanitizer-env.sh
+cd build-san
+ctest --output-on-failure --no-tests=error -j"${AMM_JOBS:-$(nproc)}" -L unit "$@"
 echo "run-sanitizers: build $((built - start)) s, tests $(($(date +%s) - built)) s"
