@@ -17,14 +17,18 @@ cmake -S . -B build-san -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_REL
       -DCMAKE_CXX_COMPILER=clang++-14 -DAMM_SANITIZE=ON -DAMM_FUZZ=ON ${AMM_CMAKE_ARGS:-} >/dev/null
 targets=()
 if [[ $what != fuzz ]]; then
-  # Every <module>_tests binary (amm_add_tests, the 'unit' label); not the
-  # apps' end-to-end apps_tests, nor apps that no unit test runs.
-  mapfile -t unit < <(cmake --build build-san --target help | sed -n 's/^\.\.\. \([a-z0-9_]*_tests\)$/\1/p' | grep -vx apps_tests)
-  if [[ ${#unit[@]} -eq 0 ]]; then
+  # Every module's test binary modules/<m> -> <m>_tests (amm_add_tests, the
+  # 'unit' label) with what it needs; not the end-to-end binaries of tests/,
+  # nor apps that no unit test runs.
+  available=$(cmake --build build-san --target help | sed -n 's/^\.\.\. \([A-Za-z0-9_-]*\)$/\1/p')
+  for m in modules/*/; do
+    m=$(basename "$m")
+    if grep -qx "${m}_tests" <<<"$available"; then targets+=("${m}_tests"); fi
+  done
+  if [[ ${#targets[@]} -eq 0 ]]; then
     echo "build-san: no <module>_tests target found (cmake --build build-san --target help)" >&2
     exit 1
   fi
-  targets+=("${unit[@]}")
 fi
 [[ $what == unit ]] || targets+=(fuzz_rawlog fuzz_xtf fuzz_ini)
 cmake --build build-san -j"${AMM_JOBS:-$(nproc)}" --target "${targets[@]}"
