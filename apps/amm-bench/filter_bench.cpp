@@ -2,9 +2,12 @@
 // CMonteCarloLocalization2D on the thesis world, per particle and step.
 //
 // The job (both filters, same dataset, generated once outside the timed loop):
-//   world    4 range beacons at (100,100), (300,100), (100,300), (300,300) [m]
+//   world    the thesis world of the simulator (sim::simulate, SimConfig's
+//            defaults): 4 range beacons at (100,100), (300,100), (100,300),
+//            (300,300) [m], x_0 = (200, 170, 0), 100 steps, seed 7
 //   motion   v = 3 m/s, w = 0.1 rad/s, Δt = 1 s; truth drawn from the velocity
-//            model with MotionParams{} (thesis defaults)
+//            model with the thesis noise (SimConfig::defaultTrueMotion() =
+//            MotionParams{}), no scheduled change
 //   sensing  range to every beacon each step, Gaussian noise σ = 2 m
 //   filter   N particles uniform over [0,400]² × (−π,π], bootstrap proposal,
 //            range likelihood σ = 2 m, systematic resampling when ESS/N < 0.5
@@ -51,6 +54,7 @@
 #include <unistd.h>
 
 #include "amm/filter/ParticleFilter.h"
+#include "amm/sim/Simulator.h"
 
 using namespace amm;
 
@@ -65,41 +69,15 @@ constexpr int64_t kNs[] = {500, 5000, 50000};
 int64_t stepsFor(int64_t N) { return N >= 50000 ? 20 : 100; }
 
 // ---------------------------------------------------------------- the world
-struct World
+/// The thesis world (§4.1) from the simulator: dataset, truth x_0..x_T, map.
+const sim::SimResult& world()
 {
-    data::Dataset ds;
-    std::vector<motion::Pose2> truth;  ///< truth[k] = x_k, k = 0..T
-    io::BeaconMap map;
-};
-
-/// The thesis world (§4.1), as in modules/filter/tests/ParticleFilter_test.cpp.
-World thesisWorld(size_t steps, double range_std, uint32_t seed)
-{
-    World w;
-    for (auto [x, y] : {std::pair{100.0, 100.0}, {300.0, 100.0}, {100.0, 300.0}, {300.0, 300.0}})
-        w.map.beacons.push_back({static_cast<int>(w.map.beacons.size()), x, y, 0.0});
-    mrpt::random::CRandomGenerator rng(seed);
-    motion::MotionParams p;
-    motion::Pose2 x{200, 170, 0};
-    w.truth.push_back(x);
-    for (size_t k = 1; k <= steps; ++k)
-    {
-        data::Step s;
-        s.u = {3.0, 0.1, 1.0};
-        s.t = static_cast<double>(k);
-        s.range_std_m = range_std;
-        x = motion::VelocityModel::sample(x, s.u, p, rng);
-        w.truth.push_back(x);
-        for (const auto& b : w.map.beacons)
-            s.ranges.push_back({b.id, std::hypot(x.x - b.x, x.y - b.y) + range_std * rng.drawGaussian1D_normalized()});
-        w.ds.steps.push_back(s);
-    }
-    return w;
-}
-
-const World& world()
-{
-    static const World w = thesisWorld(kDatasetSteps, kRangeStd_m, kWorldSeed);
+    static const sim::SimResult w = [] {
+        sim::SimConfig c;  // the thesis world; no change scheduled
+        c.steps = static_cast<int>(kDatasetSteps);
+        c.range_std = kRangeStd_m;
+        return sim::simulate(c, kWorldSeed);
+    }();
     return w;
 }
 
@@ -114,7 +92,7 @@ struct MrptInputs
 const MrptInputs& mrptInputs()
 {
     static const MrptInputs in = [] {
-        const World& w = world();
+        const sim::SimResult& w = world();
         MrptInputs r;
         r.map = mrpt::maps::CBeaconMap::Create();
         for (const auto& b : w.map.beacons)
@@ -133,14 +111,14 @@ const MrptInputs& mrptInputs()
         mrpt::obs::CActionRobotMovement2D::TMotionModelOptions mm;
         mm.modelSelection = mrpt::obs::CActionRobotMovement2D::mmGaussian;
         mm.gaussianModel = {0.05, 0.05, mrpt::DEG2RAD(1.0), 0.1, 0.3, mrpt::DEG2RAD(3.0)};
-        for (size_t k = 0; k < w.ds.steps.size(); ++k)
+        for (size_t k = 0; k < w.dataset.steps.size(); ++k)
         {
             const auto& a = w.truth[k];
             const auto& b = w.truth[k + 1];
             const mrpt::poses::CPose2D incr = mrpt::poses::CPose2D(b.x, b.y, b.yaw) - mrpt::poses::CPose2D(a.x, a.y, a.yaw);
             mrpt::obs::CActionRobotMovement2D act;
             act.computeFromOdometry(incr, mm);
-            act.timestamp = mrpt::Clock::fromDouble(w.ds.steps[k].t);
+            act.timestamp = mrpt::Clock::fromDouble(w.dataset.steps[k].t);
             mrpt::obs::CActionCollection acts;
             acts.insert(act);
             r.actions.push_back(std::move(acts));
@@ -150,7 +128,7 @@ const MrptInputs& mrptInputs()
             obs->maxSensorDistance = 1000;
             obs->stdError = static_cast<float>(kRangeStd_m);
             obs->timestamp = act.timestamp;
-            for (const auto& m : w.ds.steps[k].ranges)
+            for (const auto& m : w.dataset.steps[k].ranges)
             {
                 mrpt::obs::CObservationBeaconRanges::TMeasurement meas;
                 meas.beaconID = m.beacon_id;
@@ -206,7 +184,7 @@ void setCounters(benchmark::State& st, int64_t N, int64_t T)
 void BM_FilterOurs(benchmark::State& st)
 {
     const int64_t N = st.range(0), T = st.range(1);
-    const World& w = world();
+    const sim::SimResult& w = world();
     const filter::FilterConfig cfg = oursConfig(static_cast<size_t>(N));
     std::optional<filter::ParticleFilter> pf;
     uint64_t seed = 1;
@@ -216,7 +194,7 @@ void BM_FilterOurs(benchmark::State& st)
         pf.emplace(cfg, w.map, motion::MotionParams{}, seed++);
         pf->initialize();
         st.ResumeTiming();
-        for (int64_t k = 0; k < T; ++k) benchmark::DoNotOptimize(pf->step(w.ds.steps[static_cast<size_t>(k)]));
+        for (int64_t k = 0; k < T; ++k) benchmark::DoNotOptimize(pf->step(w.dataset.steps[static_cast<size_t>(k)]));
     }
     setCounters(st, N, T);
 }
@@ -260,16 +238,16 @@ struct SanityResult
 
 SanityResult sanityOurs(size_t N)
 {
-    const World& w = world();
+    const sim::SimResult& w = world();
     filter::ParticleFilter pf(oursConfig(N), w.map, motion::MotionParams{}, 11);
     pf.initialize();
     SanityResult r;
     double sum = 0;
-    for (size_t k = 0; k < w.ds.steps.size(); ++k)
+    for (size_t k = 0; k < w.dataset.steps.size(); ++k)
     {
-        const auto& s = pf.step(w.ds.steps[k]);
+        const auto& s = pf.step(w.dataset.steps[k]);
         const double e = std::hypot(s.estimate.x - w.truth[k + 1].x, s.estimate.y - w.truth[k + 1].y);
-        if (k + 20 >= w.ds.steps.size()) sum += e;
+        if (k + 20 >= w.dataset.steps.size()) sum += e;
         r.final_err_m = e;
         if (s.resampled)
         {
@@ -284,7 +262,7 @@ SanityResult sanityOurs(size_t N)
 
 SanityResult sanityMrpt(size_t N)
 {
-    const World& w = world();
+    const sim::SimResult& w = world();
     const MrptInputs& in = mrptInputs();
     const mrpt::bayes::CParticleFilter pf = makeMrptFilter();
     mrpt::slam::CMonteCarloLocalization2D pdf;
@@ -292,7 +270,7 @@ SanityResult sanityMrpt(size_t N)
     resetMrpt(pdf, N);
     SanityResult r;
     double sum = 0;
-    for (size_t k = 0; k < w.ds.steps.size(); ++k)
+    for (size_t k = 0; k < w.dataset.steps.size(); ++k)
     {
         mrpt::bayes::CParticleFilter::TParticleFilterStats stats;
         pf.executeOn(pdf, &in.actions[k], &in.frames[k], &stats);
@@ -305,7 +283,7 @@ SanityResult sanityMrpt(size_t N)
         mrpt::poses::CPose2D mean;
         pdf.getMean(mean);
         const double e = std::hypot(mean.x() - w.truth[k + 1].x, mean.y() - w.truth[k + 1].y);
-        if (k + 20 >= w.ds.steps.size()) sum += e;
+        if (k + 20 >= w.dataset.steps.size()) sum += e;
         r.final_err_m = e;
     }
     r.mean_err_last20_m = sum / 20;
@@ -317,7 +295,7 @@ void printSanity(size_t N)
 {
     const SanityResult o = sanityOurs(N), m = sanityMrpt(N);
     std::printf("sanity (untimed), N = %zu, %zu steps from a uniform start, position error vs truth [m]:\n", N,
-                world().ds.steps.size());
+                world().dataset.steps.size());
     std::printf("  %-5s final %6.2f  mean(last 20) %6.2f  resampled %3zu steps  ESS/N after resampling %.3f\n", "ours",
                 o.final_err_m, o.mean_err_last20_m, o.resampled_steps, o.mean_ess_after_resample);
     std::printf("  %-5s final %6.2f  mean(last 20) %6.2f  resampled %3zu steps  ESS/N after resampling %.3f\n", "MRPT",
@@ -343,12 +321,12 @@ int profileRun(const std::string& spec)
                      spec.c_str(), kDatasetSteps);
         return 2;
     }
-    const World& w = world();
+    const sim::SimResult& w = world();
     if (std::strcmp(which, "ours") == 0)
     {
         filter::ParticleFilter pf(oursConfig(static_cast<size_t>(N)), w.map, motion::MotionParams{}, 1);
         pf.initialize();
-        for (long long k = 0; k < T; ++k) pf.step(w.ds.steps[static_cast<size_t>(k)]);
+        for (long long k = 0; k < T; ++k) pf.step(w.dataset.steps[static_cast<size_t>(k)]);
         std::printf("ours: N = %lld, %lld steps done\n", N, T);
     }
     else
@@ -428,6 +406,13 @@ int main(int argc, char** argv)
     {
         if (std::strcmp(argv[i], "--benchmark_color=false") == 0 || std::strcmp(argv[i], "--benchmark_color=no") == 0)
             color = false;
+        if (std::strcmp(argv[i], "--help") == 0)  // Google Benchmark's usage follows, then it exits
+            std::printf("amm-bench [--amm_no_sanity] [--amm_profile=ours|mrpt:N:steps] [Google Benchmark flags]\n"
+                        "  --amm_no_sanity   skip the untimed localisation check printed first\n"
+                        "  --amm_profile=... run one filter for `steps` steps (<= %zu) without Google Benchmark\n"
+                        "                    (for valgrind --tool=callgrind), then exit\n"
+                        "  e.g. --benchmark_filter=BM_Filter: the filter comparison and its summary only\n\n",
+                        kDatasetSteps);
         if (std::strcmp(argv[i], "--amm_no_sanity") == 0)
             sanity = false;
         else if (std::strncmp(argv[i], "--amm_profile=", 14) == 0)
