@@ -7,7 +7,7 @@
 #   fuzz        each fuzz target's committed regressions, then FUZZ_SECONDS
 #               (default here 30) of fuzzing from its seeds (scripts/run-fuzz.sh,
 #               same build-san/).
-# and prints each phase's wall time and test count. Exit status non-zero if any
+# and prints each phase's wall and CPU time and test count. Exit status non-zero if any
 # phase failed. AMM_TESTS=quick runs the release phase only (local use; CI
 # runs all three). Extra arguments go to the release phase's ctest.
 set -uo pipefail
@@ -21,17 +21,28 @@ release() {
   scripts/install-deps.sh && scripts/build.sh && (cd build && ctest --output-on-failure -j"${AMM_JOBS:-$(nproc)}" "$@")
 }
 
+# cpu_now: sets CPU_NOW to the CPU seconds (user + system) used so far by this
+# script's finished children (`times` must run in this shell, not in $(...)).
+cpu_now() {
+  times >"$logs/times"
+  CPU_NOW=$(awk 'NR == 2 { n = 0; for (i = 1; i <= 2; i++) { split($i, a, "m"); sub("s", "", a[2]); n += a[1] * 60 + a[2] }
+                           printf "%.0f\n", n }' "$logs/times")
+}
+
 # phase NAME COMMAND...: runs COMMAND, its output shown and kept for the summary.
 phase() {
-  local name=$1 start rc counts
+  local name=$1 start cpu rc counts
   shift
   echo "=== run-tests: $name"
   start=$(date +%s)
+  cpu_now
+  cpu=$CPU_NOW
   "$@" 2>&1 | tee "$logs/$name.log"
   rc=${PIPESTATUS[0]}
+  cpu_now
   counts=$(grep -E '^[0-9]+% tests passed' "$logs/$name.log" | tail -n 1)
-  summary+=("$(printf '%-10s %5d s  %-6s %s' "$name" $(($(date +%s) - start)) \
-    "$([ "$rc" -eq 0 ] && echo ok || echo FAILED)" "${counts:-no ctest summary}")")
+  summary+=("$(printf '%-10s %5d s wall %5d s CPU  %-6s %s' "$name" $(($(date +%s) - start)) \
+    $((CPU_NOW - cpu)) "$([ "$rc" -eq 0 ] && echo ok || echo FAILED)" "${counts:-no ctest summary}")")
   [ "$rc" -eq 0 ] || failed=1
 }
 
@@ -46,7 +57,8 @@ case ${AMM_TESTS:-all} in
   quick) summary+=("sanitizers and fuzz skipped (AMM_TESTS=quick)") ;;
   *) echo "run-tests: AMM_TESTS must be all or quick, got '${AMM_TESTS}'" >&2; failed=1 ;;
 esac
-echo "=== run-tests: summary (wall times)"
+echo "=== run-tests: summary"
 printf '%s\n' "${summary[@]}"
-echo "total      $(($(date +%s) - total_start)) s"
+cpu_now
+echo "total      $(($(date +%s) - total_start)) s wall $CPU_NOW s CPU (load average now: $(cut -d' ' -f1-3 /proc/loadavg))"
 exit "$failed"
