@@ -92,6 +92,11 @@ class ParticleFilter
 
     const ParticleSet& particles() const { return particles_; }
     const std::vector<double>& logWeights() const { return logw_; }
+    /// Ancestors of the current particles in the previous step's set (the
+    /// identity when that step did not resample). Inside a step's extra
+    /// likelihood: those of the predicted particles (sonar landmarks keep a
+    /// map per particle and re-index it with them).
+    const std::vector<uint32_t>& ancestors() const { return ancestors_; }
     /// History records 0..t (empty when keep_history is off).
     const std::vector<StepRecord>& history() const { return history_; }
     /// Drops history records older than `keep_last` steps (sliding windows);
