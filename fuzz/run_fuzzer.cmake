@@ -52,6 +52,12 @@ macro(replay input)
   endif()
 endmacro()
 
+# Scratch space: the fuzz targets write each input to $TMPDIR/amm-fuzz-PID.*,
+# and fork mode its job directories; keep them in WORK, emptied every run.
+file(REMOVE_RECURSE ${WORK})
+file(MAKE_DIRECTORY ${WORK}/corpus ${WORK}/artifacts ${WORK}/tmp)
+set(ENV{TMPDIR} ${WORK}/tmp)
+
 file(GLOB regressions ${REGRESSIONS}/*)
 list(FILTER regressions EXCLUDE REGEX "(README[^/]*|\\.mrpt-oom)$")
 foreach(input IN LISTS regressions)
@@ -76,8 +82,6 @@ foreach(input IN LISTS known_mrpt)
   endif()
 endforeach()
 
-file(REMOVE_RECURSE ${WORK})
-file(MAKE_DIRECTORY ${WORK}/corpus ${WORK}/artifacts)
 file(GLOB seeds ${CORPUS}/*)
 file(COPY ${seeds} DESTINATION ${WORK}/corpus)
 execute_process(COMMAND timeout -k 10 ${fuzz_bound} ${FUZZER} ${LIMITS} ${FUZZ_ARGS} -max_total_time=${SECONDS}
