@@ -14,14 +14,17 @@ void LandmarkConfig::fromIni(io::IniReader& ini)
     const std::string s = kSection;
     ini.claimSection(s);
     range_std_m = ini.getDouble(s, "range_std_m", range_std_m, io::Bounds::gt(0));
-    along_std_m = ini.getDouble(s, "along_std_m", along_std_m, io::Bounds::ge(0));
+    along_std_m = ini.getDouble(s, "along_std_m", along_std_m, io::Bounds::gt(0));
     gate_m = ini.getDouble(s, "gate_m", gate_m, io::Bounds::gt(0));
-    ratio = ini.getDouble(s, "ratio", ratio, io::Bounds::openClosed(0, 1));
     max_descriptor_distance = ini.getDouble(s, "max_descriptor_distance", max_descriptor_distance, io::Bounds::gt(0));
     outlier_weight = ini.getDouble(s, "outlier_weight", outlier_weight, io::Bounds::ge(0));
     max_landmarks = static_cast<int>(ini.getInt(s, "max_landmarks", max_landmarks, 0, 100000000));
     min_age_steps = static_cast<int>(ini.getInt(s, "min_age_steps", min_age_steps, 0, 100000000));
     same_point_m = ini.getDouble(s, "same_point_m", same_point_m, io::Bounds::ge(0));
+    gate_sigma = ini.getDouble(s, "gate_sigma", gate_sigma, io::Bounds::gt(0));
+    descriptor_scale = ini.getDouble(s, "descriptor_scale", descriptor_scale, io::Bounds::gt(0));
+    association_margin = ini.getDouble(s, "association_margin", association_margin, io::Bounds::ge(0));
+    context_blocks = static_cast<int>(ini.getInt(s, "context_blocks", context_blocks, 0, 10));
 }
 
 void LandmarkConfig::toIni(io::IniWriter& out) const
@@ -30,35 +33,94 @@ void LandmarkConfig::toIni(io::IniWriter& out) const
     out.set(s, "range_std_m", range_std_m);
     out.set(s, "along_std_m", along_std_m);
     out.set(s, "gate_m", gate_m);
-    out.set(s, "ratio", ratio);
     out.set(s, "max_descriptor_distance", max_descriptor_distance);
     out.set(s, "outlier_weight", outlier_weight);
     out.set(s, "max_landmarks", max_landmarks);
     out.set(s, "min_age_steps", min_age_steps);
     out.set(s, "same_point_m", same_point_m);
+    out.set(s, "gate_sigma", gate_sigma);
+    out.set(s, "descriptor_scale", descriptor_scale);
+    out.set(s, "association_margin", association_margin);
+    out.set(s, "context_blocks", context_blocks);
 }
+
+namespace
+{
+/// Keypoint times from the ping timestamps (rows interpolated).
+std::vector<double> rowTimes(const std::vector<SideScanPing>& pings, const std::vector<SeabedLandmark>& kps)
+{
+    std::vector<double> t;
+    const int n = static_cast<int>(pings.size());
+    for (const auto& L : kps)
+    {
+        const double r = std::clamp(static_cast<double>(L.row), 0.0, double(n - 1));
+        const int r0 = static_cast<int>(std::floor(r)), r1 = std::min(r0 + 1, n - 1);
+        const double t0 = mrpt::Clock::toDouble(pings[r0].timestamp), t1 = mrpt::Clock::toDouble(pings[r1].timestamp);
+        t.push_back(t0 + (r - r0) * (t1 - t0));
+    }
+    return t;
+}
+}  // namespace
 
 const BlockFeatures& FeatureCache::get(const std::shared_ptr<mrpt::obs::CObservation>& obs)
 {
+    return get(std::vector<std::shared_ptr<mrpt::obs::CObservation>>{obs}, 0);
+}
+
+const BlockFeatures& FeatureCache::get(const std::vector<std::shared_ptr<mrpt::obs::CObservation>>& window,
+                                       size_t middle)
+{
+    const auto& obs = window.at(middle);
     auto it = cache_.find(obs.get());
     if (it != cache_.end()) return it->second.second;
     BlockFeatures f;
-    if (const auto* ss = dynamic_cast<const CObservationSideScan*>(obs.get()); ss && !ss->pings.empty())
+    const auto* mid = dynamic_cast<const CObservationSideScan*>(obs.get());
+    if (mid && !mid->pings.empty())
     {
-        const auto b = processBlock(ss->pings, 0, ss->pings.size(), params_);
+        // Context blocks must continue the middle one: same sample counts and
+        // range, later in time; the first block that does not fit ends the
+        // context on its side.
+        const auto& m0 = mid->pings.front();
+        auto fits = [&](const CObservationSideScan* b) {
+            if (!b || b->pings.empty()) return false;
+            for (const auto& p : b->pings)
+                if (p.port.size() != m0.port.size() || p.stbd.size() != m0.stbd.size() ||
+                    p.slant_range_m != m0.slant_range_m)
+                    return false;
+            return true;
+        };
+        size_t lo = middle, hi = middle;
+        while (lo > 0 && fits(dynamic_cast<const CObservationSideScan*>(window[lo - 1].get())) &&
+               dynamic_cast<const CObservationSideScan*>(window[lo - 1].get())->pings.back().timestamp <
+                   dynamic_cast<const CObservationSideScan*>(window[lo].get())->pings.front().timestamp)
+            --lo;
+        while (hi + 1 < window.size() && fits(dynamic_cast<const CObservationSideScan*>(window[hi + 1].get())) &&
+               dynamic_cast<const CObservationSideScan*>(window[hi + 1].get())->pings.front().timestamp >
+                   dynamic_cast<const CObservationSideScan*>(window[hi].get())->pings.back().timestamp)
+            ++hi;
+        if (!fits(mid)) lo = hi = middle;
+        std::vector<SideScanPing> pings;
+        size_t row0 = 0;
+        for (size_t j = lo; j <= hi; ++j)
+        {
+            const auto* b = dynamic_cast<const CObservationSideScan*>(window[j].get());
+            if (j == middle) row0 = pings.size();
+            pings.insert(pings.end(), b->pings.begin(), b->pings.end());
+        }
+        const size_t row1 = row0 + mid->pings.size();
+        ProcessingParams all = params_;
+        all.max_keypoints_per_block = std::numeric_limits<int>::max() / 2;
+        const auto b = processBlock(pings, 0, pings.size(), all);
         f.ok = b.ok;
         if (b.ok)
         {
-            f.landmarks = b.landmarks;
-            const int n = static_cast<int>(ss->pings.size());
+            // processBlock returns the keypoints strongest first.
             for (const auto& L : b.landmarks)
             {
-                const double r = std::clamp(static_cast<double>(L.row), 0.0, double(n - 1));
-                const int r0 = static_cast<int>(std::floor(r)), r1 = std::min(r0 + 1, n - 1);
-                const double t0 = mrpt::Clock::toDouble(ss->pings[r0].timestamp),
-                             t1 = mrpt::Clock::toDouble(ss->pings[r1].timestamp);
-                f.t.push_back(t0 + (r - r0) * (t1 - t0));
+                if (static_cast<int>(f.landmarks.size()) >= params_.max_keypoints_per_block) break;
+                if (L.row >= row0 - 0.5 && L.row < row1 - 0.5) f.landmarks.push_back(L);
             }
+            f.t = rowTimes(pings, f.landmarks);
         }
     }
     return cache_.emplace(obs.get(), std::make_pair(obs, std::move(f))).first->second.second;
@@ -73,7 +135,7 @@ void DynamicLandmarkMap::install(filter::ParticleFilter& pf)
 {
     filter::ParticleFilter* p = &pf;
     pf.setExtraLikelihood([this, p](const data::Step& s, const filter::ParticleSet& ps, std::vector<double>& ll) {
-        return apply(s, ps, ll, p->lastStats().estimate);
+        return apply(s, ps, p->logWeights(), p->ancestors(), ll);
     });
 }
 
@@ -83,20 +145,46 @@ motion::Pose2 DynamicLandmarkMap::backAlongArc(const motion::Pose2& x, const mot
     return motion::VelocityModel::propagate(x, motion::Velocities{-u.v, -u.w, 0}, back);
 }
 
-void DynamicLandmarkMap::flushPending(const motion::Pose2& est)
+motion::Pose2 DynamicLandmarkMap::relativePose(double t) const
 {
-    for (const auto& pd : pending_)
+    motion::Pose2 p{0, 0, 0};
+    if (controls_.empty()) return p;
+    double tau = controls_.back().first;
+    for (auto it = controls_.rbegin(); it != controls_.rend(); ++it)
     {
-        if (static_cast<int>(map_.size()) >= cfg_.max_landmarks) break;
-        const auto p = backAlongArc(est, pd.u, pd.back);
-        Landmark L;
-        L.x = p.x - std::sin(p.yaw) * pd.kp.y_m;
-        L.y = p.y + std::cos(p.yaw) * pd.kp.y_m;
-        L.descriptor = pd.kp.descriptor;
-        L.created_step = step_ - 1;
-        map_.push_back(L);
+        const double tj = it->first, start = tj - it->second.dt;
+        const bool oldest = std::next(it) == controls_.rend();
+        // The oldest control also covers anything before it.
+        const double from = oldest ? t : std::max(t, start);
+        const double back = std::min(tau, tj) - from;
+        if (back > 0) p = backAlongArc(p, it->second, back);
+        tau = std::min(tau, start);
+        if (t >= start) break;
     }
-    pending_.clear();
+    return p;
+}
+
+void DynamicLandmarkMap::reindex(const std::vector<uint32_t>& a)
+{
+    const size_t N = a.size();
+    bool identity = true;
+    for (size_t i = 0; i < N && identity; ++i) identity = a[i] == i;
+    if (identity) return;
+    std::vector<float> tmp(N);
+    for (auto* v : {&lx_, &ly_})
+        for (auto& col : *v)
+        {
+            for (size_t i = 0; i < N; ++i) tmp[i] = col[a[i]];
+            col.swap(tmp);
+        }
+}
+
+void DynamicLandmarkMap::refreshMean(size_t j, const std::vector<double>& w)
+{
+    double sx = 0, sy = 0;
+    for (size_t i = 0; i < w.size(); ++i) sx += w[i] * lx_[j][i], sy += w[i] * ly_[j][i];
+    map_[j].x = sx;
+    map_[j].y = sy;
 }
 
 namespace
@@ -113,106 +201,201 @@ double descDist(const std::array<float, 128>& a, const std::array<float, 128>& b
 }
 }  // namespace
 
-bool DynamicLandmarkMap::apply(const data::Step& s, const filter::ParticleSet& ps, std::vector<double>& loglik,
-                               const motion::Pose2& prev)
+bool DynamicLandmarkMap::apply(const data::Step& s, const filter::ParticleSet& ps, const std::vector<double>& logw,
+                               const std::vector<uint32_t>& ancestors, std::vector<double>& loglik)
 {
     ++step_;
-    flushPending(prev);
-    const motion::Pose2 pred = motion::VelocityModel::propagate(prev, motion::Velocities{s.u.v, s.u.w, 0}, s.u.dt);
-    bool any = false;
     const size_t N = ps.size();
-    std::vector<double> tmp(N);
-    const double ir2 = 1.0 / (cfg_.range_std_m * cfg_.range_std_m);
-    const double ia2 = cfg_.along_std_m > 0 ? 1.0 / (cfg_.along_std_m * cfg_.along_std_m) : 0.0;
-    // Gate: gate_m at most, else 3 standard deviations of the predicted
-    // particle cloud plus same_point_m (a wrong association is likely when the
-    // gate is much wider than the real uncertainty).
-    double mxp = 0, myp = 0, vxy = 0;
-    for (size_t i = 0; i < N; ++i) mxp += ps.x[i] / N, myp += ps.y[i] / N;
-    for (size_t i = 0; i < N; ++i) vxy += (std::pow(ps.x[i] - mxp, 2) + std::pow(ps.y[i] - myp, 2)) / N;
-    const double gate = std::min(cfg_.gate_m, 3 * std::sqrt(vxy) + cfg_.same_point_m);
-    for (const auto& obs : s.other)
+    if (N == 0) return false;
+    if (!lx_.empty() && lx_.front().size() != N)
+        throw std::logic_error("DynamicLandmarkMap: the number of particles changed");
+    if (ancestors.size() == N) reindex(ancestors);
+    controls_.emplace_back(s.t, s.u);
+    while (controls_.size() > static_cast<size_t>(4 * cfg_.context_blocks + 8)) controls_.pop_front();
+    // Normalised weights of the predicted particles (the previous posterior's).
+    std::vector<double> w(N, 1.0 / static_cast<double>(N));
+    if (logw.size() == N)
     {
-        if (!obs) continue;
-        const BlockFeatures& f = cache_->get(obs);
-        if (!f.ok) continue;
-        for (size_t k = 0; k < f.landmarks.size(); ++k)
+        double mx = -std::numeric_limits<double>::infinity(), sum = 0;
+        for (double l : logw) mx = std::max(mx, l);
+        if (std::isfinite(mx))
         {
-            const auto& kp = f.landmarks[k];
-            ++keypoints_;
-            const double back = s.t - f.t[k];
-            const auto pr = backAlongArc(pred, s.u, back);
-            const double qx = pr.x - std::sin(pr.yaw) * kp.y_m, qy = pr.y + std::cos(pr.yaw) * kp.y_m;
-            // Nearest descriptor among old and young landmarks in the gate.
-            int best = -1, youngBest = -1;
-            double d1 = std::numeric_limits<double>::infinity(), y1 = d1;
-            std::vector<std::pair<double, int>> cand;
-            for (size_t j = 0; j < map_.size(); ++j)
-            {
-                const auto& L = map_[j];
-                if (std::hypot(L.x - qx, L.y - qy) > gate) continue;
-                const double d = descDist(L.descriptor, kp.descriptor);
-                if (L.created_step + cfg_.min_age_steps > step_)
-                {
-                    if (d < y1 && std::hypot(L.x - qx, L.y - qy) < cfg_.same_point_m) y1 = d, youngBest = static_cast<int>(j);
-                    continue;
-                }
-                cand.push_back({d, static_cast<int>(j)});
-                if (d < d1) d1 = d, best = static_cast<int>(j);
-            }
-            // Candidates: descriptor within max_descriptor_distance; if the
-            // nearest passes the ratio test against another seabed point, it
-            // alone is kept; otherwise every candidate is kept and each particle
-            // is weighted by the mixture over them (soft association: the
-            // particles near the truth explain the keypoint with the right
-            // landmark, so an ambiguous descriptor cannot drag the estimate).
-            std::vector<int> use;
-            if (best >= 0 && d1 < cfg_.max_descriptor_distance)
-            {
-                double d2 = std::numeric_limits<double>::infinity();
-                for (const auto& [d, j] : cand)
-                    if (j != best && std::hypot(map_[j].x - map_[best].x, map_[j].y - map_[best].y) > cfg_.same_point_m)
-                        d2 = std::min(d2, d);
-                if (!(d2 < 1e300) || d1 < cfg_.ratio * d2)
-                    use.push_back(best);
-                else
-                    for (const auto& [d, j] : cand)
-                        if (d < cfg_.max_descriptor_distance) use.push_back(j);
-            }
-            if (use.empty())
-            {
-                if (!(youngBest >= 0 && y1 < cfg_.max_descriptor_distance)) pending_.push_back({kp, back, s.u});
-                continue;
-            }
-            for (const int j : use) ++map_[j].observations;
-            ++matched_;
-            any = true;
-            double mx = -std::numeric_limits<double>::infinity();
-            const double lw = -std::log(double(use.size()));
+            for (size_t i = 0; i < N; ++i) sum += (w[i] = std::exp(logw[i] - mx));
+            for (auto& x : w) x /= sum;
+        }
+    }
+
+    // The block whose keypoints are used this step: the middle of the window.
+    const std::shared_ptr<mrpt::obs::CObservation>* newest = nullptr;
+    for (const auto& o : s.other)
+        if (o && dynamic_cast<const CObservationSideScan*>(o.get())) newest = &o;
+    if (!newest) return false;
+    const size_t C = static_cast<size_t>(cfg_.context_blocks);
+    window_.push_back(*newest);
+    while (window_.size() > 2 * C + 1) window_.pop_front();
+    if (window_.size() < C + 1) return false;
+    const size_t middle = window_.size() - 1 - C;  // C blocks after it (fewer only while filling)
+    const std::vector<std::shared_ptr<mrpt::obs::CObservation>> win(window_.begin(), window_.end());
+    const BlockFeatures& f = cache_->get(win, middle);
+    if (!f.ok) return false;
+
+    bool any = false;
+    const double r2 = cfg_.range_std_m * cfg_.range_std_m, a2 = cfg_.along_std_m * cfg_.along_std_m;
+    std::vector<double> zx(N), zy(N), tmp(N);
+    for (size_t k = 0; k < f.landmarks.size(); ++k)
+    {
+        const auto& kp = f.landmarks[k];
+        ++keypoints_;
+        // z_i = x_i ⊕ Δ ⊕ (0, y), and the measurement noise R in the world
+        // frame at the mean sensor heading.
+        const motion::Pose2 d = relativePose(f.t[k]);
+        const double cd = std::cos(d.yaw), sd = std::sin(d.yaw);
+        double qx = 0, qy = 0, qxx = 0, qyy = 0, mc = 0, ms = 0;
+        for (size_t i = 0; i < N; ++i)
+        {
+            const double c = std::cos(ps.yaw[i]), sn = std::sin(ps.yaw[i]);
+            const double px = ps.x[i] + c * d.x - sn * d.y, py = ps.y[i] + sn * d.x + c * d.y;
+            const double cr = c * cd - sn * sd, sr = sn * cd + c * sd;  // heading of p_r
+            zx[i] = px - sr * kp.y_m;
+            zy[i] = py + cr * kp.y_m;
+            qx += w[i] * zx[i], qy += w[i] * zy[i], qxx += w[i] * zx[i] * zx[i], qyy += w[i] * zy[i] * zy[i];
+            mc += w[i] * cr, ms += w[i] * sr;
+        }
+        const double qvar = std::max(0.0, 0.5 * ((qxx - qx * qx) + (qyy - qy * qy)));
+        const double th = std::atan2(ms, mc), ct = std::cos(th), st = std::sin(th);
+        // R = Rot·diag(σ_a², σ_r²)·Rotᵀ (along = heading, across = left).
+        const double Rxx = a2 * ct * ct + r2 * st * st, Ryy = a2 * st * st + r2 * ct * ct, Rxy = (a2 - r2) * ct * st;
+
+        // Candidates: old landmarks near the prediction; young ones within
+        // same_point_m (this pass) only stop the keypoint from being stored twice.
+        bool young = false;
+        std::vector<std::pair<double, int>> cand;   // (descriptor distance, index), in the gate
+        std::vector<std::pair<double, int>> score;  // (association score, index)
+        const double pre = cfg_.gate_m + 3 * std::sqrt(qvar) + 1;
+        for (size_t j = 0; j < map_.size(); ++j)
+        {
+            const auto& L = map_[j];
+            if (std::abs(L.x - qx) > pre || std::abs(L.y - qy) > pre) continue;
+            // Innovation statistics over the particles.
+            double nx = 0, ny = 0, nxx = 0, nyy = 0;
+            const float* lx = lx_[j].data();
+            const float* ly = ly_[j].data();
             for (size_t i = 0; i < N; ++i)
             {
-                const auto p = backAlongArc(ps.pose(i), s.u, back);
-                const double c = std::cos(p.yaw), sn = std::sin(p.yaw);
-                double best_ll = -std::numeric_limits<double>::infinity(), sum = 0;
-                double lls[64];
-                const size_t nu = std::min<size_t>(use.size(), 64);
-                for (size_t m = 0; m < nu; ++m)
-                {
-                    const auto& L = map_[use[m]];
-                    const double dx = L.x - p.x, dy = L.y - p.y;
-                    const double along = dx * c + dy * sn, across = -dx * sn + dy * c;
-                    const double rho = (across >= 0 ? 1.0 : -1.0) * std::hypot(dx, dy);
-                    const double e = rho - kp.y_m;
-                    lls[m] = -0.5 * (e * e * ir2 + along * along * ia2);
-                    best_ll = std::max(best_ll, lls[m]);
-                }
-                for (size_t m = 0; m < nu; ++m) sum += std::exp(lls[m] - best_ll);
-                tmp[i] = best_ll + std::log(sum) + lw;
-                mx = std::max(mx, tmp[i]);
+                const double ex = zx[i] - lx[i], ey = zy[i] - ly[i];
+                nx += w[i] * ex, ny += w[i] * ey, nxx += w[i] * ex * ex, nyy += w[i] * ey * ey;
             }
-            // Robust: log(ε + exp(ll)) relative to the best particle, so a
-            // wrong association flattens rather than empties the weights.
-            for (size_t i = 0; i < N; ++i) loglik[i] += std::log(cfg_.outlier_weight + std::exp(tmp[i] - mx));
+            const double g = std::hypot(nx, ny);
+            if (L.created_step + cfg_.min_age_steps > step_)
+            {
+                young = young || g < cfg_.same_point_m;
+                continue;
+            }
+            const double v = 0.5 * (L.pxx + L.pyy + Rxx + Ryy) + std::max(0.0, 0.5 * ((nxx - nx * nx) + (nyy - ny * ny)));
+            if (g > cfg_.gate_m || g * g > cfg_.gate_sigma * cfg_.gate_sigma * v) continue;
+            const double dd = std::min(descDist(L.descriptor, kp.descriptor), descDist(L.descriptor, kp.descriptor_turned));
+            cand.push_back({dd, static_cast<int>(j)});
+            if (dd >= cfg_.max_descriptor_distance) continue;
+            const double sdd = dd / cfg_.descriptor_scale;
+            score.push_back({g * g / v + sdd * sdd + std::log(v), static_cast<int>(j)});
+        }
+        std::sort(cand.begin(), cand.end());
+        std::sort(score.begin(), score.end());
+        // The best-scoring landmark alone if the best one of another seabed
+        // point scores at least association_margin worse; else all within the
+        // margin (soft association).
+        std::vector<int> use;
+        if (!score.empty())
+        {
+            const auto& B = map_[score[0].second];
+            use.push_back(score[0].second);
+            for (size_t m = 1; m < score.size() && use.size() < 64; ++m)
+            {
+                if (score[m].first > score[0].first + cfg_.association_margin) break;
+                const auto& L = map_[score[m].second];
+                if (std::hypot(L.x - B.x, L.y - B.y) > cfg_.same_point_m) use.push_back(score[m].second);
+            }
+        }
+        if (use.empty())
+        {
+            int created = -1;
+            if (!young && static_cast<int>(map_.size()) < cfg_.max_landmarks)
+            {
+                Landmark L;
+                L.x = qx, L.y = qy;
+                L.pxx = Rxx, L.pxy = Rxy, L.pyy = Ryy;
+                L.var = 0.5 * (Rxx + Ryy);
+                L.descriptor = kp.descriptor;
+                L.created_step = step_;
+                map_.push_back(L);
+                lx_.emplace_back(zx.begin(), zx.end());
+                ly_.emplace_back(zy.begin(), zy.end());
+                created = static_cast<int>(map_.size() - 1);
+            }
+            if (observer_) observer_({step_, f.t[k], kp.y_m, created, {}, cand, qx, qy});
+            continue;
+        }
+        if (observer_) observer_({step_, f.t[k], kp.y_m, -1, use, cand, qx, qy});
+        if (use.size() > 1) ++ambiguous_;
+        for (const int j : use) ++map_[j].observations;
+        ++matched_;
+        any = true;
+        // Per-particle likelihood, a mixture over the associated landmarks.
+        struct Gauss
+        {
+            double ixx, ixy, iyy, lognorm;
+        };
+        std::vector<Gauss> G;
+        for (const int j : use)
+        {
+            const auto& L = map_[j];
+            const double sxx = L.pxx + Rxx, sxy = L.pxy + Rxy, syy = L.pyy + Ryy;
+            const double det = sxx * syy - sxy * sxy;
+            G.push_back({syy / det, -sxy / det, sxx / det, -0.5 * std::log(4 * M_PI * M_PI * det)});
+        }
+        double mx = -std::numeric_limits<double>::infinity();
+        const double lw = -std::log(double(use.size()));
+        for (size_t i = 0; i < N; ++i)
+        {
+            double best = -std::numeric_limits<double>::infinity(), lls[64];
+            for (size_t m = 0; m < use.size(); ++m)
+            {
+                const double ex = zx[i] - lx_[use[m]][i], ey = zy[i] - ly_[use[m]][i];
+                lls[m] = G[m].lognorm - 0.5 * (G[m].ixx * ex * ex + 2 * G[m].ixy * ex * ey + G[m].iyy * ey * ey);
+                best = std::max(best, lls[m]);
+            }
+            double sum = 0;
+            for (size_t m = 0; m < use.size(); ++m) sum += std::exp(lls[m] - best);
+            tmp[i] = best + std::log(sum) + lw;
+            mx = std::max(mx, tmp[i]);
+        }
+        if (!std::isfinite(mx)) continue;
+        for (size_t i = 0; i < N; ++i) loglik[i] += std::log(cfg_.outlier_weight + std::exp(tmp[i] - mx));
+        // Kalman update of each particle's landmark (unique association only).
+        if (use.size() == 1)
+        {
+            const int j = use[0];
+            auto& L = map_[j];
+            const double sxx = L.pxx + Rxx, sxy = L.pxy + Rxy, syy = L.pyy + Ryy;
+            const double det = sxx * syy - sxy * sxy;
+            const double ixx = syy / det, ixy = -sxy / det, iyy = sxx / det;
+            // K = P S⁻¹
+            const double kxx = L.pxx * ixx + L.pxy * ixy, kxy = L.pxx * ixy + L.pxy * iyy;
+            const double kyx = L.pxy * ixx + L.pyy * ixy, kyy = L.pxy * ixy + L.pyy * iyy;
+            float* lx = lx_[j].data();
+            float* ly = ly_[j].data();
+            for (size_t i = 0; i < N; ++i)
+            {
+                const double ex = zx[i] - lx[i], ey = zy[i] - ly[i];
+                lx[i] = static_cast<float>(lx[i] + kxx * ex + kxy * ey);
+                ly[i] = static_cast<float>(ly[i] + kyx * ex + kyy * ey);
+            }
+            // P ← (I − K) P
+            const double pxx = (1 - kxx) * L.pxx - kxy * L.pxy, pxy = (1 - kxx) * L.pxy - kxy * L.pyy;
+            const double pyy = -kyx * L.pxy + (1 - kyy) * L.pyy;
+            L.pxx = pxx, L.pxy = pxy, L.pyy = pyy;
+            L.var = 0.5 * (pxx + pyy);
+            refreshMean(j, w);
         }
     }
     return any;

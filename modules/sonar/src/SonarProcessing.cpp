@@ -5,6 +5,7 @@
 #include <numeric>
 #include <opencv2/core.hpp>
 #include <opencv2/features2d.hpp>
+#include <opencv2/imgproc.hpp>
 #include <sstream>
 
 #include "amm/io/IniReader.h"
@@ -25,9 +26,14 @@ void ProcessingParams::fromIni(io::IniReader& ini, const std::string& s)
         ini.getDouble(s, "sift_contrast_threshold", sift_contrast_threshold, io::Bounds::gt(0));
     sift_edge_threshold = ini.getDouble(s, "sift_edge_threshold", sift_edge_threshold, io::Bounds::gt(0));
     sift_sigma = ini.getDouble(s, "sift_sigma", sift_sigma, io::Bounds::gt(0));
+    sift_upright = ini.getBool(s, "sift_upright", sift_upright);
+    keypoint_polarity = ini.getEnum(s, "keypoint_polarity", keypoint_polarity,
+                                    {{"any", Polarity::Any}, {"bright", Polarity::Bright}, {"dark", Polarity::Dark}});
     max_keypoints_per_block =
         static_cast<int>(ini.getInt(s, "max_keypoints_per_block", max_keypoints_per_block, 0, 100000));
     ping_spacing_m = ini.getDouble(s, "ping_spacing_m", ping_spacing_m, io::Bounds::gt(0));
+    min_ground_range_m = ini.getDouble(s, "min_ground_range_m", min_ground_range_m, io::Bounds::ge(0));
+    despeckle_sigma_px = ini.getDouble(s, "despeckle_sigma_px", despeckle_sigma_px, io::Bounds::closed(0, 50));
     min_pings_per_block = static_cast<int>(ini.getInt(s, "min_pings_per_block", min_pings_per_block, 1, 100000));
     validate(ini.name() + ": [" + s + "]");
 }
@@ -57,8 +63,14 @@ void ProcessingParams::toIni(io::IniWriter& out, const std::string& s) const
     out.set(s, "sift_contrast_threshold", sift_contrast_threshold);
     out.set(s, "sift_edge_threshold", sift_edge_threshold);
     out.set(s, "sift_sigma", sift_sigma);
+    out.set(s, "sift_upright", sift_upright);
+    out.set(s, "keypoint_polarity", keypoint_polarity == Polarity::Bright ? "bright"
+                                    : keypoint_polarity == Polarity::Dark ? "dark"
+                                                                          : "any");
     out.set(s, "max_keypoints_per_block", max_keypoints_per_block);
     out.set(s, "ping_spacing_m", ping_spacing_m);
+    out.set(s, "min_ground_range_m", min_ground_range_m);
+    out.set(s, "despeckle_sigma_px", despeckle_sigma_px);
     out.set(s, "min_pings_per_block", min_pings_per_block);
 }
 
@@ -262,22 +274,85 @@ BlockResult processBlock(const std::vector<SideScanPing>& pings, size_t begin, s
     b.along_m = alongTrackOffsets(pings, begin, end, prm.ping_spacing_m);
 
     // SIFT, strongest `max_keypoints_per_block` by response.
-    const cv::Mat img(g.rows, g.cols, CV_8UC1, b.image.data());
+    cv::Mat img(g.rows, g.cols, CV_8UC1, b.image.data());
+    if (prm.despeckle_sigma_px > 0)
+    {
+        cv::Mat blurred;
+        cv::GaussianBlur(img, blurred, cv::Size(0, 0), prm.despeckle_sigma_px, prm.despeckle_sigma_px, cv::BORDER_REFLECT);
+        blurred.copyTo(img);  // into b.image: the image the keypoints are found on
+    }
     auto sift = cv::SIFT::create(0, 3, prm.sift_contrast_threshold, prm.sift_edge_threshold, prm.sift_sigma);
     std::vector<cv::KeyPoint> all;
-    cv::Mat desc;
-    sift->detectAndCompute(img, cv::noArray(), all, desc);
-    b.keypoints_detected = all.size();  // including orientation duplicates
+    cv::Mat desc, descTurned;
+    if (prm.sift_upright)
+    {
+        // Detect, drop the orientation copies (same point and scale), then
+        // compute the descriptors at angle 0.
+        std::vector<cv::KeyPoint> det;
+        sift->detect(img, det);
+        b.keypoints_detected = det.size();
+        std::stable_sort(det.begin(), det.end(),
+                         [](const cv::KeyPoint& a, const cv::KeyPoint& c) { return a.response > c.response; });
+        for (auto& kp : det)
+        {
+            bool dup = false;
+            for (const auto& k : all)
+                dup = dup || (std::abs(k.pt.x - kp.pt.x) < 1e-3f && std::abs(k.pt.y - kp.pt.y) < 1e-3f &&
+                              std::abs(k.size - kp.size) < 1e-3f);
+            if (dup) continue;
+            kp.angle = 0;
+            all.push_back(kp);
+        }
+        if (!all.empty())
+        {
+            sift->compute(img, all, desc);
+            auto turned = all;
+            for (auto& kp : turned) kp.angle = 180;
+            sift->compute(img, turned, descTurned);
+        }
+    }
+    else
+    {
+        sift->detectAndCompute(img, cv::noArray(), all, desc);
+        b.keypoints_detected = all.size();  // including orientation duplicates
+    }
     std::vector<int> order(all.size());
     std::iota(order.begin(), order.end(), 0);
     std::stable_sort(order.begin(), order.end(),
                      [&](int a, int c) { return all[a].response > all[c].response; });
+    // Polarity of each keypoint: inner disc against the ring around it.
+    std::vector<float> contrast(all.size(), 0.0f);
+    for (size_t k = 0; k < all.size(); ++k)
+    {
+        const double r1 = std::max(1.0, all[k].size / 4.0), r2 = std::max(2.0, all[k].size / 2.0);
+        const int cx = static_cast<int>(std::lround(all[k].pt.x)), cy = static_cast<int>(std::lround(all[k].pt.y));
+        const int R = static_cast<int>(std::ceil(r2));
+        double si = 0, so = 0;
+        int ni = 0, no = 0;
+        for (int dy = -R; dy <= R; ++dy)
+            for (int dx = -R; dx <= R; ++dx)
+            {
+                const int x = cx + dx, y = cy + dy;
+                if (x < 0 || y < 0 || x >= g.cols || y >= g.rows) continue;
+                const double d = std::hypot(double(dx), double(dy));
+                const double v = b.image[size_t(y) * g.cols + x];
+                if (d <= r1)
+                    si += v, ++ni;
+                else if (d <= r2)
+                    so += v, ++no;
+            }
+        if (ni && no) contrast[k] = static_cast<float>((si / ni - so / no) / 255.0);
+    }
     // One landmark per seabed point: SIFT repeats a keypoint once per dominant
     // orientation; keep the strongest copy of keypoints closer than 1 pixel.
     std::vector<int> kept;
     for (const int k : order)
     {
         if (static_cast<int>(kept.size()) >= prm.max_keypoints_per_block) break;
+        if (std::abs(acrossTrack(all[k].pt.x, P, g.resolution_m)) < prm.min_ground_range_m) continue;
+        if ((prm.keypoint_polarity == ProcessingParams::Polarity::Bright && !(contrast[k] > 0)) ||
+            (prm.keypoint_polarity == ProcessingParams::Polarity::Dark && !(contrast[k] < 0)))
+            continue;
         bool dup = false;
         for (const int j : kept)
         {
@@ -295,12 +370,14 @@ BlockResult processBlock(const std::vector<SideScanPing>& pings, size_t begin, s
         L.col = kp.pt.x;
         L.response = kp.response;
         L.size_px = kp.size;
+        L.contrast = contrast[k];
         L.y_m = acrossTrack(kp.pt.x, P, g.resolution_m);
         const double rr = std::clamp(static_cast<double>(kp.pt.y), 0.0, double(g.rows - 1));
         const int r0 = static_cast<int>(std::floor(rr));
         const int r1 = std::min(r0 + 1, g.rows - 1);
         L.x_m = b.along_m[r0] + (rr - r0) * (b.along_m[r1] - b.along_m[r0]);
         for (int d = 0; d < 128; ++d) L.descriptor[d] = desc.at<float>(k, d);
+        for (int d = 0; d < 128; ++d) L.descriptor_turned[d] = descTurned.empty() ? L.descriptor[d] : descTurned.at<float>(k, d);
         b.landmarks.push_back(L);
     }
     if (b.landmarks.empty())

@@ -52,6 +52,18 @@ void SonarSimConfig::fromIni(io::IniReader& ini)
     feature_radius_max_m = ini.getDouble(s, "feature_radius_max_m", feature_radius_max_m, io::Bounds::gt(0));
     feature_height_ratio = ini.getDouble(s, "feature_height_ratio", feature_height_ratio, io::Bounds::ge(0));
     feature_gain = ini.getDouble(s, "feature_gain", feature_gain, io::Bounds::ge(1));
+    patch_density = ini.getDouble(s, "patch_density", patch_density, io::Bounds::closed(0, 100));
+    patch_radius_min_m = ini.getDouble(s, "patch_radius_min_m", patch_radius_min_m, io::Bounds::gt(0));
+    patch_radius_max_m = ini.getDouble(s, "patch_radius_max_m", patch_radius_max_m, io::Bounds::gt(0));
+    patch_gain_min = ini.getDouble(s, "patch_gain_min", patch_gain_min, io::Bounds::gt(0));
+    patch_gain_max = ini.getDouble(s, "patch_gain_max", patch_gain_max, io::Bounds::gt(0));
+    target_density = ini.getDouble(s, "target_density", target_density, io::Bounds::closed(0, 100));
+    target_length_min_m = ini.getDouble(s, "target_length_min_m", target_length_min_m, io::Bounds::gt(0));
+    target_length_max_m = ini.getDouble(s, "target_length_max_m", target_length_max_m, io::Bounds::gt(0));
+    target_width_min_m = ini.getDouble(s, "target_width_min_m", target_width_min_m, io::Bounds::gt(0));
+    target_width_max_m = ini.getDouble(s, "target_width_max_m", target_width_max_m, io::Bounds::gt(0));
+    target_height_m = ini.getDouble(s, "target_height_m", target_height_m, io::Bounds::ge(0));
+    target_gain = ini.getDouble(s, "target_gain", target_gain, io::Bounds::ge(1));
     noise_line_probability =
         ini.getDouble(s, "noise_line_probability", noise_line_probability, io::Bounds::closed(0, 1));
     noise_line_level = ini.getDouble(s, "noise_line_level", noise_line_level, io::Bounds::gt(0));
@@ -76,6 +88,14 @@ void SonarSimConfig::validate(const std::string& where) const
     if (!(feature_radius_min_m <= feature_radius_max_m))
         fail("feature_radius_min_m = " + io::formatDouble(feature_radius_min_m) + ": must be <= feature_radius_max_m");
     if (pings_per_step < 8) fail("pings_per_step: must be >= 8");
+    if (!(patch_radius_min_m <= patch_radius_max_m))
+        fail("patch_radius_min_m = " + io::formatDouble(patch_radius_min_m) + ": must be <= patch_radius_max_m");
+    if (!(patch_gain_min <= patch_gain_max))
+        fail("patch_gain_min = " + io::formatDouble(patch_gain_min) + ": must be <= patch_gain_max");
+    if (!(target_length_min_m <= target_length_max_m))
+        fail("target_length_min_m = " + io::formatDouble(target_length_min_m) + ": must be <= target_length_max_m");
+    if (!(target_width_min_m <= target_width_max_m))
+        fail("target_width_min_m = " + io::formatDouble(target_width_min_m) + ": must be <= target_width_max_m");
     if (dvl_changes.size() % 3 != 0)
         fail("dvl_changes: expected triples STEP STD_V STD_W");
     double last = 0;
@@ -105,6 +125,18 @@ void SonarSimConfig::toIni(io::IniWriter& out) const
     out.set(s, "feature_radius_max_m", feature_radius_max_m);
     out.set(s, "feature_height_ratio", feature_height_ratio);
     out.set(s, "feature_gain", feature_gain);
+    out.set(s, "patch_density", patch_density);
+    out.set(s, "patch_radius_min_m", patch_radius_min_m);
+    out.set(s, "patch_radius_max_m", patch_radius_max_m);
+    out.set(s, "patch_gain_min", patch_gain_min);
+    out.set(s, "patch_gain_max", patch_gain_max);
+    out.set(s, "target_density", target_density);
+    out.set(s, "target_length_min_m", target_length_min_m);
+    out.set(s, "target_length_max_m", target_length_max_m);
+    out.set(s, "target_width_min_m", target_width_min_m);
+    out.set(s, "target_width_max_m", target_width_max_m);
+    out.set(s, "target_height_m", target_height_m);
+    out.set(s, "target_gain", target_gain);
     out.set(s, "noise_line_probability", noise_line_probability);
     out.set(s, "noise_line_level", noise_line_level);
     out.set(s, "intensity_scale", intensity_scale);
@@ -129,17 +161,21 @@ Seabed::Seabed(const SonarSimConfig& cfg, uint64_t seed, double xmin, double ymi
 {
     uint64_t s = seed ^ 0x5EABEDULL;
     const double area = (xmax - xmin) * (ymax - ymin);
-    const double mean = cfg.feature_density * area / 100.0;
     // Poisson count by a normal approximation for large means, exact otherwise.
-    size_t n = 0;
-    if (mean > 50)
-        n = static_cast<size_t>(std::max(0.0, std::round(mean + std::sqrt(mean) * gauss(s))));
-    else
-    {
-        const double L = std::exp(-mean);
-        double p = 1;
-        while ((p *= u01(s)) > L) ++n;
-    }
+    auto poisson = [&](double density) {
+        const double mean = density * area / 100.0;
+        size_t n = 0;
+        if (mean > 50)
+            n = static_cast<size_t>(std::max(0.0, std::round(mean + std::sqrt(mean) * gauss(s))));
+        else
+        {
+            const double L = std::exp(-mean);
+            double p = 1;
+            while ((p *= u01(s)) > L) ++n;
+        }
+        return n;
+    };
+    const size_t n = poisson(cfg.feature_density);
     for (size_t i = 0; i < n; ++i)
     {
         SeabedFeature f;
@@ -154,6 +190,40 @@ Seabed::Seabed(const SonarSimConfig& cfg, uint64_t seed, double xmin, double ymi
         f.sin_t = std::sin(th);
         f.height = cfg.feature_height_ratio * r;
         f.gain = cfg.feature_gain * (0.5 + 0.5 * u01(s));
+        features_.push_back(f);
+    }
+    // Patches and targets are drawn after the rocks, from the same stream, so
+    // a seabed without them has the same rocks as before they existed.
+    const size_t np = cfg.patch_density > 0 ? poisson(cfg.patch_density) : 0;
+    for (size_t i = 0; i < np; ++i)
+    {
+        SeabedFeature f;
+        f.kind = SeabedFeature::Kind::Patch;
+        f.x = xmin + u01(s) * (xmax - xmin);
+        f.y = ymin + u01(s) * (ymax - ymin);
+        f.a = f.b = cfg.patch_radius_min_m + u01(s) * (cfg.patch_radius_max_m - cfg.patch_radius_min_m);
+        const double th = 2 * M_PI * u01(s);
+        f.cos_t = std::cos(th);
+        f.sin_t = std::sin(th);
+        for (int m = 0; m < 3; ++m) f.lobe_amp[m] = 0.2 * u01(s), f.lobe_phase[m] = 2 * M_PI * u01(s);
+        f.gain = std::exp(std::log(cfg.patch_gain_min) + u01(s) * (std::log(cfg.patch_gain_max) - std::log(cfg.patch_gain_min)));
+        features_.push_back(f);
+    }
+    const size_t nt = cfg.target_density > 0 ? poisson(cfg.target_density) : 0;
+    for (size_t i = 0; i < nt; ++i)
+    {
+        SeabedFeature f;
+        f.kind = SeabedFeature::Kind::Target;
+        f.x = xmin + u01(s) * (xmax - xmin);
+        f.y = ymin + u01(s) * (ymax - ymin);
+        f.a = 0.5 * (cfg.target_length_min_m + u01(s) * (cfg.target_length_max_m - cfg.target_length_min_m));
+        f.b = 0.5 * (cfg.target_width_min_m + u01(s) * (cfg.target_width_max_m - cfg.target_width_min_m));
+        f.b = std::min(f.b, f.a);
+        const double th = M_PI * u01(s);
+        f.cos_t = std::cos(th);
+        f.sin_t = std::sin(th);
+        f.height = cfg.target_height_m;
+        f.gain = cfg.target_gain;
         features_.push_back(f);
     }
     gx0_ = xmin - 5;
@@ -173,7 +243,8 @@ void Seabed::addFeature(const SeabedFeature& f)
 void Seabed::index(size_t i)
 {
     const auto& f = features_[i];
-    const double r = std::max(f.a, f.b);
+    const double r = std::max(f.a, f.b) * (f.kind == SeabedFeature::Kind::Patch ? 1.6 : 1.0) *
+                     (f.kind == SeabedFeature::Kind::Target ? std::sqrt(2.0) : 1.0);
     const int cx0 = std::clamp(int(std::floor((f.x - r - gx0_) / cell_)), 0, gnx_ - 1);
     const int cx1 = std::clamp(int(std::floor((f.x + r - gx0_) / cell_)), 0, gnx_ - 1);
     const int cy0 = std::clamp(int(std::floor((f.y - r - gy0_) / cell_)), 0, gny_ - 1);
@@ -203,20 +274,40 @@ void Seabed::sample(double x, double y, double& refl, double& height) const
     height = 0;
     const int cx = int(std::floor((x - gx0_) / cell_)), cy = int(std::floor((y - gy0_) / cell_));
     if (cx < 0 || cy < 0 || cx >= gnx_ || cy >= gny_) return;
-    for (const int i : grid_[size_t(cx) * gny_ + cy])
+    const auto& cell = grid_[size_t(cx) * gny_ + cy];
+    // Flat patches change the sediment first; objects standing on it override.
+    for (const int i : cell)
     {
         const auto& f = features_[i];
+        if (f.kind != SeabedFeature::Kind::Patch) continue;
+        const double dx = x - f.x, dy = y - f.y;
+        const double r2 = dx * dx + dy * dy;
+        if (r2 > std::pow(1.6 * f.a, 2)) continue;
+        const double p = dx * f.cos_t + dy * f.sin_t, q = -dx * f.sin_t + dy * f.cos_t;
+        const double phi = std::atan2(q, p);
+        double rb = 1;
+        for (int m = 0; m < 3; ++m) rb += f.lobe_amp[m] * std::cos((m + 2) * phi + f.lobe_phase[m]);
+        if (r2 < std::pow(f.a * rb, 2)) refl *= f.gain;
+    }
+    const double sediment = refl;
+    for (const int i : cell)
+    {
+        const auto& f = features_[i];
+        if (f.kind == SeabedFeature::Kind::Patch) continue;
         const double dx = x - f.x, dy = y - f.y;
         const double p = (dx * f.cos_t + dy * f.sin_t) / f.a, q = (-dx * f.sin_t + dy * f.cos_t) / f.b;
-        const double d2 = p * p + q * q;
-        if (d2 < 1)
+        double h = 0;
+        if (f.kind == SeabedFeature::Kind::Rock)
         {
-            const double h = f.height * std::sqrt(1 - d2);
-            if (h > height)
-            {
-                height = h;
-                refl = f.gain * (0.8 + 0.2 * refl);
-            }
+            const double d2 = p * p + q * q;
+            if (d2 < 1) h = f.height * std::sqrt(1 - d2);
+        }
+        else if (std::abs(p) < 1 && std::abs(q) < 1)
+            h = f.height;
+        if (h > height)
+        {
+            height = h;
+            refl = f.gain * (0.8 + 0.2 * sediment);
         }
     }
 }

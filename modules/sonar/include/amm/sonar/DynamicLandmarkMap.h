@@ -1,32 +1,60 @@
 // Dynamic sonar landmarks in the particle filter (DESIGN.md §4). No prior map.
 //
-// Per step, each CObservationSideScan of Step::other is processed once
-// (SonarProcessing: ground range, median, SIFT, ≤ 4 keypoints). A keypoint in
-// row r of the block was imaged abeam of the vehicle at the time t_r of ping r,
-// at signed across-track ground range y (+ port). For a particle x_k (the pose
-// at the step time t_k) the sensor pose at t_r is the arc of the step's control
-// run backwards for t_k − t_r:  p_r = x_k ∘ arc(−v, −w, t_k − t_r).
+// Glossary
+//   x_k        a particle: the vehicle pose at the step time t_k
+//   t_r        time of the ping (image row) a keypoint lies on
+//   Δ_r        pose at t_r relative to the pose at t_k: the arcs of the recent
+//              controls run backwards (rigid, so p_r = x_k ⊕ Δ_r per particle)
+//   y          signed across-track ground range of the keypoint [m] (+ port)
+//   L, σ_L²    a landmark's world position and its (isotropic) variance
+//   σ_r, σ_a   keypoint noise across and along track [m]
 //
-//   - Association: the keypoint's predicted world position from the current
-//     estimate (ParticleFilter::lastStats().estimate propagated with u_k) is
-//     q = p_r ⊕ (0, y). Candidates are stored landmarks within gate_m of q;
-//     the nearest descriptor (L2 over the 128 floats) is accepted if it is
-//     < max_descriptor_distance and, with two or more candidates, passes
-//     Lowe's ratio test d1 < ratio·d2.
-//   - Measurement of a matched landmark L, per particle, as the thesis's range
-//     sensor: d = L − p_r, signed range ρ = sign(d·left)·|d| (the side), residual
-//     e = ρ − y ~ N(0, range_std_m²); with along_std_m > 0 also the along-track
-//     offset d·forward ~ N(0, along_std_m²) (the keypoint was abeam). Robust:
-//     log(ε + exp(−½ e²/σ²…)), ε = outlier_weight, so a wrong association
-//     cannot empty the particle set.
-//   - Unmatched keypoints become landmarks at the next call, from the
-//     posterior estimate of their step (lastStats() then holds it).
+// Features. SIFT runs on a window of 2C + 1 consecutive blocks (C =
+// context_blocks) and keeps the keypoints that lie on the rows of the middle
+// block, at most max_keypoints_per_block of them by response. A keypoint of a
+// single 30-ping block (3 m along track) has its descriptor cut by the block's
+// edges, which fall differently on every revisit; in the middle of a window it
+// sees the same seabed each time. The price is a delay of C steps, handled by
+// Δ_r. Windows are cached by their middle observation (FeatureCache), so
+// several filters over one dataset (static, adaptive, oracle) run SIFT once.
 //
-// The features of a block are cached by observation (FeatureCache), so several
-// filters over the same data (static, adaptive, oracle) run SIFT once.
+// A map per particle (Rao-Blackwellised, as FastSLAM 1.0: Montemerlo et al.
+// 2002). Landmark j holds one position L_j^i per particle i and a covariance
+// P_j shared by all particles (the measurement is linear in the landmark, so
+// the per-particle Kalman filters differ only in their means). After each
+// resampling the per-particle positions follow the particles' ancestors. A
+// landmark is created from every particle's own pose, so each particle's map
+// is consistent with its own trajectory: when the vehicle comes back, the
+// particles whose whole past fits what it sees gain weight, and their maps
+// come with them. (A single map made from the weighted mean would freeze the
+// dead-reckoning error of the first pass into every later one.)
+//
+// Measurement of landmark j by particle i: the keypoint's world position
+// z_i = x_i ⊕ Δ_r ⊕ (0, y), noise R = Rot(θ_r)·diag(σ_a², σ_r²)·Rot(θ_r)ᵀ,
+// innovation ν_i = z_i − L_j^i, S_j = P_j + R,
+//     log ℓ_i = −½ ν_iᵀ S_j⁻¹ ν_i − ½ log det(2π S_j),
+// then each particle's landmark is updated: L_j^i += K ν_i, K = P_j S_j⁻¹,
+// P_j ← (I − K) P_j. A new landmark starts at L^i = z_i, P = R.
+//
+// Association, position first. For landmark j the innovations' weighted
+// mean ν̄ and spread s² (trace/2) give the normalised distance
+// m² = |ν̄|²/v, v = tr(S_j)/2 + s²; candidates are landmarks at least
+// min_age_steps old with m < gate_sigma and |ν̄| < gate_m whose descriptor
+// (the nearer of the keypoint's upright and turned ones) is below
+// max_descriptor_distance. Each is scored m² + (d/descriptor_scale)² + log v
+// (a Gaussian in position and in descriptor distance); the best is taken
+// alone when every other seabed point (farther than same_point_m from it)
+// scores at least association_margin worse, otherwise all within the margin
+// form a mixture (soft association; no update then). Robust: log(ε +
+// exp(log ℓ_i − max_i log ℓ_i)), ε = outlier_weight, so one wrong
+// association cannot empty the particle set. A keypoint with no candidate
+// and no young landmark within same_point_m (a point already stored from
+// this pass) becomes a new landmark.
 #pragma once
 
 #include <array>
+#include <deque>
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -48,21 +76,25 @@ namespace amm::sonar
 struct LandmarkConfig
 {
     static constexpr const char* kSection = "sonar_landmarks";
-    double range_std_m = 1.0;   ///< σ of the signed across-track range [m]
-    double along_std_m = 1.0;   ///< σ of the along-track offset [m]; 0 = range and side only
-    double gate_m = 6;          ///< position gate around the predicted landmark [m]
-    double ratio = 0.8;         ///< Lowe's ratio test
-    double max_descriptor_distance = 300;  ///< absolute descriptor gate (SIFT norm 512)
+    double range_std_m = 0.3;   ///< σ_r: keypoint noise across track [m]
+    double along_std_m = 0.3;   ///< σ_a: keypoint noise along track [m]
+    double gate_sigma = 3;      ///< gate in standard deviations of the predicted position [1]
+    double gate_m = 6;          ///< largest gate [m]
+    double descriptor_scale = 150;    ///< s_d of the association score [SIFT units]
+    double association_margin = 4;    ///< score margin for a unique association [1]
+    double max_descriptor_distance = 350;  ///< absolute descriptor gate (SIFT norm 512)
     double outlier_weight = 1e-3;          ///< ε of the robust likelihood
     int max_landmarks = 100000;
-    /// Landmarks younger than this many steps are not measured: a feature cut by
-    /// the border of two consecutive blocks gives a biased keypoint in each and
-    /// no information about the motion. A keypoint matching such a young
-    /// landmark is not stored again either.
+    /// Landmarks younger than this many steps are not measured: re-seeing a
+    /// point of the same pass says nothing about the drift and would only
+    /// shrink the particle cloud. A keypoint matching such a young landmark
+    /// is not stored again either.
     int min_age_steps = 10;
     /// Candidates closer than this to the best one count as the same seabed
     /// point in the ratio test [m].
-    double same_point_m = 1.5;
+    double same_point_m = 1.0;
+    /// C: blocks of context on each side of the block whose keypoints are used.
+    int context_blocks = 1;
 
     void fromIni(io::IniReader& ini);
     void toIni(io::IniWriter& out) const;
@@ -80,17 +112,26 @@ class FeatureCache
 {
    public:
     explicit FeatureCache(ProcessingParams p) : params_(p) {}
+    /// Features of one block on its own.
     const BlockFeatures& get(const std::shared_ptr<mrpt::obs::CObservation>& obs);
+    /// Features of window[middle], SIFT run over the concatenated window
+    /// (consecutive side-scan blocks with equal sample counts; a block that
+    /// does not fit is left out of the context).
+    const BlockFeatures& get(const std::vector<std::shared_ptr<mrpt::obs::CObservation>>& window, size_t middle);
     size_t blocks() const { return cache_.size(); }
+    const ProcessingParams& params() const { return params_; }
 
    private:
     ProcessingParams params_;
     std::map<const mrpt::obs::CObservation*, std::pair<std::shared_ptr<mrpt::obs::CObservation>, BlockFeatures>> cache_;
 };
 
+/// A landmark as the map reports it: the weighted mean over the particles.
 struct Landmark
 {
     double x = 0, y = 0;
+    double var = 0;  ///< tr(P)/2 [m²]
+    double pxx = 0, pxy = 0, pyy = 0;  ///< P, shared by the particles [m²]
     std::array<float, 128> descriptor{};
     size_t created_step = 0, observations = 0;
 };
@@ -103,31 +144,51 @@ class DynamicLandmarkMap
     /// Installs the likelihood in `pf` (which must outlive the hook's use).
     void install(filter::ParticleFilter& pf);
 
-    /// The likelihood: `est` is the posterior estimate of the previous step.
-    bool apply(const data::Step& s, const filter::ParticleSet& p, std::vector<double>& loglik,
-               const motion::Pose2& prev_estimate);
+    /// The likelihood at step `s` for the predicted particles `ps`, with the
+    /// previous step's normalised log-weights `logw` (empty: equal weights)
+    /// and the particles' ancestors in the previous step's set (empty: the
+    /// identity).
+    bool apply(const data::Step& s, const filter::ParticleSet& ps, const std::vector<double>& logw,
+               const std::vector<uint32_t>& ancestors, std::vector<double>& loglik);
 
     const std::vector<Landmark>& landmarks() const { return map_; }
+    /// Particle i's position of landmark j.
+    std::pair<double, double> landmarkOf(size_t j, size_t i) const { return {lx_[j][i], ly_[j][i]}; }
     size_t matched() const { return matched_; }
     size_t keypoints() const { return keypoints_; }
+    /// Keypoints associated with more than one landmark (soft association).
+    size_t ambiguous() const { return ambiguous_; }
+
+    /// What the map did with one keypoint, for tests and diagnostics.
+    struct Event
+    {
+        size_t step = 0;
+        double t = 0;                ///< time of the keypoint's row [s]
+        double y_m = 0;              ///< its signed across-track range [m]
+        int created = -1;            ///< index of the landmark made from it (at the next step), or −1
+        std::vector<int> associated; ///< landmarks it was associated with (empty: none)
+        std::vector<std::pair<double, int>> candidates;  ///< (descriptor distance, landmark) in the gate
+        double qx = 0, qy = 0;       ///< predicted world position [m]
+    };
+    void setObserver(std::function<void(const Event&)> f) { observer_ = std::move(f); }
 
     /// Pose at time t_k − back on the arc of u ending at x.
     static motion::Pose2 backAlongArc(const motion::Pose2& x, const motion::Control& u, double back);
 
    private:
-    struct Pending
-    {
-        SeabedLandmark kp;
-        double back = 0;
-        motion::Control u;
-    };
-    void flushPending(const motion::Pose2& posterior);
+    /// Δ: pose at time t relative to the pose at the newest recorded step.
+    motion::Pose2 relativePose(double t) const;
+    void reindex(const std::vector<uint32_t>& ancestors);
+    void refreshMean(size_t j, const std::vector<double>& w);
 
     LandmarkConfig cfg_;
     std::shared_ptr<FeatureCache> cache_;
     std::vector<Landmark> map_;
-    std::vector<Pending> pending_;
-    size_t step_ = 0, matched_ = 0, keypoints_ = 0;
+    std::vector<std::vector<float>> lx_, ly_;  ///< per landmark, per particle
+    std::deque<std::shared_ptr<mrpt::obs::CObservation>> window_;
+    std::deque<std::pair<double, motion::Control>> controls_;  ///< (t_k, u_k), newest last
+    size_t step_ = 0, matched_ = 0, keypoints_ = 0, ambiguous_ = 0;
+    std::function<void(const Event&)> observer_;
 };
 
 }  // namespace amm::sonar

@@ -67,9 +67,36 @@ struct ProcessingParams
     /// cv::SIFT edgeThreshold and sigma (OpenCV defaults).
     double sift_edge_threshold = 10.0;
     double sift_sigma = 1.6;
+    /// Upright descriptors (every keypoint's orientation set to 0 before the
+    /// descriptor is computed). A ground-range image is in the sonar's frame
+    /// (rows along track, columns away from nadir), and shadows always fall
+    /// away from nadir, so rotation invariance only adds ambiguity: a round
+    /// rock has no stable dominant orientation, and the same rock imaged twice
+    /// gets two descriptors that are rotated copies of each other. SIFT's
+    /// extra orientations of one point then collapse into one.
+    bool sift_upright = true;
+    /// Which blobs become landmarks: `any`, `bright` (highlights: the echo of
+    /// an object, at the object) or `dark` (shadows). A shadow falls on the
+    /// far side of an object, so two passes that see it from opposite sides
+    /// place its shadow keypoints metres apart; highlights stay put.
+    enum class Polarity
+    {
+        Any,
+        Bright,
+        Dark
+    } keypoint_polarity = Polarity::Any;
     /// At most this many keypoints per block, strongest by response (thesis: 4);
     /// SIFT's extra orientations of one point (closer than 1 pixel) count once.
     int max_keypoints_per_block = 4;
+    /// Gaussian blur of the 8-bit image before SIFT, σ in pixels (0 = none).
+    /// Speckle makes every pixel a random multiple of the seabed's return;
+    /// SIFT's gradients at small scales then describe the speckle, which is new
+    /// on every pass.
+    double despeckle_sigma_px = 0.0;
+    /// Keypoints closer to nadir than this are dropped [m]. Near nadir one
+    /// slant sample spans a long stretch of seabed (ground step δ·s/g), so
+    /// blobs there are smeared across track and do not repeat.
+    double min_ground_range_m = 0.0;
     /// Along-track distance between pings without navigation [m].
     double ping_spacing_m = 0.12;
     /// Blocks with fewer pings are skipped (SIFT needs some height).
@@ -103,7 +130,17 @@ struct SeabedLandmark
     float col = 0;
     float response = 0;   ///< SIFT response
     float size_px = 0;    ///< SIFT keypoint diameter [pixels]
+    /// Mean of the 8-bit image within size/4 of the keypoint minus its mean
+    /// between size/4 and size/2, over 255: > 0 a bright blob, < 0 a dark one.
+    float contrast = 0;
     std::array<float, 128> descriptor{};
+    /// With sift_upright: the descriptor of the image turned by 180° about the
+    /// keypoint (orientation 180°). Two passes in opposite directions that see
+    /// a point on the same side image it turned by 180° (rows run the other
+    /// way along track, columns away from nadir on the other side of it), with
+    /// the shadows still pointing away from nadir; compare a stored
+    /// descriptor with both. Without sift_upright, equal to `descriptor`.
+    std::array<float, 128> descriptor_turned{};
 };
 
 struct BlockResult

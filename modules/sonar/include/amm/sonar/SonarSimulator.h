@@ -20,10 +20,22 @@
 // The seabed (world frame, metres, z up, seabed at z = 0):
 //   reflectivity(x, y) = sediment(x, y) · feature gain, sediment = 1 + contrast ·
 //   two octaves of value noise (lattice sediment_scale_m and scale/4) ∈ ~[1−c, 1+c];
-//   features: rocks/targets as elliptical caps of radius r ∈ [radius_min, radius_max],
-//   aspect ∈ [1, 2.5], random orientation, height = height_ratio · r, reflectivity
-//   gain ∈ [gain/2, gain]; placed uniformly (Poisson count, density per 100 m²)
-//   over the bounding box of the path grown by the swath + 5 m.
+//   three kinds of feature, each placed uniformly (Poisson count, density per
+//   100 m²) over the bounding box of the path grown by the swath + 5 m:
+//   - rocks: elliptical caps of radius r ∈ [radius_min, radius_max], aspect
+//     ∈ [1, 2.5], random orientation, height = height_ratio · r, reflectivity
+//     gain ∈ [gain/2, gain]. Their highlight is the face turned to the sonar
+//     and their shadow falls behind, so passes from opposite sides place them
+//     up to a radius apart;
+//   - flat patches (gravel, shell or mud on sand): no height, an irregular
+//     outline r(φ) = r₀·(1 + Σ_{m=2..4} α_m cos(mφ + β_m)), α_m ∈ [0, 0.2],
+//     r₀ ∈ [patch_radius_min, patch_radius_max], reflectivity gain
+//     log-uniform in [patch_gain_min, patch_gain_max] (dark or bright). They
+//     look the same from any side: the features two survey lines share;
+//   - targets (man-made objects): rectangles of length ∈ [target_length_min,
+//     target_length_max] and width ∈ [target_width_min, target_width_max],
+//     flat top at target_height_m, gain target_gain: straight edges and a
+//     straight-edged shadow.
 //
 // Ping rendering, per side (port = left of the heading, + y of the vehicle):
 //   ground samples g_j = (j + 0.5)·δ, δ = slant resolution R/N, along the line
@@ -42,6 +54,7 @@
 // fixed order; the same seed gives the same blocks, byte for byte.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -80,6 +93,18 @@ struct SonarSimConfig
     double feature_radius_max_m = 0.9;
     double feature_height_ratio = 0.6;  ///< height / radius
     double feature_gain = 5;       ///< reflectivity gain of the brightest rocks [1]
+    double patch_density = 0;      ///< flat patches per 100 m²
+    double patch_radius_min_m = 0.5;
+    double patch_radius_max_m = 1.5;
+    double patch_gain_min = 0.3;   ///< darkest patch (mud) [1]
+    double patch_gain_max = 3;     ///< brightest patch (gravel, shell) [1]
+    double target_density = 0;     ///< targets per 100 m²
+    double target_length_min_m = 1;
+    double target_length_max_m = 3;
+    double target_width_min_m = 0.4;
+    double target_width_max_m = 1;
+    double target_height_m = 0.5;
+    double target_gain = 8;        ///< reflectivity gain of targets (metal) [1]
     double noise_line_probability = 0.01;  ///< per ping
     double noise_line_level = 6;   ///< bright-line intensity, in flat-seabed units
     double intensity_scale = 3000; ///< uint16 counts per flat-seabed unit
@@ -97,11 +122,18 @@ struct SonarSimConfig
 
 struct SeabedFeature
 {
+    enum class Kind
+    {
+        Rock,   ///< elliptical cap
+        Patch,  ///< flat, irregular outline
+        Target  ///< box
+    } kind = Kind::Rock;
     double x = 0, y = 0;     ///< centre [m, world]
-    double a = 0, b = 0;     ///< semi-axes [m]
+    double a = 0, b = 0;     ///< semi-axes (rock, patch: r₀ = a = b; target: half length, half width) [m]
     double cos_t = 1, sin_t = 0;  ///< orientation of the a axis
     double height = 0;       ///< [m]
     double gain = 1;         ///< reflectivity multiplier
+    std::array<double, 3> lobe_amp{}, lobe_phase{};  ///< patch outline, harmonics m = 2, 3, 4
 };
 
 /// The procedural seabed (no stored raster: evaluated on demand).
