@@ -37,7 +37,7 @@ int main(int argc, char** argv)
         const auto& truthFile = in.truth_file;
         const uint64_t seed = in.seed;
         std::cerr << "amm-localize: " << ds.steps.size() << " steps, " << map.beacons.size() << " beacons, "
-                  << cfg.filter.particles << " particles\n";
+                  << (cfg.sonar_landmarks ? "sonar landmarks, " : "") << cfg.filter.particles << " particles\n";
         std::vector<motion::MotionParams> trueParams;
         if (mode == app::Mode::Oracle)
             trueParams = app::readTrueParams(
@@ -75,6 +75,10 @@ int main(int argc, char** argv)
         j["warnings"] = {{"rejected_observations", run.rejected_observations},
                          {"unknown_beacon_measurements", run.unknown_beacon_measurements},
                          {"em_failed_updates", run.em_failed_updates}};
+        if (cfg.sonar_landmarks)
+            j["sonar"] = {{"keypoints", run.sonar_keypoints},
+                          {"matched", run.sonar_matched},
+                          {"landmarks", run.sonar_landmarks}};
         j["versions"] = app::versionsJson();
         out.write("summary.json", j.dump(2) + "\n");
         out.commit();

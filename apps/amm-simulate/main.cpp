@@ -2,7 +2,9 @@
 //
 // Simulates the thesis world (ini/thesis.ini) and writes into DIR:
 // simulation.rawlog, ground_truth.tum, map.ini, true_params.csv, config.ini
-// (the effective configuration, seed included) and summary.json. Outputs
+// (the effective configuration, seed included) and summary.json. With a
+// [sonar] section the rawlog holds a side-scan block per step and the DVL as
+// the velocity input, and no beacon ranges. Outputs
 // appear only when the whole run succeeded.
 #include <chrono>
 #include <iostream>
@@ -14,6 +16,9 @@
 #include "amm/sim/SimConfig.h"
 #include "amm/sim/Simulator.h"
 #include "amm/sim/Summary.h"
+#include "amm/sonar/SonarSimulator.h"
+
+#include <optional>
 
 int main(int argc, char** argv)
 {
@@ -42,14 +47,30 @@ int main(int argc, char** argv)
 
         std::cerr << "amm-simulate: " << cfg.steps << " steps, " << cfg.numLandmarks() << " beacons, "
                   << cfg.changes.size() << " changes, seed " << cfg.seed << std::endl;
-        const sim::SimResult result = sim::simulate(cfg, cfg.seed);
+        sim::SimResult result = sim::simulate(cfg, cfg.seed);
+        std::optional<sonar::SonarSimStats> sonarStats;
+        if (project.sonar)
+        {
+            // Side-scan blocks on the true path; the DVL replaces the controls
+            // and the beacon ranges are dropped (sonar landmarks alone).
+            sonarStats = sonar::addSonar(result, *project.sonar, cfg.seed);
+            std::cerr << "amm-simulate: sonar: " << sonarStats->blocks << " blocks of " << project.sonar->pings_per_step
+                      << " pings, " << sonarStats->features << " seabed features, " << sonarStats->noise_lines
+                      << " noise lines" << std::endl;
+        }
 
         io::OutputDir out(outDir);
         sim::writeOutputs(cfg, result, out);
         out.write("config.ini", project.effectiveIni(cfg.seed));
         const double wall =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        out.write("summary.json", sim::summaryJson(cfg, result, wall).dump(2) + "\n");
+        auto summary = sim::summaryJson(cfg, result, wall);
+        if (sonarStats)
+            summary["sonar"] = {{"blocks", sonarStats->blocks},
+                                {"pings", sonarStats->pings},
+                                {"noise_lines", sonarStats->noise_lines},
+                                {"seabed_features", sonarStats->features}};
+        out.write("summary.json", summary.dump(2) + "\n");
         out.commit();
         std::cerr << "amm-simulate: wrote " << outDir << " (" << wall << " s)" << std::endl;
         return 0;

@@ -3,7 +3,7 @@
 
 Usage: plot_experiment.py SPEC.json
 SPEC: {"steps": {"static": csv, "adaptive": csv, "oracle": csv}, "true_params": csv,
-       "change_step": int|null, "title": str,
+       "dead_reckoning": csv (optional, error plot only), "change_step": int|null, "title": str,
        "out": {"error.png": path, "params_V.png": path, "params_W.png": path, "weights.png": path}}
 Run with Debian's /usr/bin/python3 (python3-matplotlib, python3-numpy).
 """
@@ -16,7 +16,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-COLORS = {"static": "tab:red", "adaptive": "tab:blue", "oracle": "tab:green"}
+COLORS = {"static": "tab:red", "adaptive": "tab:blue", "oracle": "tab:green", "dead reckoning": "tab:gray"}
 
 
 def read(path):
@@ -51,6 +51,10 @@ def main():
     fig, ax = plt.subplots(figsize=(8, 4))
     for m, r in runs.items():
         ax.plot(r["step"], r["err_xy"], label=m, color=COLORS.get(m), linewidth=1)
+    if spec.get("dead_reckoning"):
+        dr = read(spec["dead_reckoning"])
+        ax.plot(dr["step"], dr["err_xy"], label="dead reckoning", color=COLORS["dead reckoning"], linewidth=1,
+                linestyle="--")
     mark_change(ax, change)
     ax.set_xlabel("step")
     ax.set_ylabel("position error [m]")

@@ -35,6 +35,33 @@ size_t changeStep(const sim::SimConfig& cfg)
     return s;
 }
 
+size_t changeStep(const ProjectConfig& cfg)
+{
+    size_t s = changeStep(cfg.sim);
+    if (cfg.sonar && !cfg.sonar->dvl_changes.empty())
+        s = std::min(s, static_cast<size_t>(cfg.sonar->dvl_changes[0]));
+    return s;
+}
+
+RunTrace deadReckoningTrace(const sim::SimResult& sim, const motion::MotionParams& params)
+{
+    std::vector<motion::Control> u;
+    for (const auto& st : sim.dataset.steps) u.push_back(st.u);
+    const auto poses = sonar::deadReckoning(sim.truth.at(0), u);
+    RunTrace r;
+    r.param_names = params.namesInUse();
+    for (size_t k = 1; k < poses.size(); ++k)
+    {
+        filter::StepStats st;
+        st.estimate = poses[k];
+        st.ess = 1;
+        r.stats.push_back(st);
+        r.t.push_back(sim.dataset.steps[k - 1].t);
+        r.params.push_back(params);
+    }
+    return r;
+}
+
 namespace
 {
 double median(std::vector<double> v)
@@ -70,7 +97,7 @@ std::vector<std::optional<motion::Pose2>> truthOf(const sim::SimResult& s)
 nlohmann::json runExperiment(const ProjectConfig& cfg, const ExperimentOptions& opt, io::OutputDir& out)
 {
     const size_t T = static_cast<size_t>(cfg.sim.steps);
-    const size_t change = changeStep(cfg.sim);
+    const size_t change = changeStep(cfg);
     const size_t afterFrom = change <= T ? change - 1 : T / 2;  // row index of the first step after the change
     const Mode modes[3] = {Mode::Static, Mode::Adaptive, Mode::Oracle};
     std::map<std::string, std::map<std::string, std::vector<double>>> metric;  // mode → name → per seed
@@ -84,7 +111,12 @@ nlohmann::json runExperiment(const ProjectConfig& cfg, const ExperimentOptions& 
     {
         const uint64_t seed = opt.first_seed + i;
         std::cerr << "amm-experiment: seed " << seed << " (" << (i + 1) << "/" << opt.seeds << ")\n";
-        const sim::SimResult sim = sim::simulate(cfg.sim, seed);
+        sim::SimResult sim = sim::simulate(cfg.sim, seed);
+        std::optional<sonar::SonarSimStats> sonarStats;
+        if (cfg.sonar) sonarStats = sonar::addSonar(sim, *cfg.sonar, seed);
+        // One SIFT pass per block, shared by the static, adaptive and oracle runs.
+        const auto features =
+            cfg.sonar_landmarks ? std::make_shared<sonar::FeatureCache>(cfg.sonar_processing) : nullptr;
         const auto oracle = oracleParams(sim);
         const auto truth = truthOf(sim);
         double v = 0, w = 0;
@@ -101,7 +133,7 @@ nlohmann::json runExperiment(const ProjectConfig& cfg, const ExperimentOptions& 
         std::map<Mode, RunTrace> runs;
         for (Mode m : modes)
         {
-            RunTrace r = runFilter(cfg, sim.dataset, sim.map, seed, m, cfg.motion, &oracle);
+            RunTrace r = runFilter(cfg, sim.dataset, sim.map, seed, m, cfg.motion, &oracle, {}, features);
             const auto all = errorFigures(r, truth), after = errorFigures(r, truth, afterFrom),
                        half = errorFigures(r, truth, T / 2);
             const std::string mn = modeName(m);
@@ -114,9 +146,32 @@ nlohmann::json runExperiment(const ProjectConfig& cfg, const ExperimentOptions& 
                                {"rmse_last_half", half.rmse_xy},
                                {"wall_seconds", r.wall_seconds},
                                {"log_evidence", r.log_evidence}};
+            if (cfg.sonar_landmarks)
+                js["modes"][mn]["sonar"] = {{"keypoints", r.sonar_keypoints},
+                                            {"matched", r.sonar_matched},
+                                            {"landmarks", r.sonar_landmarks}};
             out.write(dir + "steps_" + mn + ".csv", formatStepsCsv(r, truth, true));
             runs.emplace(m, std::move(r));
         }
+        {
+            // The controls (the DVL's velocities on a sonar run) integrated from
+            // the true start: what the vehicle knows without any observation.
+            const RunTrace dr = deadReckoningTrace(sim, cfg.motion);
+            const auto all = errorFigures(dr, truth), after = errorFigures(dr, truth, afterFrom),
+                       half = errorFigures(dr, truth, T / 2);
+            metric["dead_reckoning"]["rmse_xy"].push_back(all.rmse_xy);
+            metric["dead_reckoning"]["rmse_after_change"].push_back(after.rmse_xy);
+            metric["dead_reckoning"]["rmse_last_half"].push_back(half.rmse_xy);
+            js["modes"]["dead_reckoning"] = {{"rmse_xy", all.rmse_xy},
+                                             {"rmse_after_change", after.rmse_xy},
+                                             {"rmse_last_half", half.rmse_xy}};
+            out.write(dir + "steps_dead_reckoning.csv", formatStepsCsv(dr, truth));
+        }
+        if (sonarStats)
+            js["sonar"] = {{"blocks", sonarStats->blocks},
+                           {"pings", sonarStats->pings},
+                           {"noise_lines", sonarStats->noise_lines},
+                           {"seabed_features", sonarStats->features}};
         const auto& ad = runs.at(Mode::Adaptive);
         const motion::MotionParams& pf = ad.params.back();
         const motion::MotionParams& pt = oracle.back();
@@ -149,6 +204,7 @@ nlohmann::json runExperiment(const ProjectConfig& cfg, const ExperimentOptions& 
                 const std::string mn = modeName(m);
                 spec["steps"][mn] = out.stagedPath(dir + "steps_" + mn + ".csv");
             }
+            spec["dead_reckoning"] = out.stagedPath(dir + "steps_dead_reckoning.csv");
             spec["true_params"] = out.stagedPath(dir + "true_params.csv");
             spec["change_step"] = change <= T ? nlohmann::json(change) : nlohmann::json(nullptr);
             spec["title"] = cfg.path + ", seed " + std::to_string(seed);
@@ -172,6 +228,8 @@ nlohmann::json runExperiment(const ProjectConfig& cfg, const ExperimentOptions& 
     j["steps"] = T;
     j["particles"] = cfg.filter.particles;
     j["change_step"] = change <= T ? nlohmann::json(change) : nlohmann::json(nullptr);
+    j["sonar"] = cfg.sonar.has_value();
+    j["sonar_landmarks"] = cfg.sonar_landmarks.has_value();
     for (const auto& [mode, ms] : metric)
         for (const auto& [name, vals] : ms)
         {

@@ -35,7 +35,8 @@ Mode parseMode(const std::string& s)
 
 RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const io::BeaconMap& map, uint64_t seed,
                    Mode mode, const motion::MotionParams& params, const std::vector<motion::MotionParams>* true_params,
-                   const filter::ParticleFilter::Propagator& propagator)
+                   const filter::ParticleFilter::Propagator& propagator,
+                   std::shared_ptr<sonar::FeatureCache> features)
 {
     const auto t0 = std::chrono::steady_clock::now();
     if (mode == Mode::Oracle && (!true_params || true_params->size() < ds.steps.size()))
@@ -45,6 +46,13 @@ RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const io::
     fc.keep_history = mode == Mode::Adaptive;  // only EM needs the smoother's history
     filter::ParticleFilter pf(fc, map, params, seed);
     if (propagator) pf.setPropagator(propagator);
+    std::optional<sonar::DynamicLandmarkMap> landmarks;
+    if (cfg.sonar_landmarks)
+    {
+        if (!features) features = std::make_shared<sonar::FeatureCache>(cfg.sonar_processing);
+        landmarks.emplace(*cfg.sonar_landmarks, features);
+        landmarks->install(pf);
+    }
     pf.initialize();
     std::optional<em::OnlineEm> online;
     if (mode == Mode::Adaptive) online.emplace(cfg.em, cfg.smoother, cfg.mstep, seed);
@@ -66,6 +74,12 @@ RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const io::
     run.log_evidence = pf.logEvidence();
     run.rejected_observations = pf.rejectedObservations();
     run.unknown_beacon_measurements = pf.unknownBeaconMeasurements();
+    if (landmarks)
+    {
+        run.sonar_keypoints = landmarks->keypoints();
+        run.sonar_matched = landmarks->matched();
+        run.sonar_landmarks = landmarks->landmarks().size();
+    }
     run.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return run;
 }

@@ -3,6 +3,7 @@
 #include <filesystem>
 
 #include "amm/io/IniReader.h"
+#include "amm/io/InputError.h"
 #include "amm/io/MrptText.h"
 
 namespace fs = std::filesystem;
@@ -27,6 +28,23 @@ ProjectConfig loadProjectConfig(const std::string& path, const std::vector<std::
     c.localize.truth_origin_y_m = ini.getDouble(LocalizeConfig::kSection, "truth_origin_y_m", 0.0);
     c.localize.truth_origin_yaw_deg = ini.getDouble(LocalizeConfig::kSection, "truth_origin_yaw_deg", 0.0);
     c.localize.truth_frame_offset = ini.getInt(LocalizeConfig::kSection, "truth_frame_offset", 0);
+    if (ini.hasSection(sonar::SonarSimConfig::kSection))
+    {
+        sonar::SonarSimConfig sc;
+        sc.fromIni(ini);
+        c.sonar = sc;
+    }
+    if (ini.hasSection(sonar::LandmarkConfig::kSection))
+    {
+        sonar::LandmarkConfig lc;
+        lc.fromIni(ini);
+        if (c.motion.model != motion::MotionModel::Velocity)
+            throw io::InputError(path + ": [sonar_landmarks] needs [motion] model = velocity (the keypoints' ping "
+                                 "times are placed on the arcs of the DVL's velocities), not model = " +
+                                 std::string(motion::motionModelName(c.motion.model)));
+        c.sonar_landmarks = lc;
+    }
+    c.sonar_processing.fromIni(ini);
     if (ini.hasSection(io::BeaconMap::kSection))
     {
         io::BeaconMap m;
@@ -61,6 +79,9 @@ std::string ProjectConfig::effectiveIni(uint64_t seed) const
     w.set(LocalizeConfig::kSection, "truth_origin_yaw_deg", localize.truth_origin_yaw_deg);
     w.set(LocalizeConfig::kSection, "truth_frame_offset", localize.truth_frame_offset);
     if (inline_map) inline_map->toIni(w);
+    if (sonar) sonar->toIni(w);
+    if (sonar_landmarks) sonar_landmarks->toIni(w);
+    if (sonar || sonar_landmarks) sonar_processing.toIni(w);
     return "# Effective configuration of this run (defaults included)\n\n" + w.str();
 }
 
@@ -84,6 +105,7 @@ io::BeaconMap loadMap(const ProjectConfig& cfg, const std::string& explicit_file
     if (cfg.inline_map) return *cfg.inline_map;
     const fs::path beside = fs::path(rawlog).parent_path() / "map.ini";
     if (!rawlog.empty() && fs::exists(beside)) return fromFile(beside.string());
+    if (cfg.sonar_landmarks) return io::BeaconMap{};  // sonar landmarks alone
     throw io::InputError(cfg.path + ": no landmark map: give --map FILE, [localize] map_file, a [" +
                          std::string(io::BeaconMap::kSection) + "] section, or a map.ini beside the rawlog");
 }

@@ -149,22 +149,28 @@ void writeOutputs(const SimConfig& cfg, const SimResult& r, io::OutputDir& out)
             acts.insert(a);
             w.write(acts);
 
-            auto obs = mrpt::obs::CObservationBeaconRanges::Create();
-            obs->timestamp = ts;
-            obs->sensorLabel = "BEACON_RANGES";
-            obs->minSensorDistance = 0;
-            obs->maxSensorDistance = static_cast<float>(cfg.max_range);
-            obs->stdError = static_cast<float>(s.range_std_m);
-            for (const auto& m : s.ranges)
-            {
-                mrpt::obs::CObservationBeaconRanges::TMeasurement meas;
-                meas.beaconID = m.beacon_id;
-                meas.sensedDistance = static_cast<float>(m.range_m);
-                meas.sensorLocationOnRobot = mrpt::poses::CPoint3D(0, 0, 0);
-                obs->sensedData.push_back(meas);
-            }
             mrpt::obs::CSensoryFrame sf;
-            sf.insert(obs);
+            // Other observations (the side-scan blocks of a [sonar] run) first;
+            // a step without ranges that has them gets no empty range observation.
+            for (const auto& o : s.other) sf.insert(o);
+            if (!s.ranges.empty() || s.other.empty())
+            {
+                auto obs = mrpt::obs::CObservationBeaconRanges::Create();
+                obs->timestamp = ts;
+                obs->sensorLabel = "BEACON_RANGES";
+                obs->minSensorDistance = 0;
+                obs->maxSensorDistance = static_cast<float>(cfg.max_range);
+                obs->stdError = static_cast<float>(s.range_std_m);
+                for (const auto& m : s.ranges)
+                {
+                    mrpt::obs::CObservationBeaconRanges::TMeasurement meas;
+                    meas.beaconID = m.beacon_id;
+                    meas.sensedDistance = static_cast<float>(m.range_m);
+                    meas.sensorLocationOnRobot = mrpt::poses::CPoint3D(0, 0, 0);
+                    obs->sensedData.push_back(meas);
+                }
+                sf.insert(obs);
+            }
             w.write(sf);
         }
         w.close();

@@ -24,6 +24,12 @@ std::vector<motion::MotionParams> oracleParams(const sim::SimResult& sim);
 
 /// First step of the first scheduled change (the steps count + 1 when none).
 size_t changeStep(const sim::SimConfig& cfg);
+/// The same, counting [sonar] dvl_changes too.
+size_t changeStep(const ProjectConfig& cfg);
+
+/// Dead reckoning as a run: the controls integrated from the true x_0 (no
+/// noise, no filter), rows k = 1..T, parameters `params` throughout.
+RunTrace deadReckoningTrace(const sim::SimResult& sim, const motion::MotionParams& params);
 
 struct ExperimentOptions
 {
@@ -33,7 +39,8 @@ struct ExperimentOptions
 };
 
 /// Runs the experiment and writes everything into `out` (staged; the caller
-/// commits): seed_<S>/{steps_<mode>.csv, true_params.csv, summary.json, *.png}
+/// commits): seed_<S>/{steps_<mode>.csv, steps_dead_reckoning.csv,
+/// true_params.csv, summary.json, *.png}
 /// and the top-level summary.json, which it also returns.
 nlohmann::json runExperiment(const ProjectConfig& cfg, const ExperimentOptions& opt, io::OutputDir& out);
 

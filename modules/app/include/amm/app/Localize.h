@@ -27,6 +27,9 @@ struct RunTrace
     double log_evidence = 0;
     size_t em_updates = 0, em_failed_updates = 0;
     size_t rejected_observations = 0, unknown_beacon_measurements = 0;
+    /// With [sonar_landmarks]: keypoints seen, keypoints associated with a
+    /// stored landmark, landmarks in the map at the end.
+    size_t sonar_keypoints = 0, sonar_matched = 0, sonar_landmarks = 0;
 };
 
 enum class Mode
@@ -40,11 +43,15 @@ Mode parseMode(const std::string& s);  ///< throws io::InputError
 
 /// Runs the filter over `ds` in `mode` starting from `params`. Oracle mode
 /// needs `true_params` (one per step). A `propagator` replaces the motion
-/// model's propagation (OdometryBaseline.h; static mode only).
+/// model's propagation (OdometryBaseline.h; static mode only). With
+/// [sonar_landmarks] the side-scan blocks of the steps weight the particles
+/// through a sonar::DynamicLandmarkMap; `features` (shared by the runs over
+/// one dataset, so SIFT runs once per block) is made if null.
 RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const io::BeaconMap& map, uint64_t seed,
                    Mode mode, const motion::MotionParams& params,
                    const std::vector<motion::MotionParams>* true_params = nullptr,
-                   const filter::ParticleFilter::Propagator& propagator = {});
+                   const filter::ParticleFilter::Propagator& propagator = {},
+                   std::shared_ptr<sonar::FeatureCache> features = {});
 
 /// Reads true_params.csv as amm-simulate writes it (one row per step); the
 /// simulated drift becomes the biases b_V, b_W at each step's control.

@@ -16,6 +16,9 @@
 #include "amm/io/BeaconMap.h"
 #include "amm/motion/MotionParams.h"
 #include "amm/sim/SimConfig.h"
+#include "amm/sonar/DynamicLandmarkMap.h"
+#include "amm/sonar/SonarProcessing.h"
+#include "amm/sonar/SonarSimulator.h"
 
 namespace amm::app
 {
@@ -50,6 +53,15 @@ struct ProjectConfig
     LocalizeConfig localize;
     /// Map given inside the configuration ([MetricMap_landmarksMap_00_creationOpts]).
     std::optional<io::BeaconMap> inline_map;
+    /// [sonar]: simulated side-scan sonar and DVL (amm-simulate, amm-experiment);
+    /// present only when the configuration has the section.
+    std::optional<sonar::SonarSimConfig> sonar;
+    /// [sonar_landmarks]: dynamic SIFT landmarks in the filter (DESIGN.md §4);
+    /// present only when the configuration has the section. Then no beacon map
+    /// is needed.
+    std::optional<sonar::LandmarkConfig> sonar_landmarks;
+    /// [sonar_processing]: pre-processing and SIFT of the side-scan blocks.
+    sonar::ProcessingParams sonar_processing;
 
     /// Effective configuration as INI text, with `seed` as [simulation] seed.
     std::string effectiveIni(uint64_t seed) const;
@@ -64,7 +76,8 @@ ProjectConfig loadProjectConfig(const std::string& path, const std::vector<std::
 /// beside `rawlog`. A file ending in .ini is read for MRPT's map section; any
 /// other as a landmark text file (io::readLandmarkMap: MRPT's CBeaconMap /
 /// CLandmarksMap text, or ID x y z). Throws io::InputError if none is found or
-/// it is invalid.
+/// it is invalid, unless the configuration has [sonar_landmarks]: then the
+/// map is empty when none is given.
 io::BeaconMap loadMap(const ProjectConfig& cfg, const std::string& explicit_file, const std::string& rawlog);
 
 }  // namespace amm::app

@@ -51,7 +51,10 @@ SimResult simulate(const SimConfig& cfg, uint64_t seed);
 
 /// Writes into `out` (staged, committed by the caller):
 ///   simulation.rawlog  per step a CActionCollection{CActionVelocity} then a
-///                      CSensoryFrame{CObservationBeaconRanges "BEACON_RANGES"}
+///                      CSensoryFrame{the step's other observations (side-scan
+///                      blocks), CObservationBeaconRanges "BEACON_RANGES"}; the
+///                      range observation is left out of a step that has other
+///                      observations and no ranges
 ///   ground_truth.tum   x_0..x_T, t = k·Δt
 ///   map.ini            the beacons, [MetricMap_landmarksMap_00_creationOpts]
 ///   true_params.csv    row k: parameters in effect for the move into x_k and

@@ -1,0 +1,221 @@
+// End-to-end tests of the sonar mission (issue 4): amm-simulate writes side-scan
+// blocks and the DVL into the rawlog, amm-localize and amm-experiment run on
+// sonar landmarks alone, amm-experiment reports dead reckoning, and bad sonar
+// configurations fail with one message naming the file, section and key.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "amm/app/Cli.h"
+#include "amm/data/Dataset.h"
+#include "amm/io/Tum.h"
+#include "amm/sonar/CObservationSideScan.h"
+#include "amm/sonar/SonarSimulator.h"
+
+namespace fs = std::filesystem;
+using namespace amm;
+
+namespace
+{
+const std::string kBin = std::string(AMM_BINARY_DIR) + "/bin/";
+const std::string kCircle = std::string(AMM_SOURCE_DIR) + "/ini/sonar_circle.ini";
+
+struct Result
+{
+    int code = 0;
+    std::string err;
+};
+
+fs::path processDir() { return fs::path(AMM_BINARY_DIR) / "test_out" / ("sonar_e2e_" + std::to_string(::getpid())); }
+
+fs::path freshDir(const std::string& name)
+{
+    const fs::path d = processDir() / name;
+    fs::remove_all(d);
+    return d;
+}
+
+Result run(const std::string& cmd)
+{
+    fs::create_directories(processDir());
+    const fs::path errFile = processDir() / "stderr.txt";
+    const int rc = std::system((cmd + " 2>" + errFile.string() + " >/dev/null").c_str());
+    std::ifstream f(errFile);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, ss.str()};
+}
+
+std::string read(const fs::path& p)
+{
+    std::ifstream f(p, std::ios::binary);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    return ss.str();
+}
+
+// 150 steps of the circle: more than two revolutions (one every ~63 steps),
+// before the DVL change at step 200.
+constexpr int kSteps = 150;
+
+const fs::path& simDir()
+{
+    static const fs::path d = [] {
+        const fs::path p = freshDir("sim");
+        const Result r = run(kBin + "amm-simulate " + kCircle + " --out " + p.string() + " --seed 3 --set simulation.steps=" +
+                             std::to_string(kSteps));
+        if (r.code != 0) throw std::runtime_error("amm-simulate failed: " + r.err);
+        return p;
+    }();
+    return d;
+}
+
+void expectCleanFailure(const Result& r, const std::vector<std::string>& mustMention)
+{
+    EXPECT_EQ(r.code, 2) << r.err;
+    for (const auto& m : mustMention) EXPECT_NE(r.err.find(m), std::string::npos) << "missing '" << m << "' in: " << r.err;
+}
+
+/// Position RMSE of `est` (rows k = 1..T) against truth x_1..x_T.
+double rmse(const std::vector<motion::Pose2>& est, const std::vector<io::TimedPose2>& truth)
+{
+    double s = 0;
+    for (size_t k = 0; k < est.size(); ++k)
+        s += std::pow(est[k].x - truth[k + 1].x, 2) + std::pow(est[k].y - truth[k + 1].y, 2);
+    return std::sqrt(s / static_cast<double>(est.size()));
+}
+}  // namespace
+
+TEST(SonarApps, SimulateWritesOneSideScanBlockPerStepAndTheDvl)
+{
+    app::registerAllClasses();
+    const auto j = nlohmann::json::parse(read(simDir() / "summary.json"));
+    ASSERT_TRUE(j.contains("sonar")) << j.dump();
+    EXPECT_EQ(j["sonar"]["blocks"], kSteps);
+    EXPECT_EQ(j["sonar"]["pings"], kSteps * 30);
+    EXPECT_GT(j["sonar"]["seabed_features"].get<int>(), 10);
+    const auto ds = data::loadRawlog((simDir() / "simulation.rawlog").string());
+    ASSERT_EQ(ds.steps.size(), size_t(kSteps));
+    double dv = 0, dw = 0;
+    for (const auto& s : ds.steps)
+    {
+        EXPECT_TRUE(s.ranges.empty());  // sonar landmarks alone: no beacons
+        ASSERT_EQ(s.other.size(), 1u);
+        const auto* b = dynamic_cast<const amm::CObservationSideScan*>(s.other[0].get());
+        ASSERT_NE(b, nullptr);
+        EXPECT_EQ(b->pings.size(), 30u);
+        dv += (s.u.v - 3.0) * (s.u.v - 3.0);
+        dw += (s.u.w - 0.1) * (s.u.w - 0.1);
+    }
+    // The controls are the DVL's readings (σ_V = 0.1 m/s, σ_W = 0.01 rad/s
+    // around an almost exact vehicle), not the commands.
+    EXPECT_NEAR(std::sqrt(dv / kSteps), 0.1, 0.03);
+    EXPECT_NEAR(std::sqrt(dw / kSteps), 0.01, 0.003);
+    // The oracle's parameters are the DVL's noise.
+    std::istringstream tp(read(simDir() / "true_params.csv"));
+    std::string header, row1, c;
+    std::getline(tp, header);
+    std::getline(tp, row1);
+    std::vector<std::string> h, v;
+    for (std::istringstream is(header); std::getline(is, c, ',');) h.push_back(c);
+    for (std::istringstream is(row1); std::getline(is, c, ',');) v.push_back(c);
+    ASSERT_EQ(h.size(), v.size());
+    for (size_t i = 0; i < h.size(); ++i)
+    {
+        if (h[i] == "a_V1") EXPECT_NEAR(std::stod(v[i]), 0.01, 1e-12);
+        if (h[i] == "a_W1") EXPECT_NEAR(std::stod(v[i]), 1e-4, 1e-12);
+        if (h[i] == "a_Vv") EXPECT_EQ(std::stod(v[i]), 0.0);
+    }
+    // The effective configuration carries the sonar sections and is itself valid.
+    const std::string cfg = read(simDir() / "config.ini");
+    for (const char* s : {"[sonar]", "[sonar_landmarks]", "[sonar_processing]", "dvl_changes"})
+        EXPECT_NE(cfg.find(s), std::string::npos) << s;
+}
+
+TEST(SonarApps, LocalizeOnSonarLandmarksAloneBeatsDeadReckoning)
+{
+    const fs::path out = freshDir("loc");
+    const Result r = run(kBin + "amm-localize " + kCircle + " --rawlog " + (simDir() / "simulation.rawlog").string() +
+                         " --ground-truth " + (simDir() / "ground_truth.tum").string() + " --out " + out.string() +
+                         " --seed 3");
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto j = nlohmann::json::parse(read(out / "summary.json"));
+    ASSERT_TRUE(j.contains("sonar")) << j.dump();
+    EXPECT_GT(j["sonar"]["keypoints"].get<int>(), 2 * kSteps);
+    EXPECT_GT(j["sonar"]["matched"].get<int>(), 20);
+    EXPECT_GT(j["sonar"]["landmarks"].get<int>(), 50);
+    // Dead reckoning from the true start with the rawlog's DVL readings.
+    const auto truth = io::readTum((simDir() / "ground_truth.tum").string());
+    const auto ds = data::loadRawlog((simDir() / "simulation.rawlog").string());
+    std::vector<motion::Control> u;
+    for (const auto& s : ds.steps) u.push_back(s.u);
+    auto dr = sonar::deadReckoning({truth[0].x, truth[0].y, truth[0].yaw}, u);
+    dr.erase(dr.begin());
+    const double rmseDr = rmse(dr, truth);
+    std::printf("landmarks rmse %.2f m, dead reckoning %.2f m, %d matched\n", j["rmse_xy"].get<double>(), rmseDr,
+                j["sonar"]["matched"].get<int>());
+    EXPECT_LT(j["rmse_xy"].get<double>(), rmseDr);
+}
+
+TEST(SonarApps, ExperimentReportsDeadReckoningAndLandmarkCounts)
+{
+    const fs::path out = freshDir("exp");
+    const Result r = run(kBin + "amm-experiment " + kCircle + " --out " + out.string() +
+                         " --seeds 1 --seed 4 --no-plots --set simulation.steps=" + std::to_string(kSteps));
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto j = nlohmann::json::parse(read(out / "summary.json"));
+    EXPECT_TRUE(j["sonar"].get<bool>());
+    EXPECT_TRUE(j["sonar_landmarks"].get<bool>());
+    EXPECT_EQ(j["change_step"], nullptr);  // the DVL change at 200 is beyond 150 steps
+    for (const char* m : {"static", "adaptive", "oracle", "dead_reckoning"})
+        EXPECT_GT(j["modes"][m]["rmse_xy"].get<double>(), 0) << m;
+    const auto& s = j["per_seed"][0];
+    for (const char* m : {"static", "adaptive", "oracle"}) EXPECT_GT(s["modes"][m]["sonar"]["matched"].get<int>(), 0) << m;
+    EXPECT_EQ(s["sonar"]["blocks"], kSteps);
+    // steps_dead_reckoning.csv: the DVL integrated from the true start.
+    const std::string csv = read(out / "seed_4" / "steps_dead_reckoning.csv");
+    EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), kSteps + 1);
+}
+
+TEST(SonarApps, DvlChangeCountsAsTheChangeStep)
+{
+    const fs::path out = freshDir("exp_change");
+    const Result r = run(kBin + "amm-experiment " + kCircle + " --out " + out.string() +
+                         " --seeds 1 --seed 5 --no-plots --set simulation.steps=80 --set sonar.dvl_changes=60,0.3,0.03");
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto j = nlohmann::json::parse(read(out / "summary.json"));
+    EXPECT_EQ(j["change_step"], 60);
+}
+
+TEST(SonarBadInput, SonarLandmarksNeedTheVelocityModel)
+{
+    const fs::path ini = processDir() / "odometry_sonar.ini";
+    fs::create_directories(processDir());
+    std::ofstream(ini) << "[motion]\nmodel = odometry\n[sonar_landmarks]\nalong_std_m = 1\n";
+    const fs::path out = freshDir("bad_model");
+    expectCleanFailure(run(kBin + "amm-experiment " + ini.string() + " --out " + out.string()),
+                       {"odometry_sonar.ini", "[sonar_landmarks]", "model = velocity"});
+    EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(SonarBadInput, AltitudeAboveTheRangeNamesTheKey)
+{
+    const fs::path out = freshDir("bad_altitude");
+    expectCleanFailure(run(kBin + "amm-simulate " + kCircle + " --out " + out.string() + " --set sonar.altitude_m=30"),
+                       {"sonar_circle.ini", "[sonar]", "altitude_m"});
+    EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(SonarBadInput, UnknownSonarKeyIsRefused)
+{
+    const fs::path out = freshDir("bad_key");
+    expectCleanFailure(run(kBin + "amm-simulate " + kCircle + " --out " + out.string() + " --set sonar.pings=5"),
+                       {"[sonar]", "pings"});
+}
