@@ -14,6 +14,7 @@ const char* smootherMethodName(SmootherMethod m)
     {
         case SmootherMethod::Ffbsi: return "ffbsi";
         case SmootherMethod::Imh: return "imh";
+        case SmootherMethod::Genealogy: return "genealogy";
     }
     return "?";
 }
@@ -22,7 +23,7 @@ void BackwardSmootherConfig::fromIni(io::IniReader& ini, const std::string& s)
 {
     ini.claimSection(s);
     trajectories = static_cast<size_t>(ini.getInt(s, "trajectories", static_cast<long long>(trajectories), 1, 1'000'000));
-    method = ini.getEnum(s, "method", method, {{"ffbsi", SmootherMethod::Ffbsi}, {"imh", SmootherMethod::Imh}});
+    method = ini.getEnum(s, "method", method, {{"ffbsi", SmootherMethod::Ffbsi}, {"imh", SmootherMethod::Imh}, {"genealogy", SmootherMethod::Genealogy}});
     mh_steps = static_cast<size_t>(ini.getInt(s, "mh_steps", static_cast<long long>(mh_steps), 1, 1'000'000));
 }
 
@@ -199,6 +200,7 @@ SmootherResult smoothWith(const HistoryWindow& win, const BackwardSmootherConfig
         return k;
     };
     if (cfg.method == SmootherMethod::Ffbsi) return ffbsiK(win, cfg.trajectories, makeKernel, rng);
+    if (cfg.method == SmootherMethod::Genealogy) return imhBackwardK(win, cfg.trajectories, 0, makeKernel, rng);
     return imhBackwardK(win, cfg.trajectories, cfg.mh_steps, makeKernel, rng);
 }
 }  // namespace

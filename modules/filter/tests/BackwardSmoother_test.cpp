@@ -422,6 +422,10 @@ TEST(BackwardSmootherConfig, IniRoundTripAndStrictErrors)
     EXPECT_EQ(d.trajectories, 7u);
     EXPECT_EQ(d.method, filter::SmootherMethod::Imh);
     EXPECT_EQ(d.mh_steps, 3u);
+    auto g = io::IniReader::fromText("[smoother]\nmethod = genealogy\n", "mem.ini");
+    d.fromIni(g);
+    EXPECT_EQ(d.method, filter::SmootherMethod::Genealogy);
+    EXPECT_STREQ(filter::smootherMethodName(d.method), "genealogy");
 
     auto bad = io::IniReader::fromText("[smoother]\nmethod = rejection\n", "ini/x.ini");
     try
@@ -514,6 +518,45 @@ TEST(BackwardSmoother, SmoothedTrajectoriesAreCloserToTheTruthOnTheThesisWorld)
     // the genealogy and gains less than FFBSi.)
     EXPECT_LT(err_ffbsi, err_f);
     EXPECT_LT(err_imh, err_f);
+}
+
+TEST(BackwardSmoother, GenealogyFollowsTheFiltersAncestorsExactly)
+{
+    // method = genealogy: every trajectory is one of the filter's own paths
+    // (index[k] = a_{k+1}[index[k+1]]), whatever the transition density says;
+    // the density is never evaluated.
+    const size_t T = 40;
+    World w = thesisWorld(T, 2.0, 3);
+    filter::FilterConfig cfg;
+    cfg.init = filter::FilterConfig::Init::Gaussian;
+    filter::ParticleFilter pf(cfg, w.map, motion::MotionParams{}, 17);
+    pf.initialize();
+    size_t resampled = 0;
+    for (const auto& s : w.ds.steps) resampled += pf.step(s).resampled;
+    ASSERT_GT(resampled, 5u);  // otherwise the ancestors are the identity and the test says little
+    const auto win = filter::HistoryWindow::of(pf, 0, T);
+    filter::BackwardSmootherConfig sc;
+    sc.trajectories = 20;
+    sc.method = filter::SmootherMethod::Genealogy;
+    mrpt::random::CRandomGenerator rng(5);
+    const auto r = filter::backwardSmooth(win, sc, motion::MotionParams{}, rng);
+    EXPECT_EQ(r.density_evaluations, 0u);
+    ASSERT_EQ(r.trajectories.size(), 20u);
+    for (const auto& tr : r.trajectories)
+        for (size_t t = 0; t < T; ++t)
+        {
+            const auto& next = win.at(t + 1);
+            EXPECT_EQ(tr.index[t], next.ancestors[tr.index[t + 1]]) << "step " << t;
+            EXPECT_EQ(tr.pose[t].x, win.at(t).particles.x[tr.index[t]]);
+        }
+    // FFBSi, which re-selects ancestors by the transition density, leaves the
+    // genealogy at some step.
+    sc.method = filter::SmootherMethod::Ffbsi;
+    const auto f = filter::backwardSmooth(win, sc, motion::MotionParams{}, rng);
+    size_t off = 0;
+    for (const auto& tr : f.trajectories)
+        for (size_t t = 0; t < T; ++t) off += tr.index[t] != win.at(t + 1).ancestors[tr.index[t + 1]];
+    EXPECT_GT(off, 0u);
 }
 
 TEST(BackwardSmoother, WindowOfATrimmedFilterHistory)

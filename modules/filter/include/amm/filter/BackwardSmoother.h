@@ -75,9 +75,16 @@ namespace amm::filter
 enum class SmootherMethod
 {
     Ffbsi,  ///< exact backward simulation, O(M·N·T)
-    Imh     ///< independent-MH backward kernel from the genealogy ancestor, O(N·T + M·K·T)
+    Imh,    ///< independent-MH backward kernel from the genealogy ancestor, O(N·T + M·K·T)
+    /// The filter's own paths: each trajectory follows the ancestors of a final
+    /// particle drawn by weight (imh with K = 0), O(M·T). The only method that
+    /// is right when the likelihood depends on a particle's whole path (the
+    /// sonar landmarks are kept per particle, DynamicLandmarkMap.h): a backward
+    /// kernel would join a particle to a past whose map it never had.
+    /// Degenerate over long lags (few distinct early paths).
+    Genealogy
 };
-/// INI / output name: "ffbsi", "imh".
+/// INI / output name: "ffbsi", "imh", "genealogy".
 const char* smootherMethodName(SmootherMethod m);
 
 /// Options of the backward smoother: INI section [smoother].
@@ -267,8 +274,12 @@ SmootherResult imhBackwardK(const HistoryWindow& win, size_t M, size_t K, MakeKe
             uint32_t j = jn < next.ancestors.size() ? next.ancestors[jn] : alias.draw(rng);
             if (j >= ps.size()) detail::failNoWeight(t + 1, "ancestor index out of range of the previous step");
             if (rec.logw[j] == kNegInf) j = alias.draw(rng);  // defensive: weightless ancestor
-            double lf = kernel(j, xn);
-            ++r.density_evaluations;
+            double lf = 0;
+            if (K > 0)
+            {
+                lf = kernel(j, xn);
+                ++r.density_evaluations;
+            }
             for (size_t s = 0; s < K; ++s)
             {
                 const uint32_t jp = alias.draw(rng);
@@ -289,7 +300,7 @@ SmootherResult imhBackwardK(const HistoryWindow& win, size_t M, size_t K, MakeKe
                     ++r.mh_accepted;
                 }
             }
-            if (lf == kNegInf)
+            if (K > 0 && lf == kNegInf)
                 detail::failNoWeight(t, "the MH chain found no particle that can reach the smoothed pose of the next step");
             tr.index[k] = j;
             tr.pose[k] = ps.pose(j);
@@ -334,6 +345,7 @@ SmootherResult backwardSmooth(const HistoryWindow& win, const BackwardSmootherCo
 {
     cfg.validate();
     if (cfg.method == SmootherMethod::Ffbsi) return ffbsi(win, cfg.trajectories, logTrans, rng);
+    if (cfg.method == SmootherMethod::Genealogy) return imhBackward(win, cfg.trajectories, 0, logTrans, rng);
     return imhBackward(win, cfg.trajectories, cfg.mh_steps, logTrans, rng);
 }
 
