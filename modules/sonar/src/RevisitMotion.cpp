@@ -1,0 +1,287 @@
+#include "amm/sonar/RevisitMotion.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "amm/io/IniReader.h"
+#include "amm/io/InputError.h"
+#include "amm/sonar/CObservationSideScan.h"
+#include "amm/sonar/SonarSimulator.h"
+
+namespace amm::sonar
+{
+void RevisitConfig::fromIni(io::IniReader& ini)
+{
+    const std::string s = kSection;
+    ini.claimSection(s);
+    window_blocks = static_cast<int>(ini.getInt(s, "window_blocks", window_blocks, 1, 1000));
+    window_stride_blocks = static_cast<int>(ini.getInt(s, "window_stride_blocks", window_stride_blocks, 1, 1000));
+    max_keypoints_per_window =
+        static_cast<int>(ini.getInt(s, "max_keypoints_per_window", max_keypoints_per_window, 1, 100000));
+    max_distance_m = ini.getDouble(s, "max_distance_m", max_distance_m, io::Bounds::gt(0));
+    max_heading_difference_deg =
+        ini.getDouble(s, "max_heading_difference_deg", max_heading_difference_deg, io::Bounds::closed(0, 90));
+    opposite_headings = ini.getBool(s, "opposite_headings", opposite_headings);
+    min_time_gap_s = ini.getDouble(s, "min_time_gap_s", min_time_gap_s, io::Bounds::ge(0));
+    match.fromIni(ini, s);
+}
+
+void RevisitConfig::toIni(io::IniWriter& out) const
+{
+    const std::string s = kSection;
+    out.set(s, "window_blocks", window_blocks);
+    out.set(s, "window_stride_blocks", window_stride_blocks);
+    out.set(s, "max_keypoints_per_window", max_keypoints_per_window);
+    out.set(s, "max_distance_m", max_distance_m);
+    out.set(s, "max_heading_difference_deg", max_heading_difference_deg);
+    out.set(s, "opposite_headings", opposite_headings);
+    out.set(s, "min_time_gap_s", min_time_gap_s);
+    match.toIni(out, s);
+}
+
+namespace
+{
+double wrap(double a) { return std::atan2(std::sin(a), std::cos(a)); }
+
+const CObservationSideScan* blockOf(const data::Step& s)
+{
+    for (const auto& o : s.other)
+        if (const auto* b = dynamic_cast<const CObservationSideScan*>(o.get()); b && !b->pings.empty()) return b;
+    return nullptr;
+}
+
+/// Ping times of keypoint rows (rows interpolated), as FeatureCache does.
+std::vector<double> rowTimes(const std::vector<SideScanPing>& pings, const std::vector<SeabedLandmark>& kps)
+{
+    std::vector<double> t;
+    const int n = static_cast<int>(pings.size());
+    for (const auto& L : kps)
+    {
+        const double r = std::clamp(static_cast<double>(L.row), 0.0, double(n - 1));
+        const int r0 = static_cast<int>(std::floor(r)), r1 = std::min(r0 + 1, n - 1);
+        const double t0 = mrpt::Clock::toDouble(pings[r0].timestamp), t1 = mrpt::Clock::toDouble(pings[r1].timestamp);
+        t.push_back(t0 + (r - r0) * (t1 - t0));
+    }
+    return t;
+}
+
+}  // namespace
+
+double quantile(std::vector<double> v, double q)
+{
+    if (v.empty()) return std::nan("");
+    std::sort(v.begin(), v.end());
+    const double pos = q * (v.size() - 1);
+    const size_t i = static_cast<size_t>(std::floor(pos));
+    const size_t j = std::min(i + 1, v.size() - 1);
+    return v[i] + (pos - i) * (v[j] - v[i]);
+}
+
+RevisitStats summarize(const RevisitResult& r)
+{
+    RevisitStats st;
+    st.pairs = r.pairs.size();
+    st.fitted = r.fitted;
+    std::vector<double> se, de, sh, dh;
+    for (const auto& p : r.pairs)
+        if (p.sonar.ok && p.has_truth)
+        {
+            se.push_back(p.sonar_error_m);
+            de.push_back(p.dvl_error_m);
+            sh.push_back(std::abs(p.sonar_heading_error_rad) * 180 / M_PI);
+            dh.push_back(std::abs(p.dvl_heading_error_rad) * 180 / M_PI);
+        }
+    st.compared = se.size();
+    if (se.empty()) return st;
+    st.sonar_median_m = quantile(se, 0.5);
+    st.sonar_p90_m = quantile(se, 0.9);
+    st.dvl_median_m = quantile(de, 0.5);
+    st.dvl_p90_m = quantile(de, 0.9);
+    st.sonar_heading_median_deg = quantile(sh, 0.5);
+    st.dvl_heading_median_deg = quantile(dh, 0.5);
+    st.ratio_median = st.dvl_median_m > 0 ? st.sonar_median_m / st.dvl_median_m : NAN;
+    return st;
+}
+
+void composePoint(const motion::Pose2& x, double px, double py, double& wx, double& wy)
+{
+    const double c = std::cos(x.yaw), s = std::sin(x.yaw);
+    wx = x.x + c * px - s * py;
+    wy = x.y + s * px + c * py;
+}
+
+motion::Pose2 relativePose(const motion::Pose2& a, const motion::Pose2& b)
+{
+    const double c = std::cos(a.yaw), s = std::sin(a.yaw);
+    const double dx = b.x - a.x, dy = b.y - a.y;
+    return {c * dx + s * dy, -s * dx + c * dy, wrap(b.yaw - a.yaw)};
+}
+
+motion::Pose2 dvlPoseAt(const std::vector<data::Step>& steps, const std::vector<motion::Pose2>& dr, double t)
+{
+    if (steps.empty()) return dr.at(0);
+    // First step whose end time is >= t; its arc starts at x̂_{k−1}.
+    auto it = std::lower_bound(steps.begin(), steps.end(), t,
+                               [](const data::Step& s, double tt) { return s.t < tt; });
+    if (it == steps.end()) return dr.back();
+    const size_t k = static_cast<size_t>(it - steps.begin()) + 1;
+    const double start = it->t - it->u.dt;
+    const double tau = std::clamp(t - start, 0.0, it->u.dt);
+    return motion::VelocityModel::propagate(dr[k - 1], motion::Velocities{it->u.v, it->u.w, 0}, tau);
+}
+
+void placeKeypoint(const std::vector<data::Step>& steps, const std::vector<motion::Pose2>& dr,
+                   const motion::Pose2& ref, double t_p, double y, double& qx, double& qy, double side_sign)
+{
+    const motion::Pose2 d = relativePose(ref, dvlPoseAt(steps, dr, t_p));
+    composePoint(d, 0.0, side_sign * y, qx, qy);
+}
+
+RevisitResult estimateRevisits(const data::Dataset& ds, const std::vector<io::TimedPose2>& truth,
+                               const RevisitConfig& cfg, const ProcessingParams& processing, double side_sign)
+{
+    const auto& steps = ds.steps;
+    const size_t T = steps.size();
+    if (T == 0) throw io::InputError(ds.source + ": no steps");
+    size_t withBlock = 0;
+    for (size_t k = 0; k < T; ++k)
+    {
+        if (steps[k].motion_kind != data::Step::Motion::Velocity)
+            throw io::InputError(ds.source + ": step " + std::to_string(k + 1) +
+                                 " has no velocity action (amm::CActionVelocity, the DVL reading): the revisit "
+                                 "mode integrates the DVL (use --mode overlap for a plain side-scan rawlog)");
+        withBlock += blockOf(steps[k]) != nullptr;
+    }
+    if (withBlock == 0)
+        throw io::InputError(ds.source + ": no step has a side-scan block (amm::CObservationSideScan)");
+    const bool haveTruth = !truth.empty();
+    if (haveTruth)
+    {
+        if (truth.size() != T + 1)
+            throw io::InputError("ground truth: " + std::to_string(truth.size()) + " poses, expected " +
+                                 std::to_string(T + 1) + " (x_0..x_T for the rawlog's " + std::to_string(T) +
+                                 " steps)");
+        for (size_t k = 1; k <= T; ++k)
+            if (std::abs(truth[k].t - steps[k - 1].t) > 1e-3 * std::max(1.0, std::abs(steps[k - 1].t)))
+                throw io::InputError("ground truth: pose " + std::to_string(k) + " at t = " +
+                                     std::to_string(truth[k].t) + " s, but step " + std::to_string(k) +
+                                     " of the rawlog is at t = " + std::to_string(steps[k - 1].t) + " s");
+    }
+    std::vector<motion::Control> u;
+    for (const auto& s : steps) u.push_back(s.u);
+    const auto dr = deadReckoning(motion::Pose2{0, 0, 0}, u);
+
+    RevisitResult R;
+    const size_t W = static_cast<size_t>(cfg.window_blocks);
+    ProcessingParams prm = processing;
+    prm.max_keypoints_per_block = cfg.max_keypoints_per_window;
+    for (size_t s = 1; s + W - 1 <= T; s += static_cast<size_t>(cfg.window_stride_blocks))
+    {
+        RevisitWindow w;
+        w.first_step = s;
+        w.ref_step = s - 1 + W / 2;
+        w.t_ref = w.ref_step == 0 ? steps[0].t - steps[0].u.dt : steps[w.ref_step - 1].t;
+        w.dvl_ref = dr[w.ref_step];
+        // Concatenate the window's blocks (equal sample counts and range).
+        std::vector<SideScanPing> pings;
+        const CObservationSideScan* first = nullptr;
+        for (size_t k = s; k < s + W && w.why.empty(); ++k)
+        {
+            const auto* b = blockOf(steps[k - 1]);
+            if (!b)
+            {
+                w.why = "step " + std::to_string(k) + " has no side-scan block";
+                ++R.warnings["step_without_block"];
+                break;
+            }
+            if (!first) first = b;
+            for (const auto& p : b->pings)
+                if (p.port.size() != first->pings[0].port.size() || p.stbd.size() != first->pings[0].stbd.size() ||
+                    p.slant_range_m != first->pings[0].slant_range_m)
+                {
+                    w.why = "step " + std::to_string(k) + ": block's sample counts or range differ";
+                    ++R.warnings["window_blocks_differ"];
+                    break;
+                }
+            pings.insert(pings.end(), b->pings.begin(), b->pings.end());
+        }
+        if (w.why.empty())
+        {
+            const auto b = processBlock(pings, 0, pings.size(), prm);
+            for (const auto& [kind, n] : b.warning_counts) R.warnings[kind] += n;
+            w.keypoints_detected = b.keypoints_detected;
+            if (!b.ok)
+            {
+                w.why = b.skip_reason;
+                ++R.warnings["window_not_processed"];
+            }
+            else
+            {
+                w.ok = true;
+                w.landmarks = b.landmarks;
+                w.t = rowTimes(pings, w.landmarks);
+                for (size_t i = 0; i < w.landmarks.size(); ++i)
+                {
+                    double qx, qy;
+                    placeKeypoint(steps, dr, w.dvl_ref, w.t[i], w.landmarks[i].y_m, qx, qy, side_sign);
+                    w.landmarks[i].x_m = qx;
+                    w.landmarks[i].y_m = qy;
+                }
+            }
+        }
+        R.windows.push_back(std::move(w));
+    }
+
+    // Candidate pairs from the DVL navigation only.
+    const double maxTurn = cfg.max_heading_difference_deg * M_PI / 180.0;
+    for (size_t a = 0; a < R.windows.size(); ++a)
+        for (size_t b = a + 1; b < R.windows.size(); ++b)
+        {
+            const auto& A = R.windows[a];
+            const auto& B = R.windows[b];
+            if (B.t_ref - A.t_ref < cfg.min_time_gap_s) continue;
+            if (std::hypot(B.dvl_ref.x - A.dvl_ref.x, B.dvl_ref.y - A.dvl_ref.y) >= cfg.max_distance_m) continue;
+            const double turn = std::abs(wrap(B.dvl_ref.yaw - A.dvl_ref.yaw));
+            const bool same = turn <= maxTurn, opposite = cfg.opposite_headings && M_PI - turn <= maxTurn;
+            if (!same && !opposite) continue;
+            RevisitPair p;
+            p.a = a, p.b = b;
+            p.opposite = opposite && !same;
+            p.dvl = relativePose(A.dvl_ref, B.dvl_ref);
+            if (haveTruth)
+            {
+                const auto& ta = truth[A.ref_step];
+                const auto& tb = truth[B.ref_step];
+                p.truth = relativePose({ta.x, ta.y, ta.yaw}, {tb.x, tb.y, tb.yaw});
+                p.has_truth = true;
+                p.dvl_error_m = std::hypot(p.dvl.x - p.truth.x, p.dvl.y - p.truth.y);
+                p.dvl_heading_error_rad = wrap(p.dvl.yaw - p.truth.yaw);
+            }
+            if (!A.ok || !B.ok)
+            {
+                p.sonar.why = "window " + std::to_string(A.ok ? b : a) + " not processed";
+            }
+            else
+            {
+                std::vector<SeabedLandmark> lb = B.landmarks;
+                if (p.opposite)
+                    for (auto& L : lb) L.descriptor = L.descriptor_turned;
+                p.sonar = estimateBlockMotion(A.landmarks, lb, cfg.match);
+            }
+            if (p.sonar.ok)
+            {
+                ++R.fitted;
+                if (haveTruth)
+                {
+                    p.sonar_error_m = std::hypot(p.sonar.dx_m - p.truth.x, p.sonar.dy_m - p.truth.y);
+                    p.sonar_heading_error_rad = wrap(p.sonar.dheading_rad - p.truth.yaw);
+                }
+            }
+            R.pairs.push_back(std::move(p));
+        }
+    if (R.pairs.empty()) ++R.warnings["no_candidate_pairs"];
+    else if (R.fitted == 0) ++R.warnings["no_pair_fitted"];
+    return R;
+}
+
+}  // namespace amm::sonar
