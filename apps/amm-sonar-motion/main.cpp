@@ -1,9 +1,14 @@
-// amm-sonar-motion IN --out DIR [--pings-per-block K] [--step S] [--ini FILE] [--set SECTION.KEY=VALUE]
-// Landmark matching and rigid motion between overlapping blocks (BlockMotion.h).
+// amm-sonar-motion IN --out DIR [--mode auto|overlap|revisit] [--ground-truth FILE]
+//                  [--pings-per-block K] [--step S] [--ini FILE] [--set SECTION.KEY=VALUE]
+// Overlap mode: landmark matching and rigid motion between overlapping blocks
+// of one waterfall (BlockMotion.h). Revisit mode: windows of a simulated
+// mission that image the same seabed at different times, sonar vs DVL vs truth
+// (RevisitMotion.h).
 #include <iostream>
 
 #include "amm/app/Cli.h"
 #include "amm/io/IniReader.h"
+#include "amm/io/InputError.h"
 #include "amm/sonar/SonarApps.h"
 
 int main(int argc, char** argv)
@@ -12,9 +17,13 @@ int main(int argc, char** argv)
         const amm::app::Cli cli(
             argc, argv,
             {{"out", true, false, "output folder"},
-             {"pings-per-block", true, false, "pings per block (default 64)"},
-             {"step", true, false, "a block starts every STEP pings (default 32: half overlap)"},
-             {"ini", true, false, "INI file with [sonar_processing] and [sonar_motion]"},
+             {"mode", true, false,
+              "auto (default): revisit when a ground truth is given, or the rawlog has DVL velocity actions and "
+              "ground_truth.tum lies beside it; else overlap"},
+             {"ground-truth", true, false, "TUM poses x_0..x_T of the mission (revisit mode)"},
+             {"pings-per-block", true, false, "pings per block (default 64; overlap mode)"},
+             {"step", true, false, "a block starts every STEP pings (default 32: half overlap; overlap mode)"},
+             {"ini", true, false, "INI file with [sonar_processing], [sonar_motion] and [sonar_revisit]"},
              {"set", true, true, "override SECTION.KEY=VALUE"}},
             "amm-sonar-motion IN(.xtf|.rawlog) --out DIR");
         if (cli.helpRequested())
@@ -22,18 +31,46 @@ int main(int argc, char** argv)
             std::cout << cli.usage();
             return 0;
         }
+        const std::string input = cli.positional(0, "IN");
+        std::string truth = cli.get("ground-truth").value_or("");
+        const auto mode = amm::sonar::selectSonarMotionMode(cli.get("mode").value_or("auto"), input, truth);
+        auto ini = cli.get("ini") ? amm::io::IniReader(*cli.get("ini"))
+                                  : amm::io::IniReader::fromText("", "(defaults)");
+        for (const auto& s : cli.all("set")) ini.applyOverride(s);
+        amm::sonar::ProcessingParams processing;
+        amm::sonar::MatchParams matching;
+        amm::sonar::RevisitConfig revisit;
+        processing.fromIni(ini);
+        matching.fromIni(ini);
+        revisit.fromIni(ini);
+        ini.checkUnknown();
+        if (mode == amm::sonar::SonarMotionMode::Revisit)
+        {
+            if (cli.has("pings-per-block") || cli.has("step"))
+                throw amm::io::InputError("--pings-per-block and --step apply to the overlap mode; the revisit "
+                                          "mode uses the rawlog's blocks ([sonar_revisit] window_blocks)");
+            amm::sonar::SonarRevisitOptions o;
+            o.input = input;
+            o.out_dir = cli.require("out");
+            o.ground_truth = truth;
+            o.processing = processing;
+            o.revisit = revisit;
+            amm::io::IniWriter w;
+            processing.toIni(w);
+            revisit.toIni(w);
+            o.effective_ini = w.str();
+            std::cout << amm::sonar::runSonarRevisit(o) << std::endl;
+            return 0;
+        }
+        if (!truth.empty()) throw amm::io::InputError("--ground-truth applies to the revisit mode only");
         amm::sonar::SonarMotionOptions o;
-        o.input = cli.positional(0, "IN");
+        o.input = input;
         o.out_dir = cli.require("out");
         o.pings_per_block = static_cast<size_t>(
             cli.getInt("pings-per-block", static_cast<long long>(o.pings_per_block), 1, 1000000));
         o.step_pings = static_cast<size_t>(cli.getInt("step", static_cast<long long>(o.pings_per_block / 2 > 0 ? o.pings_per_block / 2 : 1), 1, 1000000));
-        auto ini = cli.get("ini") ? amm::io::IniReader(*cli.get("ini"))
-                                  : amm::io::IniReader::fromText("", "(defaults)");
-        for (const auto& s : cli.all("set")) ini.applyOverride(s);
-        o.processing.fromIni(ini);
-        o.matching.fromIni(ini);
-        ini.checkUnknown();
+        o.processing = processing;
+        o.matching = matching;
         amm::io::IniWriter w;
         o.processing.toIni(w);
         o.matching.toIni(w);

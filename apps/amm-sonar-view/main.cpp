@@ -31,8 +31,9 @@ int main(int argc, char** argv)
                                   : amm::io::IniReader::fromText("", "(defaults)");
         for (const auto& s : cli.all("set")) ini.applyOverride(s);
         o.processing.fromIni(ini);
-        // ini/sonar.ini also holds amm-sonar-motion's section: validate it too.
+        // ini/sonar.ini also holds amm-sonar-motion's sections: validate them too.
         amm::sonar::MatchParams{}.fromIni(ini);
+        amm::sonar::RevisitConfig{}.fromIni(ini);
         ini.checkUnknown();
         amm::io::IniWriter w;
         o.processing.toIni(w);

@@ -182,10 +182,42 @@ RevisitResult estimateRevisits(const data::Dataset& ds, const std::vector<io::Ti
         w.ref_step = s - 1 + W / 2;
         w.t_ref = w.ref_step == 0 ? steps[0].t - steps[0].u.dt : steps[w.ref_step - 1].t;
         w.dvl_ref = dr[w.ref_step];
+        R.windows.push_back(std::move(w));
+    }
+
+    // Candidate pairs from the DVL navigation only.
+    const double maxTurn = cfg.max_heading_difference_deg * M_PI / 180.0;
+    std::vector<char> used(R.windows.size(), 0);
+    for (size_t a = 0; a < R.windows.size(); ++a)
+        for (size_t b = a + 1; b < R.windows.size(); ++b)
+        {
+            const auto& A = R.windows[a];
+            const auto& B = R.windows[b];
+            if (B.t_ref - A.t_ref < cfg.min_time_gap_s) continue;
+            if (std::hypot(B.dvl_ref.x - A.dvl_ref.x, B.dvl_ref.y - A.dvl_ref.y) >= cfg.max_distance_m) continue;
+            const double turn = std::abs(wrap(B.dvl_ref.yaw - A.dvl_ref.yaw));
+            const bool same = turn <= maxTurn, opposite = cfg.opposite_headings && M_PI - turn <= maxTurn;
+            if (!same && !opposite) continue;
+            RevisitPair p;
+            p.a = a, p.b = b;
+            p.opposite = opposite && !same;
+            used[a] = used[b] = 1;
+            R.pairs.push_back(std::move(p));
+        }
+
+    // SIFT on the windows that are in some pair.
+    for (size_t i = 0; i < R.windows.size(); ++i)
+    {
+        auto& w = R.windows[i];
+        if (!used[i])
+        {
+            w.why = "in no candidate pair";
+            continue;
+        }
         // Concatenate the window's blocks (equal sample counts and range).
         std::vector<SideScanPing> pings;
         const CObservationSideScan* first = nullptr;
-        for (size_t k = s; k < s + W && w.why.empty(); ++k)
+        for (size_t k = w.first_step; k < w.first_step + W && w.why.empty(); ++k)
         {
             const auto* b = blockOf(steps[k - 1]);
             if (!b)
@@ -205,80 +237,60 @@ RevisitResult estimateRevisits(const data::Dataset& ds, const std::vector<io::Ti
                 }
             pings.insert(pings.end(), b->pings.begin(), b->pings.end());
         }
-        if (w.why.empty())
+        if (!w.why.empty()) continue;
+        const auto b = processBlock(pings, 0, pings.size(), prm);
+        for (const auto& [kind, n] : b.warning_counts) R.warnings[kind] += n;
+        w.keypoints_detected = b.keypoints_detected;
+        if (!b.ok)
         {
-            const auto b = processBlock(pings, 0, pings.size(), prm);
-            for (const auto& [kind, n] : b.warning_counts) R.warnings[kind] += n;
-            w.keypoints_detected = b.keypoints_detected;
-            if (!b.ok)
-            {
-                w.why = b.skip_reason;
-                ++R.warnings["window_not_processed"];
-            }
-            else
-            {
-                w.ok = true;
-                w.landmarks = b.landmarks;
-                w.t = rowTimes(pings, w.landmarks);
-                for (size_t i = 0; i < w.landmarks.size(); ++i)
-                {
-                    double qx, qy;
-                    placeKeypoint(steps, dr, w.dvl_ref, w.t[i], w.landmarks[i].y_m, qx, qy, side_sign);
-                    w.landmarks[i].x_m = qx;
-                    w.landmarks[i].y_m = qy;
-                }
-            }
+            w.why = b.skip_reason;
+            ++R.warnings["window_not_processed"];
+            continue;
         }
-        R.windows.push_back(std::move(w));
+        w.ok = true;
+        w.landmarks = b.landmarks;
+        w.t = rowTimes(pings, w.landmarks);
+        for (size_t j = 0; j < w.landmarks.size(); ++j)
+        {
+            double qx, qy;
+            placeKeypoint(steps, dr, w.dvl_ref, w.t[j], w.landmarks[j].y_m, qx, qy, side_sign);
+            w.landmarks[j].x_m = qx;
+            w.landmarks[j].y_m = qy;
+        }
     }
 
-    // Candidate pairs from the DVL navigation only.
-    const double maxTurn = cfg.max_heading_difference_deg * M_PI / 180.0;
-    for (size_t a = 0; a < R.windows.size(); ++a)
-        for (size_t b = a + 1; b < R.windows.size(); ++b)
+    // Motion of every pair: sonar, DVL, truth.
+    for (auto& p : R.pairs)
+    {
+        const auto& A = R.windows[p.a];
+        const auto& B = R.windows[p.b];
+        p.dvl = relativePose(A.dvl_ref, B.dvl_ref);
+        if (haveTruth)
         {
-            const auto& A = R.windows[a];
-            const auto& B = R.windows[b];
-            if (B.t_ref - A.t_ref < cfg.min_time_gap_s) continue;
-            if (std::hypot(B.dvl_ref.x - A.dvl_ref.x, B.dvl_ref.y - A.dvl_ref.y) >= cfg.max_distance_m) continue;
-            const double turn = std::abs(wrap(B.dvl_ref.yaw - A.dvl_ref.yaw));
-            const bool same = turn <= maxTurn, opposite = cfg.opposite_headings && M_PI - turn <= maxTurn;
-            if (!same && !opposite) continue;
-            RevisitPair p;
-            p.a = a, p.b = b;
-            p.opposite = opposite && !same;
-            p.dvl = relativePose(A.dvl_ref, B.dvl_ref);
-            if (haveTruth)
-            {
-                const auto& ta = truth[A.ref_step];
-                const auto& tb = truth[B.ref_step];
-                p.truth = relativePose({ta.x, ta.y, ta.yaw}, {tb.x, tb.y, tb.yaw});
-                p.has_truth = true;
-                p.dvl_error_m = std::hypot(p.dvl.x - p.truth.x, p.dvl.y - p.truth.y);
-                p.dvl_heading_error_rad = wrap(p.dvl.yaw - p.truth.yaw);
-            }
-            if (!A.ok || !B.ok)
-            {
-                p.sonar.why = "window " + std::to_string(A.ok ? b : a) + " not processed";
-            }
-            else
-            {
-                std::vector<SeabedLandmark> lb = B.landmarks;
-                if (p.opposite)
-                    for (auto& L : lb) L.descriptor = L.descriptor_turned;
-                p.sonar = estimateBlockMotion(A.landmarks, lb, cfg.match);
-            }
-            if (p.sonar.ok)
-            {
-                ++R.fitted;
-                if (haveTruth)
-                {
-                    p.sonar_error_m = std::hypot(p.sonar.dx_m - p.truth.x, p.sonar.dy_m - p.truth.y);
-                    p.sonar_heading_error_rad = wrap(p.sonar.dheading_rad - p.truth.yaw);
-                }
-            }
-            R.pairs.push_back(std::move(p));
+            const auto& ta = truth[A.ref_step];
+            const auto& tb = truth[B.ref_step];
+            p.truth = relativePose({ta.x, ta.y, ta.yaw}, {tb.x, tb.y, tb.yaw});
+            p.has_truth = true;
+            p.dvl_error_m = std::hypot(p.dvl.x - p.truth.x, p.dvl.y - p.truth.y);
+            p.dvl_heading_error_rad = wrap(p.dvl.yaw - p.truth.yaw);
         }
+        if (!A.ok || !B.ok)
+        {
+            p.sonar.why = "window " + std::to_string(A.ok ? p.b : p.a) + " not processed: " + (A.ok ? B.why : A.why);
+            continue;
+        }
+        std::vector<SeabedLandmark> lb = B.landmarks;
+        if (p.opposite)
+            for (auto& L : lb) L.descriptor = L.descriptor_turned;
+        p.sonar = estimateBlockMotion(A.landmarks, lb, cfg.match);
+        if (!p.sonar.ok) continue;
+        ++R.fitted;
+        if (haveTruth)
+        {
+            p.sonar_error_m = std::hypot(p.sonar.dx_m - p.truth.x, p.sonar.dy_m - p.truth.y);
+            p.sonar_heading_error_rad = wrap(p.sonar.dheading_rad - p.truth.yaw);
+        }
+    }
     if (R.pairs.empty()) ++R.warnings["no_candidate_pairs"];
     else if (R.fitted == 0) ++R.warnings["no_pair_fitted"];
     return R;

@@ -9,13 +9,18 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <mrpt/version.h>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
+#include "amm/data/Dataset.h"
+#include "amm/io/IniReader.h"
 #include "amm/io/InputError.h"
 #include "amm/io/OutputDir.h"
+#include "amm/io/Tum.h"
+#include "amm/sim/Summary.h"
 #include "amm/sonar/SideScanIo.h"
 #include "amm/sonar/XtfReader.h"
 
@@ -343,6 +348,193 @@ std::string runSonarMotion(const SonarMotionOptions& o)
     std::ostringstream s;
     s << o.input << ": " << P.blocks.size() << " blocks, " << nOverlap << " overlapping pairs, " << nOk
       << " fitted, " << nRowExact << " with row shift = block offset → " << o.out_dir;
+    return s.str();
+}
+
+namespace
+{
+bool isXtf(const std::string& path)
+{
+    std::ifstream f(path, std::ios::binary);
+    char c = 0;
+    return f.get(c) && static_cast<unsigned char>(c) == 0x7B;
+}
+
+bool hasVelocityActions(const std::string& path)
+{
+    try
+    {
+        const auto ds = data::loadRawlog(path);
+        for (const auto& s : ds.steps)
+            if (s.motion_kind != data::Step::Motion::Velocity) return false;
+        return !ds.steps.empty();
+    }
+    catch (const std::exception&)
+    {
+        return false;  // not a mission rawlog: the overlap mode reports what is wrong with it
+    }
+}
+
+std::string num(double x, const char* f = "%.4f") { return std::isfinite(x) ? fmt(f, x) : std::string(); }
+
+nlohmann::json numOrNull(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); }
+}  // namespace
+
+SonarMotionMode selectSonarMotionMode(const std::string& requested, const std::string& input,
+                                      std::string& ground_truth)
+{
+    if (requested == "overlap") return SonarMotionMode::Overlap;
+    if (requested == "revisit") return SonarMotionMode::Revisit;
+    if (requested != "auto")
+        throw io::InputError("--mode " + requested + ": expected auto, overlap or revisit");
+    if (!ground_truth.empty()) return SonarMotionMode::Revisit;
+    if (isXtf(input)) return SonarMotionMode::Overlap;
+    const fs::path beside = fs::path(input).parent_path() / "ground_truth.tum";
+    std::error_code ec;
+    if (!fs::exists(beside, ec) || !hasVelocityActions(input)) return SonarMotionMode::Overlap;
+    ground_truth = beside.string();
+    return SonarMotionMode::Revisit;
+}
+
+std::string runSonarRevisit(const SonarRevisitOptions& o)
+{
+    const auto t0 = std::chrono::steady_clock::now();
+    if (isXtf(o.input))
+        throw io::InputError(o.input + ": an XTF file has no DVL velocity actions; the revisit mode needs a "
+                                       "mission rawlog (amm-simulate) — use --mode overlap");
+    const data::Dataset ds = data::loadRawlog(o.input);
+    std::vector<io::TimedPose2> truth;
+    if (!o.ground_truth.empty()) truth = io::readTum(o.ground_truth);
+    RevisitResult R;
+    try
+    {
+        R = estimateRevisits(ds, truth, o.revisit, o.processing);
+    }
+    catch (const io::InputError& e)
+    {
+        // Name the truth file in truth-fit errors.
+        const std::string m = e.what();
+        if (m.rfind("ground truth:", 0) == 0) throw io::InputError(o.ground_truth + ": " + m.substr(14));
+        throw;
+    }
+    const RevisitStats st = summarize(R);
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    io::OutputDir out(o.out_dir);
+
+    std::ostringstream wcsv;
+    wcsv << "window,first_step,ref_step,t_ref_s,dvl_x_m,dvl_y_m,dvl_heading_deg,ok,keypoints_detected,landmarks,"
+            "skip_reason\n";
+    for (size_t i = 0; i < R.windows.size(); ++i)
+    {
+        const auto& w = R.windows[i];
+        wcsv << i << "," << w.first_step << "," << w.ref_step << "," << fmt("%.3f", w.t_ref) << ","
+             << fmt("%.3f", w.dvl_ref.x) << "," << fmt("%.3f", w.dvl_ref.y) << ","
+             << fmt("%.3f", w.dvl_ref.yaw * 180 / M_PI) << "," << w.ok << "," << w.keypoints_detected << ","
+             << w.landmarks.size() << ",\"" << w.why << "\"\n";
+    }
+    out.write("windows.csv", wcsv.str());
+
+    const double deg = 180 / M_PI;
+    std::ostringstream csv;
+    csv << "pair,window_a,window_b,step_a,step_b,t_a_s,t_b_s,time_gap_s,opposite,landmarks_a,landmarks_b,matches,"
+           "inliers,ok,rms_m,sonar_dx_m,sonar_dy_m,sonar_dheading_deg,dvl_dx_m,dvl_dy_m,dvl_dheading_deg,"
+           "truth_dx_m,truth_dy_m,truth_dheading_deg,sonar_error_m,dvl_error_m,sonar_heading_error_deg,"
+           "dvl_heading_error_deg,why\n";
+    for (size_t i = 0; i < R.pairs.size(); ++i)
+    {
+        const auto& p = R.pairs[i];
+        const auto& A = R.windows[p.a];
+        const auto& B = R.windows[p.b];
+        const bool ok = p.sonar.ok;
+        const double nan = std::nan("");
+        csv << i << "," << p.a << "," << p.b << "," << A.ref_step << "," << B.ref_step << "," << fmt("%.3f", A.t_ref)
+            << "," << fmt("%.3f", B.t_ref) << "," << fmt("%.3f", B.t_ref - A.t_ref) << "," << p.opposite << ","
+            << A.landmarks.size() << "," << B.landmarks.size() << "," << p.sonar.matches.size() << ","
+            << p.sonar.inliers << "," << ok << "," << num(ok ? p.sonar.rms_m : nan) << ","
+            << num(ok ? p.sonar.dx_m : nan) << "," << num(ok ? p.sonar.dy_m : nan) << ","
+            << num(ok ? p.sonar.dheading_rad * deg : nan) << "," << num(p.dvl.x) << "," << num(p.dvl.y) << ","
+            << num(p.dvl.yaw * deg) << "," << num(p.has_truth ? p.truth.x : nan) << ","
+            << num(p.has_truth ? p.truth.y : nan) << "," << num(p.has_truth ? p.truth.yaw * deg : nan) << ","
+            << num(ok && p.has_truth ? p.sonar_error_m : nan) << "," << num(p.has_truth ? p.dvl_error_m : nan)
+            << "," << num(ok && p.has_truth ? p.sonar_heading_error_rad * deg : nan) << ","
+            << num(p.has_truth ? p.dvl_heading_error_rad * deg : nan) << ",\"" << p.sonar.why << "\"\n";
+    }
+    out.write("pairs.csv", csv.str());
+    out.write("config.ini", o.effective_ini);
+
+    nlohmann::json j;
+    j["app"] = "amm-sonar-motion";
+    j["mode"] = "revisit";
+    j["input"] = o.input;
+    j["ground_truth"] = o.ground_truth.empty() ? nlohmann::json(nullptr) : nlohmann::json(o.ground_truth);
+    j["steps"] = ds.steps.size();
+    j["windows"] = R.windows.size();
+    size_t wok = 0;
+    for (const auto& w : R.windows) wok += w.ok;
+    j["windows_processed"] = wok;
+    j["pairs_tried"] = st.pairs;
+    j["pairs_fitted"] = st.fitted;
+    j["pairs_compared"] = st.compared;
+    size_t opp = 0, oppFit = 0;
+    for (const auto& p : R.pairs) opp += p.opposite, oppFit += p.opposite && p.sonar.ok;
+    j["pairs_opposite_headings"] = opp;
+    j["pairs_opposite_headings_fitted"] = oppFit;
+    j["sonar_error_m"] = {{"median", numOrNull(st.sonar_median_m)}, {"p90", numOrNull(st.sonar_p90_m)}};
+    j["dvl_error_m"] = {{"median", numOrNull(st.dvl_median_m)}, {"p90", numOrNull(st.dvl_p90_m)}};
+    j["sonar_over_dvl_median"] = numOrNull(st.ratio_median);
+    j["sonar_heading_abs_error_deg_median"] = numOrNull(st.sonar_heading_median_deg);
+    j["dvl_heading_abs_error_deg_median"] = numOrNull(st.dvl_heading_median_deg);
+    j["note"] =
+        "Errors over the fitted pairs with a ground truth: sonar = |rigid fit (dx, dy) - truth|, dvl = |DVL "
+        "dead reckoning between the two window references - truth| (the drift accumulated in between). Pairs "
+        "are chosen from the DVL alone.";
+    nlohmann::json w = nlohmann::json::object();
+    for (const auto& [kind, n] : R.warnings) w[kind] = n;
+    j["warnings"] = w;
+    // Seed of the simulation, from amm-simulate's summary.json beside the rawlog.
+    j["seed"] = nullptr;
+    {
+        const fs::path sj = fs::path(o.input).parent_path() / "summary.json";
+        std::ifstream f(sj);
+        if (f)
+        {
+            try
+            {
+                const auto s = nlohmann::json::parse(f);
+                if (s.contains("seed")) j["seed"] = s["seed"];
+            }
+            catch (const std::exception&)
+            {
+                j["warnings"]["unreadable_simulation_summary"] = 1;
+            }
+        }
+    }
+    io::IniWriter cfg;
+    o.processing.toIni(cfg);
+    o.revisit.toIni(cfg);
+    j["config"] = cfg.str();
+    j["versions"] = {{"amm", sim::projectVersion()}, {"mrpt", MRPT_version_str}, {"opencv", CV_VERSION}};
+    j["processing_s"] = seconds;
+
+    const std::string plot = out.stage("revisit.png");
+    const std::string script = std::string(AMM_SONAR_SCRIPT_DIR) + "/plot_sonar_revisit.py";
+    const std::string pcsv = (fs::temp_directory_path() / ("amm_sonar_revisit_" + std::to_string(::getpid()) + ".csv")).string();
+    std::ofstream(pcsv) << csv.str();
+    const std::string cmd = o.python + " " + script + " " + pcsv + " " + plot + " > /dev/null 2>&1";
+    const int rc = std::system(cmd.c_str());
+    fs::remove(pcsv);
+    if (rc != 0) throw std::runtime_error("plot failed (" + cmd + ")");
+    out.write("summary.json", j.dump(2) + "\n");
+    out.commit();
+
+    std::ostringstream s;
+    s << o.input << ": revisit mode, " << R.windows.size() << " windows, " << st.pairs << " candidate pairs, "
+      << st.fitted << " fitted";
+    if (st.compared > 0)
+        s << "; displacement error median sonar " << fmt("%.3f", st.sonar_median_m) << " m, DVL "
+          << fmt("%.3f", st.dvl_median_m) << " m";
+    for (const auto& [kind, n] : R.warnings) s << "; warning " << kind << " ×" << n;
+    s << " → " << o.out_dir;
     return s.str();
 }
 

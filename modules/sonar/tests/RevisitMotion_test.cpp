@@ -178,6 +178,11 @@ TEST(RevisitMotion, BadInput)
     // A step without its block: the windows containing it are skipped, counted.
     data::Dataset holes = shortRun;
     holes.steps[7].other.clear();
-    const auto h = estimateRevisits(holes, t40, RevisitConfig{}, ProcessingParams{});
+    RevisitConfig any;  // every pair of windows is a candidate
+    any.min_time_gap_s = 0, any.max_distance_m = 1e6, any.max_heading_difference_deg = 90;
+    const auto h = estimateRevisits(holes, t40, any, ProcessingParams{});
     EXPECT_EQ(h.warnings.at("step_without_block"), 1u);
+    EXPECT_FALSE(h.windows[1].ok);  // steps 6..10
+    EXPECT_TRUE(h.windows[0].ok);
+    EXPECT_EQ(h.pairs.size(), 28u);
 }

@@ -173,3 +173,64 @@ TEST(SonarAppsE2E, SonarMotionOnRealXtf)
     EXPECT_EQ(lines(slurp(out / "blocks.csv")), 15u);
     fs::remove_all(d);
 }
+
+TEST(SonarAppsE2E, SonarMotionRevisitOnASimulatedCircle)
+{
+    // amm-simulate's rawlog (DVL velocity actions + side-scan blocks) with
+    // ground_truth.tum beside it selects the revisit mode by itself.
+    const auto d = scratch("revisit");
+    const auto sim = d / "sim";
+    ASSERT_EQ(run(kBin + "amm-simulate " + std::string(AMM_SOURCE_DIR) + "/ini/sonar_circle.ini --out " +
+                      sim.string() + " --set simulation.steps=75",
+                  d / "err"),
+              0)
+        << slurp(d / "err");
+    const auto out = d / "out";
+    ASSERT_EQ(run(kBin + "amm-sonar-motion " + (sim / "simulation.rawlog").string() + " --out " + out.string(),
+                  d / "err"),
+              0)
+        << slurp(d / "err");
+    const auto j = nlohmann::json::parse(slurp(out / "summary.json"));
+    EXPECT_EQ(j["mode"], "revisit");
+    EXPECT_EQ(j["seed"], 1);
+    EXPECT_EQ(j["windows"], 15);
+    EXPECT_GT(j["pairs_tried"].get<size_t>(), 0u);
+    EXPECT_GT(j["pairs_fitted"].get<size_t>(), 0u);
+    EXPECT_LT(j["sonar_error_m"]["median"].get<double>(), j["dvl_error_m"]["median"].get<double>());
+    EXPECT_EQ(lines(slurp(out / "pairs.csv")), j["pairs_tried"].get<size_t>() + 1);
+    EXPECT_EQ(lines(slurp(out / "windows.csv")), 16u);
+    EXPECT_GT(fs::file_size(out / "revisit.png"), 1000u);
+    EXPECT_NE(slurp(out / "config.ini").find("[sonar_revisit]"), std::string::npos);
+
+    // No candidate pair: a counted warning, not a failure.
+    const auto none = d / "none";
+    ASSERT_EQ(run(kBin + "amm-sonar-motion " + (sim / "simulation.rawlog").string() + " --out " + none.string() +
+                      " --set sonar_revisit.min_time_gap_s=1000",
+                  d / "err"),
+              0)
+        << slurp(d / "err");
+    const auto jn = nlohmann::json::parse(slurp(none / "summary.json"));
+    EXPECT_EQ(jn["pairs_tried"], 0);
+    EXPECT_EQ(jn["warnings"]["no_candidate_pairs"], 1);
+    EXPECT_TRUE(jn["sonar_error_m"]["median"].is_null());
+
+    // A side-scan rawlog without DVL actions in revisit mode: one clear line, exit 2, no output.
+    const auto xr = d / "x.rawlog";
+    ASSERT_EQ(run(kBin + "amm-xtf2rawlog " + kXtf + " " + xr.string(), d / "err"), 0) << slurp(d / "err");
+    const auto bad = d / "bad";
+    EXPECT_EQ(run(kBin + "amm-sonar-motion " + xr.string() + " --mode revisit --out " + bad.string(), d / "err"), 2);
+    EXPECT_NE(slurp(d / "err").find("CActionVelocity"), std::string::npos) << slurp(d / "err");
+    EXPECT_TRUE(!fs::exists(bad) || fs::is_empty(bad));
+    // Unknown key of [sonar_revisit], unknown mode, missing truth file.
+    EXPECT_EQ(run(kBin + "amm-sonar-motion " + (sim / "simulation.rawlog").string() + " --out " + bad.string() +
+                      " --set sonar_revisit.window=3",
+                  d / "err"),
+              2);
+    EXPECT_EQ(run(kBin + "amm-sonar-motion " + xr.string() + " --mode sideways --out " + bad.string(), d / "err"), 2);
+    EXPECT_EQ(run(kBin + "amm-sonar-motion " + (sim / "simulation.rawlog").string() + " --ground-truth " +
+                      (d / "missing.tum").string() + " --out " + bad.string(),
+                  d / "err"),
+              2);
+    EXPECT_TRUE(!fs::exists(bad) || fs::is_empty(bad));
+    fs::remove_all(d);
+}

@@ -28,7 +28,8 @@
 // poses closer than max_distance_m, time gap ≥ min_time_gap_s, headings within
 // max_heading_difference_deg of each other, or (opposite_headings) of opposite
 // ones, the case of neighbouring survey lines, where B's image of the shared
-// seabed is A's turned by 180° and B's turned descriptors are matched.
+// seabed is A's turned by 180° and B's turned descriptors are matched. SIFT
+// runs only on the windows that are in some candidate pair.
 #pragma once
 
 #include <cmath>

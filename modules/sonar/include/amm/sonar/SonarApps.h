@@ -7,6 +7,7 @@
 #include <string>
 
 #include "amm/sonar/BlockMotion.h"
+#include "amm/sonar/RevisitMotion.h"
 #include "amm/sonar/SonarProcessing.h"
 
 namespace amm::sonar
@@ -43,5 +44,34 @@ struct SonarMotionOptions
 };
 /// Writes motion.csv, blocks.csv, motion.png, config.ini, summary.json.
 std::string runSonarMotion(const SonarMotionOptions& o);
+
+/// How amm-sonar-motion pairs images: `overlap` (overlapping blocks of one
+/// waterfall, XTF or side-scan rawlog) or `revisit` (windows of a simulated
+/// mission that image the same seabed at different times, RevisitMotion.h).
+enum class SonarMotionMode
+{
+    Overlap,
+    Revisit
+};
+
+/// Resolves --mode (`auto`, `overlap`, `revisit`). `auto` is `revisit` when a
+/// ground truth is given, or when the input is a rawlog with velocity actions
+/// (the DVL) and `ground_truth.tum` lies beside it (then `ground_truth` is set
+/// to that file); otherwise `overlap`. Throws io::InputError for an unknown mode.
+SonarMotionMode selectSonarMotionMode(const std::string& requested, const std::string& input,
+                                      std::string& ground_truth);
+
+struct SonarRevisitOptions
+{
+    std::string input, out_dir;
+    std::string ground_truth;  ///< TUM x_0..x_T; empty: no comparison with the truth
+    ProcessingParams processing;
+    RevisitConfig revisit;
+    std::string effective_ini;
+    std::string python = "/usr/bin/python3";  ///< with matplotlib, for the plot
+};
+/// Revisit mode: writes pairs.csv, windows.csv, revisit.png, config.ini,
+/// summary.json. Returns a one-line report.
+std::string runSonarRevisit(const SonarRevisitOptions& o);
 
 }  // namespace amm::sonar
