@@ -77,11 +77,13 @@ enum class SmootherMethod
     Ffbsi,  ///< exact backward simulation, O(M·N·T)
     Imh,    ///< independent-MH backward kernel from the genealogy ancestor, O(N·T + M·K·T)
     /// The filter's own paths: each trajectory follows the ancestors of a final
-    /// particle drawn by weight (imh with K = 0), O(M·T). The only method that
-    /// is right when the likelihood depends on a particle's whole path (the
-    /// sonar landmarks are kept per particle, DynamicLandmarkMap.h): a backward
-    /// kernel would join a particle to a past whose map it never had.
-    /// Degenerate over long lags (few distinct early paths).
+    /// particle drawn by weight (imh with K = 0), O(M·T). Consistent in path
+    /// space also when the likelihood depends on a particle's whole path (the
+    /// sonar landmarks are kept per particle, DynamicLandmarkMap.h), where a
+    /// backward kernel joins a particle to a past whose map it never had; but
+    /// degenerate over long lags (few distinct early paths). Measured on
+    /// ini/sonar_circle.ini (6 seeds, 600 particles) FFBSi still did better:
+    /// adaptive RMSE 1.7 m against 3.8 m.
     Genealogy
 };
 /// INI / output name: "ffbsi", "imh", "genealogy".
