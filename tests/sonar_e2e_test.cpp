@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -182,6 +183,27 @@ TEST(SonarApps, ExperimentReportsDeadReckoningAndLandmarkCounts)
     // steps_dead_reckoning.csv: the DVL integrated from the true start.
     const std::string csv = read(out / "seed_4" / "steps_dead_reckoning.csv");
     EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), kSteps + 1);
+}
+
+TEST(SonarApps, ExperimentOnTheCircleMeetsTheTargets)
+{
+    // The targets on the shipped mission (400 steps, DVL noise x3 from
+    // step 200), here on 3 seeds (the README reports 20): the median RMSE on
+    // sonar landmarks alone is at most 0.3 x that of dead reckoning, and after
+    // the change the adaptive filter beats the static one.
+    const fs::path out = freshDir("exp_full");
+    const Result r = run(kBin + "amm-experiment " + kCircle + " --out " + out.string() + " --seeds 3 --seed 1 --no-plots");
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto j = nlohmann::json::parse(read(out / "summary.json"));
+    const auto& m = j["modes"];
+    const double ad = m["adaptive"]["rmse_xy"], dr = m["dead_reckoning"]["rmse_xy"];
+    const double adAfter = m["adaptive"]["rmse_after_change"], stAfter = m["static"]["rmse_after_change"];
+    std::printf("median rmse_xy: adaptive %.2f, static %.2f, oracle %.2f, dead reckoning %.2f m; after the change "
+                "adaptive %.2f, static %.2f m\n",
+                ad, m["static"]["rmse_xy"].get<double>(), m["oracle"]["rmse_xy"].get<double>(), dr, adAfter, stAfter);
+    EXPECT_EQ(j["change_step"], 200);
+    EXPECT_LE(ad, 0.3 * dr);
+    EXPECT_LT(adAfter, stAfter);
 }
 
 TEST(SonarApps, DvlChangeCountsAsTheChangeStep)
