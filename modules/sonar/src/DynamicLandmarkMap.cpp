@@ -44,24 +44,6 @@ void LandmarkConfig::toIni(io::IniWriter& out) const
     out.set(s, "context_blocks", context_blocks);
 }
 
-namespace
-{
-/// Keypoint times from the ping timestamps (rows interpolated).
-std::vector<double> rowTimes(const std::vector<SideScanPing>& pings, const std::vector<SeabedLandmark>& kps)
-{
-    std::vector<double> t;
-    const int n = static_cast<int>(pings.size());
-    for (const auto& L : kps)
-    {
-        const double r = std::clamp(static_cast<double>(L.row), 0.0, double(n - 1));
-        const int r0 = static_cast<int>(std::floor(r)), r1 = std::min(r0 + 1, n - 1);
-        const double t0 = mrpt::Clock::toDouble(pings[r0].timestamp), t1 = mrpt::Clock::toDouble(pings[r1].timestamp);
-        t.push_back(t0 + (r - r0) * (t1 - t0));
-    }
-    return t;
-}
-}  // namespace
-
 const BlockFeatures& FeatureCache::get(const std::shared_ptr<mrpt::obs::CObservation>& obs)
 {
     return get(std::vector<std::shared_ptr<mrpt::obs::CObservation>>{obs}, 0);
@@ -120,7 +102,7 @@ const BlockFeatures& FeatureCache::get(const std::vector<std::shared_ptr<mrpt::o
                 if (static_cast<int>(f.landmarks.size()) >= params_.max_keypoints_per_block) break;
                 if (L.row >= row0 - 0.5 && L.row < row1 - 0.5) f.landmarks.push_back(L);
             }
-            f.t = rowTimes(pings, f.landmarks);
+            f.t = keypointTimes(pings, f.landmarks);
         }
     }
     return cache_.emplace(obs.get(), std::make_pair(obs, std::move(f))).first->second.second;

@@ -5,6 +5,7 @@
 
 #include "amm/io/IniReader.h"
 #include "amm/io/InputError.h"
+#include "amm/motion/OdometryModel.h"
 #include "amm/sonar/CObservationSideScan.h"
 #include "amm/sonar/SonarSimulator.h"
 
@@ -41,8 +42,6 @@ void RevisitConfig::toIni(io::IniWriter& out) const
 
 namespace
 {
-double wrap(double a) { return std::atan2(std::sin(a), std::cos(a)); }
-
 const CObservationSideScan* blockOf(const data::Step& s)
 {
     for (const auto& o : s.other)
@@ -50,20 +49,6 @@ const CObservationSideScan* blockOf(const data::Step& s)
     return nullptr;
 }
 
-/// Ping times of keypoint rows (rows interpolated), as FeatureCache does.
-std::vector<double> rowTimes(const std::vector<SideScanPing>& pings, const std::vector<SeabedLandmark>& kps)
-{
-    std::vector<double> t;
-    const int n = static_cast<int>(pings.size());
-    for (const auto& L : kps)
-    {
-        const double r = std::clamp(static_cast<double>(L.row), 0.0, double(n - 1));
-        const int r0 = static_cast<int>(std::floor(r)), r1 = std::min(r0 + 1, n - 1);
-        const double t0 = mrpt::Clock::toDouble(pings[r0].timestamp), t1 = mrpt::Clock::toDouble(pings[r1].timestamp);
-        t.push_back(t0 + (r - r0) * (t1 - t0));
-    }
-    return t;
-}
 
 }  // namespace
 
@@ -112,9 +97,8 @@ void composePoint(const motion::Pose2& x, double px, double py, double& wx, doub
 
 motion::Pose2 relativePose(const motion::Pose2& a, const motion::Pose2& b)
 {
-    const double c = std::cos(a.yaw), s = std::sin(a.yaw);
-    const double dx = b.x - a.x, dy = b.y - a.y;
-    return {c * dx + s * dy, -s * dx + c * dy, wrap(b.yaw - a.yaw)};
+    const auto d = motion::OdometryModel::inverse(a, b);
+    return {d.x, d.y, d.yaw};
 }
 
 motion::Pose2 dvlPoseAt(const std::vector<data::Step>& steps, const std::vector<motion::Pose2>& dr, double t)
@@ -195,7 +179,7 @@ RevisitResult estimateRevisits(const data::Dataset& ds, const std::vector<io::Ti
             const auto& B = R.windows[b];
             if (B.t_ref - A.t_ref < cfg.min_time_gap_s) continue;
             if (std::hypot(B.dvl_ref.x - A.dvl_ref.x, B.dvl_ref.y - A.dvl_ref.y) >= cfg.max_distance_m) continue;
-            const double turn = std::abs(wrap(B.dvl_ref.yaw - A.dvl_ref.yaw));
+            const double turn = std::abs(motion::wrapToPi(B.dvl_ref.yaw - A.dvl_ref.yaw));
             const bool same = turn <= maxTurn, opposite = cfg.opposite_headings && M_PI - turn <= maxTurn;
             if (!same && !opposite) continue;
             RevisitPair p;
@@ -249,7 +233,7 @@ RevisitResult estimateRevisits(const data::Dataset& ds, const std::vector<io::Ti
         }
         w.ok = true;
         w.landmarks = b.landmarks;
-        w.t = rowTimes(pings, w.landmarks);
+        w.t = keypointTimes(pings, w.landmarks);
         for (size_t j = 0; j < w.landmarks.size(); ++j)
         {
             double qx, qy;
@@ -272,7 +256,7 @@ RevisitResult estimateRevisits(const data::Dataset& ds, const std::vector<io::Ti
             p.truth = relativePose({ta.x, ta.y, ta.yaw}, {tb.x, tb.y, tb.yaw});
             p.has_truth = true;
             p.dvl_error_m = std::hypot(p.dvl.x - p.truth.x, p.dvl.y - p.truth.y);
-            p.dvl_heading_error_rad = wrap(p.dvl.yaw - p.truth.yaw);
+            p.dvl_heading_error_rad = motion::wrapToPi(p.dvl.yaw - p.truth.yaw);
         }
         if (!A.ok || !B.ok)
         {
@@ -288,7 +272,7 @@ RevisitResult estimateRevisits(const data::Dataset& ds, const std::vector<io::Ti
         if (haveTruth)
         {
             p.sonar_error_m = std::hypot(p.sonar.dx_m - p.truth.x, p.sonar.dy_m - p.truth.y);
-            p.sonar_heading_error_rad = wrap(p.sonar.dheading_rad - p.truth.yaw);
+            p.sonar_heading_error_rad = motion::wrapToPi(p.sonar.dheading_rad - p.truth.yaw);
         }
     }
     if (R.pairs.empty()) ++R.warnings["no_candidate_pairs"];

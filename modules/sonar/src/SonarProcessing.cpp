@@ -113,6 +113,20 @@ void alongTrackMedian(GroundImage& img, int k)
         }
 }
 
+std::vector<double> keypointTimes(const std::vector<SideScanPing>& pings, const std::vector<SeabedLandmark>& kps)
+{
+    std::vector<double> t;
+    const int n = static_cast<int>(pings.size());
+    for (const auto& L : kps)
+    {
+        const double r = std::clamp(static_cast<double>(L.row), 0.0, double(n - 1));
+        const int r0 = static_cast<int>(std::floor(r)), r1 = std::min(r0 + 1, n - 1);
+        const double t0 = mrpt::Clock::toDouble(pings[r0].timestamp), t1 = mrpt::Clock::toDouble(pings[r1].timestamp);
+        t.push_back(t0 + (r - r0) * (t1 - t0));
+    }
+    return t;
+}
+
 std::vector<double> alongTrackOffsets(const std::vector<SideScanPing>& pings, size_t begin, size_t end,
                                       double ping_spacing_m)
 {

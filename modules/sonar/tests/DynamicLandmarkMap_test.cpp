@@ -9,6 +9,7 @@
 #include "amm/io/IniReader.h"
 #include "amm/sim/Simulator.h"
 #include "amm/sonar/SonarSimulator.h"
+#include "CircleMission.h"
 
 using namespace amm;
 using namespace amm::sonar;
@@ -17,31 +18,19 @@ namespace
 {
 struct Run
 {
-    double rmse = 0, rmse_dr = 0, final_err = 0, final_dr = 0;
-    size_t landmarks = 0, matched = 0, keypoints = 0;
+    double rmse = 0, rmse_dr = 0;
+    size_t matched = 0, keypoints = 0;
 };
 
-// The thesis circle (v = 3, w = 0.1) with a quiet vehicle and a noisy DVL;
-// the filter sees no beacon, only the sonar landmarks.
-// Debug knobs (environment): AMM_DVL_V, AMM_DVL_W, AMM_GATE, AMM_DESC, AMM_RSTD, AMM_TRACE.
+// The thesis circle with a noisy DVL; the filter sees no beacon, only the
+// sonar landmarks.
 Run circleRun(uint64_t seed, int steps, double along_std, double dvl_v = 0.1, double dvl_w = 0.01)
 {
-    sim::SimConfig s;
-    s.steps = steps;
-    s.true_motion = motion::MotionParams{};
-    s.true_motion.a[0] = {0.0, 0.0, 1e-3};
-    s.true_motion.a[1] = {0.0, 0.0, 1e-5};
-    s.true_motion.a[2] = {0.0, 0.0, 1e-8};
-    auto r = sim::simulate(s, seed);
-    SonarSimConfig sc;
-    sc.dvl_std_v = dvl_v;
-    sc.dvl_std_w = dvl_w;
-    addSonar(r, sc, seed);
-
+    const auto r = test::circleMission(seed, steps, dvl_v, dvl_w);
     filter::FilterConfig fc;
     fc.particles = 300;
     fc.init = filter::FilterConfig::Init::Gaussian;
-    fc.init_x_m = s.initial_x, fc.init_y_m = s.initial_y, fc.init_yaw_deg = 0;
+    fc.init_x_m = r.truth[0].x, fc.init_y_m = r.truth[0].y, fc.init_yaw_deg = 0;  // the true start, heading 0
     fc.init_std_xy_m = 0.5, fc.init_std_yaw_deg = 0.5;
     fc.keep_history = false;
     motion::MotionParams mp = r.true_params[0];
@@ -62,11 +51,9 @@ Run circleRun(uint64_t seed, int steps, double along_std, double dvl_v = 0.1, do
         const double errd = std::hypot(dr[k].x - r.truth[k].x, dr[k].y - r.truth[k].y);
         out.rmse += err * err / steps;
         out.rmse_dr += errd * errd / steps;
-        out.final_err = err, out.final_dr = errd;
     }
     out.rmse = std::sqrt(out.rmse);
     out.rmse_dr = std::sqrt(out.rmse_dr);
-    out.landmarks = lm.landmarks().size();
     out.matched = lm.matched();
     out.keypoints = lm.keypoints();
     return out;

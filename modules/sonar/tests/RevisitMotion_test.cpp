@@ -10,6 +10,7 @@
 #include "amm/io/InputError.h"
 #include "amm/sim/Simulator.h"
 #include "amm/sonar/SonarSimulator.h"
+#include "CircleMission.h"
 
 using namespace amm;
 using namespace amm::sonar;
@@ -23,24 +24,14 @@ struct Mission
 };
 
 // The thesis circle (v = 3, w = 0.1: a revolution every ~63 steps) with a
-// quiet vehicle and a DVL of σ_V = 0.1 m/s, σ_W = 0.01 rad/s, as
-// DynamicLandmarkMap_test's circleRun. Built once per seed and shared.
+// quiet vehicle and a DVL of σ_V = 0.1 m/s, σ_W = 0.01 rad/s (CircleMission.h).
+// Built once per seed and shared.
 const Mission& circle(uint64_t seed)
 {
     static std::map<uint64_t, Mission> cache;
     auto it = cache.find(seed);
     if (it != cache.end()) return it->second;
-    sim::SimConfig s;
-    s.steps = 200;
-    s.true_motion = motion::MotionParams{};
-    s.true_motion.a[0] = {0.0, 0.0, 1e-3};
-    s.true_motion.a[1] = {0.0, 0.0, 1e-5};
-    s.true_motion.a[2] = {0.0, 0.0, 1e-8};
-    auto r = sim::simulate(s, seed);
-    SonarSimConfig sc;
-    sc.dvl_std_v = 0.1;
-    sc.dvl_std_w = 0.01;
-    addSonar(r, sc, seed);
+    const auto r = test::circleMission(seed, 200, 0.1, 0.01);
     Mission m;
     m.ds = r.dataset;
     for (size_t k = 0; k < r.truth.size(); ++k)

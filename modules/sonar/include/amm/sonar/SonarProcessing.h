@@ -167,6 +167,9 @@ void alongTrackMedian(GroundImage& img, int k);
 /// Along-track positions of the pings [begin, end) relative to `begin`.
 std::vector<double> alongTrackOffsets(const std::vector<SideScanPing>& pings, size_t begin, size_t end,
                                       double ping_spacing_m);
+/// Time of each keypoint's row [s]: the ping timestamps, interpolated between
+/// rows (rows index `pings`; clamped to its first and last ping).
+std::vector<double> keypointTimes(const std::vector<SideScanPing>& pings, const std::vector<SeabedLandmark>& kps);
 /// Converts a column coordinate of the ground image to the signed across-track
 /// range y [m] (+ port).
 double acrossTrack(double col, int port_cols, double res_m);
