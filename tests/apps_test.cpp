@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "E2e.h"
 #include "amm/app/Cli.h"
 #include "amm/app/ProjectConfig.h"
 #include "amm/motion/CActionVelocity.h"
@@ -27,31 +28,13 @@ namespace
 const std::string kBin = std::string(AMM_BINARY_DIR) + "/bin/";
 const std::string kIni = std::string(AMM_SOURCE_DIR) + "/ini/thesis.ini";
 
-struct Result
-{
-    int code = 0;
-    std::string err;
-};
+using amm::e2e::read;
+using amm::e2e::Result;
 
 /// Runs a command; returns its exit code and stderr.
 Result run(const std::string& cmd)
 {
-    const fs::path errFile = fs::temp_directory_path() / ("amm_e2e_err_" + std::to_string(::getpid()));
-    const int rc = std::system((cmd + " 2>" + errFile.string() + " >/dev/null").c_str());
-    std::ifstream f(errFile);
-    std::stringstream ss;
-    ss << f.rdbuf();
-    return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, ss.str()};
-}
-
-fs::path freshDir(const std::string& name);
-
-std::string read(const fs::path& p)
-{
-    std::ifstream f(p, std::ios::binary);
-    std::stringstream ss;
-    ss << f.rdbuf();
-    return ss.str();
+    return amm::e2e::run(cmd, fs::temp_directory_path() / ("amm_e2e_err_" + std::to_string(::getpid())));
 }
 
 /// This test process's folder (ctest runs the tests in parallel processes).

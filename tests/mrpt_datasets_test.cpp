@@ -17,6 +17,7 @@
 #include <mrpt/obs/CObservationOdometry.h>
 #include <mrpt/obs/CSensoryFrame.h>
 
+#include "E2e.h"
 #include "amm/app/Cli.h"
 #include "amm/app/ProjectConfig.h"
 #include "amm/io/Rawlog.h"
@@ -29,20 +30,12 @@ const std::string kBin = std::string(AMM_BINARY_DIR) + "/bin/";
 const std::string kSrc = std::string(AMM_SOURCE_DIR);
 const std::string kData = std::string(AMM_MRPT_DATASETS);
 
-struct Result
-{
-    int code = 0;
-    std::string err;
-};
+using amm::e2e::read;
+using amm::e2e::Result;
 
 Result run(const std::string& cmd)
 {
-    const fs::path errFile = fs::temp_directory_path() / ("amm_mrpt_err_" + std::to_string(::getpid()));
-    const int rc = std::system((cmd + " 2>" + errFile.string() + " >/dev/null").c_str());
-    std::ifstream f(errFile);
-    std::stringstream ss;
-    ss << f.rdbuf();
-    return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, ss.str()};
+    return amm::e2e::run(cmd, fs::temp_directory_path() / ("amm_mrpt_err_" + std::to_string(::getpid())));
 }
 
 fs::path outDir(const std::string& name)
@@ -50,14 +43,6 @@ fs::path outDir(const std::string& name)
     const fs::path d = fs::path(AMM_BINARY_DIR) / "test_out" / ("mrpt_" + std::to_string(::getpid())) / name;
     fs::remove_all(d);
     return d;
-}
-
-std::string read(const fs::path& p)
-{
-    std::ifstream f(p);
-    std::stringstream ss;
-    ss << f.rdbuf();
-    return ss.str();
 }
 
 nlohmann::json summary(const fs::path& d) { return nlohmann::json::parse(read(d / "summary.json")); }
@@ -115,8 +100,10 @@ TEST(MrptDatasets, UwbRealRobotLearnedNoiseBeatsMrptsDefault)
         if (auto ac = std::dynamic_pointer_cast<mrpt::obs::CActionCollection>(o))
             for (const auto& a : *ac)
                 if (auto m = dynamic_cast<const mrpt::obs::CActionRobotMovement2D*>(a.get()))
+                {
                     EXPECT_NEAR(m->motionModelConfiguration.gaussianModel.minStdXY /
                                     j["mrpt"]["mmGaussian"]["minStdXY"].get<double>(), 1.0, 1e-6);  // stored as float
+                }
     EXPECT_LT(j["rmse_xy"].get<double>(), 0.5);  // ro-localization: 0.32–0.96 m when it converges
     EXPECT_LT(j["rmse_xy"].get<double>(), j["baseline"]["rmse_xy"].get<double>());
     EXPECT_LT(j["rmse_xy"].get<double>(), j["baseline_rawlog"]["rmse_xy"].get<double>());

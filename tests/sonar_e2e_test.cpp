@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "E2e.h"
 #include "amm/app/Cli.h"
 #include "amm/data/Dataset.h"
 #include "amm/io/Tum.h"
@@ -28,11 +29,8 @@ namespace
 const std::string kBin = std::string(AMM_BINARY_DIR) + "/bin/";
 const std::string kCircle = std::string(AMM_SOURCE_DIR) + "/ini/sonar_circle.ini";
 
-struct Result
-{
-    int code = 0;
-    std::string err;
-};
+using e2e::read;
+using e2e::Result;
 
 fs::path processDir() { return fs::path(AMM_BINARY_DIR) / "test_out" / ("sonar_e2e_" + std::to_string(::getpid())); }
 
@@ -46,20 +44,7 @@ fs::path freshDir(const std::string& name)
 Result run(const std::string& cmd)
 {
     fs::create_directories(processDir());
-    const fs::path errFile = processDir() / "stderr.txt";
-    const int rc = std::system((cmd + " 2>" + errFile.string() + " >/dev/null").c_str());
-    std::ifstream f(errFile);
-    std::stringstream ss;
-    ss << f.rdbuf();
-    return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, ss.str()};
-}
-
-std::string read(const fs::path& p)
-{
-    std::ifstream f(p, std::ios::binary);
-    std::stringstream ss;
-    ss << f.rdbuf();
-    return ss.str();
+    return e2e::run(cmd, processDir() / "stderr.txt");
 }
 
 // 150 steps of the circle: more than two revolutions (one every ~63 steps),
@@ -130,9 +115,18 @@ TEST(SonarApps, SimulateWritesOneSideScanBlockPerStepAndTheDvl)
     ASSERT_EQ(h.size(), v.size());
     for (size_t i = 0; i < h.size(); ++i)
     {
-        if (h[i] == "a_V1") EXPECT_NEAR(std::stod(v[i]), 0.01, 1e-12);
-        if (h[i] == "a_W1") EXPECT_NEAR(std::stod(v[i]), 1e-4, 1e-12);
-        if (h[i] == "a_Vv") EXPECT_EQ(std::stod(v[i]), 0.0);
+        if (h[i] == "a_V1")
+        {
+            EXPECT_NEAR(std::stod(v[i]), 0.01, 1e-12);
+        }
+        if (h[i] == "a_W1")
+        {
+            EXPECT_NEAR(std::stod(v[i]), 1e-4, 1e-12);
+        }
+        if (h[i] == "a_Vv")
+        {
+            EXPECT_EQ(std::stod(v[i]), 0.0);
+        }
     }
     // The effective configuration carries the sonar sections and is itself valid.
     const std::string cfg = read(simDir() / "config.ini");
