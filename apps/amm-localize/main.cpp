@@ -76,9 +76,7 @@ int main(int argc, char** argv)
                          {"unknown_beacon_measurements", run.unknown_beacon_measurements},
                          {"em_failed_updates", run.em_failed_updates}};
         if (cfg.sonar_landmarks)
-            j["sonar"] = {{"keypoints", run.sonar_keypoints},
-                          {"matched", run.sonar_matched},
-                          {"landmarks", run.sonar_landmarks}};
+            j["sonar"] = app::sonarJson(run);
         j["versions"] = app::versionsJson();
         out.write("summary.json", j.dump(2) + "\n");
         out.commit();

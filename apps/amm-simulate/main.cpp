@@ -11,6 +11,7 @@
 
 #include "amm/app/Cli.h"
 #include "amm/io/IniReader.h"
+#include "amm/app/Localize.h"
 #include "amm/app/ProjectConfig.h"
 #include "amm/io/OutputDir.h"
 #include "amm/sim/SimConfig.h"
@@ -66,10 +67,7 @@ int main(int argc, char** argv)
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         auto summary = sim::summaryJson(cfg, result, wall);
         if (sonarStats)
-            summary["sonar"] = {{"blocks", sonarStats->blocks},
-                                {"pings", sonarStats->pings},
-                                {"noise_lines", sonarStats->noise_lines},
-                                {"seabed_features", sonarStats->features}};
+            summary["sonar"] = app::sonarJson(*sonarStats);
         out.write("summary.json", summary.dump(2) + "\n");
         out.commit();
         std::cerr << "amm-simulate: wrote " << outDir << " (" << wall << " s)" << std::endl;

@@ -147,9 +147,7 @@ nlohmann::json runExperiment(const ProjectConfig& cfg, const ExperimentOptions& 
                                {"wall_seconds", r.wall_seconds},
                                {"log_evidence", r.log_evidence}};
             if (cfg.sonar_landmarks)
-                js["modes"][mn]["sonar"] = {{"keypoints", r.sonar_keypoints},
-                                            {"matched", r.sonar_matched},
-                                            {"landmarks", r.sonar_landmarks}};
+                js["modes"][mn]["sonar"] = sonarJson(r);
             out.write(dir + "steps_" + mn + ".csv", formatStepsCsv(r, truth, true));
             runs.emplace(m, std::move(r));
         }
@@ -168,10 +166,7 @@ nlohmann::json runExperiment(const ProjectConfig& cfg, const ExperimentOptions& 
             out.write(dir + "steps_dead_reckoning.csv", formatStepsCsv(dr, truth));
         }
         if (sonarStats)
-            js["sonar"] = {{"blocks", sonarStats->blocks},
-                           {"pings", sonarStats->pings},
-                           {"noise_lines", sonarStats->noise_lines},
-                           {"seabed_features", sonarStats->features}};
+            js["sonar"] = sonarJson(*sonarStats);
         const auto& ad = runs.at(Mode::Adaptive);
         const motion::MotionParams& pf = ad.params.back();
         const motion::MotionParams& pt = oracle.back();

@@ -227,4 +227,14 @@ std::string formatTrajectory(const RunTrace& run)
 
 nlohmann::json versionsJson() { return {{"mrpt", MRPT_version_str}, {"amm", sim::projectVersion()}}; }
 
+nlohmann::json sonarJson(const RunTrace& run)
+{
+    return {{"keypoints", run.sonar_keypoints}, {"matched", run.sonar_matched}, {"landmarks", run.sonar_landmarks}};
+}
+
+nlohmann::json sonarJson(const sonar::SonarSimStats& st)
+{
+    return {{"blocks", st.blocks}, {"pings", st.pings}, {"noise_lines", st.noise_lines}, {"seabed_features", st.features}};
+}
+
 }  // namespace amm::app

@@ -82,4 +82,9 @@ std::string formatTrajectory(const RunTrace& run);
 /// {"mrpt": "2.5.8", "amm": "0.1.0"}
 nlohmann::json versionsJson();
 
+/// summary.json's "sonar" of a run with [sonar_landmarks]: {keypoints, matched, landmarks}.
+nlohmann::json sonarJson(const RunTrace& run);
+/// summary.json's "sonar" of a simulated mission: {blocks, pings, noise_lines, seabed_features}.
+nlohmann::json sonarJson(const sonar::SonarSimStats& st);
+
 }  // namespace amm::app
