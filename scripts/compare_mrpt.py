@@ -256,7 +256,7 @@ def datasets(root):
             actions=100,
             recorded=dict(a1=0, a2=0, a3=0, a4=0, minStdXY=0.001, minStdPHI=3.49066e-5),
             amm_ini=f"{root}/ini/mrpt_ro_slam_demo.ini",
-            gt=f"{root}/data/mrpt/RO-SLAM_demo_ground_truth_robot_path.txt",
+            gt=f"{root}/datasets/mrpt/RO-SLAM_demo_ground_truth_robot_path.txt",
             gt_reader=gt_frame_x_y_phi,
             # pf-localization never estimates SF 0 and 1 (its first output is the initial PDF)
             first_sf=2,

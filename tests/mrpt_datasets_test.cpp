@@ -128,7 +128,7 @@ TEST(MrptDatasets, RoSlamDemoRunsWithTheDerivedGroundTruth)
     const fs::path out = outDir("roslam");
     const Result r = run(kBin + "amm-calibrate " + kSrc + "/ini/mrpt_ro_slam_demo.ini --rawlog " + kData +
                          "/RO-SLAM_demo.rawlog --ground-truth " + kSrc +
-                         "/data/mrpt/RO-SLAM_demo_ground_truth_robot_path.txt --out " + out.string() +
+                         "/datasets/mrpt/RO-SLAM_demo_ground_truth_robot_path.txt --out " + out.string() +
                          " --set em.batch_iterations=6");
     ASSERT_EQ(r.code, 0) << r.err;
     const auto j = summary(out);

@@ -16,7 +16,7 @@ endif()
 add_executable(amm-bench ${AMM_BENCH_SOURCES})
 target_link_libraries(amm-bench PRIVATE ${AMM_BENCH_LIBS})
 target_compile_definitions(amm-bench PRIVATE
-  AMM_SOURCE_DIR="${AMM_SOURCE_DIR}" AMM_SHARED_DIR="${AMM_SHARED_DIR}")
+  AMM_SOURCE_DIR="${AMM_SOURCE_DIR}" AMM_DATASETS_DIR="${AMM_DATASETS_DIR}")
 
 # Smoke test only: checks that the binary runs, times nothing meaningful.
 add_test(NAME amm_bench_smoke

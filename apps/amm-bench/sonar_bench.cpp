@@ -1,11 +1,11 @@
-// Side-scan pipeline benchmarks on the real Iver2 file (DESIGN.md §4).
+// Side-scan pipeline benchmarks on the real Iver2 file (docs/sonar.md).
 //
 //   BM_SonarBlock/K        pre-processing + SIFT of one block of K pings
 //   BM_SonarWholeFile      the whole 52 s file in blocks of 64 on one core;
 //                          counter realtime_factor = file duration / CPU time
 //                          (target >= 10)
 //
-// Data path from the compile definition AMM_SHARED_DIR.
+// Data path from the compile definition AMM_DATASETS_DIR.
 #include <benchmark/benchmark.h>
 
 #include <stdexcept>
@@ -18,7 +18,7 @@ namespace
 const amm::sonar::XtfFile& iver2()
 {
     static const amm::sonar::XtfFile x =
-        amm::sonar::readXtf(std::string(AMM_SHARED_DIR) + "/datasets/sidescan/scotsman-iver2.xtf");
+        amm::sonar::readXtf(std::string(AMM_DATASETS_DIR) + "/sidescan/scotsman-iver2.xtf");
     return x;
 }
 

@@ -198,7 +198,7 @@ BatchResult batchEm(const data::Dataset& ds, const io::BeaconMap& map, const fil
         rec.log_evidence = pf.logEvidence();
         if (rmseOfRun) rec.rmse_xy = rmseOfRun(stats);
 
-        // More trajectories as the iterations proceed (DESIGN.md §3: EM is slow
+        // More trajectories as the iterations proceed (docs/em.md#why-em-is-slow-here: EM is slow
         // along the V/W ridge and the Monte Carlo E-step is noisy).
         filter::BackwardSmootherConfig sc = smoother;
         sc.trajectories = std::min<size_t>(smoother.trajectories * (it + 1), 64);

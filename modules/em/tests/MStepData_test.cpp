@@ -31,7 +31,7 @@ TEST(MStepData, MomentsWeightBothBranches)
 TEST(MStepData, TrajectoryUsesBothBranchesAndReweights)
 {
     motion::MotionParams truth;
-    truth.a[0] = {0.0, 0.0, 0.05};  // V ~ N(0.2, 0.05): 18 % backward (DESIGN.md §2)
+    truth.a[0] = {0.0, 0.0, 0.05};  // V ~ N(0.2, 0.05): 18 % backward (docs/motion-models.md)
     truth.a[1] = {0.0, 0.0, 0.01};
     auto design = [](mrpt::random::CRandomGenerator&) { return motion::Control{0.2, 0.0, 1.0}; };
     em::MStepData d = em::test::chainData(20000, truth, truth, design, 7);

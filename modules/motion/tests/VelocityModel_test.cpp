@@ -236,7 +236,7 @@ TEST(VelocityModel, DensityIntegratesToOne)
 
 TEST(VelocityModel, ForwardBranchAloneLosesMassWhenTheVehicleCanMoveBackwards)
 {
-    // DESIGN.md §2: at v = 0.2, s_V = 0.05 the backward branch holds ~18 % of the mass.
+    // docs/motion-models.md: at v = 0.2, s_V = 0.05 the backward branch holds ~18 % of the mass.
     const Control u{0.2, 0.0, 1};
     const MotionParams p = noise(0.05, 0.02, 0.01);
     const double fwd = integrateDensity(u, p, true);

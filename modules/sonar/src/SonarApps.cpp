@@ -323,7 +323,7 @@ std::string runSonarMotion(const SonarMotionOptions& o)
     }
     j["note"] =
         "Overlapping blocks of one waterfall share pings, so a keypoint's shift between them equals the block "
-        "offset by construction (DESIGN.md section 4): this checks the pipeline, it does not observe motion.";
+        "offset by construction (docs/sonar.md): this checks the pipeline, it does not observe motion.";
     j["pairs"] = pairs;
 
     // Plot with the system Python (matplotlib); the script reads the CSVs.

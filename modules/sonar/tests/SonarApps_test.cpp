@@ -18,7 +18,7 @@ namespace fs = std::filesystem;
 
 namespace
 {
-const std::string kXtf = std::string(AMM_SHARED_DIR) + "/datasets/sidescan/scotsman-iver2.xtf";
+const std::string kXtf = std::string(AMM_DATASETS_DIR) + "/sidescan/scotsman-iver2.xtf";
 const std::string kBin = std::string(AMM_BINARY_DIR) + "/bin/";
 
 fs::path scratch(const std::string& tag)
@@ -165,7 +165,7 @@ TEST(SonarAppsE2E, SonarMotionOnRealXtf)
     const auto j = nlohmann::json::parse(slurp(out / "summary.json"));
     EXPECT_EQ(j["blocks"], 14);  // starts every 32 pings
     EXPECT_EQ(j["overlapping_pairs"], 13);
-    // Shared pings: the shift is the block offset by construction (DESIGN.md §4).
+    // Shared pings: the shift is the block offset by construction (docs/sonar.md).
     EXPECT_EQ(j["overlapping_pairs_fitted"], 13);
     EXPECT_EQ(j["overlapping_pairs_row_shift_equals_block_offset"], 13);
     EXPECT_LT(std::abs(j["median_dx_minus_nav_offset_m"].get<double>()), 0.01);

@@ -15,7 +15,7 @@ using amm::sonar::SideScanPing;
 
 namespace
 {
-const std::string kXtf = std::string(AMM_SHARED_DIR) + "/datasets/sidescan/scotsman-iver2.xtf";
+const std::string kXtf = std::string(AMM_DATASETS_DIR) + "/sidescan/scotsman-iver2.xtf";
 
 constexpr double kRange = 30.0, kAlt = 5.0, kSpeed = 1.0, kDt = 0.1;
 constexpr int kN = 1024;

@@ -33,7 +33,7 @@ TEST(SonarRobustness, HugeSampleCountInSideScanBlockIsAnInputErrorAtOnce)
 
 TEST(SonarRobustness, RealBlockGivesIdenticalKeypointsWithOneAndTwoOpenCvThreads)
 {
-    const auto x = sonar::readXtf(std::string(AMM_SHARED_DIR) + "/datasets/sidescan/scotsman-iver2.xtf");
+    const auto x = sonar::readXtf(std::string(AMM_DATASETS_DIR) + "/sidescan/scotsman-iver2.xtf");
     ASSERT_GE(x.pings.size(), 192u);
     const sonar::ProcessingParams p;
     std::vector<sonar::BlockResult> runs;

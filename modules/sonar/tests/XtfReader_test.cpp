@@ -13,7 +13,7 @@
 
 namespace
 {
-const std::string kXtf = std::string(AMM_SHARED_DIR) + "/datasets/sidescan/scotsman-iver2.xtf";
+const std::string kXtf = std::string(AMM_DATASETS_DIR) + "/sidescan/scotsman-iver2.xtf";
 
 std::vector<uint8_t> fileBytes()
 {

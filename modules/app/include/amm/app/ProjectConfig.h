@@ -56,7 +56,7 @@ struct ProjectConfig
     /// [sonar]: simulated side-scan sonar and DVL (amm-simulate, amm-experiment);
     /// present only when the configuration has the section.
     std::optional<sonar::SonarSimConfig> sonar;
-    /// [sonar_landmarks]: dynamic SIFT landmarks in the filter (DESIGN.md §4);
+    /// [sonar_landmarks]: dynamic SIFT landmarks in the filter (docs/sonar.md);
     /// present only when the configuration has the section. Then no beacon map
     /// is needed.
     std::optional<sonar::LandmarkConfig> sonar_landmarks;

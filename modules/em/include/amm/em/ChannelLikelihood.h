@@ -1,4 +1,4 @@
-// Expected complete-data log-likelihood of one noise channel (DESIGN.md §3, M-step;
+// Expected complete-data log-likelihood of one noise channel (docs/em.md#the-m-step;
 // corrects the bracket and sign of thesis eq. 3.38).
 //
 // Glossary

@@ -1,4 +1,4 @@
-// Effective per-step variance of each channel at an operating point (DESIGN.md §3
+// Effective per-step variance of each channel at an operating point (docs/em.md
 // "Identifiability": results report s_c at the operating point, the quantity the
 // data determine even when the coefficients are not separately identifiable).
 //

@@ -1,4 +1,4 @@
-// Expectation–Maximisation of the motion-noise parameters (DESIGN.md §3).
+// Expectation–Maximisation of the motion-noise parameters (docs/em.md).
 //
 //   E-step: backward simulation of M trajectories from the particle filter's
 //           history (filter::backwardSmooth, density under the current θ)
@@ -62,7 +62,7 @@ struct EmConfig
     size_t resmooth_every = 3;
     /// Batch: over-relaxation ω of each EM iteration in log space,
     /// log a ← log a + ω·(log M(a) − log a) (ω = 1: plain EM). EM is slow here
-    /// (DESIGN.md §3: much of the information on the motion noise is missing);
+    /// (docs/em.md#why-em-is-slow-here: much of the information on the motion noise is missing);
     /// ω > 1 extrapolates along the EM direction.
     double overrelax = 1.0;
     /// Online: first step whose transitions are committed (lets the filter

@@ -1,5 +1,5 @@
 // Identifiability of one channel's coefficients from the Fisher information
-// (DESIGN.md §3 "Identifiability").
+// (docs/em.md#identifiability).
 //
 // Glossary
 //   θ             learned parameters of channel c: (a_cv, a_cw, a_c1) and, with

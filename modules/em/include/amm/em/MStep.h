@@ -1,6 +1,6 @@
 // M-step of the EM calibration: maximum-likelihood noise coefficients (and
 // optionally biases) given the smoothed trajectories' transition samples
-// (DESIGN.md §3 "M-step" and "Identifiability"; thesis eq. 3.38 corrected).
+// (docs/em.md#the-m-step and docs/em.md#identifiability; thesis eq. 3.38 corrected).
 //
 // Glossary
 //   c             channel V, W, Γ (Γ only when MotionParams::learn_gamma)

@@ -1,4 +1,4 @@
-// Sufficient statistics of the E-step for the M-step (DESIGN.md §2 "Inverse", §3 "M-step").
+// Sufficient statistics of the E-step for the M-step (docs/motion-models.md#the-inverse-and-its-two-branches, docs/em.md#the-m-step).
 //
 // Glossary
 //   j, t          sampled (smoothed) trajectory and step; x_t → x_{t+1} under u_t

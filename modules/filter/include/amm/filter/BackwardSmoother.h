@@ -1,4 +1,4 @@
-// Backward simulation over the particle filter's history (DESIGN.md §3):
+// Backward simulation over the particle filter's history (docs/filter-and-smoothers.md):
 // exact FFBSi (Godsill, Doucet & West 2004; thesis Algorithm 2) and a fast
 // independent-Metropolis–Hastings backward kernel (Bunch & Godsill 2013;
 // Dau & Chopin 2022, "On backward smoothing algorithms", Ann. Statist.).

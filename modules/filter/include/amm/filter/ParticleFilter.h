@@ -1,4 +1,4 @@
-// Bootstrap particle filter over the velocity or odometry motion model (DESIGN.md §3),
+// Bootstrap particle filter over the velocity or odometry motion model (docs/filter-and-smoothers.md),
 // with log-domain weights, ESS-triggered resampling and the per-step history
 // that backward smoothing needs.
 //

@@ -1,4 +1,4 @@
-// Noise parameters of the velocity motion model (DESIGN.md §2).
+// Noise parameters of the velocity motion model (docs/motion-models.md).
 //
 // Glossary
 //   V, W, Γ     actual translational, rotational velocity and final rotation rate

@@ -1,6 +1,6 @@
 // Velocity motion model with a final rotation (Thrun, Probabilistic Robotics,
 // table 5.3), exact arc integration, exact two-branch inverse and transition
-// density (DESIGN.md §2, correcting thesis eqs. 2.1–2.3 and 3.26–3.31).
+// density (docs/motion-models.md, correcting thesis eqs. 2.1–2.3 and 3.26–3.31).
 //
 // Glossary
 //   x = (x, y, θ)     pose [m, m, rad]

@@ -1,4 +1,4 @@
-// Motion between two side-scan blocks from their SIFT landmarks (DESIGN.md §4,
+// Motion between two side-scan blocks from their SIFT landmarks (docs/sonar.md,
 // thesis §5.3): kNN matches with Lowe's ratio test → RANSAC over 2-point rigid
 // hypotheses → least-squares rigid 2-D fit of the inliers.
 //
@@ -9,7 +9,7 @@
 //              of B (its reference ping) seen from A, Δψ the heading change
 //              from A to B (counter-clockwise positive, MRPT's yaw convention)
 //
-// Caveat (DESIGN.md §4): two overlapping blocks of ONE waterfall share pings,
+// Caveat (docs/sonar.md): two overlapping blocks of ONE waterfall share pings,
 // so a keypoint's shift between them equals the block offset by construction;
 // such a result checks the pipeline, it does not observe motion.
 #pragma once

@@ -1,4 +1,4 @@
-// A block of side-scan sonar pings as an MRPT observation (DESIGN.md §4).
+// A block of side-scan sonar pings as an MRPT observation (docs/sonar.md).
 //
 // Keeps MRPT's `C` prefix so it sits beside the stock observations in rawlogs;
 // stock tools read it after `rawlog-edit -p libamm_sonar.so`.

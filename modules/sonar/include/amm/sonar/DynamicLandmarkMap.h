@@ -1,4 +1,4 @@
-// Dynamic sonar landmarks in the particle filter (DESIGN.md §4). No prior map.
+// Dynamic sonar landmarks in the particle filter (docs/sonar.md). No prior map.
 //
 // Glossary
 //   x_k        a particle: the vehicle pose at the step time t_k

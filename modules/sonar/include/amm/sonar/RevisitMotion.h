@@ -1,5 +1,5 @@
 // Motion between two visits of the same seabed in a simulated mission (issue 4,
-// DESIGN.md §4, thesis §5.3 and chapter 6): the sonar's estimate of the
+// docs/sonar.md, thesis §5.3 and chapter 6): the sonar's estimate of the
 // relative pose between two windows of side-scan blocks recorded at different
 // times, compared with the DVL's (integrated over the interval between them,
 // so its error is the dead-reckoning drift accumulated in between) and with

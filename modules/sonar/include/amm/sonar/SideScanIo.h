@@ -1,7 +1,7 @@
 // Loading side-scan pings from an XTF file or a rawlog of CObservationSideScan,
 // and writing such rawlogs.
 //
-// Rawlog layout written here: MRPT's actions–observations format (DESIGN.md §5),
+// Rawlog layout written here: MRPT's actions–observations format (docs/data-formats.md),
 // one (empty CActionCollection, CSensoryFrame) pair per block, the frame holding
 // one CObservationSideScan with sensorLabel "SIDESCAN". Both stock
 // `rawlog-edit --info` and mrpt::obs::CRawlog read it; the reader below also

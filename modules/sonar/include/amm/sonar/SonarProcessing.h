@@ -1,4 +1,4 @@
-// Pre-processing of a block of side-scan pings and SIFT landmarks (DESIGN.md §4,
+// Pre-processing of a block of side-scan pings and SIFT landmarks (docs/sonar.md,
 // thesis §5.2).
 //
 // Glossary

@@ -1,4 +1,4 @@
-// Side-scan sonar simulator and simulated DVL (issue 4, DESIGN.md §4).
+// Side-scan sonar simulator and simulated DVL (issue 4, docs/sonar.md).
 //
 // Takes a run of the motion simulator (sim::SimResult: true poses x_0..x_T and
 // true velocities) and adds, per step k = 1..T:
