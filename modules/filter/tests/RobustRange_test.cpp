@@ -5,7 +5,7 @@
 #include <cmath>
 
 #include "amm/filter/ParticleFilter.h"
-#include "amm/io/InputError.h"
+#include "amm/config/InputError.h"
 
 using namespace amm;
 
@@ -19,7 +19,7 @@ io::BeaconMap fourBeacons()
     return m;
 }
 
-filter::FilterConfig config(double eps)
+filter::FilterConfig filterConfig(double eps)
 {
     filter::FilterConfig fc;
     fc.particles = 2000;
@@ -56,7 +56,7 @@ TEST(RobustRange, OneNonLineOfSightRangeNoLongerCollapsesTheWeights)
     auto bad = trueRanges(5, 4);
     bad[0] -= 3.0;  // 30 σ short, as UWB beacon 1 of MRPT's uwb dataset often is
     motion::MotionParams p = motion::MotionParams::odometryDefaults();
-    filter::ParticleFilter gauss(config(0.0), fourBeacons(), p, 1), robust(config(0.15), fourBeacons(), p, 1);
+    filter::ParticleFilter gauss(filterConfig(0.0), fourBeacons(), p, 1), robust(filterConfig(0.15), fourBeacons(), p, 1);
     const auto& g = gauss.step(still(bad));
     const auto& r = robust.step(still(bad));
     // Gaussian: the outlier drags the estimate by about a metre towards beacon 0.
@@ -69,7 +69,7 @@ TEST(RobustRange, OneNonLineOfSightRangeNoLongerCollapsesTheWeights)
 TEST(RobustRange, CleanRangesGiveTheGaussianAnswer)
 {
     motion::MotionParams p = motion::MotionParams::odometryDefaults();
-    filter::ParticleFilter gauss(config(0.0), fourBeacons(), p, 2), robust(config(0.01), fourBeacons(), p, 2);
+    filter::ParticleFilter gauss(filterConfig(0.0), fourBeacons(), p, 2), robust(filterConfig(0.01), fourBeacons(), p, 2);
     const auto good = trueRanges(5.2, 3.9);
     const auto& g = gauss.step(still(good));
     const auto& r = robust.step(still(good));
@@ -80,7 +80,7 @@ TEST(RobustRange, CleanRangesGiveTheGaussianAnswer)
 
 TEST(OdometryFilter, ParticlesFollowTheOdometryInTheirOwnFrame)
 {
-    filter::FilterConfig fc = config(0.0);
+    filter::FilterConfig fc = filterConfig(0.0);
     fc.init_std_xy_m = 1e-6;
     fc.init_yaw_deg = 90;
     fc.init_std_yaw_deg = 1e-6;
@@ -101,7 +101,7 @@ TEST(OdometryFilter, ParticlesFollowTheOdometryInTheirOwnFrame)
         pf.step(v);
         FAIL() << "velocity step accepted by the odometry model";
     }
-    catch (const io::InputError& e)
+    catch (const InputError& e)
     {
         EXPECT_NE(std::string(e.what()).find("model = velocity"), std::string::npos) << e.what();
     }

@@ -2,7 +2,7 @@
 
 #include <cstdio>
 
-#include "amm/io/IniReader.h"
+#include "amm/config/IniReader.h"
 
 namespace amm::io
 {
@@ -13,7 +13,7 @@ int BeaconMap::indexOf(int id) const
     return -1;
 }
 
-void BeaconMap::fromIni(IniReader& ini, const std::string& section)
+void BeaconMap::fromIni(config::IniReader& ini, const std::string& section)
 {
     ini.claimSection(section);
     if (!ini.has(section, "nBeacons"))
@@ -39,7 +39,7 @@ void BeaconMap::fromIni(IniReader& ini, const std::string& section)
     }
 }
 
-void BeaconMap::toIni(IniWriter& out, const std::string& section) const
+void BeaconMap::toIni(config::IniWriter& out, const std::string& section) const
 {
     out.set(section, "nBeacons", beacons.size());
     for (size_t i = 0; i < beacons.size(); ++i)

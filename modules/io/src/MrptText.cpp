@@ -5,11 +5,13 @@
 #include <limits>
 #include <map>
 
-#include "amm/io/IniReader.h"
-#include "amm/io/InputError.h"
+#include "amm/config/IniReader.h"
+#include "amm/config/InputError.h"
 
 namespace amm::io
 {
+using config::parseDouble;
+using config::parseInt;
 namespace
 {
 struct Row

@@ -4,11 +4,12 @@
 #include <fstream>
 #include <sstream>
 
-#include "amm/io/IniReader.h"
-#include "amm/io/InputError.h"
+#include "amm/config/IniReader.h"
+#include "amm/config/InputError.h"
 
 namespace amm::io
 {
+using config::parseDouble;
 std::string formatTum(const std::vector<TimedPose2>& poses)
 {
     std::string out = "# timestamp tx ty tz qx qy qz qw\n";

@@ -12,7 +12,7 @@
 #include <sstream>
 
 #include "amm/data/Dataset.h"
-#include "amm/io/IniReader.h"
+#include "amm/config/IniReader.h"
 #include "amm/io/OutputDir.h"
 #include "amm/io/Rawlog.h"
 #include "amm/io/Tum.h"
@@ -24,9 +24,9 @@ using namespace amm;
 
 namespace
 {
-sim::SimConfig config(const std::string& text)
+sim::SimConfig simConfig(const std::string& text)
 {
-    auto ini = io::IniReader::fromText(text, "test.ini");
+    auto ini = config::IniReader::fromText(text, "test.ini");
     sim::SimConfig c;
     c.fromIni(ini);
     ini.checkUnknown();
@@ -82,7 +82,7 @@ double chi2RelTol(size_t n) { return 4.5 * std::sqrt(2.0 / n); }
 
 TEST(Simulator, SameSeedSameDatasetAndBytes)
 {
-    const auto cfg = config("[simulation]\nsteps = 120\n[changes]\nchange_1 = 60 set a_Vv 0.5\nchange_2 = 90 range_std 5\n");
+    const auto cfg = simConfig("[simulation]\nsteps = 120\n[changes]\nchange_1 = 60 set a_Vv 0.5\nchange_2 = 90 range_std 5\n");
     const auto a = sim::simulate(cfg, 42), b = sim::simulate(cfg, 42), c = sim::simulate(cfg, 43);
     ASSERT_EQ(a.dataset.steps.size(), 120u);
     ASSERT_EQ(a.truth.size(), 121u);
@@ -116,7 +116,7 @@ TEST(Simulator, SameSeedSameDatasetAndBytes)
 
 TEST(Simulator, ScheduleIsInEffectFromItsStep)
 {
-    const auto cfg = config("[simulation]\nsteps = 100\n[changes]\nchange_1 = 60 set a_Vv 0.5\nchange_2 = 70 range_std 5\n"
+    const auto cfg = simConfig("[simulation]\nsteps = 100\n[changes]\nchange_1 = 60 set a_Vv 0.5\nchange_2 = 70 range_std 5\n"
                             "change_3 = 80 drift_additive 0.5 0.02\nchange_4 = 90 drift_multiplicative 1.2 0.9\n");
     const auto r = sim::simulate(cfg, 1);
     EXPECT_EQ(r.true_params[58].get("a_Vv"), 0.05);  // step 59
@@ -142,7 +142,7 @@ TEST(Simulator, ScheduleIsInEffectFromItsStep)
 TEST(Simulator, MotionVarianceBeforeAndAfterASetChange)
 {
     const int T = 40000, K = 20001;
-    const auto cfg = config("[simulation]\nsteps = 40000\n[changes]\nchange_1 = 20001 set a_Vv 0.5\n"
+    const auto cfg = simConfig("[simulation]\nsteps = 40000\n[changes]\nchange_1 = 20001 set a_Vv 0.5\n"
                             "change_2 = 20001 set a_Ww 2\n");
     const auto r = sim::simulate(cfg, 7);
     const double v = 3, w = 0.1;
@@ -164,7 +164,7 @@ TEST(Simulator, DriftShiftsTheMean)
 {
     const int T = 20000, K = 10001;
     const auto add = sim::simulate(
-        config("[simulation]\nsteps = 20000\n[changes]\nchange_1 = 10001 drift_additive 0.5 0.02\n"), 3);
+        simConfig("[simulation]\nsteps = 20000\n[changes]\nchange_1 = 10001 drift_additive 0.5 0.02\n"), 3);
     const double sV = 9 * 0.05 + 0.01 * 0.05 + 0.05, sW = sV;
     auto tolV = [&](size_t n) { return 4.5 * std::sqrt(sV / n); };
     auto tolW = [&](size_t n) { return 4.5 * std::sqrt(sW / n); };
@@ -176,7 +176,7 @@ TEST(Simulator, DriftShiftsTheMean)
     EXPECT_NEAR(aw.mean, -0.02, tolW(aw.n));
 
     const auto mul = sim::simulate(
-        config("[simulation]\nsteps = 20000\n[changes]\nchange_1 = 10001 drift_multiplicative 1.2 0.5\n"), 4);
+        simConfig("[simulation]\nsteps = 20000\n[changes]\nchange_1 = 10001 drift_multiplicative 1.2 0.5\n"), 4);
     const auto m = errors(mul, K, T, false, false), mw = errors(mul, K, T, true, false);
     EXPECT_NEAR(m.mean, 3 * 0.2, tolV(m.n));       // E[V] − v = v·(1.2 − 1)
     EXPECT_NEAR(mw.mean, 0.1 * -0.5, tolW(mw.n));  // E[W] − w = w·(0.5 − 1)
@@ -186,7 +186,7 @@ TEST(Simulator, DriftShiftsTheMean)
 TEST(Simulator, RangeNoiseHasTheConfiguredStd)
 {
     const auto r = sim::simulate(
-        config("[simulation]\nsteps = 10000\n[changes]\nchange_1 = 5001 range_std 5\n"), 11);
+        simConfig("[simulation]\nsteps = 10000\n[changes]\nchange_1 = 5001 range_std 5\n"), 11);
     for (const auto& [k0, k1, sd] : {std::tuple{1, 5000, 2.0}, std::tuple{5001, 10000, 5.0}})
     {
         double s = 0, s2 = 0;
@@ -207,7 +207,7 @@ TEST(Simulator, RangeNoiseHasTheConfiguredStd)
 
 TEST(Simulator, UniformInitialPoseIsInsideTheWorldAndSeeded)
 {
-    const auto cfg = config("[simulation]\nsteps = 1\ninitial_pose = uniform\n");
+    const auto cfg = simConfig("[simulation]\nsteps = 1\ninitial_pose = uniform\n");
     const auto a = sim::simulate(cfg, 1), b = sim::simulate(cfg, 2);
     for (const auto& r : {a, b})
     {
@@ -222,7 +222,7 @@ TEST(Simulator, UniformInitialPoseIsInsideTheWorldAndSeeded)
 TEST(Simulator, RawlogReadsBackAsTheDataset)
 {
     motion::registerClasses();
-    const auto cfg = config("[simulation]\nsteps = 50\n[changes]\nchange_1 = 20 range_std 3\n"
+    const auto cfg = simConfig("[simulation]\nsteps = 50\n[changes]\nchange_1 = 20 range_std 3\n"
                             "[controls]\nprofile = sinusoidal\namp_v = 2\nperiod_v = 17\n");
     const auto r = sim::simulate(cfg, 5);
     const fs::path d = tempDir("rawlog");
@@ -281,7 +281,7 @@ TEST(Simulator, RawlogReadsBackAsTheDataset)
     EXPECT_NEAR(tum[50].x, r.truth[50].x, 1e-5);
     EXPECT_NEAR(tum[50].t, 50.0, 1e-9);
 
-    auto ini = io::IniReader((d / "map.ini").string());
+    auto ini = config::IniReader((d / "map.ini").string());
     io::BeaconMap map;
     map.fromIni(ini);
     ini.checkUnknown();

@@ -6,7 +6,7 @@
 
 #include <chrono>
 
-#include "amm/io/InputError.h"
+#include "amm/config/InputError.h"
 #include "amm/io/Rawlog.h"
 #include "amm/sonar/SonarProcessing.h"
 #include "amm/sonar/XtfReader.h"
@@ -23,7 +23,7 @@ TEST(SonarRobustness, HugeSampleCountInSideScanBlockIsAnInputErrorAtOnce)
         io::readRawlog(std::string(AMM_SOURCE_DIR) + "/fuzz/regressions/rawlog/sidescan-huge-sample-count.rawlog");
         FAIL() << "expected InputError";
     }
-    catch (const io::InputError& e)
+    catch (const InputError& e)
     {
         EXPECT_NE(std::string(e.what()).find("record"), std::string::npos) << e.what();
     }

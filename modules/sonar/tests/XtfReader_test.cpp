@@ -9,7 +9,7 @@
 #include <fstream>
 #include <iterator>
 
-#include "amm/io/InputError.h"
+#include "amm/config/InputError.h"
 
 namespace
 {
@@ -41,7 +41,7 @@ std::string errorOf(const std::string& path)
     {
         amm::sonar::readXtf(path);
     }
-    catch (const amm::io::InputError& e)
+    catch (const amm::InputError& e)
     {
         return e.what();
     }
@@ -206,7 +206,7 @@ TEST(XtfReader, OversizedSampleCountNamesOffset)
         {
             amm::sonar::parseXtf(b, "mem.xtf");
         }
-        catch (const amm::io::InputError& e)
+        catch (const amm::InputError& e)
         {
             return std::string(e.what());
         }

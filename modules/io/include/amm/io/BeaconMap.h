@@ -9,10 +9,14 @@
 #include <string>
 #include <vector>
 
-namespace amm::io
+namespace amm::config
 {
 class IniReader;
 class IniWriter;
+}  // namespace amm::config
+
+namespace amm::io
+{
 
 struct Beacon
 {
@@ -30,8 +34,8 @@ struct BeaconMap
     int indexOf(int id) const;
 
     /// Reads the section strictly (InputError naming file, key and value).
-    void fromIni(IniReader& ini, const std::string& section = kSection);
-    void toIni(IniWriter& out, const std::string& section = kSection) const;
+    void fromIni(config::IniReader& ini, const std::string& section = kSection);
+    void toIni(config::IniWriter& out, const std::string& section = kSection) const;
 };
 
 }  // namespace amm::io

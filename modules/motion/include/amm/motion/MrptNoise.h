@@ -28,7 +28,7 @@
 #include "amm/motion/MotionParams.h"
 #include "amm/motion/VelocityModel.h"
 
-namespace amm::io
+namespace amm::config
 {
 class IniWriter;
 }

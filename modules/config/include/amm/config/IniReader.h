@@ -14,14 +14,14 @@
 #include <utility>
 #include <vector>
 
-#include "amm/io/InputError.h"
+#include "amm/config/InputError.h"
 
 namespace mrpt::config
 {
 class CConfigFileBase;
 }
 
-namespace amm::io
+namespace amm::config
 {
 /// Allowed interval for a number read from an INI file.
 struct Bounds
@@ -157,4 +157,4 @@ class IniWriter
 /// Shortest text that round-trips the double exactly.
 std::string formatDouble(double x);
 
-}  // namespace amm::io
+}  // namespace amm::config

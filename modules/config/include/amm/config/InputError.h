@@ -4,7 +4,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace amm::io
+namespace amm
 {
 /// Bad input from the user. The message names the file (and line, record or
 /// byte offset), the key or field, the value found and what was expected.
@@ -14,4 +14,4 @@ class InputError : public std::runtime_error
     using std::runtime_error::runtime_error;
 };
 
-}  // namespace amm::io
+}  // namespace amm

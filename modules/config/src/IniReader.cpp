@@ -1,4 +1,4 @@
-#include "amm/io/IniReader.h"
+#include "amm/config/IniReader.h"
 
 #include <mrpt/config/CConfigFileMemory.h>
 
@@ -9,7 +9,7 @@
 #include <fstream>
 #include <sstream>
 
-namespace amm::io
+namespace amm::config
 {
 namespace
 {
@@ -305,4 +305,4 @@ std::string IniWriter::str() const
     return out;
 }
 
-}  // namespace amm::io
+}  // namespace amm::config
