@@ -16,8 +16,9 @@ The design documents must stand on their own, so a tracked file that mentions
 the private reading room (its design page or its folder, spelled as in the
 constants below) fails the check as well.
 
-Prints one line per problem, ``file:line: docs/x.md#a: no such file|no such
-heading``, and exits 1; otherwise prints a one-line summary and exits 0.
+Prints one line per problem, ``FILE:LINE: REFERENCE: no such file`` or
+``...: no such heading``, and exits 1; otherwise prints a one-line summary
+("N links to M documents, all resolve") and exits 0.
 Python 3 standard library only.
 """
 
