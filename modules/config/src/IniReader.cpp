@@ -191,16 +191,35 @@ long long IniReader::getInt(const std::string& section, const std::string& key, 
     const std::string s = raw(section, key);
     long long x = 0;
     if (!parseInt(s, x)) fail(section, key, s, "expected an integer");
-    if (x < lo || x > hi)
-    {
-        std::string e = "must be";
-        if (lo != std::numeric_limits<long long>::min()) e += " >= " + std::to_string(lo);
-        if (hi != std::numeric_limits<long long>::max())
-            e += std::string(lo != std::numeric_limits<long long>::min() ? " and" : "") + " <= " +
-                 std::to_string(hi);
-        fail(section, key, s, e);
-    }
+    if (x < lo || x > hi) fail(section, key, s, intBoundsText(lo, hi));
     return x;
+}
+
+std::string intBoundsText(long long lo, long long hi)
+{
+    std::string e = "must be";
+    if (lo != std::numeric_limits<long long>::min()) e += " >= " + std::to_string(lo);
+    if (hi != std::numeric_limits<long long>::max())
+        e += std::string(lo != std::numeric_limits<long long>::min() ? " and" : "") + " <= " + std::to_string(hi);
+    return e;
+}
+
+void FieldCheck::range(const std::string& key, double v, const Bounds& b) const
+{
+    if (!std::isfinite(v)) fail(key, formatDouble(v), "expected a finite number");
+    if (!b.contains(v)) fail(key, formatDouble(v), b.describe());
+}
+
+void FieldCheck::range(const std::string& key, long long v, long long lo, long long hi) const
+{
+    if (v < lo || v > hi) fail(key, std::to_string(v), intBoundsText(lo, hi));
+}
+
+void FieldCheck::fail(const std::string& key, const std::string& value, const std::string& expectation) const
+{
+    const std::string written = ini_ ? ini_->raw(section_, key) : std::string();
+    throw InputError(where_ + ": [" + section_ + "] " + key + " = " + (written.empty() ? value : written) + ": " +
+                     expectation);
 }
 
 bool IniReader::getBool(const std::string& section, const std::string& key, bool def)

@@ -6,7 +6,6 @@
 #include <mrpt/obs/CObservationBearingRange.h>
 #include <mrpt/obs/CObservationOdometry.h>
 
-#include "amm/motion/OdometryModel.h"
 #include <mrpt/obs/CSensoryFrame.h>
 #include <mrpt/poses/CPose2D.h>
 
@@ -34,17 +33,14 @@ class Builder
             if (!std::isfinite(vel->v) || !std::isfinite(vel->w) || !std::isfinite(vel->dt))
                 fail(record, "CActionVelocity has a non-finite value (v, w, dt)");
             if (!(vel->dt > 0)) fail(record, "CActionVelocity dt = " + std::to_string(vel->dt) + ": must be > 0");
-            s.motion_kind = Step::Motion::Velocity;
-            s.u = {vel->v, vel->w, vel->dt};
+            s.u = motion::VelocityControl{vel->v, vel->w, vel->dt};
         }
         else if (const auto* odo = dynamic_cast<const mrpt::obs::CActionRobotMovement2D*>(&a))
         {
             const mrpt::poses::CPose2D d = odo->rawOdometryIncrementReading;
             if (!std::isfinite(d.x()) || !std::isfinite(d.y()) || !std::isfinite(d.phi()))
                 fail(record, "CActionRobotMovement2D has a non-finite odometry increment");
-            s.motion_kind = Step::Motion::Odometry;
-            s.odo = {d.x(), d.y(), d.phi()};
-            s.u = motion::OdometryModel::control(d.x(), d.y(), d.phi());
+            s.u = motion::OdometryControl{d.x(), d.y(), d.phi(), 1.0};
             s.odometry_action = std::make_shared<mrpt::obs::CActionRobotMovement2D>(*odo);
         }
         else
@@ -69,11 +65,8 @@ class Builder
             {
                 const mrpt::poses::CPose2D d = p - *lastOdo_;
                 Step s;
-                s.motion_kind = Step::Motion::Odometry;
-                s.odo = {d.x(), d.y(), d.phi()};
                 s.t = t;
-                s.u = motion::OdometryModel::control(d.x(), d.y(), d.phi(),
-                                                     lastOdoT_ > 0 && t > lastOdoT_ ? t - lastOdoT_ : 1.0);
+                s.u = motion::OdometryControl{d.x(), d.y(), d.phi(), lastOdoT_ > 0 && t > lastOdoT_ ? t - lastOdoT_ : 1.0};
                 newStep(std::move(s));
             }
             lastOdo_ = p;
@@ -145,8 +138,6 @@ class Builder
         {
             Step s;
             s.t = t;
-            s.u = {0.0, 0.0, 1.0};
-            s.motion_kind = Step::Motion::Odometry;
             ds_.steps.push_back(s);
         }
         return ds_.steps.back();
@@ -160,6 +151,47 @@ class Builder
     double lastOdoT_ = 0;
 };
 }  // namespace
+
+const char* motionInputName(const MotionInput& u)
+{
+    if (std::holds_alternative<motion::VelocityControl>(u)) return "velocity";
+    if (std::holds_alternative<motion::OdometryControl>(u)) return "odometry";
+    return "none";
+}
+
+template <class Control>
+Control controlOf(const Step& s, size_t index, const std::string& source)
+{
+    if (const auto* c = std::get_if<Control>(&s.u)) return *c;
+    if (std::holds_alternative<std::monostate>(s.u)) return Control{};
+    const bool wantOdometry = std::is_same_v<Control, motion::OdometryControl>;
+    throw InputError(source + ": step " + std::to_string(index) + ": " + motionInputName(s.u) +
+                     " motion input needs [motion] model = " + motionInputName(s.u) + " (the configuration has " +
+                     (wantOdometry ? "odometry" : "velocity") + ")");
+}
+template motion::VelocityControl controlOf<motion::VelocityControl>(const Step&, size_t, const std::string&);
+template motion::OdometryControl controlOf<motion::OdometryControl>(const Step&, size_t, const std::string&);
+
+namespace
+{
+template <class Control>
+std::vector<Control> controlsOf(const Dataset& ds)
+{
+    std::vector<Control> us;
+    for (const auto& s : ds.steps)
+        if (const auto* c = std::get_if<Control>(&s.u)) us.push_back(*c);
+    return us;
+}
+}  // namespace
+
+std::vector<motion::OdometryControl> odometryControls(const Dataset& ds)
+{
+    return controlsOf<motion::OdometryControl>(ds);
+}
+std::vector<motion::VelocityControl> velocityControls(const Dataset& ds)
+{
+    return controlsOf<motion::VelocityControl>(ds);
+}
 
 Dataset loadRawlog(const std::string& path)
 {

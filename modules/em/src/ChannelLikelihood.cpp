@@ -3,22 +3,14 @@
 #include <cmath>
 #include <limits>
 
+#include "amm/core/Math.h"
+
 namespace amm::em
 {
-namespace
+ChannelLikelihood::ChannelLikelihood(const ChannelRows& rows)
 {
-constexpr double kLog2Pi = 1.8378770664093454836;
-}
-
-ChannelLikelihood::ChannelLikelihood(const MStepData& data, motion::Channel c) : channel_(c)
-{
-    rows_.reserve(data.size());
-    for (size_t i = 0; i < data.size(); ++i)
-    {
-        const motion::Regressor r = regressor(data[i]);
-        const ChannelMoments m = data.moments(c, i);
-        rows_.push_back({Eigen::Vector3d(r.v2, r.w2, r.one), m.m1, m.m2});
-    }
+    rows_.reserve(rows.size());
+    for (const auto& r : rows) rows_.push_back({Eigen::Vector3d(r.r1sq, r.r2sq, 1.0), r.m1, r.m2});
 }
 
 double ChannelLikelihood::value(const Eigen::Vector3d& a, double b) const

@@ -2,36 +2,30 @@
 
 #include <sstream>
 
-#include "amm/em/ChannelLikelihood.h"
 #include "amm/config/IniReader.h"
+#include "amm/em/ChannelLikelihood.h"
 
 namespace amm::em
 {
-double EffectiveVariance::of(const motion::MotionParams& p, motion::Channel c, double v, double w)
+std::array<double, motion::kChannels> EffectiveVariance::all(const motion::NoiseTable& t, const motion::Regressor& r)
 {
-    return p.variance(c, v, w);
+    return {t.variance(0, r), t.variance(1, r), t.variance(2, r)};
 }
 
-std::array<double, motion::kNumChannels> EffectiveVariance::all(const motion::MotionParams& p,
-                                                                double v, double w)
+double EffectiveVariance::empirical(const ChannelRows& rows, double b)
 {
-    return {of(p, motion::Channel::V, v, w), of(p, motion::Channel::W, v, w),
-            of(p, motion::Channel::G, v, w)};
+    return ChannelLikelihood(rows).meanSquaredError(b);
 }
 
-double EffectiveVariance::empirical(const MStepData& data, motion::Channel c, double b)
-{
-    return ChannelLikelihood(data, c).meanSquaredError(b);
-}
-
-std::string EffectiveVariance::describe(const motion::MotionParams& p, double v, double w)
+std::string EffectiveVariance::describe(const motion::NoiseTable& t, const motion::NoiseNames& names,
+                                        const motion::Regressor& r)
 {
     std::ostringstream o;
-    const auto s = all(p, v, w);
-    for (int ci = 0; ci < motion::kNumChannels; ++ci)
-        o << (ci ? "  " : "") << "s_" << motion::channelName(static_cast<motion::Channel>(ci))
-          << "(v=" << config::formatDouble(v) << ", w=" << config::formatDouble(w)
-          << ") = " << config::formatDouble(s[ci]);
+    const auto s = all(t, r);
+    for (int c = 0; c < motion::kChannels; ++c)
+        o << (c ? "  " : "") << "s_" << names.channel[c] << "(" << names.regressor[0] << "="
+          << config::formatDouble(r.r1) << ", " << names.regressor[1] << "=" << config::formatDouble(r.r2)
+          << ") = " << config::formatDouble(s[c]);
     return o.str();
 }
 

@@ -20,20 +20,20 @@ std::string fmt(double x)
 }
 }  // namespace
 
-Identifiability Identifiability::analyse(motion::Channel c, const Eigen::MatrixXd& fisher,
-                                         const std::array<double, 3>& a, double b, bool has_bias,
-                                         size_t samples, double op_v, double op_w,
-                                         double rel_se_max, const std::array<bool, 3>& at_floor)
+Identifiability Identifiability::analyse(int channel, const motion::NoiseNames& names, const Eigen::MatrixXd& fisher,
+                                         const std::array<double, 3>& a, double b, bool has_bias, size_t samples,
+                                         const motion::Regressor& op, double rel_se_max,
+                                         const std::array<bool, 3>& at_floor)
 {
     Identifiability id;
-    id.channel = c;
+    id.channel = channel;
+    id.names = names;
     id.has_bias = has_bias;
     id.samples = samples;
     id.a = a;
     id.b = b;
     id.a_at_floor = at_floor;
-    id.op_v = op_v;
-    id.op_w = op_w;
+    id.op = op;
     id.rel_se_max = rel_se_max;
     const int n = has_bias ? 4 : 3;
     id.fisher = 0.5 * (fisher.topLeftCorner(n, n) + fisher.topLeftCorner(n, n).transpose());
@@ -85,9 +85,9 @@ Identifiability Identifiability::analyse(motion::Channel c, const Eigen::MatrixX
         id.a_determined[k] = std::isfinite(id.a_std_error[k]) && !at_floor[k] &&
                              id.a_std_error[k] < rel_se_max * std::abs(a[k]);
     }
-    id.op_variance = id.variance(op_v, op_w);
-    id.op_variance_std_error = id.varianceStdError(op_v, op_w);
-    id.op_variance_determined = id.varianceDetermined(op_v, op_w);
+    id.op_variance = id.variance(op);
+    id.op_variance_std_error = id.varianceStdError(op);
+    id.op_variance_determined = id.varianceDetermined(op);
     if (has_bias)
     {
         Eigen::VectorXd e = Eigen::VectorXd::Zero(n);
@@ -120,44 +120,41 @@ double Identifiability::linearStdError(const Eigen::VectorXd& f) const
     return std::sqrt(std::max(var, 0.0));
 }
 
-double Identifiability::variance(double v, double w) const
+double Identifiability::variance(const motion::Regressor& r) const
 {
-    return v * v * a[0] + w * w * a[1] + a[2];
+    return r.r1 * r.r1 * a[0] + r.r2 * r.r2 * a[1] + a[2];
 }
 
-double Identifiability::varianceStdError(double v, double w) const
+double Identifiability::varianceStdError(const motion::Regressor& r) const
 {
     Eigen::VectorXd f = Eigen::VectorXd::Zero(has_bias ? 4 : 3);
-    f(0) = v * v, f(1) = w * w, f(2) = 1.0;
+    f(0) = r.r1 * r.r1, f(1) = r.r2 * r.r2, f(2) = 1.0;
     return linearStdError(f);
 }
 
-bool Identifiability::varianceDetermined(double v, double w) const
+bool Identifiability::varianceDetermined(const motion::Regressor& r) const
 {
-    const double se = varianceStdError(v, w);
-    return std::isfinite(se) && se < rel_se_max * variance(v, w);
+    const double se = varianceStdError(r);
+    return std::isfinite(se) && se < rel_se_max * variance(r);
 }
 
 std::string Identifiability::summary() const
 {
-    const bool odo = model == motion::MotionModel::Odometry;
-    const std::string ch = motion::channelName(model, channel);
-    static const char* vel_suffix[3] = {"v", "w", "1"};
-    static const char* odo_suffix[3] = {"t", "r", "1"};
-    const char* const* suffix = odo ? odo_suffix : vel_suffix;
+    const std::string ch = names.channel[channel];
     std::ostringstream o;
     o << ch << ": " << samples << " samples, Fisher information rank " << rank << "/"
       << (has_bias ? 4 : 3) << ", smallest eigenvalue " << fmt(smallest_eigenvalue)
       << ", condition number " << fmt(condition_number) << " (scaled " << fmt(scaled_condition_number)
       << ")\n";
     for (int k = 0; k < 3; ++k)
-        o << "  a_" << ch << suffix[k] << " = " << fmt(a[k]) << " +- " << fmt(a_std_error[k])
+        o << "  " << names.coefficientName(channel, k) << " = " << fmt(a[k]) << " +- " << fmt(a_std_error[k])
           << (a_at_floor[k] ? " at floor a_min," : "")
           << (a_determined[k] ? " determined by the data\n" : " NOT determined by the data\n");
     if (has_bias)
-        o << "  b_" << ch << " = " << fmt(b) << " +- " << fmt(b_std_error)
+        o << "  " << names.biasName(channel) << " = " << fmt(b) << " +- " << fmt(b_std_error)
           << (b_determined ? " determined by the data\n" : " NOT determined by the data\n");
-    o << "  effective variance s_" << ch << (odo ? "(d=" : "(v=") << fmt(op_v) << (odo ? ", dphi=" : ", w=") << fmt(op_w)
+    o << "  effective variance s_" << ch << "(" << names.regressor[0] << "=" << fmt(op.r1) << ", " << names.regressor[1]
+      << "=" << fmt(op.r2)
       << ") = " << fmt(op_variance) << " +- " << fmt(op_variance_std_error)
       << (op_variance_determined ? " determined by the data" : " NOT determined by the data");
     const bool any_a = a_determined[0] || a_determined[1] || a_determined[2];

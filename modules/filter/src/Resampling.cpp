@@ -1,6 +1,5 @@
 #include "amm/filter/Resampling.h"
 
-#include <mrpt/random/RandomGenerators.h>
 
 #include <algorithm>
 #include <cmath>
@@ -27,16 +26,16 @@ std::vector<uint32_t> invertSorted(const std::vector<double>& w, const std::vect
 }
 
 /// M sorted uniforms on [0,1) in O(M), from normalised exponential spacings.
-std::vector<double> sortedUniforms(size_t M, mrpt::random::CRandomGenerator& rng)
+std::vector<double> sortedUniforms(size_t M, Rng& rng)
 {
     std::vector<double> u(M);
     double s = 0;
     for (size_t m = 0; m < M; ++m)
     {
-        s += -std::log(1.0 - rng.drawUniform(0.0, 1.0));
+        s += -std::log(1.0 - rng.uniform());
         u[m] = s;
     }
-    s += -std::log(1.0 - rng.drawUniform(0.0, 1.0));
+    s += -std::log(1.0 - rng.uniform());
     for (auto& x : u) x /= s;
     return u;
 }
@@ -55,7 +54,7 @@ const char* resamplingName(Resampling r)
 }
 
 std::vector<uint32_t> resample(Resampling scheme, const std::vector<double>& w, size_t M,
-                               mrpt::random::CRandomGenerator& rng)
+                               Rng& rng)
 {
     if (w.empty() || M == 0) throw std::invalid_argument("resample: empty weights or M = 0");
     switch (scheme)
@@ -66,9 +65,9 @@ std::vector<uint32_t> resample(Resampling scheme, const std::vector<double>& w, 
         case Resampling::Systematic:
         {
             std::vector<double> u(M);
-            const double u0 = rng.drawUniform(0.0, 1.0);
+            const double u0 = rng.uniform();
             for (size_t m = 0; m < M; ++m)
-                u[m] = (m + (scheme == Resampling::Systematic ? u0 : rng.drawUniform(0.0, 1.0))) / M;
+                u[m] = (m + (scheme == Resampling::Systematic ? u0 : rng.uniform())) / M;
             return invertSorted(w, u);
         }
         case Resampling::Residual:

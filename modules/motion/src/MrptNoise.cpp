@@ -49,13 +49,12 @@ void unpack(const std::array<double, 6>& v, MrptMotionOptions& o)
     t.additional_std_phi = static_cast<float>(v[5]);
 }
 
-MrptFit fitImpl(const MotionParams& p, const std::vector<Control>& us, MrptMotionOptions start,
+MrptFit fitImpl(const OdometryNoise& p, const std::vector<OdometryControl>& us, MrptMotionOptions start,
                 const std::array<bool, 6>& free_param)
 {
-    if (p.model != MotionModel::Odometry) throw std::invalid_argument("fitMrpt: parameters are not an odometry model");
     if (us.empty()) throw std::invalid_argument("fitMrpt: no odometry increments");
     // At most ~300 increments, evenly spread over the dataset.
-    std::vector<Control> sub;
+    std::vector<OdometryControl> sub;
     const size_t stride = std::max<size_t>(1, us.size() / 300);
     for (size_t i = 0; i < us.size(); i += stride) sub.push_back(us[i]);
     std::vector<double> target;
@@ -141,28 +140,28 @@ MrptFit fitImpl(const MotionParams& p, const std::vector<Control>& us, MrptMotio
 }
 }  // namespace
 
-AxisStd axisStd(const MotionParams& p, const Control& u)
+AxisStd axisStd(const OdometryNoise& p, const OdometryControl& u)
 {
-    const double d = OdometryModel::translation(u), r = OdometryModel::rotation(u);
-    return {std::sqrt(p.variance(Channel::V, d, r)), std::sqrt(p.variance(Channel::W, d, r)),
-            std::sqrt(p.variance(Channel::G, d, r))};
+    const Regressor r = OdometryModel::regressor(u);
+    return {std::sqrt(p.variance(OdometryModel::X, r)), std::sqrt(p.variance(OdometryModel::Y, r)),
+            std::sqrt(p.variance(OdometryModel::P, r))};
 }
 
-AxisStd axisStd(const MrptMotionOptions& o, const Control& u)
+AxisStd axisStd(const MrptMotionOptions& o, const OdometryControl& u)
 {
     if (o.modelSelection == Mrpt::mmGaussian)
     {
         // MRPT's own closed form (computeFromOdometry_modelGaussian).
         Mrpt act;
-        act.computeFromOdometry(mrpt::poses::CPose2D(u.odo_x, u.odo_y, u.odo_yaw), o);
+        act.computeFromOdometry(mrpt::poses::CPose2D(u.dx, u.dy, u.dyaw), o);
         const auto* g = dynamic_cast<const mrpt::poses::CPosePDFGaussian*>(act.poseChange.get());
         if (!g) throw std::logic_error("axisStd: MRPT's Gaussian model gave no CPosePDFGaussian");
         return {std::sqrt(g->cov(0, 0)), std::sqrt(g->cov(1, 1)), std::sqrt(g->cov(2, 2))};
     }
     // mmThrun (MRPT draws particles): its covariance linearised at the odometry.
     const auto& t = o.thrunModel;
-    const double r1 = (u.odo_x != 0 || u.odo_y != 0) ? std::atan2(u.odo_y, u.odo_x) : 0.0;
-    const double tr = std::hypot(u.odo_x, u.odo_y), r2 = wrapToPi(u.odo_yaw - r1);
+    const double r1 = (u.dx != 0 || u.dy != 0) ? std::atan2(u.dy, u.dx) : 0.0;
+    const double tr = std::hypot(u.dx, u.dy), r2 = wrapToPi(u.dyaw - r1);
     const double s1 = t.alfa1_rot_rot * std::abs(r1) + t.alfa2_rot_trans * tr;
     const double st = t.alfa3_trans_trans * tr + t.alfa4_trans_rot * (std::abs(r1) + std::abs(r2));
     const double s2 = t.alfa1_rot_rot * std::abs(r2) + t.alfa2_rot_trans * tr;
@@ -172,14 +171,14 @@ AxisStd axisStd(const MrptMotionOptions& o, const Control& u)
             std::sqrt(s1 * s1 + s2 * s2 + aphi * aphi)};
 }
 
-MrptFit fitMrpt(const MotionParams& p, const std::vector<Control>& us, Mrpt::TDrawSampleMotionModel model)
+MrptFit fitMrpt(const OdometryNoise& p, const std::vector<OdometryControl>& us, Mrpt::TDrawSampleMotionModel model)
 {
     MrptMotionOptions start;  // MRPT's defaults as the starting point
     start.modelSelection = model;
     return fitImpl(p, us, start, {true, true, true, true, true, true});
 }
 
-MrptFit fitMrptDummyOdometry(const MotionParams& p, const std::vector<Control>& us)
+MrptFit fitMrptDummyOdometry(const OdometryNoise& p, const std::vector<OdometryControl>& us)
 {
     MrptMotionOptions start;
     start.modelSelection = Mrpt::mmGaussian;

@@ -41,7 +41,7 @@ const char* profileName(ControlProfile p)
     return "?";
 }
 
-/// Bounds a true motion parameter must satisfy (as motion::MotionParams::fromIni).
+/// Bounds a true motion parameter must satisfy (as motion::readNoiseTable).
 config::Bounds paramBounds(const std::string& name)
 {
     if (name.rfind("b_", 0) == 0) return config::Bounds::any();
@@ -86,7 +86,7 @@ Change parseChange(config::IniReader& ini, const std::string& key, int steps)
         if (t.size() != 4) bad("expected 'STEP set PARAM VALUE'");
         c.kind = Change::Kind::Set;
         c.param = t[2];
-        const auto& names = motion::MotionParams::names();
+        const auto names = motion::VelocityNoise::names().all();
         if (std::find(names.begin(), names.end(), c.param) == names.end())
         {
             std::string all;
@@ -130,9 +130,9 @@ std::string Change::text() const
     return s;
 }
 
-motion::Control ControlsConfig::at(int k, double dt) const
+motion::VelocityControl ControlsConfig::at(int k, double dt) const
 {
-    motion::Control u;
+    motion::VelocityControl u;
     u.dt = dt;
     switch (profile)
     {
@@ -158,9 +158,9 @@ motion::Control ControlsConfig::at(int k, double dt) const
     return u;
 }
 
-motion::MotionParams SimConfig::defaultTrueMotion()
+motion::VelocityNoise SimConfig::defaultTrueMotion()
 {
-    motion::MotionParams p;
+    motion::VelocityNoise p;
     p.a = {{{0.05, 0.05, 0.05}, {0.05, 0.05, 0.05}, {0.0, 0.0, 1e-4}}};
     p.b = {{0.0, 0.0, 0.0}};
     return p;
@@ -169,8 +169,15 @@ motion::MotionParams SimConfig::defaultTrueMotion()
 void SimConfig::fromIni(config::IniReader& ini)
 {
     source = ini.name();
+    readSimulation(ini);
+    ini.claimSection(kTrueMotion);
+    true_motion.fromIni(ini, kTrueMotion);
+    readChanges(ini);
+    readControls(ini);
+}
 
-    // [simulation]
+void SimConfig::readSimulation(config::IniReader& ini)
+{
     ini.claimSection(kSimulation);
     steps = static_cast<int>(ini.getInt(kSimulation, "steps", steps, 1));
     if (steps > kMaxSteps)
@@ -205,19 +212,20 @@ void SimConfig::fromIni(config::IniReader& ini)
     range_std = ini.getDouble(kSimulation, "range_std", range_std, config::Bounds::gt(0.0));
     max_range = ini.getDouble(kSimulation, "max_range", max_range, config::Bounds::gt(0.0));
     seed = static_cast<uint64_t>(ini.getInt(kSimulation, "seed", static_cast<long long>(seed), 0));
+}
 
-    // [true_motion]
-    true_motion.fromIni(ini, kTrueMotion);
-
-    // [changes]
+void SimConfig::readChanges(config::IniReader& ini)
+{
     ini.claimSection(kChanges);
     changes.clear();
     for (const auto& key : ini.keys(kChanges)) changes.push_back(parseChange(ini, key, steps));
     std::stable_sort(changes.begin(), changes.end(), [](const Change& l, const Change& r) {
         return l.step != r.step ? l.step < r.step : l.index < r.index;
     });
+}
 
-    // [controls]
+void SimConfig::readControls(config::IniReader& ini)
+{
     ini.claimSection(kControls);
     auto& c = controls;
     c.profile = ini.getEnum<ControlProfile>(kControls, "profile", c.profile,
@@ -282,7 +290,7 @@ void SimConfig::validate() const
         if (!std::isfinite(x)) bad("[simulation] landmarks: expected finite numbers");
     if (!(range_std > 0) || !std::isfinite(range_std))
         bad("[simulation] range_std = " + config::formatDouble(range_std) + ": must be > 0");
-    const auto& names = motion::MotionParams::names();
+    const auto names = motion::VelocityNoise::names().all();
     for (size_t i = 0; i < names.size(); ++i)
     {
         const double x = true_motion.value(i);

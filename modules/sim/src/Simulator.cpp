@@ -3,7 +3,6 @@
 #include <mrpt/obs/CActionCollection.h>
 #include <mrpt/obs/CObservationBeaconRanges.h>
 #include <mrpt/obs/CSensoryFrame.h>
-#include <mrpt/random/RandomGenerators.h>
 
 #include <cmath>
 
@@ -18,16 +17,11 @@ namespace amm::sim
 {
 namespace
 {
-constexpr double kPi = 3.14159265358979323846;
-
-/// MRPT's generator takes a 32-bit seed; fold the 64-bit seed into it.
-uint32_t foldSeed(uint64_t seed) { return static_cast<uint32_t>(seed ^ (seed >> 32)); }
-
-void applyChange(const Change& c, motion::MotionParams& p, Drift& d, double& range_std)
+void applyChange(const Change& c, motion::VelocityNoise& p, Drift& d, double& range_std)
 {
     switch (c.kind)
     {
-        case Change::Kind::Set: p.set(c.param, c.a); break;
+        case Change::Kind::Set: p.setValue(*motion::VelocityNoise::names().indexOf(c.param), c.a); break;
         case Change::Kind::RangeStd: range_std = c.a; break;
         case Change::Kind::DriftAdditive:
             d.add_V = c.a;
@@ -51,14 +45,14 @@ SimResult simulate(const SimConfig& cfg, uint64_t seed)
     for (size_t i = 0; i < cfg.numLandmarks(); ++i)
         r.map.beacons.push_back({static_cast<int>(i + 1), cfg.landmarks[2 * i], cfg.landmarks[2 * i + 1], 0.0});
 
-    mrpt::random::CRandomGenerator rng(foldSeed(seed));
+    Rng rng = Rng::stream(seed, Stream::Simulation);
 
     motion::Pose2 x;
     if (cfg.initial_pose == InitialPose::Uniform)
     {
-        x.x = rng.drawUniform(0.0, cfg.world_size_x);
-        x.y = rng.drawUniform(0.0, cfg.world_size_y);
-        x.yaw = rng.drawUniform(-kPi, kPi);
+        x.x = rng.uniform(0.0, cfg.world_size_x);
+        x.y = rng.uniform(0.0, cfg.world_size_y);
+        x.yaw = rng.uniform(-kPi, kPi);
     }
     else
         x = {cfg.initial_x, cfg.initial_y, cfg.initial_yaw_deg * kPi / 180};
@@ -72,7 +66,7 @@ SimResult simulate(const SimConfig& cfg, uint64_t seed)
     r.true_range_std.reserve(T);
     r.true_velocities.reserve(T);
 
-    motion::MotionParams params = cfg.true_motion;
+    motion::VelocityNoise params = cfg.true_motion;
     Drift drift;
     double range_std = cfg.range_std;
     size_t next = 0;
@@ -81,10 +75,10 @@ SimResult simulate(const SimConfig& cfg, uint64_t seed)
         while (next < cfg.changes.size() && cfg.changes[next].step <= k)
             applyChange(cfg.changes[next++], params, drift, range_std);
 
-        const motion::Control u = cfg.controls.at(k, cfg.dt);
+        const motion::VelocityControl u = cfg.controls.at(k, cfg.dt);
         // Drift moves the mean, the variance stays that of the commanded control:
         // E[V] = v·mul_V − add_V + b_V,  E[W] = w·mul_W − add_W + b_W.
-        motion::MotionParams eff = params;
+        motion::VelocityNoise eff = params;
         eff.b[0] += u.v * (drift.mul_V - 1.0) - drift.add_V;
         eff.b[1] += u.w * (drift.mul_W - 1.0) - drift.add_W;
         const motion::Velocities vel = motion::VelocityModel::sampleVelocities(u, eff, rng);
@@ -92,14 +86,13 @@ SimResult simulate(const SimConfig& cfg, uint64_t seed)
 
         data::Step s;
         s.t = k * cfg.dt;
-        s.motion_kind = data::Step::Motion::Velocity;
         s.u = u;
         // Stored at the rawlog's float precision, so loading simulation.rawlog
         // gives exactly this dataset.
         s.range_std_m = static_cast<float>(range_std);
         for (const auto& b : r.map.beacons)
         {
-            const double d = std::hypot(b.x - x.x, b.y - x.y) + rng.drawGaussian1D(0.0, range_std);
+            const double d = std::hypot(b.x - x.x, b.y - x.y) + rng.gaussian(0.0, range_std);
             s.ranges.push_back({b.id, static_cast<double>(static_cast<float>(d))});
         }
 
@@ -116,7 +109,7 @@ SimResult simulate(const SimConfig& cfg, uint64_t seed)
 std::string trueParamsCsvHeader()
 {
     std::string h = "step";
-    for (const auto& n : motion::MotionParams::names()) h += "," + n;
+    for (const auto& n : motion::VelocityNoise::names().all()) h += "," + n;
     return h + ",drift_add_V,drift_add_W,drift_mul_V,drift_mul_W,range_std";
 }
 
@@ -126,7 +119,7 @@ std::string formatTrueParamsCsv(const SimResult& r)
     for (size_t i = 0; i < r.true_params.size(); ++i)
     {
         out += std::to_string(i + 1);
-        for (size_t j = 0; j < motion::MotionParams::names().size(); ++j)
+        for (size_t j = 0; j < 12; ++j)
             out += "," + config::formatDouble(r.true_params[i].value(j));
         const Drift& d = r.true_drift[i];
         for (double x : {d.add_V, d.add_W, d.mul_V, d.mul_W, r.true_range_std[i]})
@@ -144,7 +137,8 @@ void writeOutputs(const SimConfig& cfg, const SimResult& r, io::OutputDir& out)
         {
             const auto ts = mrpt::Clock::fromDouble(s.t);
             mrpt::obs::CActionCollection acts;
-            CActionVelocity a(s.u.v, s.u.w, s.u.dt);
+            const auto& u = std::get<motion::VelocityControl>(s.u);
+            CActionVelocity a(u.v, u.w, u.dt);
             a.timestamp = ts;
             acts.insert(a);
             w.write(acts);

@@ -122,6 +122,33 @@ class IniReader
     std::set<std::pair<std::string, std::string>> used_;
 };
 
+/// Range checks of a configuration struct's fields, for its validate():
+/// messages "WHERE: [section] key = value: must be …", the same as IniReader's
+/// own. With `ini`, the value is quoted as written in the file (when it is).
+class FieldCheck
+{
+   public:
+    FieldCheck(std::string where, std::string section, const IniReader* ini = nullptr)
+        : where_(std::move(where)), section_(std::move(section)), ini_(ini)
+    {
+    }
+    void range(const std::string& key, double v, const Bounds& b) const;
+    void range(const std::string& key, long long v, long long lo, long long hi) const;
+    /// Fails with `expectation` unless `ok`; `value` is the offending value as text.
+    void that(bool ok, const std::string& key, const std::string& value, const std::string& expectation) const
+    {
+        if (!ok) fail(key, value, expectation);
+    }
+    [[noreturn]] void fail(const std::string& key, const std::string& value, const std::string& expectation) const;
+
+   private:
+    std::string where_, section_;
+    const IniReader* ini_;
+};
+
+/// "must be >= lo and <= hi" (either side left out when unbounded).
+std::string intBoundsText(long long lo, long long hi);
+
 /// Parses a whole string as a finite double (std::from_chars, no junk).
 bool parseDouble(const std::string& s, double& out);
 bool parseInt(const std::string& s, long long& out);

@@ -8,9 +8,10 @@
 
 #include <memory>
 #include <string>
+#include <variant>
 #include <vector>
 
-#include "amm/io/BeaconMap.h"
+#include "amm/motion/OdometryModel.h"
 #include "amm/motion/VelocityModel.h"
 
 namespace mrpt::obs
@@ -36,22 +37,18 @@ struct BearingRangeMeasurement
     double yaw_rad = 0;  ///< bearing in the sensor frame
 };
 
-/// Odometry increment in the robot frame (CActionRobotMovement2D).
-struct OdometryIncrement
-{
-    double dx = 0, dy = 0, dyaw = 0;  ///< [m, m, rad]
-};
+/// The motion input of a step: none (observations before the first action),
+/// a velocity command (amm::CActionVelocity) or an odometry increment
+/// (CActionRobotMovement2D, or successive CObservationOdometry readings).
+using MotionInput = std::variant<std::monostate, motion::VelocityControl, motion::OdometryControl>;
+
+/// "none", "velocity" or "odometry".
+const char* motionInputName(const MotionInput& u);
 
 struct Step
 {
     double t = 0;  ///< time of the observations [s]
-    enum class Motion
-    {
-        Velocity,  ///< u is a velocity command (CActionVelocity)
-        Odometry   ///< odo is an odometry increment, also in u.odo_*; u.dt is its duration
-    } motion_kind = Motion::Velocity;
-    motion::Control u;
-    OdometryIncrement odo;
+    MotionInput u;
     /// The rawlog's CActionRobotMovement2D of an odometry step (with the noise
     /// model it was recorded with), or null.
     std::shared_ptr<const mrpt::obs::CActionRobotMovement2D> odometry_action;
@@ -68,6 +65,17 @@ struct Dataset
     std::string source;  ///< file it came from, for messages
     std::vector<Step> steps;
 };
+
+/// The step's control for motion model `Control` (a step without motion input
+/// gives Control{}: no motion); throws InputError naming the step and the
+/// model when the step's input is of the other model.
+template <class Control>
+Control controlOf(const Step& s, size_t index, const std::string& source);
+
+/// The controls of every step with an odometry increment.
+std::vector<motion::OdometryControl> odometryControls(const Dataset& ds);
+/// The controls of every step with a velocity command.
+std::vector<motion::VelocityControl> velocityControls(const Dataset& ds);
 
 /// Builds a dataset from an actions–observations or observations-only rawlog.
 /// Throws InputError for unreadable data, NaN/inf values, or a rawlog with

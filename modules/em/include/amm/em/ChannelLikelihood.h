@@ -2,8 +2,8 @@
 // corrects the bracket and sign of thesis eq. 3.38).
 //
 // Glossary
-//   c             channel V, W or Γ
-//   r_t           regressor (v_t², w_t², 1)
+//   c             a channel of the motion model (velocity: V, W, Γ; odometry: X, Y, P)
+//   r_t           regressor (r₁², r₂², 1) of the control (velocity: (v², w², 1))
 //   a             coefficients (a_cv, a_cw, a_c1);  s_t(a) = r_tᵀ a  (variance)
 //   b             bias b_c;  e_t = d_t − b  with d_t = V − v, W − w or Γ
 //   q_t(b)        E[e_t²] over the two branches = m2_t − 2·b·m1_t + b²  (MStepData.h)
@@ -38,10 +38,9 @@ class ChannelLikelihood
         Eigen::Matrix4d hess = Eigen::Matrix4d::Zero();
     };
 
-    ChannelLikelihood(const MStepData& data, motion::Channel c);
+    explicit ChannelLikelihood(const ChannelRows& rows);
 
     size_t size() const { return rows_.size(); }
-    motion::Channel channel() const { return channel_; }
 
     /// L(a, b); −∞ if some s_t ≤ 0.
     double value(const Eigen::Vector3d& a, double b) const;
@@ -67,7 +66,6 @@ class ChannelLikelihood
         Eigen::Vector3d r;
         double m1, m2;
     };
-    motion::Channel channel_;
     std::vector<Row> rows_;
 };
 

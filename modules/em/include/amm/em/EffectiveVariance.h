@@ -1,32 +1,30 @@
-// Effective per-step variance of each channel at an operating point (docs/em.md
-// "Identifiability": results report s_c at the operating point, the quantity the
-// data determine even when the coefficients are not separately identifiable).
+// Effective per-step variance of each channel at an operating point
+// (docs/em.md#identifiability: results report s_c at the operating point, the
+// quantity the data determine even when the coefficients are not separately
+// identifiable).
 //
 // Glossary
-//   s_c(v, w) = v²·a_cv + w²·a_cw + a_c1      model variance of channel c
-//   ŝ_c = (1/n) Σ_t E[(d_t − b_c)²]           empirical, branch-weighted (the numpy
-//                                             prototype's M-step for constant controls)
+//   s_c(r) = r₁²·a_c0 + r₂²·a_c1 + a_c2     model variance of channel c at regressor r
+//   ŝ_c = (1/n) Σ_t E[(d_t − b_c)²]          empirical, branch-weighted (the numpy
+//                                            prototype's M-step for constant controls)
 #pragma once
 
 #include <array>
 #include <string>
 
 #include "amm/em/MStepData.h"
-#include "amm/motion/MotionParams.h"
+#include "amm/motion/NoiseTable.h"
 
 namespace amm::em
 {
 struct EffectiveVariance
 {
-    /// s_c(v, w) under p.
-    static double of(const motion::MotionParams& p, motion::Channel c, double v, double w);
-    /// (s_V, s_W, s_Γ) at (v, w).
-    static std::array<double, motion::kNumChannels> all(const motion::MotionParams& p, double v,
-                                                        double w);
-    /// Branch-weighted mean squared error of channel c about bias b (default 0).
-    static double empirical(const MStepData& data, motion::Channel c, double b = 0.0);
+    /// (s_0, s_1, s_2) at r.
+    static std::array<double, motion::kChannels> all(const motion::NoiseTable& t, const motion::Regressor& r);
+    /// Branch-weighted mean squared error of one channel's rows about bias b (default 0).
+    static double empirical(const ChannelRows& rows, double b = 0.0);
     /// One line "s_V(v=3, w=0.1) = 4.555  s_W(…) = …  s_G(…) = …" for summaries.
-    static std::string describe(const motion::MotionParams& p, double v, double w);
+    static std::string describe(const motion::NoiseTable& t, const motion::NoiseNames& names, const motion::Regressor& r);
 };
 
 }  // namespace amm::em

@@ -4,6 +4,10 @@
 //           history (filter::backwardSmooth, density under the current θ)
 //   M-step: em::MStep on the branch-weighted motion errors of those trajectories
 //
+// Written once for any motion model of the filter (templates over Motion);
+// batchEm runs the filter through a callback, so EM knows nothing of datasets
+// or sensors.
+//
 // Two ways to run it:
 //   OnlineEm — during a run, every `every` steps: backward-simulate M
 //              trajectories over the last `lag` steps (fixed-lag smoothing);
@@ -23,12 +27,15 @@
 //              M-step, repeat until the filter's log-evidence stops improving.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <deque>
 #include <functional>
 #include <string>
 #include <vector>
 
+#include "amm/core/Log.h"
 #include "amm/em/MStep.h"
 #include "amm/filter/BackwardSmoother.h"
 #include "amm/filter/ParticleFilter.h"
@@ -62,8 +69,8 @@ struct EmConfig
     size_t resmooth_every = 3;
     /// Batch: over-relaxation ω of each EM iteration in log space,
     /// log a ← log a + ω·(log M(a) − log a) (ω = 1: plain EM). EM is slow here
-    /// (docs/em.md#why-em-is-slow-here: much of the information on the motion noise is missing);
-    /// ω > 1 extrapolates along the EM direction.
+    /// (docs/em.md#why-em-is-slow-here: much of the information on the motion
+    /// noise is missing); ω > 1 extrapolates along the EM direction.
     double overrelax = 1.0;
     /// Online: first step whose transitions are committed (lets the filter
     /// converge from a uniform start before its history is trusted).
@@ -78,28 +85,98 @@ struct EmConfig
     /// Batch: steps at the start of the mission left out of the M-step.
     size_t batch_burn_in = 20;
 
+    /// Reads [section] and validates it.
     void fromIni(config::IniReader& ini, const std::string& section = kSection);
     void toIni(config::IniWriter& out, const std::string& section = kSection) const;
+    /// Throws InputError "<where>: [em] key = value: must be …".
+    void validate(const std::string& where = "EmConfig", const std::string& section = kSection,
+                  const config::IniReader* ini = nullptr) const;
 };
 
 /// One online update, for traces and reports.
 struct UpdateReport
 {
-    size_t step = 0;                   ///< filter step after which it ran
-    size_t lag_t0 = 0, lag_t1 = 0;     ///< smoothed steps
-    size_t window_first = 0;           ///< oldest committed step in the window
-    size_t transitions = 0;            ///< samples the M-step used
+    size_t step = 0;                ///< filter step after which it ran
+    size_t lag_t0 = 0, lag_t1 = 0;  ///< smoothed steps
+    size_t window_first = 0;        ///< oldest committed step in the window
+    size_t transitions = 0;         ///< samples the M-step used
     MStepResult mstep;
 };
 
+/// Over-relaxed EM update from `prev` toward the M-step result `next` (see
+/// EmConfig::overrelax): log a ← log a + ω (log a' − log a), b ← b + ω (b' − b).
+motion::NoiseTable overRelax(const motion::NoiseTable& prev, const motion::NoiseTable& next, double omega,
+                             double a_min);
+
+/// Adds the smoothed trajectories of `sm` (skipping the first `skip`
+/// transitions) to `data`.
+template <class Motion>
+void addSmoothed(const filter::SmootherResultOf<Motion>& sm, size_t skip, MStepData<Motion>& data)
+{
+    // controls[k] is u of step t0 + k; the move pose[k] → pose[k+1] used u of step t0 + k + 1.
+    const std::vector<typename Motion::Control> moves(sm.controls.begin() + 1, sm.controls.end());
+    for (const auto& tr : sm.trajectories) data.addTrajectory(tr.pose, moves, skip);
+}
+
+template <class Motion>
 class OnlineEm
 {
    public:
-    OnlineEm(EmConfig cfg, filter::BackwardSmootherConfig smoother, MStepOptions mstep, uint64_t seed);
+    using Filter = filter::ParticleFilter<Motion>;
+    using Noise = typename Motion::Noise;
+    using Result = filter::SmootherResultOf<Motion>;
 
-    /// Call after every ParticleFilter::step; may change pf's parameters.
+    /// Smoothing draws from the OnlineEm stream of `seed`.
+    OnlineEm(EmConfig cfg, filter::BackwardSmootherConfig smoother, MStepOptions mstep, uint64_t seed)
+        : cfg_(cfg), smoother_(smoother), mstep_(mstep), rng_(Rng::stream(seed, Stream::OnlineEm))
+    {
+        cfg_.validate();
+    }
+
+    /// Call after every ParticleFilter::step; may change pf's noise.
     /// Returns true if an update ran.
-    bool afterStep(filter::ParticleFilter& pf);
+    bool afterStep(Filter& pf)
+    {
+        const size_t t = pf.stepCount();
+        pf.trimHistory((cfg_.resmooth_every ? std::max(cfg_.lag, cfg_.window) : cfg_.lag) + 1);
+        if (t < cfg_.start_step || (t - cfg_.start_step) % cfg_.every != 0) return false;
+        Noise theta = pf.noise();
+        // Full EM iteration on the window (every resmooth_every steps): re-smooth
+        // it all under θ and replace the committed statistics. Otherwise smooth the lag.
+        const bool full = cfg_.resmooth_every && t % cfg_.resmooth_every == 0;
+        const size_t span = full ? std::max(cfg_.window, cfg_.lag) : cfg_.lag;
+        const size_t t0 = std::max(pf.firstHistoryStep(), t > span ? t - span : size_t{0});
+        if (t < t0 + 1) return false;
+        UpdateReport rep;
+        rep.step = t;
+        rep.lag_t0 = t0;
+        rep.lag_t1 = t;
+        Result sm;
+        if (!smoothLag(pf, t0, t, theta, sm)) return false;
+        if (full)
+        {
+            window_.clear();
+            committed_upto_ = 0;
+        }
+        // Commit the transitions that are now `lag` steps old.
+        commit(sm, t >= cfg_.lag ? t - cfg_.lag + 1 : 0);
+        if (window_.size() < cfg_.min_steps) return false;
+        for (size_t it = 0; it < cfg_.iterations; ++it)
+        {
+            if (it > 0 && !smoothLag(pf, t0, t, theta, sm)) break;
+            // The window plus the not-yet-committed recent steps of this smoothing.
+            const MStepData<Motion> data = windowData(sm);
+            rep.transitions = data.size();
+            rep.mstep = mstep_.run(data, theta);
+            theta = rep.mstep.as(theta);  // (over-relaxing every online update compounds: batch only)
+        }
+        rep.window_first = window_.front().step;
+        pf.setNoise(theta);
+        ++updates_;
+        reports_.push_back(std::move(rep));
+        if (reports_.size() > 8) reports_.erase(reports_.begin());
+        return true;
+    }
 
     const EmConfig& config() const { return cfg_; }
     const std::vector<UpdateReport>& reports() const { return reports_; }
@@ -112,55 +189,141 @@ class OnlineEm
     struct StepSamples
     {
         size_t step = 0;  ///< the move into x_step
-        std::vector<TransitionSample> samples;
+        std::vector<typename MStepData<Motion>::Sample> samples;
     };
+
     /// Smooths [t0, t1] under θ; false (counted warning) if the smoother fails.
-    bool smoothLag(const filter::ParticleFilter& pf, size_t t0, size_t t1, const motion::MotionParams& theta,
-                   filter::SmootherResult& out);
+    bool smoothLag(const Filter& pf, size_t t0, size_t t1, const Noise& theta, Result& out)
+    {
+        try
+        {
+            out = filter::smoothWindow(pf, t0, t1, smoother_, theta, rng_);
+            return true;
+        }
+        catch (const std::exception& e)
+        {
+            // Degenerate weights (no trajectory could be drawn): keep θ, count, go on.
+            if (failed_++ < 10) log::warn("step " + std::to_string(t1) + ": EM update skipped: " + e.what());
+            return false;
+        }
+    }
+
+    /// The sample of the move into step s of a smoothing result, per trajectory.
+    static void movesInto(const Result& sm, size_t s, std::vector<typename MStepData<Motion>::Sample>& out)
+    {
+        const size_t k = s - sm.t0;
+        const auto& u = sm.controls[k];
+        for (const auto& tr : sm.trajectories) out.push_back({u, Motion::transition(tr.pose[k - 1], tr.pose[k], u)});
+    }
+
     /// Commits the transitions of steps (committed_upto_, upto] from `sm`.
-    void commit(const filter::SmootherResult& sm, size_t upto, motion::MotionModel model);
-    MStepData windowData(const motion::MotionParams& theta, const filter::SmootherResult* lag) const;
+    void commit(const Result& sm, size_t upto)
+    {
+        // Transition into step s is pose[s−1−t0] → pose[s−t0] with control u_s = controls[s−t0].
+        const size_t first = std::max({committed_upto_ + 1, cfg_.start_step, sm.t0 + 1});
+        for (size_t s = first; s <= upto; ++s)
+        {
+            StepSamples ss;
+            ss.step = s;
+            movesInto(sm, s, ss.samples);
+            window_.push_back(std::move(ss));
+            committed_upto_ = s;
+        }
+        while (window_.size() > cfg_.window) window_.pop_front();
+    }
+
+    /// The committed window plus the not-yet-committed recent steps of `lag`.
+    MStepData<Motion> windowData(const Result& lag) const
+    {
+        MStepData<Motion> data;
+        for (const auto& ss : window_)
+            for (const auto& ts : ss.samples) data.add(ts);
+        std::vector<typename MStepData<Motion>::Sample> recent;
+        for (size_t s = std::max({committed_upto_ + 1, lag.t0 + 1, cfg_.start_step}); s <= lag.t1; ++s)
+            movesInto(lag, s, recent);
+        for (const auto& ts : recent) data.add(ts);
+        return data;
+    }
 
     EmConfig cfg_;
     filter::BackwardSmootherConfig smoother_;
     MStep mstep_;
-    mrpt::random::CRandomGenerator rng_;
+    Rng rng_;
     std::deque<StepSamples> window_;
-    size_t committed_upto_ = 0;  ///< last committed step
+    size_t committed_upto_ = 0;          ///< last committed step
     std::vector<UpdateReport> reports_;  ///< last few only
     size_t updates_ = 0, failed_ = 0;
 };
 
-/// Over-relaxed EM update from `prev` toward the M-step result `next` (see EmConfig::overrelax).
-motion::MotionParams overRelax(const motion::MotionParams& prev, const motion::MotionParams& next, double omega,
-                               double a_min);
-
-/// Adds the smoothed trajectories of `sm` (skipping the first `skip`
-/// transitions) to `data` under parameters `p`.
-void addSmoothed(const filter::SmootherResult& sm, const motion::MotionParams& p, size_t skip, MStepData& data);
-
 /// Per-iteration record of batch EM.
+template <class Noise>
 struct BatchIteration
 {
-    motion::MotionParams params;  ///< θ used in this iteration's E-step
-    double log_evidence = 0;      ///< filter's log p̂(y_1:T | θ)
-    double mstep_objective = 0;   ///< complete-data log-likelihood at the new θ
-    double rmse_xy = -1;          ///< of the filter with θ, when truth is known
+    Noise params;                ///< θ used in this iteration's E-step
+    double log_evidence = 0;     ///< filter's log p̂(y_1:T | θ)
+    double mstep_objective = 0;  ///< complete-data log-likelihood at the new θ
+    double rmse_xy = -1;         ///< of the filter with θ, when truth is known
 };
 
+template <class Noise>
 struct BatchResult
 {
-    motion::MotionParams params;  ///< final estimate
+    Noise params;  ///< final estimate
     MStepResult last_mstep;
-    std::vector<BatchIteration> trace;
+    std::vector<BatchIteration<Noise>> trace;
     bool converged = false;
 };
 
-/// Batch EM over a dataset. `onIteration` (optional) is called after each
-/// filter pass with the pass's stats, e.g. to compute errors against truth.
-BatchResult batchEm(const data::Dataset& ds, const io::BeaconMap& map, const filter::FilterConfig& fcfg,
-                    const motion::MotionParams& initial, const EmConfig& cfg,
-                    const filter::BackwardSmootherConfig& smoother, const MStepOptions& mstep, uint64_t seed,
-                    const std::function<double(const std::vector<filter::StepStats>&)>& rmseOfRun = {});
+/// Batch EM over a whole run: filter with θ (`runFilter` steps the filter
+/// through the data and returns its per-step stats), smooth the whole history
+/// with more trajectories each iteration, M-step, repeat until the filter's
+/// per-step log-evidence change is below batch_tolerance. `rmseOfRun`
+/// (optional) gives each pass's error against truth. The filter runs with
+/// the same seed every iteration, so log-evidence differences reflect θ.
+template <class Motion>
+BatchResult<typename Motion::Noise> batchEm(
+    const std::function<std::vector<filter::StepStats>(filter::ParticleFilter<Motion>&)>& runFilter,
+    const filter::FilterConfig& fcfg, const typename Motion::Noise& initial, const EmConfig& cfg,
+    const filter::BackwardSmootherConfig& smoother, const MStepOptions& mopt, uint64_t seed,
+    const std::function<double(const std::vector<filter::StepStats>&)>& rmseOfRun = {})
+{
+    using Noise = typename Motion::Noise;
+    cfg.validate();
+    BatchResult<Noise> res;
+    Noise theta = initial;
+    filter::FilterConfig fc = fcfg;
+    fc.keep_history = true;
+    const MStep mstep(mopt);
+    Rng rng = Rng::stream(seed, Stream::BatchEm);
+    for (size_t it = 0; it < cfg.batch_iterations; ++it)
+    {
+        filter::ParticleFilter<Motion> pf(fc, theta, seed);
+        pf.initialize();
+        const std::vector<filter::StepStats> stats = runFilter(pf);
+        const size_t T = pf.stepCount();
+        BatchIteration<Noise> rec{theta, pf.logEvidence(), 0.0, rmseOfRun ? rmseOfRun(stats) : -1.0};
+        // More trajectories as the iterations proceed (docs/em.md#why-em-is-slow-here:
+        // EM is slow along the V/W ridge and the Monte Carlo E-step is noisy).
+        filter::BackwardSmootherConfig sc = smoother;
+        sc.trajectories = std::min<size_t>(smoother.trajectories * (it + 1), 64);
+        const auto sm = filter::smoothWindow(pf, 0, T, sc, theta, rng);
+        MStepData<Motion> data;
+        addSmoothed<Motion>(sm, std::min(cfg.batch_burn_in, T > 2 ? T - 2 : 0), data);
+        res.last_mstep = mstep.run(data, theta);
+        rec.mstep_objective = res.last_mstep.objective();
+        res.trace.push_back(rec);
+        Noise next = theta;
+        static_cast<motion::NoiseTable&>(next) = overRelax(theta, res.last_mstep.params, cfg.overrelax, mopt.a_min);
+        theta = next;
+        const double perStep = static_cast<double>(std::max<size_t>(T, 1));
+        if (it > 0 && std::abs(res.trace[it].log_evidence - res.trace[it - 1].log_evidence) / perStep < cfg.batch_tolerance)
+        {
+            res.converged = true;
+            break;
+        }
+    }
+    res.params = theta;
+    return res;
+}
 
 }  // namespace amm::em

@@ -9,8 +9,8 @@
 //   D             diag(√I_kk);  I_s = D⁻¹ I D⁻¹ the scale-free (unit-diagonal) form
 //   N             null space of I_s: eigenvectors with eigenvalue ≤ null_tol
 //   Σ             D⁻¹ I_s⁺ D⁻¹, covariance of θ̂ on the determined subspace
-//   s_op          effective variance r_opᵀ a at an operating point (v, w),
-//                 r_op = (v², w², 1); se(s_op)² = r_opᵀ Σ r_op
+//   s_op          effective variance r_opᵀ a at an operating point (r₁, r₂) of the
+//                 model's regressors, r_op = (r₁², r₂², 1); se(s_op)² = r_opᵀ Σ r_op
 //
 // A linear function fᵀθ is determined by the data iff D⁻¹f has no component in N
 // (otherwise the data say nothing about it: its standard error is ∞). A
@@ -24,15 +24,15 @@
 #include <limits>
 #include <string>
 
-#include "amm/motion/MotionParams.h"
+#include "amm/motion/NoiseTable.h"
 
 namespace amm::em
 {
 struct Identifiability
 {
-    motion::Channel channel = motion::Channel::V;
-    /// Names in summary(): a_Vv … (velocity) or a_Xt … (odometry; op = (d, |Δφ|)).
-    motion::MotionModel model = motion::MotionModel::Velocity;
+    int channel = 0;  ///< the model's channel index
+    /// The model's names, for summary(): a_Vv … (velocity) or a_Xt … (odometry).
+    motion::NoiseNames names{"?", {{"?", "?", "?"}}, {{"?", "?", "?"}}, {{"?", "?"}}};
     bool has_bias = false;  ///< θ includes b_c (4 coordinates instead of 3)
     size_t samples = 0;
 
@@ -50,7 +50,7 @@ struct Identifiability
     double b = 0, b_std_error = std::numeric_limits<double>::infinity();
     bool b_determined = false;
 
-    double op_v = 0, op_w = 0;  ///< operating point (mean control unless given)
+    motion::Regressor op;  ///< operating point (mean regressor unless given)
     double op_variance = 0, op_variance_std_error = std::numeric_limits<double>::infinity();
     bool op_variance_determined = false;
 
@@ -58,17 +58,17 @@ struct Identifiability
     double null_tol = 1e-9;
 
     /// Builds the report from the information matrix (3×3 or 4×4) at θ̂.
-    static Identifiability analyse(motion::Channel c, const Eigen::MatrixXd& fisher,
-                                   const std::array<double, 3>& a, double b, bool has_bias,
-                                   size_t samples, double op_v, double op_w, double rel_se_max,
+    static Identifiability analyse(int channel, const motion::NoiseNames& names, const Eigen::MatrixXd& fisher,
+                                   const std::array<double, 3>& a, double b, bool has_bias, size_t samples,
+                                   const motion::Regressor& op, double rel_se_max,
                                    const std::array<bool, 3>& at_floor = {});
 
-    /// Effective variance r(v, w)ᵀ a and its standard error (∞ when the data do
-    /// not determine it); `determined` tells whether r(v,w) lies in the
-    /// determined subspace and the relative error is below rel_se_max.
-    double variance(double v, double w) const;
-    double varianceStdError(double v, double w) const;
-    bool varianceDetermined(double v, double w) const;
+    /// Effective variance rᵀ a at regressor values r and its standard error (∞
+    /// when the data do not determine it); `determined` tells whether r lies in
+    /// the determined subspace and the relative error is below rel_se_max.
+    double variance(const motion::Regressor& r) const;
+    double varianceStdError(const motion::Regressor& r) const;
+    bool varianceDetermined(const motion::Regressor& r) const;
 
     /// True iff every coefficient a_k (k = 0..2) is determined.
     bool allCoefficientsDetermined() const

@@ -3,10 +3,11 @@
 // (docs/em.md#the-m-step and docs/em.md#identifiability; thesis eq. 3.38 corrected).
 //
 // Glossary
-//   c             channel V, W, Γ (Γ only when MotionParams::learn_gamma)
+//   c             a channel of the motion model that is learned (NoiseTable::learn)
 //   a_c, b_c      coefficients (a_cv, a_cw, a_c1) and bias of channel c
 //   L_c(a, b)     expected complete-data log-likelihood (ChannelLikelihood.h):
 //                 −½ Σ_j Σ_t [log 2π + log s_t(a) + E[e_jt²](b)/s_t(a)], s_t = r_tᵀa
+//                 (written once for any three-channel motion model: MStepData.h)
 //   η             log a, the optimisation coordinates, with bound η ≥ log a_min
 //   μ             log max(a_prev, a_min): centre of the prior
 //   λ             prior_weight: precision of the Gaussian prior on each η_k
@@ -38,7 +39,7 @@
 
 #include "amm/em/Identifiability.h"
 #include "amm/em/MStepData.h"
-#include "amm/motion/MotionParams.h"
+#include "amm/motion/NoiseTable.h"
 
 namespace amm::config
 {
@@ -51,6 +52,7 @@ namespace amm::em
 /// Options of the M-step, INI section [em_mstep].
 struct MStepOptions
 {
+    static constexpr const char* kSection = "em_mstep";
     /// Lower bound of every variance coefficient a_ck (> 0; keeps s_t > 0).
     double a_min = 1e-6;
     /// Precision λ of the Gaussian prior on log a_ck centred on the previous
@@ -67,17 +69,18 @@ struct MStepOptions
     /// below this fraction of its value (0.3: ≥ 3.3 standard errors from zero).
     double determined_rel_se = 0.3;
 
-    /// Reads [section]; unknown keys are reported by IniReader::checkUnknown.
-    void fromIni(config::IniReader& ini, const std::string& section = "em_mstep");
-    void toIni(config::IniWriter& out, const std::string& section = "em_mstep") const;
+    /// Reads [section] and validates it.
+    void fromIni(config::IniReader& ini, const std::string& section = kSection);
+    void toIni(config::IniWriter& out, const std::string& section = kSection) const;
     /// Throws InputError "<where>: [em_mstep] key = value: must be …".
-    void validate(const std::string& where = "MStepOptions") const;
+    void validate(const std::string& where = "MStepOptions", const std::string& section = kSection,
+                  const config::IniReader* ini = nullptr) const;
 };
 
 /// Result of one channel's maximisation.
 struct ChannelReport
 {
-    motion::Channel channel = motion::Channel::V;
+    int channel = 0;
     bool learned = false;       ///< false: parameters copied from the previous estimate
     bool bias_learned = false;
     bool converged = false;     ///< decrement ≤ tolerance within max_iterations
@@ -92,12 +95,23 @@ struct ChannelReport
 
 struct MStepResult
 {
-    motion::MotionParams params;  ///< new estimate (flags copied from the previous)
-    std::array<ChannelReport, motion::kNumChannels> channels;
+    motion::NoiseTable params;  ///< new estimate (learn flags copied from the previous)
+    motion::NoiseNames names{"?", {{"?", "?", "?"}}, {{"?", "?", "?"}}, {{"?", "?"}}};
+    std::array<ChannelReport, motion::kChannels> channels;
     double seconds = 0;  ///< wall time of the whole M-step
     bool converged() const;
+    /// Sum of the learned channels' objectives.
+    double objective() const;
     /// Human-readable report of all learned channels.
     std::string summary() const;
+    /// The new estimate as the model's own noise type.
+    template <class Noise>
+    Noise as(const Noise& previous) const
+    {
+        Noise n = previous;
+        static_cast<motion::NoiseTable&>(n) = params;
+        return n;
+    }
 };
 
 class MStep
@@ -106,17 +120,24 @@ class MStep
     explicit MStep(const MStepOptions& opt = {});
     const MStepOptions& options() const { return opt_; }
 
-    /// New parameters from the transition samples, warm-started at and
-    /// regularised toward `previous`. The operating point of the report is
-    /// `op` (v, w) if given, otherwise the mean control. Throws
-    /// std::invalid_argument if `data` is empty.
-    MStepResult run(const MStepData& data, const motion::MotionParams& previous,
-                    std::optional<motion::Control> op = std::nullopt) const;
+    /// New parameters from the transition statistics, warm-started at and
+    /// regularised toward `previous`; channels with previous.learn[c] false are
+    /// copied. The operating point of the report is `op` if given, otherwise
+    /// the mean regressor. Throws std::invalid_argument if `in` is empty.
+    MStepResult run(const MStepInput& in, const motion::NoiseTable& previous, const motion::NoiseNames& names,
+                    std::optional<motion::Regressor> op = std::nullopt) const;
+
+    /// The same from model-typed data (branch posteriors under `previous`).
+    template <class Motion>
+    MStepResult run(const MStepData<Motion>& data, const typename Motion::Noise& previous,
+                    std::optional<motion::Regressor> op = std::nullopt) const
+    {
+        return run(data.input(previous), previous, previous.names(), op);
+    }
 
     /// One channel (exposed for tests and for EM loops that learn one channel).
-    ChannelReport runChannel(const MStepData& data, motion::Channel c,
-                             const motion::MotionParams& previous, bool learn_bias, double op_v,
-                             double op_w) const;
+    ChannelReport runChannel(const ChannelRows& rows, int c, const motion::NoiseTable& previous, bool learn_bias,
+                             const motion::Regressor& op, const motion::NoiseNames& names) const;
 
    private:
     MStepOptions opt_;

@@ -1,129 +1,123 @@
-// Sufficient statistics of the E-step for the M-step (docs/motion-models.md#the-inverse-and-its-two-branches, docs/em.md#the-m-step).
+// Sufficient statistics of the E-step for the M-step
+// (docs/motion-models.md#the-inverse-and-its-two-branches, docs/em.md#the-m-step).
 //
 // Glossary
 //   j, t          sampled (smoothed) trajectory and step; x_t → x_{t+1} under u_t
-//   u_t           control (v_t, w_t, Δt) that moves pose t to pose t+1
-//   (V, W, Γ)_k   velocities of branch k ∈ {f (forward, V ≥ 0), b (backward, V ≤ 0)}
-//                 of the exact two-branch inverse of x_t → x_{t+1}
-//   p_t           posterior probability of the forward branch under the current
-//                 parameters θ_old (VelocityModel::forwardBranchProbability)
-//   d_{c,k}       raw deviation of channel c on branch k: V_k − v, W_k − w, Γ_k
-//   e_{c,k}(b)    motion error d_{c,k} − b_c (it depends on the bias, so the
-//                 per-branch velocities are stored, not e²)
+//   Transition    what the motion model keeps of a move, independent of θ
+//                 (velocity: both preimages of the exact inverse; odometry: the
+//                 true increment)
+//   r_t           regressor (r₁², r₂², 1) of the variances at u_t
+//   d_c           deviation of channel c (velocity − command, true − odometry increment)
+//   m1, m2        its moments over the model's branches, weighted by their
+//                 posterior under the current θ: E[d_c], E[d_c²]
 //
-// The M-step needs, per sample and channel, the branch-weighted moments
-//   m1 = p·d_f + (1−p)·d_b,   m2 = p·d_f² + (1−p)·d_b²,
-// so that E[e²](b) = p·(d_f − b)² + (1−p)·(d_b − b)² = m2 − 2·b·m1 + b².
+// The M-step of channel c needs, per sample, (r_t, m1, m2): then
+// E[(d − b)²] = m2 − 2·b·m1 + b². A model with two branches (velocity)
+// reweights them under every new θ; the transitions themselves stay.
 #pragma once
 
+#include <array>
 #include <cstddef>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
-#include "amm/motion/MotionParams.h"
-#include "amm/motion/OdometryModel.h"
-#include "amm/motion/VelocityModel.h"
+#include "amm/motion/NoiseTable.h"
 
 namespace amm::em
 {
-/// One transition x_t → x_{t+1} of one sampled trajectory.
-struct TransitionSample
+/// One transition's statistics for one channel.
+struct ChannelRow
 {
-    motion::Control u;
-    motion::InverseResult inv;  ///< both branches (velocities and log|det J|)
-    double p_forward = 1.0;     ///< posterior of the forward branch, in [0, 1]
-    /// Odometry model: inv.forward.vel holds the true increment (X, Y, P), the
-    /// backward branch is empty (log-Jacobian −∞) and p_forward = 1.
-    motion::MotionModel model = motion::MotionModel::Velocity;
+    double r1sq = 0, r2sq = 0;  ///< r₁², r₂² of the control (the regressor is (r₁², r₂², 1))
+    double m1 = 0, m2 = 0;      ///< E[d], E[d²]
+};
+using ChannelRows = std::vector<ChannelRow>;
+
+/// What the M-step reads: per channel the rows of every transition, and the
+/// mean regressor (r̄₁, r̄₂) as the default operating point of its report.
+struct MStepInput
+{
+    std::array<ChannelRows, motion::kChannels> rows;
+    motion::Regressor mean_regressor;
+    size_t size() const { return rows[0].size(); }
+    bool empty() const { return rows[0].empty(); }
 };
 
-/// Regressor of the variances at a sample's control: (v², w², 1), or for the
-/// odometry model (d², Δφ², 1).
-inline motion::Regressor regressor(const TransitionSample& s)
-{
-    if (s.model == motion::MotionModel::Odometry)
-        return {s.u.odo_x * s.u.odo_x + s.u.odo_y * s.u.odo_y, s.u.odo_yaw * s.u.odo_yaw, 1.0};
-    return motion::regressor(s.u.v, s.u.w);
-}
-
-/// Branch-weighted moments of one channel's deviation d = (velocity − command).
-struct ChannelMoments
-{
-    double m1 = 0;  ///< p·d_f + (1−p)·d_b
-    double m2 = 0;  ///< p·d_f² + (1−p)·d_b²
-};
-
+/// The transitions of smoothed trajectories under motion model `Motion`.
+template <class Motion>
 class MStepData
 {
    public:
-    /// Adds one transition. Throws std::invalid_argument if a velocity is not
-    /// finite, dt ≤ 0 or p_forward ∉ [0, 1] (a programming error upstream).
-    void add(const motion::Control& u, const motion::InverseResult& inv, double p_forward);
+    using Control = typename Motion::Control;
+    using Noise = typename Motion::Noise;
+    using State = typename Motion::State;
+    struct Sample
+    {
+        Control u;
+        typename Motion::Transition transition;
+    };
 
-    /// Adds a sample as it is (e.g. one kept from an earlier window).
-    void add(const TransitionSample& s) { samples_.push_back(s); }
-    /// The sample of the move x → x' under control u and `model` (p_forward = 1
-    /// until reweight()).
-    static TransitionSample transition(const motion::Control& u, const motion::Pose2& x,
-                                       const motion::Pose2& xn, motion::MotionModel model);
-
-    /// Adds one odometry-model transition with true increment d = x' ⊖ x.
-    void addOdometry(const motion::Control& u, const motion::Increment& d);
-
+    /// Adds the move x → x' under u. Throws std::invalid_argument if the
+    /// transition is not finite (a programming error upstream).
+    void add(const Control& u, const State& x, const State& xn) { add({u, Motion::transition(x, xn, u)}); }
+    void add(const Sample& s)
+    {
+        if (!Motion::finite(s.transition))
+            throw std::invalid_argument("MStepData::add (sample " + std::to_string(samples_.size()) +
+                                        "): transition not finite");
+        samples_.push_back(s);
+    }
     /// Adds the transitions of one trajectory: controls[t] moves poses[t] to
-    /// poses[t+1] (so poses.size() == controls.size() + 1), steps t ≥ first_step
-    /// only (e.g. to skip a burn-in). Branch posteriors are computed under `p`.
-    void addTrajectory(const std::vector<motion::Pose2>& poses,
-                       const std::vector<motion::Control>& controls, const motion::MotionParams& p,
-                       size_t first_step = 0);
-
-    /// Recomputes every p_forward under new parameters (the inverse does not
-    /// depend on θ, so an EM loop on fixed trajectories only needs this).
-    void reweight(const motion::MotionParams& p);
+    /// poses[t+1] (poses.size() == controls.size() + 1), steps t ≥ first_step only.
+    void addTrajectory(const std::vector<State>& poses, const std::vector<Control>& controls, size_t first_step = 0)
+    {
+        if (poses.size() != controls.size() + 1)
+            throw std::invalid_argument("MStepData::addTrajectory: " + std::to_string(poses.size()) + " poses for " +
+                                        std::to_string(controls.size()) + " controls (expected controls + 1)");
+        for (size_t t = first_step; t < controls.size(); ++t) add(controls[t], poses[t], poses[t + 1]);
+    }
 
     size_t size() const { return samples_.size(); }
     bool empty() const { return samples_.empty(); }
     void clear() { samples_.clear(); }
     void reserve(size_t n) { samples_.reserve(n); }
-    const std::vector<TransitionSample>& samples() const { return samples_; }
-    const TransitionSample& operator[](size_t i) const { return samples_[i]; }
+    const std::vector<Sample>& samples() const { return samples_; }
+    const Sample& operator[](size_t i) const { return samples_[i]; }
 
-    /// Branch-weighted moments of channel c for sample i.
-    ChannelMoments moments(motion::Channel c, size_t i) const;
+    /// The M-step's input with branch posteriors under θ.
+    MStepInput input(const Noise& theta) const
+    {
+        MStepInput in;
+        for (auto& r : in.rows) r.reserve(samples_.size());
+        for (const auto& s : samples_)
+        {
+            const motion::Regressor r = Motion::regressor(s.u);
+            const auto m = Motion::moments(s.transition, s.u, theta);
+            for (int c = 0; c < motion::kChannels; ++c)
+                in.rows[c].push_back({r.r1 * r.r1, r.r2 * r.r2, m[c].m1, m[c].m2});
+        }
+        in.mean_regressor = meanRegressor();
+        return in;
+    }
 
-    /// Mean commanded (v̄, w̄) over all samples (the default operating point);
-    /// odometry model: (mean d, mean |Δφ|) in v, w.
-    motion::Control meanControl() const;
-
-    /// Mean expected forward-branch probability (diagnostic: 1 − fraction of
-    /// the posterior mass on backward moves).
-    double meanForwardProbability() const;
+    /// Mean regressor values (r̄₁, r̄₂) over the samples (the default operating point).
+    motion::Regressor meanRegressor() const
+    {
+        motion::Regressor m;
+        if (samples_.empty()) return m;
+        for (const auto& s : samples_)
+        {
+            const motion::Regressor r = Motion::regressor(s.u);
+            m.r1 += r.r1;
+            m.r2 += r.r2;
+        }
+        const double n = static_cast<double>(samples_.size());
+        return {m.r1 / n, m.r2 / n};
+    }
 
    private:
-    std::vector<TransitionSample> samples_;
+    std::vector<Sample> samples_;
 };
-
-/// Raw deviation of channel c for velocities `vel` under control u (no bias);
-/// odometry model: the true increment in `vel` minus the odometry's.
-inline double deviation(motion::Channel c, const motion::Velocities& vel, const motion::Control& u,
-                        motion::MotionModel model = motion::MotionModel::Velocity)
-{
-    if (model == motion::MotionModel::Odometry)
-    {
-        switch (c)
-        {
-            case motion::Channel::V: return vel.V - u.odo_x;
-            case motion::Channel::W: return vel.W - u.odo_y;
-            case motion::Channel::G: return motion::wrapToPi(vel.G - u.odo_yaw);
-        }
-        return 0.0;
-    }
-    switch (c)
-    {
-        case motion::Channel::V: return vel.V - u.v;
-        case motion::Channel::W: return vel.W - u.w;
-        case motion::Channel::G: return vel.G;
-    }
-    return 0.0;
-}
 
 }  // namespace amm::em

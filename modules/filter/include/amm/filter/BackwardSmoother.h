@@ -3,6 +3,13 @@
 // independent-Metropolis–Hastings backward kernel (Bunch & Godsill 2013;
 // Dau & Chopin 2022, "On backward smoothing algorithms", Ann. Statist.).
 //
+// Written once for any model M that provides M::State, M::Particles
+// (with size()), M::Control, M::Noise, M::state(particles, i) and M::Kernel,
+// constructed from (particles of step t, u_{t+1}, θ), whose (i, x') returns
+// log f(x' | x_t^i, u_{t+1}) (docs/filter-and-smoothers.md#motion-models). The
+// planar motion models are such models; so is the 1-D linear-Gaussian model
+// the tests check against the Kalman smoother.
+//
 // Glossary
 //   x_t^i, w_t^i      particle i of the history record at step t and its normalised
 //                     filtering weight (after the observation, before resampling)
@@ -22,24 +29,22 @@
 // f(x'_{t+1}|x_t^{J})); B_t is its invariant law (the w_t's cancel). Proposals come
 // from a Walker/Vose alias table of w_t built once per step in O(N) and shared by
 // all M trajectories; each proposal is then O(1) (two uniforms). Cost:
-// O(N·T) for the tables plus O(M·(K+1)·T) density evaluations — at N = 5000,
-// T = 100, M = 3 FFBSi costs 1.5 M density evaluations (≈ 0.45 s CPU), IMH with
-// K = 2 costs 900 evaluations plus 100 tables (≈ 10 ms, almost all of it the
-// tables): ≈ 42× faster (apps/amm-bench/smoother_bench.cpp).
-// Mixing caveat, measured on the thesis world: the velocity model's transition
-// density is much narrower than the filtering spread (Γ's std is 0.01 rad/s), so
-// independent proposals from w_t are rarely accepted (≈ 2 % at N = 500, ≈ 0.7 % at
-// N = 5000) and IMH then stays close to the genealogy: unbiased in the sense above
-// but with the genealogy's path degeneracy (20 trajectories over 60 steps met
-// 2.8 distinct particles at the start vs 6.2 for FFBSi). Prefer FFBSi where its
-// O(M·N·T) is affordable (N = 500: ≈ 45 ms per 100-step window), or raise K.
+// O(N·T) for the tables plus O(M·(K+1)·T) density evaluations, against FFBSi's
+// O(M·N·T); apps/amm-bench/smoother_bench.cpp measures both (README,
+// "Measured figures").
+// Mixing caveat: the velocity model's transition density is much narrower than
+// the filtering spread (Γ's std is 0.01 rad/s), so independent proposals from
+// w_t are rarely accepted and IMH then stays close to the genealogy, with its
+// path degeneracy. Prefer FFBSi where its O(M·N·T) is affordable, or raise K.
 // Why the ancestor is a valid start (Dau & Chopin 2022, §3): when the filter
-// resampled at step t (multinomially), the ancestor of particle j given x_{t+1}^j
-// is itself distributed as B_t, so the IMH output has the law of FFBSi's for every
-// K ≥ 0 (averaged over the particle system); with other resampling schemes, or
-// at steps without resampling (ancestor = identity, weights carried), the start
-// is approximately so and the K MH steps move the draw toward B_t (K → ∞ gives
-// FFBSi conditionally on the particle system). The tests check both statements.
+// resampled at step t multinomially and moved the particles with the model
+// itself (a bootstrap proposal), the ancestor of particle j given x_{t+1}^j is
+// distributed as B_t, so the IMH output has the law of FFBSi's for every K ≥ 0
+// (averaged over the particle system). With other resampling schemes, at steps
+// without resampling (ancestor = identity, weights carried), or with the
+// defensive-mixture proposal (the ancestor's law is then ∝ w·q, not ∝ w·f), the
+// start is only approximately so and the K MH steps move the draw toward B_t
+// (K → ∞ gives FFBSi conditionally on the particle system).
 //
 // Why not the rejection sampler of Douc, Garivier, Moulines & Olsson (2011): it
 // needs a bound f(x'|x, u) ≤ C over x, and the velocity model's density contains
@@ -53,16 +58,12 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
-#include <type_traits>
 #include <utility>
 #include <vector>
 
-#include <mrpt/random/RandomGenerators.h>
-
+#include "amm/core/Math.h"
+#include "amm/core/Random.h"
 #include "amm/filter/ParticleFilter.h"
-#include "amm/motion/MotionParams.h"
-#include "amm/motion/OdometryModel.h"
-#include "amm/motion/VelocityModel.h"
 
 namespace amm::config
 {
@@ -81,9 +82,7 @@ enum class SmootherMethod
     /// space also when the likelihood depends on a particle's whole path (the
     /// sonar landmarks are kept per particle, DynamicLandmarkMap.h), where a
     /// backward kernel joins a particle to a past whose map it never had; but
-    /// degenerate over long lags (few distinct early paths). Measured on
-    /// ini/sonar_circle.ini (6 seeds, 600 particles) FFBSi still did better:
-    /// adaptive RMSE 1.7 m against 3.8 m.
+    /// degenerate over long lags (few distinct early paths).
     Genealogy
 };
 /// INI / output name: "ffbsi", "imh", "genealogy".
@@ -96,51 +95,74 @@ struct BackwardSmootherConfig
 
     /// Number of backward trajectories M (thesis: 3).
     size_t trajectories = 3;
-    /// ffbsi (exact, thesis Algorithm 2) or imh (fast, see the header comment).
+    /// ffbsi (exact, thesis Algorithm 2), imh (fast, see the header comment) or genealogy.
     SmootherMethod method = SmootherMethod::Ffbsi;
     /// MH steps K per backward draw of the imh method (≥ 1).
     size_t mh_steps = 2;
 
-    /// Reads keys trajectories, method, mh_steps; throws InputError.
+    /// Reads keys trajectories, method, mh_steps and validates them.
     void fromIni(config::IniReader& ini, const std::string& section = kSection);
-    /// Throws std::invalid_argument if a field is out of range.
-    void validate() const;
+    /// Throws InputError "<where>: [section] key = value: must be …".
+    void validate(const std::string& where = "BackwardSmootherConfig", const std::string& section = kSection,
+                  const config::IniReader* ini = nullptr) const;
     void toIni(config::IniWriter& out, const std::string& section = kSection) const;
 };
 
-/// A window [t0, t1] of absolute steps in a history whose first record is step
-/// `first_step` (ParticleFilter::firstHistoryStep()).
+/// A window [t0, t1] of absolute steps in a history of records (StepRecord)
+/// whose first record is step `first_step`.
+template <class Record>
 struct HistoryWindow
 {
-    const std::vector<StepRecord>* history = nullptr;
+    const std::vector<Record>* history = nullptr;
     size_t first_step = 0;
     size_t t0 = 0, t1 = 0;
 
     /// Checks t0 ≤ t1 and that both lie in the history; throws std::out_of_range.
-    HistoryWindow(const std::vector<StepRecord>& h, size_t first, size_t t0_, size_t t1_);
-    /// The window [t0, t1] of a filter's history.
-    static HistoryWindow of(const ParticleFilter& pf, size_t t0, size_t t1);
-    /// The last `steps` transitions ending at the filter's current step (clamped to the history).
-    static HistoryWindow last(const ParticleFilter& pf, size_t steps);
-
-    const StepRecord& at(size_t t) const { return (*history)[t - first_step]; }
+    HistoryWindow(const std::vector<Record>& h, size_t first, size_t t0_, size_t t1_)
+        : history(&h), first_step(first), t0(t0_), t1(t1_)
+    {
+        if (h.empty()) throw std::out_of_range("HistoryWindow: the history is empty (FilterConfig::keep_history off?)");
+        const size_t last = first + h.size() - 1;
+        if (t0 > t1 || t0 < first || t1 > last)
+            throw std::out_of_range("HistoryWindow: window [" + std::to_string(t0) + ", " + std::to_string(t1) +
+                                    "] is not inside the history [" + std::to_string(first) + ", " +
+                                    std::to_string(last) + "]");
+    }
+    const Record& at(size_t t) const { return (*history)[t - first_step]; }
     size_t length() const { return t1 - t0 + 1; }
 };
 
+/// The window [t0, t1] of a filter's history.
+template <class Filter>
+HistoryWindow<typename Filter::Record> windowOf(const Filter& pf, size_t t0, size_t t1)
+{
+    return {pf.history(), pf.firstHistoryStep(), t0, t1};
+}
+/// The last `steps` transitions ending at the filter's current step (clamped to the history).
+template <class Filter>
+HistoryWindow<typename Filter::Record> lastWindow(const Filter& pf, size_t steps)
+{
+    const size_t first = pf.firstHistoryStep();
+    const size_t t1 = first + (pf.history().empty() ? 0 : pf.history().size() - 1);
+    return {pf.history(), first, t1 - std::min(steps, t1 - first), t1};
+}
+
 /// One backward trajectory over [t0, t1]; element k is step t0 + k.
+template <class State>
 struct SmoothedTrajectory
 {
-    std::vector<uint32_t> index;      ///< J_t: particle index in the record of step t
-    std::vector<motion::Pose2> pose;  ///< x'_t = x_t^{J_t}
+    std::vector<uint32_t> index;  ///< J_t: particle index in the record of step t
+    std::vector<State> pose;      ///< x'_t = x_t^{J_t}
 };
 
+template <class State, class Control>
 struct SmootherResult
 {
     size_t t0 = 0, t1 = 0;
-    std::vector<SmoothedTrajectory> trajectories;
+    std::vector<SmoothedTrajectory<State>> trajectories;
     /// controls[k] = u_{t0+k} (the control into step t0+k); the transition
     /// pose[k−1] → pose[k] uses controls[k], k = 1..T (controls[0] is unused).
-    std::vector<motion::Control> controls;
+    std::vector<Control> controls;
     size_t density_evaluations = 0;
     size_t mh_proposals = 0, mh_accepted = 0;  ///< imh only
     double acceptanceRate() const
@@ -149,6 +171,10 @@ struct SmootherResult
     }
 };
 
+/// The result type of smoothing model M's records.
+template <class Model>
+using SmootherResultOf = SmootherResult<typename Model::State, typename Model::Control>;
+
 /// Walker/Vose alias table: O(N) build from log-weights, O(1) draws.
 class AliasTable
 {
@@ -156,10 +182,10 @@ class AliasTable
     /// Builds from (unnormalised) log-weights (NaN counts as −inf); returns false
     /// (table unusable) if every weight is zero.
     bool build(const std::vector<double>& logw);
-    uint32_t draw(mrpt::random::CRandomGenerator& rng) const
+    uint32_t draw(Rng& rng) const
     {
-        const uint32_t i = static_cast<uint32_t>((static_cast<uint64_t>(rng.drawUniform32bit()) * n_) >> 32);
-        return rng.drawUniform(0.0, 1.0) < prob_[i] ? i : alias_[i];
+        const uint32_t i = rng.index(n_);
+        return rng.uniform() < prob_[i] ? i : alias_[i];
     }
     size_t size() const { return n_; }
 
@@ -173,16 +199,18 @@ class AliasTable
 
 /// Draws an index with probability ∝ exp(logw[i]) by inversion, O(N). Returns
 /// false if every entry is −inf (or NaN).
-bool drawFromLogWeights(const std::vector<double>& logw, mrpt::random::CRandomGenerator& rng,
-                        std::vector<double>& scratch, uint32_t& out);
+bool drawFromLogWeights(const std::vector<double>& logw, Rng& rng, std::vector<double>& scratch, uint32_t& out);
 
 namespace detail
 {
+[[noreturn]] void failNoWeight(size_t t, const char* what);
 /// Throws if a record's weights do not match its particles.
-void checkRecords(const HistoryWindow& win);
+void checkRecord(size_t t, size_t weights, size_t particles);
 
-inline void initResult(const HistoryWindow& win, size_t M, SmootherResult& r)
+template <class Model, class Record>
+SmootherResultOf<Model> initResult(const HistoryWindow<Record>& win, size_t M)
 {
+    SmootherResultOf<Model> r;
     r.t0 = win.t0;
     r.t1 = win.t1;
     r.trajectories.assign(M, {});
@@ -192,48 +220,54 @@ inline void initResult(const HistoryWindow& win, size_t M, SmootherResult& r)
         tr.pose.resize(win.length());
     }
     r.controls.resize(win.length());
-    for (size_t k = 0; k < win.length(); ++k) r.controls[k] = win.at(win.t0 + k).u;
-    checkRecords(win);
+    for (size_t t = win.t0; t <= win.t1; ++t)
+    {
+        const Record& rec = win.at(t);
+        checkRecord(t, rec.logw.size(), rec.particles.size());
+        r.controls[t - win.t0] = rec.u;
+    }
+    return r;
 }
 
-[[noreturn]] void failNoWeight(size_t t, const char* what);
-
 /// Draws J_{t1} ~ w_{t1} for every trajectory.
-void drawTerminal(const HistoryWindow& win, SmootherResult& r, mrpt::random::CRandomGenerator& rng);
+template <class Model, class Record>
+void drawTerminal(const HistoryWindow<Record>& win, SmootherResultOf<Model>& r, Rng& rng)
+{
+    const Record& rec = win.at(win.t1);
+    AliasTable alias;
+    if (!alias.build(rec.logw)) failNoWeight(win.t1, "every filtering weight is zero");
+    const size_t k = win.t1 - win.t0;
+    for (auto& tr : r.trajectories)
+    {
+        const uint32_t j = alias.draw(rng);
+        tr.index[k] = j;
+        tr.pose[k] = Model::state(rec.particles, j);
+    }
+}
 }  // namespace detail
 
 /// FFBSi: M trajectories from the exact backward kernel, O(M·N·T).
-/// `logTrans(x_t, x_next, u_next)` returns log f(x_next | x_t, u_next).
-///
-/// The *K variants take a kernel factory instead: `makeKernel(particles_t, u_{t+1})`
-/// returns a callable `(i, x_next) → log f(x_next | x_t^i, u_{t+1})`, built once
-/// per step so per-step work (e.g. cos/sin of every particle's yaw) is shared
-/// by all M trajectories.
-template <class MakeKernel>
-SmootherResult ffbsiK(const HistoryWindow& win, size_t M, MakeKernel&& makeKernel,
-                      mrpt::random::CRandomGenerator& rng)
+template <class Model, class Record>
+SmootherResultOf<Model> ffbsi(const HistoryWindow<Record>& win, size_t M, const typename Model::Noise& theta, Rng& rng)
 {
-    SmootherResult r;
-    detail::initResult(win, M, r);
-    detail::drawTerminal(win, r, rng);
+    auto r = detail::initResult<Model>(win, M);
+    detail::drawTerminal<Model>(win, r, rng);
     std::vector<double> lp, scratch;
     for (size_t t = win.t1; t-- > win.t0;)
     {
         const size_t k = t - win.t0;
-        const StepRecord& rec = win.at(t);
-        const motion::Control& u = win.at(t + 1).u;
-        const ParticleSet& ps = rec.particles;
-        const size_t N = ps.size();
+        const Record& rec = win.at(t);
+        const size_t N = rec.particles.size();
         lp.resize(N);
-        const auto kernel = makeKernel(ps, u);
+        const typename Model::Kernel kernel(rec.particles, win.at(t + 1).u, theta);
         for (auto& tr : r.trajectories)
         {
-            const motion::Pose2 xn = tr.pose[k + 1];
+            const auto xn = tr.pose[k + 1];
             for (size_t i = 0; i < N; ++i)
             {
-                if (rec.logw[i] == -std::numeric_limits<double>::infinity())
+                if (rec.logw[i] == kNegInf)
                 {
-                    lp[i] = rec.logw[i];
+                    lp[i] = kNegInf;
                     continue;
                 }
                 lp[i] = rec.logw[i] + kernel(i, xn);
@@ -243,38 +277,35 @@ SmootherResult ffbsiK(const HistoryWindow& win, size_t M, MakeKernel&& makeKerne
             if (!drawFromLogWeights(lp, rng, scratch, j))
                 detail::failNoWeight(t, "no particle of this step can reach the smoothed pose of the next step");
             tr.index[k] = j;
-            tr.pose[k] = ps.pose(j);
+            tr.pose[k] = Model::state(rec.particles, j);
         }
     }
     return r;
 }
 
-/// IMH backward kernel: M trajectories, K ≥ 1 MH steps per backward draw,
-/// each started from the genealogy ancestor. O(N·T + M·(K+1)·T).
-template <class MakeKernel>
-SmootherResult imhBackwardK(const HistoryWindow& win, size_t M, size_t K, MakeKernel&& makeKernel,
-                            mrpt::random::CRandomGenerator& rng)
+/// IMH backward kernel: M trajectories, K MH steps per backward draw, each
+/// started from the genealogy ancestor (K = 0: the genealogy itself).
+/// O(N·T + M·(K+1)·T).
+template <class Model, class Record>
+SmootherResultOf<Model> imhBackward(const HistoryWindow<Record>& win, size_t M, size_t K,
+                                    const typename Model::Noise& theta, Rng& rng)
 {
-    constexpr double kNegInf = -std::numeric_limits<double>::infinity();
-    SmootherResult r;
-    detail::initResult(win, M, r);
-    detail::drawTerminal(win, r, rng);
+    auto r = detail::initResult<Model>(win, M);
+    detail::drawTerminal<Model>(win, r, rng);
     AliasTable alias;
     for (size_t t = win.t1; t-- > win.t0;)
     {
         const size_t k = t - win.t0;
-        const StepRecord& rec = win.at(t);
-        const StepRecord& next = win.at(t + 1);
-        const motion::Control& u = next.u;
-        const ParticleSet& ps = rec.particles;
+        const Record& rec = win.at(t);
+        const Record& next = win.at(t + 1);
         if (!alias.build(rec.logw)) detail::failNoWeight(t, "every filtering weight is zero");
-        const auto kernel = makeKernel(ps, u);
+        const typename Model::Kernel kernel(rec.particles, next.u, theta);
         for (auto& tr : r.trajectories)
         {
-            const motion::Pose2 xn = tr.pose[k + 1];
+            const auto xn = tr.pose[k + 1];
             const uint32_t jn = tr.index[k + 1];
             uint32_t j = jn < next.ancestors.size() ? next.ancestors[jn] : alias.draw(rng);
-            if (j >= ps.size()) detail::failNoWeight(t + 1, "ancestor index out of range of the previous step");
+            if (j >= rec.particles.size()) detail::failNoWeight(t + 1, "ancestor index out of range of the previous step");
             if (rec.logw[j] == kNegInf) j = alias.draw(rng);  // defensive: weightless ancestor
             double lf = 0;
             if (K > 0)
@@ -295,7 +326,7 @@ SmootherResult imhBackwardK(const HistoryWindow& win, size_t M, size_t K, MakeKe
                 ++r.density_evaluations;
                 if (lfp == kNegInf) continue;
                 // accept with probability min(1, f'/f); −inf current always moves
-                if (lfp >= lf || std::log(rng.drawUniform(0.0, 1.0)) < lfp - lf)
+                if (lfp >= lf || std::log(rng.uniform()) < lfp - lf)
                 {
                     j = jp;
                     lf = lfp;
@@ -305,55 +336,34 @@ SmootherResult imhBackwardK(const HistoryWindow& win, size_t M, size_t K, MakeKe
             if (K > 0 && lf == kNegInf)
                 detail::failNoWeight(t, "the MH chain found no particle that can reach the smoothed pose of the next step");
             tr.index[k] = j;
-            tr.pose[k] = ps.pose(j);
+            tr.pose[k] = Model::state(rec.particles, j);
         }
     }
     return r;
 }
 
-namespace detail
-{
-/// Kernel factory over a plain transition log-density `logTrans(x_t, x_next, u)`.
-template <class LogTrans>
-auto pointwiseKernel(LogTrans& logTrans)
-{
-    return [&logTrans](const ParticleSet& ps, const motion::Control& u) {
-        return [&logTrans, &ps, u](size_t i, const motion::Pose2& xn) { return logTrans(ps.pose(i), xn, u); };
-    };
-}
-}  // namespace detail
-
-/// FFBSi with a plain transition log-density `logTrans(x_t, x_next, u_next)`.
-template <class LogTrans>
-SmootherResult ffbsi(const HistoryWindow& win, size_t M, LogTrans&& logTrans, mrpt::random::CRandomGenerator& rng)
-{
-    return ffbsiK(win, M, detail::pointwiseKernel(logTrans), rng);
-}
-
-/// IMH with a plain transition log-density `logTrans(x_t, x_next, u_next)`.
-template <class LogTrans>
-SmootherResult imhBackward(const HistoryWindow& win, size_t M, size_t K, LogTrans&& logTrans,
-                           mrpt::random::CRandomGenerator& rng)
-{
-    return imhBackwardK(win, M, K, detail::pointwiseKernel(logTrans), rng);
-}
-
-/// Runs the configured method with a generic transition log-density.
-template <class LogTrans,
-          class = std::enable_if_t<std::is_invocable_r_v<double, LogTrans&, const motion::Pose2&,
-                                                         const motion::Pose2&, const motion::Control&>>>
-SmootherResult backwardSmooth(const HistoryWindow& win, const BackwardSmootherConfig& cfg,
-                              LogTrans&& logTrans, mrpt::random::CRandomGenerator& rng)
+/// Runs the configured method on model M's records.
+template <class Model, class Record>
+SmootherResultOf<Model> backwardSmooth(const HistoryWindow<Record>& win, const BackwardSmootherConfig& cfg,
+                                       const typename Model::Noise& theta, Rng& rng)
 {
     cfg.validate();
-    if (cfg.method == SmootherMethod::Ffbsi) return ffbsi(win, cfg.trajectories, logTrans, rng);
-    if (cfg.method == SmootherMethod::Genealogy) return imhBackward(win, cfg.trajectories, 0, logTrans, rng);
-    return imhBackward(win, cfg.trajectories, cfg.mh_steps, logTrans, rng);
+    switch (cfg.method)
+    {
+        case SmootherMethod::Ffbsi: return ffbsi<Model>(win, cfg.trajectories, theta, rng);
+        case SmootherMethod::Genealogy: return imhBackward<Model>(win, cfg.trajectories, 0, theta, rng);
+        case SmootherMethod::Imh: break;
+    }
+    return imhBackward<Model>(win, cfg.trajectories, cfg.mh_steps, theta, rng);
 }
 
-/// Convenience: the density of `params.model` — the velocity model's
-/// two-branch VelocityModel::logDensity, or OdometryModel::logDensity.
-SmootherResult backwardSmooth(const HistoryWindow& win, const BackwardSmootherConfig& cfg,
-                              const motion::MotionParams& params, mrpt::random::CRandomGenerator& rng);
+/// The same over a filter's history window, with the filter's model.
+template <class Filter>
+SmootherResultOf<typename Filter::Model> smoothWindow(const Filter& pf, size_t t0, size_t t1,
+                                                      const BackwardSmootherConfig& cfg,
+                                                      const typename Filter::Noise& theta, Rng& rng)
+{
+    return backwardSmooth<typename Filter::Model>(windowOf(pf, t0, t1), cfg, theta, rng);
+}
 
 }  // namespace amm::filter

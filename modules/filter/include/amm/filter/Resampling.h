@@ -10,10 +10,7 @@
 #include <string>
 #include <vector>
 
-namespace mrpt::random
-{
-class CRandomGenerator;
-}
+#include "amm/core/Random.h"
 
 namespace amm::filter
 {
@@ -30,7 +27,7 @@ const char* resamplingName(Resampling r);
 
 /// Draws M ancestors (sorted ascending) from normalised weights `w` (Σw = 1).
 std::vector<uint32_t> resample(Resampling scheme, const std::vector<double>& w, size_t M,
-                               mrpt::random::CRandomGenerator& rng);
+                               Rng& rng);
 
 /// Effective sample size 1 / Σ w_i² of normalised weights.
 double effectiveSampleSize(const std::vector<double>& w);

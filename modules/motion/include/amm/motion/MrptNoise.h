@@ -11,7 +11,7 @@
 //               σ_trans = alfa3·trans + alfa4·(|rot1| + |rot2|),
 //               plus additional_std_XY on x and y and additional_std_phi on φ
 //               (drawSingleSample_modelThrun; Thrun et al. 2005, table 5.6)
-//   ours        variances s_c = a_ct·d² + a_cr·Δφ² + a_c1, c ∈ {X, Y, P} (MotionParams.h)
+//   ours        variances s_c = a_ct·d² + a_cr·Δφ² + a_c1, c ∈ {X, Y, P} (OdometryModel.h)
 //
 // MRPT's forms are linear in standard deviations, ours in variances, so the
 // conversion is a fit: the six MRPT parameters that best reproduce our
@@ -25,8 +25,7 @@
 #include <string>
 #include <vector>
 
-#include "amm/motion/MotionParams.h"
-#include "amm/motion/VelocityModel.h"
+#include "amm/motion/OdometryModel.h"
 
 namespace amm::config
 {
@@ -42,10 +41,10 @@ struct AxisStd
 {
     double x = 0, y = 0, yaw = 0;
 };
-/// Our model at increment u (Control::odo_*).
-AxisStd axisStd(const MotionParams& p, const Control& u);
+/// Our model at increment u.
+AxisStd axisStd(const OdometryNoise& p, const OdometryControl& u);
 /// MRPT's model `o` at increment u (linearised for mmThrun).
-AxisStd axisStd(const MrptMotionOptions& o, const Control& u);
+AxisStd axisStd(const MrptMotionOptions& o, const OdometryControl& u);
 
 struct MrptFit
 {
@@ -56,14 +55,13 @@ struct MrptFit
 };
 
 /// Fits MRPT's `model` (mmGaussian or mmThrun) to `p` over the increments `us`
-/// (odometry controls; a few hundred are plenty). Throws std::invalid_argument
-/// if `us` is empty or p is not an odometry model.
-MrptFit fitMrpt(const MotionParams& p, const std::vector<Control>& us,
+/// (a few hundred are plenty). Throws std::invalid_argument if `us` is empty.
+MrptFit fitMrpt(const OdometryNoise& p, const std::vector<OdometryControl>& us,
                 mrpt::obs::CActionRobotMovement2D::TDrawSampleMotionModel model);
 
 /// The same with only minStdXY and minStdPHI free and a1…a4 at MRPT's defaults:
 /// what pf-localization's [DummyOdometryParams] can express.
-MrptFit fitMrptDummyOdometry(const MotionParams& p, const std::vector<Control>& us);
+MrptFit fitMrptDummyOdometry(const OdometryNoise& p, const std::vector<OdometryControl>& us);
 
 /// Writes the fitted options as INI sections: `[section]` with MRPT's field
 /// names (angles in radians, as in TMotionModelOptions), comment lines first.

@@ -1,7 +1,7 @@
 // Configuration of the simulated world (thesis §4.1) and of its scheduled
 // changes (thesis §4.2), one struct per INI section:
 //   [simulation]   world, landmarks, initial pose, sensor, steps, Δt, seed
-//   [true_motion]  the true motion noise (motion::MotionParams)
+//   [true_motion]  the true motion noise (motion::VelocityNoise)
 //   [changes]      change_N = STEP ACTION ARGS…   (grammar: ini/thesis.ini)
 //   [controls]     the commanded (v, w) profile
 //
@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "amm/motion/MotionParams.h"
+#include "amm/motion/VelocityModel.h"
 #include "amm/motion/VelocityModel.h"
 
 namespace amm::config
@@ -45,7 +45,7 @@ struct Change
     int index = 0;      ///< N of change_N (order of application within a step)
     int step = 1;       ///< first step k it applies to, 1..steps
     Kind kind = Kind::Set;
-    std::string param;  ///< for Set: a name of motion::MotionParams::names()
+    std::string param;  ///< for Set: a name of motion::VelocityNoise::names().all()
     double a = 0, b = 0;  ///< VALUE (a) or A, B
 
     /// The right-hand side as written in INI ("60 set a_Vv 0.5").
@@ -85,7 +85,7 @@ struct ControlsConfig
     double period_v = 100, period_w = 100;  ///< sinusoidal periods [steps], > 0
 
     /// Commanded (v, w) at step k (1-based); dt from the caller.
-    motion::Control at(int k, double dt) const;
+    motion::VelocityControl at(int k, double dt) const;
 };
 
 struct SimConfig
@@ -110,7 +110,7 @@ struct SimConfig
     uint64_t seed = 1;       ///< default seed; the command line may override it
 
     // [true_motion]
-    motion::MotionParams true_motion = defaultTrueMotion();
+    motion::VelocityNoise true_motion = defaultTrueMotion();
 
     // [changes], sorted by (step, index)
     std::vector<Change> changes;
@@ -119,13 +119,17 @@ struct SimConfig
     ControlsConfig controls;
 
     /// True motion defaults: every a_V*, a_W* = 0.05, a_G1 = 1e-4, no bias.
-    static motion::MotionParams defaultTrueMotion();
+    static motion::VelocityNoise defaultTrueMotion();
 
     /// Reads [simulation], [true_motion], [changes], [controls] strictly
     /// (claims the sections; unknown keys are reported by ini.checkUnknown()).
     /// Throws InputError naming the file, section, key, value and expectation.
     void fromIni(config::IniReader& ini);
     void toIni(config::IniWriter& out) const;
+    /// The parts of fromIni: [simulation], [changes] (needs steps), [controls] (needs steps).
+    void readSimulation(config::IniReader& ini);
+    void readChanges(config::IniReader& ini);
+    void readControls(config::IniReader& ini);
     /// Checks a configuration built in code (fromIni already checks everything
     /// it reads): steps, dt, landmarks, noise, change steps and names, segments.
     /// Throws InputError naming `source` and the offending field.

@@ -3,9 +3,10 @@
 // observing the range to every beacon at every step with Gaussian noise, under
 // a schedule of changes of the motion noise, drift and sensor noise (§4.2).
 //
-// Determinism: everything is drawn from one mrpt::random::CRandomGenerator
-// seeded with `seed`, in a fixed order (initial pose, then per step: motion,
-// ranges) — the same seed gives the same SimResult and byte-identical files.
+// Determinism: everything is drawn from the Simulation stream of `seed`
+// (core/Random.h: independent of the filter's streams of the same seed), in a
+// fixed order (initial pose, then per step: motion, ranges) — the same seed
+// gives the same SimResult and byte-identical files.
 //
 // Timestamps: step k is at t = k·Δt [s], written as mrpt::Clock::fromDouble(k·Δt).
 #pragma once
@@ -16,7 +17,6 @@
 
 #include "amm/data/Dataset.h"
 #include "amm/io/BeaconMap.h"
-#include "amm/motion/MotionParams.h"
 #include "amm/motion/VelocityModel.h"
 #include "amm/sim/SimConfig.h"
 
@@ -35,7 +35,7 @@ struct SimResult
     /// True poses x_0..x_T (index k).
     std::vector<motion::Pose2> truth;
     /// True motion parameters in effect for step k = 1..T (index k−1).
-    std::vector<motion::MotionParams> true_params;
+    std::vector<motion::VelocityNoise> true_params;
     /// Drift in effect for step k (index k−1).
     std::vector<Drift> true_drift;
     /// Range noise std in effect for step k (index k−1) [m].

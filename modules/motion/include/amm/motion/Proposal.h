@@ -1,0 +1,62 @@
+// The particle filter's proposal for a three-channel Gaussian motion model,
+// shared by the velocity and the odometry model (docs/filter-and-smoothers.md).
+//
+// Defensive mixture: q = (1 − α)·p + α·p_κ in the noise channels, p_κ with the
+// variance of channel c multiplied by κ_c. The importance weight p/q is
+// 1 / ((1 − α) + α·p_κ/p) with log(p_κ/p) = Σ_c [½ (1 − 1/κ_c) z_c² − ½ log κ_c],
+// z_c = e_c/√s_c. α = 0 (or every κ_c = 1) is the bootstrap proposal.
+#pragma once
+
+#include <array>
+#include <cmath>
+
+#include "amm/core/Random.h"
+#include "amm/motion/NoiseTable.h"
+#include "amm/motion/Pose2.h"
+
+namespace amm::motion
+{
+struct Proposal
+{
+    std::array<double, kChannels> inflation{{1.0, 1.0, 1.0}};  ///< κ_c ≥ 1
+    double mixture = 0.0;                                      ///< α ∈ [0, 1]
+};
+
+/// Moves every pose of `ps` with channel values m_c + sd_c·z_c, z drawn from the
+/// proposal, through move(pose, cos yaw, sin yaw, {values}) → Pose2; adds
+/// log p/q to logw[i] (when the proposal is not the model itself) and keeps
+/// the poses' cos/sin current.
+template <class Move>
+void sampleChannels(PoseArray& ps, const std::array<double, kChannels>& m, const std::array<double, kChannels>& sd,
+                    const Proposal& q, Rng& rng, double* logw, Move&& move)
+{
+    const bool inflated = q.inflation[0] != 1.0 || q.inflation[1] != 1.0 || q.inflation[2] != 1.0;
+    const double alpha = inflated ? q.mixture : 0.0;
+    double f[kChannels], h[kChannels], logk = 0;
+    for (int c = 0; c < kChannels; ++c)
+    {
+        f[c] = std::sqrt(q.inflation[c]);
+        h[c] = 0.5 * (1.0 - 1.0 / q.inflation[c]);
+        logk -= 0.5 * std::log(q.inflation[c]);
+    }
+    const size_t N = ps.size();
+    for (size_t i = 0; i < N; ++i)
+    {
+        double z0 = rng.gaussian(), z1 = rng.gaussian(), z2 = rng.gaussian();
+        if (alpha > 0.0)
+        {
+            if (alpha >= 1.0 || rng.uniform() < alpha)
+            {
+                z0 *= f[0];  // drawn from p_κ, in units of the model's std
+                z1 *= f[1];
+                z2 *= f[2];
+            }
+            const double logRatio = h[0] * z0 * z0 + h[1] * z1 * z1 + h[2] * z2 * z2 + logk;  // log p_κ/p
+            logw[i] -= std::log((1.0 - alpha) + alpha * std::exp(logRatio));
+        }
+        const std::array<double, kChannels> v{{m[0] + sd[0] * z0, m[1] + sd[1] * z1, m[2] + sd[2] * z2}};
+        ps.set(i, move(ps.pose(i), ps.cos_yaw[i], ps.sin_yaw[i], v));
+    }
+}
+
+}  // namespace amm::motion

@@ -1,0 +1,103 @@
+// Sensor models for known maps of beacons or landmarks (docs/filter-and-smoothers.md#sensor-models):
+// ranges to beacons (mrpt::obs::CObservationBeaconRanges) and range–bearing
+// to landmarks (CObservationBearingRange). Each holds the observation of the
+// coming step (set by the caller) and weighs the particles with it.
+//
+// Glossary
+//   r, r̂(x)        measured range and the range from particle x to the beacon
+//                  (3-D: the beacon's height z counts; range–bearing is planar)
+//   σ_r, σ_b        range and bearing noise std
+//   ε, span         robust range model: p(r | x) = (1 − ε)·N(r; r̂(x), σ_r²) + ε/span
+//                   (p_rand of Thrun et al. 2005, §6.3); ε = 0 is the Gaussian
+// Outlier gate: a measurement whose residual exceeds 1000 σ at every particle
+// (or is not finite) is skipped and counted; otherwise one such value would
+// put all the weight on the particle least far from it (a collapse, not a
+// rejection). The gate is far beyond any plausible error.
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "amm/data/Dataset.h"
+#include "amm/filter/SensorModel.h"
+#include "amm/io/BeaconMap.h"
+
+namespace amm::config
+{
+class IniReader;
+class IniWriter;
+}  // namespace amm::config
+
+namespace amm::sensors
+{
+/// [sensors]: noise of the range and range–bearing sensor models.
+struct RangeSensorConfig
+{
+    static constexpr const char* kSection = "sensors";
+    /// Range likelihood std [m]; used unless range_std_from_observation.
+    double range_std_m = 2.0;
+    /// Use the std stated in each CObservationBeaconRanges instead (when > 0).
+    bool range_std_from_observation = false;
+    /// ε ∈ [0, 1): probability that a range is an outlier, uniform over
+    /// range_outlier_span_m. 0 = pure Gaussian (the thesis). Non-line-of-sight
+    /// UWB ranges need it.
+    double range_outlier_probability = 0.0;
+    double range_outlier_span_m = 20.0;
+    /// Bearing std of CObservationBearingRange [deg].
+    double bearing_std_deg = 2.0;
+
+    void fromIni(config::IniReader& ini, const std::string& section = kSection);
+    void toIni(config::IniWriter& out, const std::string& section = kSection) const;
+    void validate(const std::string& where = "RangeSensorConfig", const std::string& section = kSection,
+                  const config::IniReader* ini = nullptr) const;
+};
+
+/// What a sensor model did over a run, for summaries.
+struct SensorCounts
+{
+    size_t measurements = 0;  ///< measurements weighed with
+    size_t rejected = 0;      ///< skipped by the outlier gate
+    size_t unknown_ids = 0;   ///< to a beacon or landmark missing from the map
+};
+
+/// Ranges to the beacons of a known map.
+class BeaconRangeSensor : public filter::SensorModel
+{
+   public:
+    BeaconRangeSensor(io::BeaconMap map, RangeSensorConfig cfg);
+    /// The ranges of the coming step and the sensor's stated std (0: unknown).
+    void setObservation(const std::vector<data::RangeMeasurement>& ranges, double stated_std_m);
+    bool addLogLikelihood(const filter::ParticleView& view, double* loglik) override;
+    const SensorCounts& counts() const { return counts_; }
+
+   private:
+    /// Adds one range's log-likelihood; false (restored) if the gate rejects it.
+    bool addRange(const io::Beacon& b, double r, double kr, const filter::ParticleView& view, double* loglik);
+
+    io::BeaconMap map_;
+    RangeSensorConfig cfg_;
+    std::vector<data::RangeMeasurement> ranges_;
+    double stated_std_ = 0;
+    std::vector<double> saved_;
+    SensorCounts counts_;
+};
+
+/// Range and bearing to the landmarks of a known map.
+class RangeBearingSensor : public filter::SensorModel
+{
+   public:
+    RangeBearingSensor(io::BeaconMap map, RangeSensorConfig cfg);
+    void setObservation(const std::vector<data::BearingRangeMeasurement>& m) { meas_ = m; }
+    bool addLogLikelihood(const filter::ParticleView& view, double* loglik) override;
+    const SensorCounts& counts() const { return counts_; }
+
+   private:
+    io::BeaconMap map_;
+    RangeSensorConfig cfg_;
+    std::vector<data::BearingRangeMeasurement> meas_;
+    std::vector<double> term_;
+    SensorCounts counts_;
+};
+
+}  // namespace amm::sensors
