@@ -121,14 +121,15 @@ void placeKeypoint(const std::vector<data::Step>& steps, const std::vector<motio
     composePoint(d, 0.0, side_sign * y, qx, qy);
 }
 
-RevisitResult estimateRevisits(const data::Dataset& ds, const std::vector<io::TimedPose2>& truth,
-                               const RevisitConfig& cfg, const ProcessingParams& processing, double side_sign)
+namespace
+{
+/// Every step must carry a velocity action (the DVL) and some step a side-scan block.
+void checkSteps(const data::Dataset& ds)
 {
     const auto& steps = ds.steps;
-    const size_t T = steps.size();
-    if (T == 0) throw io::InputError(ds.source + ": no steps");
+    if (steps.empty()) throw io::InputError(ds.source + ": no steps");
     size_t withBlock = 0;
-    for (size_t k = 0; k < T; ++k)
+    for (size_t k = 0; k < steps.size(); ++k)
     {
         if (steps[k].motion_kind != data::Step::Motion::Velocity)
             throw io::InputError(ds.source + ": step " + std::to_string(k + 1) +
@@ -138,27 +139,28 @@ RevisitResult estimateRevisits(const data::Dataset& ds, const std::vector<io::Ti
     }
     if (withBlock == 0)
         throw io::InputError(ds.source + ": no step has a side-scan block (amm::CObservationSideScan)");
-    const bool haveTruth = !truth.empty();
-    if (haveTruth)
-    {
-        if (truth.size() != T + 1)
-            throw io::InputError("ground truth: " + std::to_string(truth.size()) + " poses, expected " +
-                                 std::to_string(T + 1) + " (x_0..x_T for the rawlog's " + std::to_string(T) +
-                                 " steps)");
-        for (size_t k = 1; k <= T; ++k)
-            if (std::abs(truth[k].t - steps[k - 1].t) > 1e-3 * std::max(1.0, std::abs(steps[k - 1].t)))
-                throw io::InputError("ground truth: pose " + std::to_string(k) + " at t = " +
-                                     std::to_string(truth[k].t) + " s, but step " + std::to_string(k) +
-                                     " of the rawlog is at t = " + std::to_string(steps[k - 1].t) + " s");
-    }
-    std::vector<motion::Control> u;
-    for (const auto& s : steps) u.push_back(s.u);
-    const auto dr = deadReckoning(motion::Pose2{0, 0, 0}, u);
+}
 
-    RevisitResult R;
-    const size_t W = static_cast<size_t>(cfg.window_blocks);
-    ProcessingParams prm = processing;
-    prm.max_keypoints_per_block = cfg.max_keypoints_per_window;
+/// The truth must be x_0..x_T at the step times (messages start "ground truth:").
+void checkTruth(const std::vector<io::TimedPose2>& truth, const std::vector<data::Step>& steps)
+{
+    const size_t T = steps.size();
+    if (truth.size() != T + 1)
+        throw io::InputError("ground truth: " + std::to_string(truth.size()) + " poses, expected " +
+                             std::to_string(T + 1) + " (x_0..x_T for the rawlog's " + std::to_string(T) + " steps)");
+    for (size_t k = 1; k <= T; ++k)
+        if (std::abs(truth[k].t - steps[k - 1].t) > 1e-3 * std::max(1.0, std::abs(steps[k - 1].t)))
+            throw io::InputError("ground truth: pose " + std::to_string(k) + " at t = " + std::to_string(truth[k].t) +
+                                 " s, but step " + std::to_string(k) + " of the rawlog is at t = " +
+                                 std::to_string(steps[k - 1].t) + " s");
+}
+
+/// Windows of W blocks every window_stride_blocks steps, with their DVL reference poses.
+std::vector<RevisitWindow> makeWindows(const std::vector<data::Step>& steps, const std::vector<motion::Pose2>& dr,
+                                       const RevisitConfig& cfg)
+{
+    std::vector<RevisitWindow> windows;
+    const size_t T = steps.size(), W = static_cast<size_t>(cfg.window_blocks);
     for (size_t s = 1; s + W - 1 <= T; s += static_cast<size_t>(cfg.window_stride_blocks))
     {
         RevisitWindow w;
@@ -166,10 +168,15 @@ RevisitResult estimateRevisits(const data::Dataset& ds, const std::vector<io::Ti
         w.ref_step = s - 1 + W / 2;
         w.t_ref = w.ref_step == 0 ? steps[0].t - steps[0].u.dt : steps[w.ref_step - 1].t;
         w.dvl_ref = dr[w.ref_step];
-        R.windows.push_back(std::move(w));
+        windows.push_back(std::move(w));
     }
+    return windows;
+}
 
-    // Candidate pairs from the DVL navigation only.
+/// Candidate pairs from the DVL navigation only (into R.pairs); returns, per
+/// window, whether it is in some pair.
+std::vector<char> candidatePairs(const RevisitConfig& cfg, RevisitResult& R)
+{
     const double maxTurn = cfg.max_heading_difference_deg * M_PI / 180.0;
     std::vector<char> used(R.windows.size(), 0);
     for (size_t a = 0; a < R.windows.size(); ++a)
@@ -188,92 +195,128 @@ RevisitResult estimateRevisits(const data::Dataset& ds, const std::vector<io::Ti
             used[a] = used[b] = 1;
             R.pairs.push_back(std::move(p));
         }
+    return used;
+}
 
+/// The pings of the window's W blocks, concatenated (equal sample counts and
+/// range); false, with w.why and a counted warning, when they cannot be.
+bool windowPings(const std::vector<data::Step>& steps, size_t W, RevisitWindow& w,
+                 std::map<std::string, size_t>& warnings, std::vector<SideScanPing>& pings)
+{
+    const CObservationSideScan* first = nullptr;
+    for (size_t k = w.first_step; k < w.first_step + W; ++k)
+    {
+        const auto* b = blockOf(steps[k - 1]);
+        if (!b)
+        {
+            w.why = "step " + std::to_string(k) + " has no side-scan block";
+            ++warnings["step_without_block"];
+            return false;
+        }
+        if (!first) first = b;
+        for (const auto& p : b->pings)
+            if (p.port.size() != first->pings[0].port.size() || p.stbd.size() != first->pings[0].stbd.size() ||
+                p.slant_range_m != first->pings[0].slant_range_m)
+            {
+                w.why = "step " + std::to_string(k) + ": block's sample counts or range differ";
+                ++warnings["window_blocks_differ"];
+                return false;
+            }
+        pings.insert(pings.end(), b->pings.begin(), b->pings.end());
+    }
+    return true;
+}
+
+/// SIFT on the window's pings; its landmarks placed in the window's reference
+/// frame by the DVL (placeKeypoint).
+void processWindow(const std::vector<data::Step>& steps, const std::vector<motion::Pose2>& dr, size_t W,
+                   const ProcessingParams& prm, double side_sign, RevisitWindow& w,
+                   std::map<std::string, size_t>& warnings)
+{
+    std::vector<SideScanPing> pings;
+    if (!windowPings(steps, W, w, warnings, pings)) return;
+    const auto b = processBlock(pings, 0, pings.size(), prm);
+    for (const auto& [kind, n] : b.warning_counts) warnings[kind] += n;
+    w.keypoints_detected = b.keypoints_detected;
+    if (!b.ok)
+    {
+        w.why = b.skip_reason;
+        ++warnings["window_not_processed"];
+        return;
+    }
+    w.ok = true;
+    w.landmarks = b.landmarks;
+    w.t = keypointTimes(pings, w.landmarks);
+    for (size_t j = 0; j < w.landmarks.size(); ++j)
+    {
+        double qx, qy;
+        placeKeypoint(steps, dr, w.dvl_ref, w.t[j], w.landmarks[j].y_m, qx, qy, side_sign);
+        w.landmarks[j].x_m = qx;
+        w.landmarks[j].y_m = qy;
+    }
+}
+
+/// Motion of one pair: DVL, truth (when given) and the sonar's rigid fit of
+/// the two windows' landmarks (B's turned descriptors for opposite headings).
+void pairMotion(const std::vector<RevisitWindow>& windows, const std::vector<io::TimedPose2>& truth,
+                const MatchParams& match, RevisitPair& p)
+{
+    const auto& A = windows[p.a];
+    const auto& B = windows[p.b];
+    p.dvl = relativePose(A.dvl_ref, B.dvl_ref);
+    if (!truth.empty())
+    {
+        const auto& ta = truth[A.ref_step];
+        const auto& tb = truth[B.ref_step];
+        p.truth = relativePose({ta.x, ta.y, ta.yaw}, {tb.x, tb.y, tb.yaw});
+        p.has_truth = true;
+        p.dvl_error_m = std::hypot(p.dvl.x - p.truth.x, p.dvl.y - p.truth.y);
+        p.dvl_heading_error_rad = motion::wrapToPi(p.dvl.yaw - p.truth.yaw);
+    }
+    if (!A.ok || !B.ok)
+    {
+        p.sonar.why = "window " + std::to_string(A.ok ? p.b : p.a) + " not processed: " + (A.ok ? B.why : A.why);
+        return;
+    }
+    std::vector<SeabedLandmark> lb = B.landmarks;
+    if (p.opposite)
+        for (auto& L : lb) L.descriptor = L.descriptor_turned;
+    p.sonar = estimateBlockMotion(A.landmarks, lb, match);
+    if (p.sonar.ok && p.has_truth)
+    {
+        p.sonar_error_m = std::hypot(p.sonar.dx_m - p.truth.x, p.sonar.dy_m - p.truth.y);
+        p.sonar_heading_error_rad = motion::wrapToPi(p.sonar.dheading_rad - p.truth.yaw);
+    }
+}
+}  // namespace
+
+RevisitResult estimateRevisits(const data::Dataset& ds, const std::vector<io::TimedPose2>& truth,
+                               const RevisitConfig& cfg, const ProcessingParams& processing, double side_sign)
+{
+    const auto& steps = ds.steps;
+    checkSteps(ds);
+    if (!truth.empty()) checkTruth(truth, steps);
+    std::vector<motion::Control> u;
+    for (const auto& s : steps) u.push_back(s.u);
+    const auto dr = deadReckoning(motion::Pose2{0, 0, 0}, u);
+
+    RevisitResult R;
+    R.windows = makeWindows(steps, dr, cfg);
+    const std::vector<char> used = candidatePairs(cfg, R);
     // SIFT on the windows that are in some pair.
+    ProcessingParams prm = processing;
+    prm.max_keypoints_per_block = cfg.max_keypoints_per_window;
     for (size_t i = 0; i < R.windows.size(); ++i)
     {
-        auto& w = R.windows[i];
         if (!used[i])
-        {
-            w.why = "in no candidate pair";
-            continue;
-        }
-        // Concatenate the window's blocks (equal sample counts and range).
-        std::vector<SideScanPing> pings;
-        const CObservationSideScan* first = nullptr;
-        for (size_t k = w.first_step; k < w.first_step + W && w.why.empty(); ++k)
-        {
-            const auto* b = blockOf(steps[k - 1]);
-            if (!b)
-            {
-                w.why = "step " + std::to_string(k) + " has no side-scan block";
-                ++R.warnings["step_without_block"];
-                break;
-            }
-            if (!first) first = b;
-            for (const auto& p : b->pings)
-                if (p.port.size() != first->pings[0].port.size() || p.stbd.size() != first->pings[0].stbd.size() ||
-                    p.slant_range_m != first->pings[0].slant_range_m)
-                {
-                    w.why = "step " + std::to_string(k) + ": block's sample counts or range differ";
-                    ++R.warnings["window_blocks_differ"];
-                    break;
-                }
-            pings.insert(pings.end(), b->pings.begin(), b->pings.end());
-        }
-        if (!w.why.empty()) continue;
-        const auto b = processBlock(pings, 0, pings.size(), prm);
-        for (const auto& [kind, n] : b.warning_counts) R.warnings[kind] += n;
-        w.keypoints_detected = b.keypoints_detected;
-        if (!b.ok)
-        {
-            w.why = b.skip_reason;
-            ++R.warnings["window_not_processed"];
-            continue;
-        }
-        w.ok = true;
-        w.landmarks = b.landmarks;
-        w.t = keypointTimes(pings, w.landmarks);
-        for (size_t j = 0; j < w.landmarks.size(); ++j)
-        {
-            double qx, qy;
-            placeKeypoint(steps, dr, w.dvl_ref, w.t[j], w.landmarks[j].y_m, qx, qy, side_sign);
-            w.landmarks[j].x_m = qx;
-            w.landmarks[j].y_m = qy;
-        }
+            R.windows[i].why = "in no candidate pair";
+        else
+            processWindow(steps, dr, static_cast<size_t>(cfg.window_blocks), prm, side_sign, R.windows[i], R.warnings);
     }
-
-    // Motion of every pair: sonar, DVL, truth.
     for (auto& p : R.pairs)
     {
-        const auto& A = R.windows[p.a];
-        const auto& B = R.windows[p.b];
-        p.dvl = relativePose(A.dvl_ref, B.dvl_ref);
-        if (haveTruth)
-        {
-            const auto& ta = truth[A.ref_step];
-            const auto& tb = truth[B.ref_step];
-            p.truth = relativePose({ta.x, ta.y, ta.yaw}, {tb.x, tb.y, tb.yaw});
-            p.has_truth = true;
-            p.dvl_error_m = std::hypot(p.dvl.x - p.truth.x, p.dvl.y - p.truth.y);
-            p.dvl_heading_error_rad = motion::wrapToPi(p.dvl.yaw - p.truth.yaw);
-        }
-        if (!A.ok || !B.ok)
-        {
-            p.sonar.why = "window " + std::to_string(A.ok ? p.b : p.a) + " not processed: " + (A.ok ? B.why : A.why);
-            continue;
-        }
-        std::vector<SeabedLandmark> lb = B.landmarks;
-        if (p.opposite)
-            for (auto& L : lb) L.descriptor = L.descriptor_turned;
-        p.sonar = estimateBlockMotion(A.landmarks, lb, cfg.match);
-        if (!p.sonar.ok) continue;
-        ++R.fitted;
-        if (haveTruth)
-        {
-            p.sonar_error_m = std::hypot(p.sonar.dx_m - p.truth.x, p.sonar.dy_m - p.truth.y);
-            p.sonar_heading_error_rad = motion::wrapToPi(p.sonar.dheading_rad - p.truth.yaw);
-        }
+        pairMotion(R.windows, truth, cfg.match, p);
+        R.fitted += p.sonar.ok;
     }
     if (R.pairs.empty()) ++R.warnings["no_candidate_pairs"];
     else if (R.fitted == 0) ++R.warnings["no_pair_fitted"];

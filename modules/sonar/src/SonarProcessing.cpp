@@ -154,41 +154,32 @@ double acrossTrack(double col, int port_cols, double res_m)
 
 namespace
 {
+/// Counts a recoverable problem of the block by kind and keeps its message.
 void warn(BlockResult& b, const std::string& kind, const std::string& msg)
 {
     ++b.warning_counts[kind];
     b.warnings.push_back(msg);
 }
 
-BlockResult skip(BlockResult b, const std::string& kind, const std::string& reason)
+/// Marks the block as not processed, with its reason counted as a warning; returns false.
+bool skip(BlockResult& b, const std::string& kind, const std::string& reason)
 {
     b.ok = false;
     b.skip_reason = reason;
     ++b.warning_counts[kind];
     b.warnings.push_back(reason);
-    return b;
+    return false;
 }
 
+/// An altitude the slant-to-ground correction can use: in (0, slant range).
 bool validAltitude(const SideScanPing& p)
 {
     return std::isfinite(p.altitude_m) && p.altitude_m > 0 && p.altitude_m < p.slant_range_m;
 }
-}  // namespace
 
-BlockResult processBlock(const std::vector<SideScanPing>& pings, size_t begin, size_t end,
-                         const ProcessingParams& prm)
+/// Rows must be usable: both sides present with equal length, a positive range.
+bool checkRows(const std::vector<SideScanPing>& pings, size_t begin, size_t end, BlockResult& b)
 {
-    BlockResult b;
-    end = std::min(end, pings.size());
-    b.first_ping = begin;
-    b.num_pings = end > begin ? end - begin : 0;
-    const std::string where = "pings " + std::to_string(begin) + ".." + std::to_string(end == 0 ? 0 : end - 1);
-    if (b.num_pings == 0) return skip(b, "empty_block", "block with no pings");
-    if (static_cast<int>(b.num_pings) < prm.min_pings_per_block)
-        return skip(b, "short_block", where + ": " + std::to_string(b.num_pings) + " pings, fewer than min_pings_per_block = " +
-                                          std::to_string(prm.min_pings_per_block));
-
-    // Rows must be usable: both sides present with equal length, a positive range.
     for (size_t i = begin; i < end; ++i)
     {
         const auto& p = pings[i];
@@ -200,9 +191,22 @@ BlockResult processBlock(const std::vector<SideScanPing>& pings, size_t begin, s
             return skip(b, "bad_range", "ping " + std::to_string(i) + ": slant range " + std::to_string(p.slant_range_m) +
                                             " m (expected > 0)");
     }
+    return true;
+}
 
-    // Altitudes: a ping with altitude outside (0, R) borrows the nearest valid one.
-    std::vector<double> alt(b.num_pings);
+/// Altitude of each ping of the block, the highest one and the shortest range.
+struct BlockAltitudes
+{
+    std::vector<double> h_m;  ///< per ping of the block
+    double max_h_m = 0, min_range_m = 0;
+};
+
+/// Altitudes: a ping with altitude outside (0, R) borrows the nearest valid one
+/// (a warning); false (block skipped) when no ping has a valid altitude.
+bool blockAltitudes(const std::vector<SideScanPing>& pings, size_t begin, size_t end, const std::string& where,
+                    BlockResult& b, BlockAltitudes& a)
+{
+    a.h_m.assign(b.num_pings, 0.0);
     std::vector<int> valid;
     for (size_t i = begin; i < end; ++i)
         if (validAltitude(pings[i])) valid.push_back(static_cast<int>(i));
@@ -210,14 +214,15 @@ BlockResult processBlock(const std::vector<SideScanPing>& pings, size_t begin, s
         return skip(b, "bad_altitude", where + ": no ping has an altitude in (0, slant range) (altitude " +
                                            std::to_string(pings[begin].altitude_m) + " m, range " +
                                            std::to_string(pings[begin].slant_range_m) + " m)");
-    double hMax = 0, rMin = pings[begin].slant_range_m;
+    a.max_h_m = 0;
+    a.min_range_m = pings[begin].slant_range_m;
     for (size_t i = begin; i < end; ++i)
     {
         double h = pings[i].altitude_m;
         if (!validAltitude(pings[i]))
         {
-            const int near = *std::min_element(valid.begin(), valid.end(), [&](int a, int c) {
-                return std::abs(a - static_cast<int>(i)) < std::abs(c - static_cast<int>(i));
+            const int near = *std::min_element(valid.begin(), valid.end(), [&](int x, int c) {
+                return std::abs(x - static_cast<int>(i)) < std::abs(c - static_cast<int>(i));
             });
             h = pings[near].altitude_m;
             std::ostringstream m;
@@ -225,13 +230,19 @@ BlockResult processBlock(const std::vector<SideScanPing>& pings, size_t begin, s
               << ") m; used " << h << " m from ping " << near;
             warn(b, "altitude_substituted", m.str());
         }
-        alt[i - begin] = h;
-        hMax = std::max(hMax, h);
-        rMin = std::min(rMin, pings[i].slant_range_m);
+        a.h_m[i - begin] = h;
+        a.max_h_m = std::max(a.max_h_m, h);
+        a.min_range_m = std::min(a.min_range_m, pings[i].slant_range_m);
     }
+    return true;
+}
 
-    // Ground image.
-    double swath = std::sqrt(rMin * rMin - hMax * hMax);
+/// Ground-range image of the block (b.ground) after the along-track median;
+/// false (block skipped) when the swath gives fewer than 8 columns per side.
+bool groundImage(const std::vector<SideScanPing>& pings, size_t begin, const BlockAltitudes& a,
+                 const ProcessingParams& prm, const std::string& where, BlockResult& b)
+{
+    double swath = std::sqrt(a.min_range_m * a.min_range_m - a.max_h_m * a.max_h_m);
     if (prm.max_ground_range_m > 0) swath = std::min(swath, prm.max_ground_range_m);
     const int P = static_cast<int>(std::floor(swath / prm.ground_resolution_m));
     if (P < 8)
@@ -246,8 +257,8 @@ BlockResult processBlock(const std::vector<SideScanPing>& pings, size_t begin, s
     for (int r = 0; r < g.rows; ++r)
     {
         const auto& p = pings[begin + r];
-        const auto port = slantToGround(p.port, p.slant_range_m, alt[r], g.resolution_m, P);
-        const auto stbd = slantToGround(p.stbd, p.slant_range_m, alt[r], g.resolution_m, P);
+        const auto port = slantToGround(p.port, p.slant_range_m, a.h_m[r], g.resolution_m, P);
+        const auto stbd = slantToGround(p.stbd, p.slant_range_m, a.h_m[r], g.resolution_m, P);
         for (int j = 0; j < P; ++j)
         {
             g.at(r, P - 1 - j) = port[j];
@@ -255,28 +266,44 @@ BlockResult processBlock(const std::vector<SideScanPing>& pings, size_t begin, s
         }
     }
     alongTrackMedian(g, prm.median_kernel_pings);
+    return true;
+}
 
-    // 8-bit normalisation.
+/// The image's samples, each column divided by its mean when `normalise` (range gain).
+std::vector<float> columnGainNormalised(const GroundImage& g, bool normalise)
+{
+    std::vector<float> v = g.data;
+    if (!normalise) return v;
+    for (int c = 0; c < g.cols; ++c)
+    {
+        double m = 0;
+        for (int r = 0; r < g.rows; ++r) m += v[size_t(r) * g.cols + c];
+        m /= g.rows;
+        for (int r = 0; r < g.rows; ++r) v[size_t(r) * g.cols + c] = m > 0 ? float(v[size_t(r) * g.cols + c] / m) : 0.0f;
+    }
+    return v;
+}
+
+/// The q-th percentile (nearest rank) of `v`, which it partially reorders.
+float percentile(std::vector<float>& v, double q)
+{
+    const size_t k = std::min(v.size() - 1, static_cast<size_t>(q / 100.0 * (v.size() - 1) + 0.5));
+    std::nth_element(v.begin(), v.begin() + k, v.end());
+    return v[k];
+}
+
+/// 8-bit image (b.image): column gain, then the clip percentiles mapped to 0
+/// and 255; false (block skipped) when the block has no contrast.
+bool normaliseTo8Bit(const ProcessingParams& prm, const std::string& where, BlockResult& b)
+{
+    const GroundImage& g = b.ground;
     const auto [mnIt, mxIt] = std::minmax_element(g.data.begin(), g.data.end());
     if (*mnIt == *mxIt)
         return skip(b, "no_contrast", where + ": every sample is " + std::to_string(*mnIt) +
                                           " (all-black or all-saturated block)");
-    std::vector<float> v = g.data;
-    if (prm.column_gain_normalisation)
-        for (int c = 0; c < g.cols; ++c)
-        {
-            double m = 0;
-            for (int r = 0; r < g.rows; ++r) m += v[size_t(r) * g.cols + c];
-            m /= g.rows;
-            for (int r = 0; r < g.rows; ++r) v[size_t(r) * g.cols + c] = m > 0 ? float(v[size_t(r) * g.cols + c] / m) : 0.0f;
-        }
+    const std::vector<float> v = columnGainNormalised(g, prm.column_gain_normalisation);
     std::vector<float> sorted = v;
-    auto pct = [&](double q) {
-        const size_t k = std::min(sorted.size() - 1, static_cast<size_t>(q / 100.0 * (sorted.size() - 1) + 0.5));
-        std::nth_element(sorted.begin(), sorted.begin() + k, sorted.end());
-        return sorted[k];
-    };
-    const float lo = pct(prm.clip_low_percent), hi = pct(prm.clip_high_percent);
+    const float lo = percentile(sorted, prm.clip_low_percent), hi = percentile(sorted, prm.clip_high_percent);
     if (!(hi > lo))
         return skip(b, "no_contrast", where + ": percentiles " + std::to_string(prm.clip_low_percent) + "% and " +
                                           std::to_string(prm.clip_high_percent) + "% are equal (" +
@@ -284,11 +311,51 @@ BlockResult processBlock(const std::vector<SideScanPing>& pings, size_t begin, s
     b.image.resize(v.size());
     for (size_t i = 0; i < v.size(); ++i)
         b.image[i] = static_cast<uint8_t>(std::lround(std::clamp((v[i] - lo) / (hi - lo), 0.0f, 1.0f) * 255.0f));
+    return true;
+}
 
-    b.along_m = alongTrackOffsets(pings, begin, end, prm.ping_spacing_m);
+/// SIFT keypoints of the block with their descriptors (rows match `kps`).
+struct SiftKeypoints
+{
+    std::vector<cv::KeyPoint> kps;
+    cv::Mat desc;         ///< at each keypoint's orientation (0 when upright)
+    cv::Mat desc_turned;  ///< upright only: at orientation 180°; else empty
+    size_t detected = 0;  ///< keypoints SIFT found, before de-duplication
+};
 
-    // SIFT, strongest `max_keypoints_per_block` by response.
-    cv::Mat img(g.rows, g.cols, CV_8UC1, b.image.data());
+/// Upright SIFT: detect, drop the orientation copies (same point and scale),
+/// then compute the descriptors at angle 0 and at 180°.
+SiftKeypoints uprightSift(cv::SIFT& sift, const cv::Mat& img)
+{
+    SiftKeypoints s;
+    std::vector<cv::KeyPoint> det;
+    sift.detect(img, det);
+    s.detected = det.size();
+    std::stable_sort(det.begin(), det.end(),
+                     [](const cv::KeyPoint& a, const cv::KeyPoint& c) { return a.response > c.response; });
+    for (auto& kp : det)
+    {
+        bool dup = false;
+        for (const auto& k : s.kps)
+            dup = dup || (std::abs(k.pt.x - kp.pt.x) < 1e-3f && std::abs(k.pt.y - kp.pt.y) < 1e-3f &&
+                          std::abs(k.size - kp.size) < 1e-3f);
+        if (dup) continue;
+        kp.angle = 0;
+        s.kps.push_back(kp);
+    }
+    if (!s.kps.empty())
+    {
+        sift.compute(img, s.kps, s.desc);
+        auto turned = s.kps;
+        for (auto& kp : turned) kp.angle = 180;
+        sift.compute(img, turned, s.desc_turned);
+    }
+    return s;
+}
+
+/// Blurs the 8-bit image in place (despeckle_sigma_px), then runs SIFT on it.
+SiftKeypoints detectKeypoints(cv::Mat& img, const ProcessingParams& prm)
+{
     if (prm.despeckle_sigma_px > 0)
     {
         cv::Mat blurred;
@@ -296,50 +363,23 @@ BlockResult processBlock(const std::vector<SideScanPing>& pings, size_t begin, s
         blurred.copyTo(img);  // into b.image: the image the keypoints are found on
     }
     auto sift = cv::SIFT::create(0, 3, prm.sift_contrast_threshold, prm.sift_edge_threshold, prm.sift_sigma);
-    std::vector<cv::KeyPoint> all;
-    cv::Mat desc, descTurned;
-    if (prm.sift_upright)
+    if (prm.sift_upright) return uprightSift(*sift, img);
+    SiftKeypoints s;
+    sift->detectAndCompute(img, cv::noArray(), s.kps, s.desc);
+    s.detected = s.kps.size();  // including orientation duplicates
+    return s;
+}
+
+/// Polarity of each keypoint: mean of its inner disc minus mean of the ring
+/// around it, over 255 (> 0 bright, < 0 dark).
+std::vector<float> keypointContrast(const std::vector<cv::KeyPoint>& kps, const BlockResult& b)
+{
+    const GroundImage& g = b.ground;
+    std::vector<float> contrast(kps.size(), 0.0f);
+    for (size_t k = 0; k < kps.size(); ++k)
     {
-        // Detect, drop the orientation copies (same point and scale), then
-        // compute the descriptors at angle 0.
-        std::vector<cv::KeyPoint> det;
-        sift->detect(img, det);
-        b.keypoints_detected = det.size();
-        std::stable_sort(det.begin(), det.end(),
-                         [](const cv::KeyPoint& a, const cv::KeyPoint& c) { return a.response > c.response; });
-        for (auto& kp : det)
-        {
-            bool dup = false;
-            for (const auto& k : all)
-                dup = dup || (std::abs(k.pt.x - kp.pt.x) < 1e-3f && std::abs(k.pt.y - kp.pt.y) < 1e-3f &&
-                              std::abs(k.size - kp.size) < 1e-3f);
-            if (dup) continue;
-            kp.angle = 0;
-            all.push_back(kp);
-        }
-        if (!all.empty())
-        {
-            sift->compute(img, all, desc);
-            auto turned = all;
-            for (auto& kp : turned) kp.angle = 180;
-            sift->compute(img, turned, descTurned);
-        }
-    }
-    else
-    {
-        sift->detectAndCompute(img, cv::noArray(), all, desc);
-        b.keypoints_detected = all.size();  // including orientation duplicates
-    }
-    std::vector<int> order(all.size());
-    std::iota(order.begin(), order.end(), 0);
-    std::stable_sort(order.begin(), order.end(),
-                     [&](int a, int c) { return all[a].response > all[c].response; });
-    // Polarity of each keypoint: inner disc against the ring around it.
-    std::vector<float> contrast(all.size(), 0.0f);
-    for (size_t k = 0; k < all.size(); ++k)
-    {
-        const double r1 = std::max(1.0, all[k].size / 4.0), r2 = std::max(2.0, all[k].size / 2.0);
-        const int cx = static_cast<int>(std::lround(all[k].pt.x)), cy = static_cast<int>(std::lround(all[k].pt.y));
+        const double r1 = std::max(1.0, kps[k].size / 4.0), r2 = std::max(2.0, kps[k].size / 2.0);
+        const int cx = static_cast<int>(std::lround(kps[k].pt.x)), cy = static_cast<int>(std::lround(kps[k].pt.y));
         const int R = static_cast<int>(std::ceil(r2));
         double si = 0, so = 0;
         int ni = 0, no = 0;
@@ -357,13 +397,25 @@ BlockResult processBlock(const std::vector<SideScanPing>& pings, size_t begin, s
             }
         if (ni && no) contrast[k] = static_cast<float>((si / ni - so / no) / 255.0);
     }
-    // One landmark per seabed point: SIFT repeats a keypoint once per dominant
-    // orientation; keep the strongest copy of keypoints closer than 1 pixel.
+    return contrast;
+}
+
+/// Indices of the keypoints that become landmarks, strongest first: at most
+/// max_keypoints_per_block, outside min_ground_range_m, of the wanted polarity,
+/// and one per seabed point (SIFT repeats a keypoint once per dominant
+/// orientation; the strongest copy of keypoints closer than 1 pixel is kept).
+std::vector<int> selectKeypoints(const std::vector<cv::KeyPoint>& all, const std::vector<float>& contrast,
+                                 const GroundImage& g, const ProcessingParams& prm)
+{
+    std::vector<int> order(all.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(),
+                     [&](int a, int c) { return all[a].response > all[c].response; });
     std::vector<int> kept;
     for (const int k : order)
     {
         if (static_cast<int>(kept.size()) >= prm.max_keypoints_per_block) break;
-        if (std::abs(acrossTrack(all[k].pt.x, P, g.resolution_m)) < prm.min_ground_range_m) continue;
+        if (std::abs(acrossTrack(all[k].pt.x, g.port_cols, g.resolution_m)) < prm.min_ground_range_m) continue;
         if ((prm.keypoint_polarity == ProcessingParams::Polarity::Bright && !(contrast[k] > 0)) ||
             (prm.keypoint_polarity == ProcessingParams::Polarity::Dark && !(contrast[k] < 0)))
             continue;
@@ -375,28 +427,72 @@ BlockResult processBlock(const std::vector<SideScanPing>& pings, size_t begin, s
         }
         if (!dup) kept.push_back(k);
     }
-    order = kept;
-    for (const int k : order)
-    {
-        const auto& kp = all[k];
-        SeabedLandmark L;
-        L.row = kp.pt.y;
-        L.col = kp.pt.x;
-        L.response = kp.response;
-        L.size_px = kp.size;
-        L.contrast = contrast[k];
-        L.y_m = acrossTrack(kp.pt.x, P, g.resolution_m);
-        const double rr = std::clamp(static_cast<double>(kp.pt.y), 0.0, double(g.rows - 1));
-        const int r0 = static_cast<int>(std::floor(rr));
-        const int r1 = std::min(r0 + 1, g.rows - 1);
-        L.x_m = b.along_m[r0] + (rr - r0) * (b.along_m[r1] - b.along_m[r0]);
-        for (int d = 0; d < 128; ++d) L.descriptor[d] = desc.at<float>(k, d);
-        for (int d = 0; d < 128; ++d) L.descriptor_turned[d] = descTurned.empty() ? L.descriptor[d] : descTurned.at<float>(k, d);
-        b.landmarks.push_back(L);
-    }
+    return kept;
+}
+
+/// Landmark of keypoint k: image position, seabed position (x from the rows'
+/// along-track offsets, y across track) and its descriptors.
+SeabedLandmark makeLandmark(const SiftKeypoints& s, int k, float contrast, const BlockResult& b)
+{
+    const auto& kp = s.kps[k];
+    const GroundImage& g = b.ground;
+    SeabedLandmark L;
+    L.row = kp.pt.y;
+    L.col = kp.pt.x;
+    L.response = kp.response;
+    L.size_px = kp.size;
+    L.contrast = contrast;
+    L.y_m = acrossTrack(kp.pt.x, g.port_cols, g.resolution_m);
+    const double rr = std::clamp(static_cast<double>(kp.pt.y), 0.0, double(g.rows - 1));
+    const int r0 = static_cast<int>(std::floor(rr));
+    const int r1 = std::min(r0 + 1, g.rows - 1);
+    L.x_m = b.along_m[r0] + (rr - r0) * (b.along_m[r1] - b.along_m[r0]);
+    for (int d = 0; d < 128; ++d) L.descriptor[d] = s.desc.at<float>(k, d);
+    for (int d = 0; d < 128; ++d)
+        L.descriptor_turned[d] = s.desc_turned.empty() ? L.descriptor[d] : s.desc_turned.at<float>(k, d);
+    return L;
+}
+
+/// SIFT on the 8-bit image, strongest `max_keypoints_per_block` by response, as landmarks.
+void extractLandmarks(const ProcessingParams& prm, const std::string& where, BlockResult& b)
+{
+    cv::Mat img(b.ground.rows, b.ground.cols, CV_8UC1, b.image.data());
+    const SiftKeypoints s = detectKeypoints(img, prm);
+    b.keypoints_detected = s.detected;
+    const std::vector<float> contrast = keypointContrast(s.kps, b);
+    for (const int k : selectKeypoints(s.kps, contrast, b.ground, prm))
+        b.landmarks.push_back(makeLandmark(s, k, contrast[k], b));
     if (b.landmarks.empty())
         warn(b, "no_keypoints", where + ": no SIFT keypoint above contrast threshold " +
                                     std::to_string(prm.sift_contrast_threshold));
+}
+}  // namespace
+
+BlockResult processBlock(const std::vector<SideScanPing>& pings, size_t begin, size_t end,
+                         const ProcessingParams& prm)
+{
+    BlockResult b;
+    end = std::min(end, pings.size());
+    b.first_ping = begin;
+    b.num_pings = end > begin ? end - begin : 0;
+    const std::string where = "pings " + std::to_string(begin) + ".." + std::to_string(end == 0 ? 0 : end - 1);
+    if (b.num_pings == 0)
+    {
+        skip(b, "empty_block", "block with no pings");
+        return b;
+    }
+    if (static_cast<int>(b.num_pings) < prm.min_pings_per_block)
+    {
+        skip(b, "short_block", where + ": " + std::to_string(b.num_pings) + " pings, fewer than min_pings_per_block = " +
+                                   std::to_string(prm.min_pings_per_block));
+        return b;
+    }
+    BlockAltitudes alt;
+    if (!checkRows(pings, begin, end, b) || !blockAltitudes(pings, begin, end, where, b, alt) ||
+        !groundImage(pings, begin, alt, prm, where, b) || !normaliseTo8Bit(prm, where, b))
+        return b;
+    b.along_m = alongTrackOffsets(pings, begin, end, prm.ping_spacing_m);
+    extractLandmarks(prm, where, b);
     b.ok = true;
     return b;
 }

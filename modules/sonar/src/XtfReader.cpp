@@ -94,31 +94,10 @@ mrpt::Clock::time_point pingTime(const Bytes& b, size_t off)
     return mrpt::Clock::fromDouble(static_cast<double>(t) + hsec / 100.0);
 }
 
-}  // namespace
-
-size_t XtfFile::skipped() const
+/// XTFFILEHEADER with its CHANINFO array (into `x`); returns the header's size
+/// in bytes, where the first packet starts.
+size_t readFileHeader(const Bytes& b, XtfFile& x)
 {
-    size_t n = 0;
-    for (const auto& [type, count] : skipped_by_type) n += count;
-    return n;
-}
-
-XtfFile readXtf(const std::string& path)
-{
-    std::ifstream f(path, std::ios::binary);
-    if (!f) throw io::InputError(path + ": cannot open XTF file");
-    std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-    if (f.bad()) throw io::InputError(path + ": read error");
-    return parseXtf(bytes, path);
-}
-
-XtfFile parseXtf(const std::vector<uint8_t>& data, const std::string& name)
-{
-    const Bytes b(data, name);
-    XtfFile x;
-    x.path = name;
-
-    // --- XTFFILEHEADER
     const auto format = b.get<uint8_t>(0, "FileFormat");
     if (format != kFileFormat)
         b.fail(0, "FileFormat " + hex(format) + " is not XTF (expected " + hex(kFileFormat) + ")");
@@ -147,124 +126,189 @@ XtfFile parseXtf(const std::vector<uint8_t>& data, const std::string& name)
         ci.frequency_khz = b.get<float>(o + 32, "Frequency");
         x.channels.push_back(ci);
     }
+    return headerBytes;
+}
 
-    // --- packets
-    size_t off = headerBytes;
+/// The fields every packet starts with.
+struct PacketHeader
+{
+    int type = 0;         ///< HeaderType
+    uint32_t nbytes = 0;  ///< NumBytesThisRecord: the whole packet
+};
+
+/// Packet header at `off`, checked: magic number, a size that fits in the file.
+PacketHeader readPacketHeader(const Bytes& b, size_t off)
+{
+    const auto magic = b.get<uint16_t>(off, "MagicNumber");
+    if (magic != kPacketMagic)
+        b.fail(off, "packet MagicNumber " + hex(magic) + " (expected " + hex(kPacketMagic) + ")");
+    PacketHeader h;
+    h.type = b.get<uint8_t>(off + 2, "HeaderType");
+    h.nbytes = b.get<uint32_t>(off + 10, "NumBytesThisRecord");
+    if (h.nbytes < 14)
+        b.fail(off + 10, "NumBytesThisRecord = " + std::to_string(h.nbytes) + " (expected at least 14)");
+    if (off + h.nbytes > b.size())
+        b.fail(off, "packet of type " + std::to_string(h.type) + " claims " + std::to_string(h.nbytes) +
+                        " bytes but only " + std::to_string(b.size() - off) + " remain (truncated file)");
+    return h;
+}
+
+/// Time, navigation and altitude of the XTFPINGHEADER at `off` (navigation only
+/// when its coordinates are not both 0; lat/lon only when nav_units is 3).
+void readPingHeader(const Bytes& b, size_t off, int nav_units, SideScanPing& p)
+{
+    p.timestamp = pingTime(b, off);
+    const double lat = b.get<double>(off + 160, "SensorYcoordinate");
+    const double lon = b.get<double>(off + 168, "SensorXcoordinate");
+    p.has_nav = !(lat == 0.0 && lon == 0.0);
+    if (p.has_nav)
+    {
+        if (nav_units == 3)
+        {
+            p.lat_deg = lat;
+            p.lon_deg = lon;
+            if (!(std::abs(lat) <= 90.0) || !(std::abs(lon) <= 360.0))
+                b.fail(off + 160, "SensorYcoordinate/SensorXcoordinate = " + std::to_string(lat) + ", " +
+                                      std::to_string(lon) + " are not latitude/longitude in degrees");
+        }
+        else
+        {
+            p.lat_deg = p.lon_deg = std::nan("");  // projected coordinates: not kept
+        }
+        p.speed_mps = b.get<float>(off + 152, "SensorSpeed") * kKnotToMps;
+        p.heading_rad = b.get<float>(off + 212, "SensorHeading") * kDegToRad;
+        p.depth_m = b.get<float>(off + 192, "SensorDepth");
+        p.pitch_rad = b.get<float>(off + 204, "SensorPitch") * kDegToRad;
+        p.roll_rad = b.get<float>(off + 208, "SensorRoll") * kDegToRad;
+    }
+    p.altitude_m = b.get<float>(off + 196, "SensorPrimaryAltitude");
+}
+
+/// `ns` samples of `bps` bytes (1 or 2) at `off`, widened to uint16 without scaling.
+std::vector<uint16_t> readSamples(const Bytes& b, size_t off, size_t ns, int bps)
+{
+    std::vector<uint16_t> row(ns);
+    const uint8_t* s = b.ptr(off);
+    for (size_t i = 0; i < ns; ++i)
+    {
+        if (bps == 1)
+            row[i] = s[i];
+        else
+            std::memcpy(&row[i], s + 2 * i, 2);
+    }
+    return row;
+}
+
+/// Slant ranges of the side-scan channels of one ping (−1: channel absent).
+struct PingRanges
+{
+    double port = -1, stbd = -1;
+    size_t stbd_off = 0;  ///< byte of the starboard SlantRange, for messages
+};
+
+/// One XTFPINGCHANHEADER at `co` and its samples (side-scan rows into `p`,
+/// port reversed to near range first); returns where the next channel starts.
+size_t readChannel(const Bytes& b, size_t co, size_t end, int c, int nchan, const XtfFile& x, SideScanPing& p,
+                   PingRanges& ranges)
+{
+    if (co + kChanHeaderBytes > end)
+        b.fail(co, "XTFPINGCHANHEADER " + std::to_string(c) + " of " + std::to_string(nchan) +
+                       " runs past the end of its packet at byte " + std::to_string(end));
+    const int chNum = b.get<uint16_t>(co, "ChannelNumber");
+    if (chNum >= static_cast<int>(x.channels.size()))
+        b.fail(co, "ChannelNumber " + std::to_string(chNum) + " but the file header declares " +
+                       std::to_string(x.channels.size()) + " channels");
+    const auto& ci = x.channels[chNum];
+    const double slant = b.get<float>(co + 4, "SlantRange");
+    const auto ns = b.get<uint32_t>(co + 42, "NumSamples");
+    const int bps = ci.bytes_per_sample;
+    const size_t so = co + kChanHeaderBytes;
+    const bool sideScan = ci.type == kChannelPort || ci.type == kChannelStbd;
+    if (sideScan && bps != 1 && bps != 2)
+        b.fail(kChanInfoOffset + chNum * kChanInfoBytes + 6,
+               "BytesPerSample = " + std::to_string(bps) + " for side-scan channel " + std::to_string(chNum) +
+                   " (expected 1 or 2)");
+    const size_t dataBytes = size_t(ns) * size_t(std::max(bps, 0));
+    if (so + dataBytes > end)
+        b.fail(co + 42, "NumSamples = " + std::to_string(ns) + " × " + std::to_string(bps) +
+                            " bytes runs past the end of its packet at byte " + std::to_string(end));
+    if (sideScan)
+    {
+        if (!(slant > 0) || !std::isfinite(slant))
+            b.fail(co + 4, "SlantRange = " + std::to_string(slant) + " (expected > 0)");
+        std::vector<uint16_t> row = readSamples(b, so, ns, bps);
+        if (ci.type == kChannelPort)
+        {
+            std::reverse(row.begin(), row.end());  // far range first in XTF
+            p.port = std::move(row);
+            ranges.port = slant;
+        }
+        else
+        {
+            p.stbd = std::move(row);
+            ranges.stbd = slant;
+            ranges.stbd_off = co + 4;
+        }
+    }
+    return so + dataBytes;
+}
+
+/// The sonar packet [off, end) as a side-scan ping; false for a sonar packet
+/// without side-scan channels.
+bool readSonarPacket(const Bytes& b, size_t off, size_t end, const XtfFile& x, SideScanPing& p)
+{
+    if (end - off < kPingHeaderBytes)
+        b.fail(off + 10, "NumBytesThisRecord = " + std::to_string(end - off) +
+                             " is smaller than the 256-byte XTFPINGHEADER");
+    readPingHeader(b, off, x.nav_units, p);
+    const int nchan = b.get<uint16_t>(off + 4, "NumChansToFollow");
+    size_t co = off + kPingHeaderBytes;
+    PingRanges ranges;
+    for (int c = 0; c < nchan; ++c) co = readChannel(b, co, end, c, nchan, x, p, ranges);
+    if (ranges.port < 0 && ranges.stbd < 0) return false;
+    if (ranges.port > 0 && ranges.stbd > 0 && std::abs(ranges.port - ranges.stbd) > 1e-3 * ranges.port)
+        b.fail(ranges.stbd_off, "starboard SlantRange " + std::to_string(ranges.stbd) + " m differs from port " +
+                                    std::to_string(ranges.port) + " m (one range per ping is supported)");
+    p.slant_range_m = ranges.port > 0 ? ranges.port : ranges.stbd;
+    return true;
+}
+
+}  // namespace
+
+size_t XtfFile::skipped() const
+{
+    size_t n = 0;
+    for (const auto& [type, count] : skipped_by_type) n += count;
+    return n;
+}
+
+XtfFile readXtf(const std::string& path)
+{
+    std::ifstream f(path, std::ios::binary);
+    if (!f) throw io::InputError(path + ": cannot open XTF file");
+    std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+    if (f.bad()) throw io::InputError(path + ": read error");
+    return parseXtf(bytes, path);
+}
+
+XtfFile parseXtf(const std::vector<uint8_t>& data, const std::string& name)
+{
+    const Bytes b(data, name);
+    XtfFile x;
+    x.path = name;
+    size_t off = readFileHeader(b, x);
     while (off < b.size())
     {
-        const auto magic = b.get<uint16_t>(off, "MagicNumber");
-        if (magic != kPacketMagic)
-            b.fail(off, "packet MagicNumber " + hex(magic) + " (expected " + hex(kPacketMagic) + ")");
-        const int type = b.get<uint8_t>(off + 2, "HeaderType");
-        const auto nbytes = b.get<uint32_t>(off + 10, "NumBytesThisRecord");
-        if (nbytes < 14)
-            b.fail(off + 10, "NumBytesThisRecord = " + std::to_string(nbytes) + " (expected at least 14)");
-        if (off + nbytes > b.size())
-            b.fail(off, "packet of type " + std::to_string(type) + " claims " + std::to_string(nbytes) +
-                            " bytes but only " + std::to_string(b.size() - off) + " remain (truncated file)");
+        const PacketHeader h = readPacketHeader(b, off);
         ++x.packets;
-        if (type != kHeaderSonar)
-        {
-            ++x.skipped_by_type[type];
-            off += nbytes;
-            continue;
-        }
-        if (nbytes < kPingHeaderBytes)
-            b.fail(off + 10, "NumBytesThisRecord = " + std::to_string(nbytes) +
-                                 " is smaller than the 256-byte XTFPINGHEADER");
-        const size_t end = off + nbytes;
+        const size_t end = off + h.nbytes;
         SideScanPing p;
-        p.timestamp = pingTime(b, off);
-        const double lat = b.get<double>(off + 160, "SensorYcoordinate");
-        const double lon = b.get<double>(off + 168, "SensorXcoordinate");
-        p.has_nav = !(lat == 0.0 && lon == 0.0);
-        if (p.has_nav)
+        if (h.type != kHeaderSonar || !readSonarPacket(b, off, end, x, p))
         {
-            if (x.nav_units == 3)
-            {
-                p.lat_deg = lat;
-                p.lon_deg = lon;
-                if (!(std::abs(lat) <= 90.0) || !(std::abs(lon) <= 360.0))
-                    b.fail(off + 160, "SensorYcoordinate/SensorXcoordinate = " + std::to_string(lat) + ", " +
-                                          std::to_string(lon) + " are not latitude/longitude in degrees");
-            }
-            else
-            {
-                p.lat_deg = p.lon_deg = std::nan("");  // projected coordinates: not kept
-            }
-            p.speed_mps = b.get<float>(off + 152, "SensorSpeed") * kKnotToMps;
-            p.heading_rad = b.get<float>(off + 212, "SensorHeading") * kDegToRad;
-            p.depth_m = b.get<float>(off + 192, "SensorDepth");
-            p.pitch_rad = b.get<float>(off + 204, "SensorPitch") * kDegToRad;
-            p.roll_rad = b.get<float>(off + 208, "SensorRoll") * kDegToRad;
-        }
-        p.altitude_m = b.get<float>(off + 196, "SensorPrimaryAltitude");
-
-        const int nchan = b.get<uint16_t>(off + 4, "NumChansToFollow");
-        size_t co = off + kPingHeaderBytes;
-        double rangePort = -1, rangeStbd = -1;
-        size_t rangeStbdOff = 0;
-        for (int c = 0; c < nchan; ++c)
-        {
-            if (co + kChanHeaderBytes > end)
-                b.fail(co, "XTFPINGCHANHEADER " + std::to_string(c) + " of " + std::to_string(nchan) +
-                               " runs past the end of its packet at byte " + std::to_string(end));
-            const int chNum = b.get<uint16_t>(co, "ChannelNumber");
-            if (chNum >= static_cast<int>(x.channels.size()))
-                b.fail(co, "ChannelNumber " + std::to_string(chNum) + " but the file header declares " +
-                               std::to_string(x.channels.size()) + " channels");
-            const auto& ci = x.channels[chNum];
-            const double slant = b.get<float>(co + 4, "SlantRange");
-            const auto ns = b.get<uint32_t>(co + 42, "NumSamples");
-            const int bps = ci.bytes_per_sample;
-            const size_t so = co + kChanHeaderBytes;
-            const bool sideScan = ci.type == kChannelPort || ci.type == kChannelStbd;
-            if (sideScan && bps != 1 && bps != 2)
-                b.fail(kChanInfoOffset + chNum * kChanInfoBytes + 6,
-                       "BytesPerSample = " + std::to_string(bps) + " for side-scan channel " +
-                           std::to_string(chNum) + " (expected 1 or 2)");
-            const size_t dataBytes = size_t(ns) * size_t(std::max(bps, 0));
-            if (so + dataBytes > end)
-                b.fail(co + 42, "NumSamples = " + std::to_string(ns) + " × " + std::to_string(bps) +
-                                    " bytes runs past the end of its packet at byte " + std::to_string(end));
-            if (sideScan)
-            {
-                if (!(slant > 0) || !std::isfinite(slant))
-                    b.fail(co + 4, "SlantRange = " + std::to_string(slant) + " (expected > 0)");
-                std::vector<uint16_t> row(ns);
-                const uint8_t* s = b.ptr(so);
-                for (size_t i = 0; i < ns; ++i)
-                {
-                    if (bps == 1)
-                        row[i] = s[i];
-                    else
-                        std::memcpy(&row[i], s + 2 * i, 2);
-                }
-                if (ci.type == kChannelPort)
-                {
-                    std::reverse(row.begin(), row.end());  // far range first in XTF
-                    p.port = std::move(row);
-                    rangePort = slant;
-                }
-                else
-                {
-                    p.stbd = std::move(row);
-                    rangeStbd = slant;
-                    rangeStbdOff = co + 4;
-                }
-            }
-            co = so + dataBytes;
-        }
-        if (rangePort < 0 && rangeStbd < 0)
-        {
-            ++x.skipped_by_type[type];  // a sonar packet without side-scan channels
+            ++x.skipped_by_type[h.type];  // not a sonar packet, or one without side-scan channels
             off = end;
             continue;
         }
-        if (rangePort > 0 && rangeStbd > 0 && std::abs(rangePort - rangeStbd) > 1e-3 * rangePort)
-            b.fail(rangeStbdOff, "starboard SlantRange " + std::to_string(rangeStbd) + " m differs from port " +
-                                     std::to_string(rangePort) + " m (one range per ping is supported)");
-        p.slant_range_m = rangePort > 0 ? rangePort : rangeStbd;
         x.pings_without_nav += p.has_nav ? 0 : 1;
         x.pings.push_back(std::move(p));
         off = end;
