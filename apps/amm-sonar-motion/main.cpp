@@ -7,9 +7,9 @@
 #include <iostream>
 
 #include "amm/app/Cli.h"
+#include "amm/app/SonarApps.h"
 #include "amm/io/IniReader.h"
 #include "amm/io/InputError.h"
-#include "amm/sonar/SonarApps.h"
 
 int main(int argc, char** argv)
 {
@@ -33,7 +33,7 @@ int main(int argc, char** argv)
         }
         const std::string input = cli.positional(0, "IN");
         std::string truth = cli.get("ground-truth").value_or("");
-        const auto mode = amm::sonar::selectSonarMotionMode(cli.get("mode").value_or("auto"), input, truth);
+        const auto mode = amm::app::selectSonarMotionMode(cli.get("mode").value_or("auto"), input, truth);
         auto ini = cli.get("ini") ? amm::io::IniReader(*cli.get("ini"))
                                   : amm::io::IniReader::fromText("", "(defaults)");
         for (const auto& s : cli.all("set")) ini.applyOverride(s);
@@ -44,12 +44,12 @@ int main(int argc, char** argv)
         matching.fromIni(ini);
         revisit.fromIni(ini);
         ini.checkUnknown();
-        if (mode == amm::sonar::SonarMotionMode::Revisit)
+        if (mode == amm::app::SonarMotionMode::Revisit)
         {
             if (cli.has("pings-per-block") || cli.has("step"))
                 throw amm::io::InputError("--pings-per-block and --step apply to the overlap mode; the revisit "
                                           "mode uses the rawlog's blocks ([sonar_revisit] window_blocks)");
-            amm::sonar::SonarRevisitOptions o;
+            amm::app::SonarRevisitOptions o;
             o.input = input;
             o.out_dir = cli.require("out");
             o.ground_truth = truth;
@@ -59,11 +59,11 @@ int main(int argc, char** argv)
             processing.toIni(w);
             revisit.toIni(w);
             o.effective_ini = w.str();
-            std::cout << amm::sonar::runSonarRevisit(o) << std::endl;
+            std::cout << amm::app::runSonarRevisit(o) << std::endl;
             return 0;
         }
         if (!truth.empty()) throw amm::io::InputError("--ground-truth applies to the revisit mode only");
-        amm::sonar::SonarMotionOptions o;
+        amm::app::SonarMotionOptions o;
         o.input = input;
         o.out_dir = cli.require("out");
         o.pings_per_block = static_cast<size_t>(
@@ -75,7 +75,7 @@ int main(int argc, char** argv)
         o.processing.toIni(w);
         o.matching.toIni(w);
         o.effective_ini = w.str();
-        std::cout << amm::sonar::runSonarMotion(o) << std::endl;
+        std::cout << amm::app::runSonarMotion(o) << std::endl;
         return 0;
     });
 }

@@ -3,9 +3,9 @@
 #include <iostream>
 
 #include "amm/app/Cli.h"
+#include "amm/app/SonarApps.h"
 #include "amm/sonar/BlockMotion.h"
 #include "amm/io/IniReader.h"
-#include "amm/sonar/SonarApps.h"
 
 int main(int argc, char** argv)
 {
@@ -22,7 +22,7 @@ int main(int argc, char** argv)
             std::cout << cli.usage();
             return 0;
         }
-        amm::sonar::SonarViewOptions o;
+        amm::app::SonarViewOptions o;
         o.input = cli.positional(0, "IN");
         o.out_dir = cli.require("out");
         o.pings_per_block = static_cast<size_t>(
@@ -38,7 +38,7 @@ int main(int argc, char** argv)
         amm::io::IniWriter w;
         o.processing.toIni(w);
         o.effective_ini = w.str();
-        std::cout << amm::sonar::runSonarView(o) << std::endl;
+        std::cout << amm::app::runSonarView(o) << std::endl;
         return 0;
     });
 }

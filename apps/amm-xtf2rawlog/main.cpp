@@ -3,7 +3,7 @@
 #include <iostream>
 
 #include "amm/app/Cli.h"
-#include "amm/sonar/SonarApps.h"
+#include "amm/app/SonarApps.h"
 
 int main(int argc, char** argv)
 {
@@ -17,9 +17,9 @@ int main(int argc, char** argv)
             std::cout << cli.usage();
             return 0;
         }
-        const auto k = cli.getInt("pings-per-block", static_cast<long long>(amm::sonar::kDefaultPingsPerBlock), 1, 1000000);
-        std::cout << amm::sonar::convertXtfToRawlog(cli.positional(0, "IN.xtf"), cli.positional(1, "OUT.rawlog"),
-                                                    static_cast<size_t>(k))
+        const auto k = cli.getInt("pings-per-block", static_cast<long long>(amm::app::kDefaultPingsPerBlock), 1, 1000000);
+        std::cout << amm::app::convertXtfToRawlog(cli.positional(0, "IN.xtf"), cli.positional(1, "OUT.rawlog"),
+                                                  static_cast<size_t>(k))
                   << std::endl;
         return 0;
     });

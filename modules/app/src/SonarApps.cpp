@@ -1,4 +1,4 @@
-#include "amm/sonar/SonarApps.h"
+#include "amm/app/SonarApps.h"
 
 #include <unistd.h>
 
@@ -26,10 +26,12 @@
 
 namespace fs = std::filesystem;
 
-namespace amm::sonar
+namespace amm::app
 {
 namespace
 {
+using namespace sonar;  // the sonar algorithms and I/O this app layer drives
+
 std::string fmt(const char* f, double x)
 {
     char b[64];
@@ -328,7 +330,7 @@ std::string runSonarMotion(const SonarMotionOptions& o)
 
     // Plot with the system Python (matplotlib); the script reads the CSVs.
     const std::string plot = out.stage("motion.png");
-    const std::string script = std::string(AMM_SONAR_SCRIPT_DIR) + "/plot_sonar_motion.py";
+    const std::string script = std::string(AMM_SOURCE_DIR) + "/modules/app/scripts/plot_sonar_motion.py";
     const auto tmpDir = fs::temp_directory_path();
     const std::string tag = std::to_string(::getpid());
     const std::string mcsv = (tmpDir / ("amm_sonar_motion_" + tag + ".csv")).string();
@@ -517,7 +519,7 @@ std::string runSonarRevisit(const SonarRevisitOptions& o)
     j["processing_s"] = seconds;
 
     const std::string plot = out.stage("revisit.png");
-    const std::string script = std::string(AMM_SONAR_SCRIPT_DIR) + "/plot_sonar_revisit.py";
+    const std::string script = std::string(AMM_SOURCE_DIR) + "/modules/app/scripts/plot_sonar_revisit.py";
     const std::string pcsv = (fs::temp_directory_path() / ("amm_sonar_revisit_" + std::to_string(::getpid()) + ".csv")).string();
     std::ofstream(pcsv) << csv.str();
     const std::string cmd = o.python + " " + script + " " + pcsv + " " + plot + " > /dev/null 2>&1";
@@ -538,4 +540,4 @@ std::string runSonarRevisit(const SonarRevisitOptions& o)
     return s.str();
 }
 
-}  // namespace amm::sonar
+}  // namespace amm::app

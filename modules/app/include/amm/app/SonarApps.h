@@ -1,7 +1,9 @@
 // The work of the sonar apps (amm-xtf2rawlog, amm-sonar-view, amm-sonar-motion),
 // as functions tests can call; each app's main.cpp only parses its command line.
-// Every output goes through io::OutputDir or a temporary name, so a failed run
-// leaves no partial output.
+// The sonar algorithms and the I/O of sonar data are in modules/sonar; this is
+// the app layer over them: CSV, JSON and PNG outputs, the plots (scripts in
+// modules/app/scripts) and the output folders. Every output goes through
+// io::OutputDir or a temporary name, so a failed run leaves no partial output.
 #pragma once
 
 #include <string>
@@ -10,7 +12,7 @@
 #include "amm/sonar/RevisitMotion.h"
 #include "amm/sonar/SonarProcessing.h"
 
-namespace amm::sonar
+namespace amm::app
 {
 /// Default block length: 64 pings ≈ 7.3 s ≈ 7.7 m along track on the Iver2
 /// file, comparable with the 2 × ~28 m swath, and long enough for SIFT's
@@ -25,7 +27,7 @@ struct SonarViewOptions
 {
     std::string input, out_dir;
     size_t pings_per_block = kDefaultPingsPerBlock;  ///< for XTF input
-    ProcessingParams processing;
+    sonar::ProcessingParams processing;
     std::string effective_ini;  ///< written as config.ini
 };
 /// Writes waterfall_raw.png, waterfall_processed.png, pings.csv,
@@ -37,8 +39,8 @@ struct SonarMotionOptions
     std::string input, out_dir;
     size_t pings_per_block = kDefaultPingsPerBlock;
     size_t step_pings = kDefaultPingsPerBlock / 2;  ///< block start every step pings
-    ProcessingParams processing;
-    MatchParams matching;
+    sonar::ProcessingParams processing;
+    sonar::MatchParams matching;
     std::string effective_ini;
     std::string python = "/usr/bin/python3";  ///< with matplotlib, for the plot
 };
@@ -65,8 +67,8 @@ struct SonarRevisitOptions
 {
     std::string input, out_dir;
     std::string ground_truth;  ///< TUM x_0..x_T; empty: no comparison with the truth
-    ProcessingParams processing;
-    RevisitConfig revisit;
+    sonar::ProcessingParams processing;
+    sonar::RevisitConfig revisit;
     std::string effective_ini;
     std::string python = "/usr/bin/python3";  ///< with matplotlib, for the plot
 };
@@ -74,4 +76,4 @@ struct SonarRevisitOptions
 /// summary.json. Returns a one-line report.
 std::string runSonarRevisit(const SonarRevisitOptions& o);
 
-}  // namespace amm::sonar
+}  // namespace amm::app
