@@ -30,8 +30,10 @@ namespace amm::app
 {
 namespace
 {
-using namespace sonar;  // the sonar algorithms and I/O this app layer drives
+using sonar::BlockResult;
+using sonar::SideScanPing;
 
+/// printf-style formatting of one number.
 std::string fmt(const char* f, double x)
 {
     char b[64];
@@ -39,11 +41,34 @@ std::string fmt(const char* f, double x)
     return b;
 }
 
+/// The image encoded as PNG bytes; `what` names it in the error.
 std::string png(const cv::Mat& img, const std::string& what)
 {
     std::vector<uchar> buf;
     if (!cv::imencode(".png", img, buf)) throw std::runtime_error("cannot encode " + what + " as PNG");
     return std::string(buf.begin(), buf.end());
+}
+
+/// Runs the plotting script modules/app/scripts/SCRIPT with the system Python
+/// (matplotlib) on the CSVs, each written to a temporary file NAME_PID.csv
+/// (removed afterwards), and the PNG to write; throws when the script fails.
+void plot(const std::string& python, const std::string& script,
+          const std::vector<std::pair<std::string, std::string>>& csvs, const std::string& png_path)
+{
+    const auto tmpDir = fs::temp_directory_path();
+    const std::string tag = std::to_string(::getpid());
+    std::string cmd = python + " " + std::string(AMM_SOURCE_DIR) + "/modules/app/scripts/" + script;
+    std::vector<std::string> files;
+    for (const auto& [name, text] : csvs)
+    {
+        files.push_back((tmpDir / (name + "_" + tag + ".csv")).string());
+        std::ofstream(files.back()) << text;
+        cmd += " " + files.back();
+    }
+    cmd += " " + png_path + " > /dev/null 2>&1";
+    const int rc = std::system(cmd.c_str());
+    for (const auto& f : files) fs::remove(f);
+    if (rc != 0) throw std::runtime_error("plot failed (" + cmd + ")");
 }
 
 /// Slant-range waterfall of all pings: port far range at the left, nadir in
@@ -69,34 +94,39 @@ cv::Mat rawWaterfall(const std::vector<SideScanPing>& pings)
     return out;
 }
 
+/// A side-scan input and its processed blocks.
 struct Processed
 {
-    SideScanInput in;
+    sonar::SideScanInput in;
     std::vector<BlockResult> blocks;
     std::map<std::string, size_t> warnings;
     double seconds = 0;
 };
 
-Processed processAll(const std::string& path, size_t k, size_t step, const ProcessingParams& prm)
+/// Loads the input (XTF or side-scan rawlog) and runs processBlock on each block
+/// (for XTF, blocks of k pings starting every `step` pings).
+Processed processAll(const std::string& path, size_t k, size_t step, const sonar::ProcessingParams& prm)
 {
     Processed P;
-    P.in = loadSideScan(path, k);
-    if (P.in.kind == "xtf" && step != k) P.in.blocks = splitBlocks(P.in.pings.size(), k, step);
+    P.in = sonar::loadSideScan(path, k);
+    if (P.in.kind == "xtf" && step != k) P.in.blocks = sonar::splitBlocks(P.in.pings.size(), k, step);
     const auto t0 = std::chrono::steady_clock::now();
     for (const auto& [b, e] : P.in.blocks)
     {
-        P.blocks.push_back(processBlock(P.in.pings, b, e, prm));
+        P.blocks.push_back(sonar::processBlock(P.in.pings, b, e, prm));
         for (const auto& [kind, n] : P.blocks.back().warning_counts) P.warnings[kind] += n;
     }
     P.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return P;
 }
 
+/// Time from the first ping to the last [s].
 double duration(const std::vector<SideScanPing>& p)
 {
     return p.size() < 2 ? 0.0 : mrpt::Clock::toDouble(p.back().timestamp) - mrpt::Clock::toDouble(p.front().timestamp);
 }
 
+/// The figures of summary.json that amm-sonar-view and the overlap mode share.
 nlohmann::json commonSummary(const Processed& P)
 {
     nlohmann::json j;
@@ -133,47 +163,15 @@ nlohmann::json commonSummary(const Processed& P)
     j["realtime_factor"] = P.seconds > 0 ? duration(P.in.pings) / P.seconds : 0.0;
     return j;
 }
-}  // namespace
 
-std::string convertXtfToRawlog(const std::string& in, const std::string& out, size_t k)
+/// Processed waterfall: every block's ground image, nadir centred, rows = pings,
+/// its landmarks circled; their rows go to `landmarks_csv` (landmarks.csv).
+cv::Mat processedWaterfall(const Processed& P, std::ostringstream& landmarks_csv)
 {
-    if (k == 0) throw io::InputError("--pings-per-block must be >= 1");
-    const auto x = readXtf(in);
-    if (x.pings.empty()) throw io::InputError(in + ": XTF file has no side-scan pings");
-    const std::string tmp = out + ".partial-" + std::to_string(::getpid());
-    try
-    {
-        writeSideScanRawlog(x.pings, k, tmp);
-        std::error_code ec;
-        fs::rename(tmp, out, ec);
-        if (ec) throw io::InputError(out + ": cannot move output into place (" + ec.message() + ")");
-    }
-    catch (...)
-    {
-        std::error_code ec;
-        fs::remove(tmp, ec);
-        throw;
-    }
-    std::ostringstream s;
-    s << in << ": " << x.pings.size() << " pings (" << x.pings_without_nav << " without navigation) in "
-      << splitBlocks(x.pings.size(), k, k).size() << " blocks of up to " << k << " → " << out << "; packets "
-      << x.packets << ", skipped " << x.skipped();
-    for (const auto& [t, n] : x.skipped_by_type) s << " [type " << t << ": " << n << "]";
-    return s.str();
-}
-
-std::string runSonarView(const SonarViewOptions& o)
-{
-    const Processed P = processAll(o.input, o.pings_per_block, o.pings_per_block, o.processing);
-    io::OutputDir out(o.out_dir);
-
-    out.write("waterfall_raw.png", png(rawWaterfall(P.in.pings), "raw waterfall"));
-
-    // Processed waterfall: every block's ground image, nadir centred, rows = pings.
     int P2 = 0;
     for (const auto& b : P.blocks) P2 = std::max(P2, b.ground.port_cols);
     cv::Mat proc(static_cast<int>(P.in.pings.size()), std::max(2 * P2, 1), CV_8UC3, cv::Scalar(0, 0, 0));
-    std::ostringstream lm;
+    auto& lm = landmarks_csv;
     lm << "block,first_ping,landmark,ping,row,col,x_m,y_m,response,size_px\n";
     for (size_t bi = 0; bi < P.blocks.size(); ++bi)
     {
@@ -197,14 +195,17 @@ std::string runSonarView(const SonarViewOptions& o)
         cv::line(proc, cv::Point(0, static_cast<int>(b.first_ping)), cv::Point(proc.cols - 1, static_cast<int>(b.first_ping)),
                  cv::Scalar(0, 160, 0), 1);
     }
-    out.write("waterfall_processed.png", png(proc, "processed waterfall"));
-    out.write("landmarks.csv", lm.str());
+    return proc;
+}
 
+/// pings.csv: time, navigation (empty fields without) and sample counts of each ping.
+std::string pingsCsv(const std::vector<SideScanPing>& pings)
+{
     std::ostringstream csv;
     csv << "ping,time_unix,lat_deg,lon_deg,heading_deg,speed_mps,altitude_m,depth_m,samples_port,samples_stbd\n";
-    for (size_t i = 0; i < P.in.pings.size(); ++i)
+    for (size_t i = 0; i < pings.size(); ++i)
     {
-        const auto& p = P.in.pings[i];
+        const auto& p = pings[i];
         csv << i << "," << fmt("%.3f", mrpt::Clock::toDouble(p.timestamp)) << ",";
         if (p.has_nav)
             csv << fmt("%.8f", p.lat_deg) << "," << fmt("%.8f", p.lon_deg) << ","
@@ -214,7 +215,46 @@ std::string runSonarView(const SonarViewOptions& o)
         csv << fmt("%.3f", p.altitude_m) << "," << (p.has_nav ? fmt("%.3f", p.depth_m) : std::string()) << ","
             << p.port.size() << "," << p.stbd.size() << "\n";
     }
-    out.write("pings.csv", csv.str());
+    return csv.str();
+}
+}  // namespace
+
+std::string convertXtfToRawlog(const std::string& in, const std::string& out, size_t k)
+{
+    if (k == 0) throw io::InputError("--pings-per-block must be >= 1");
+    const auto x = sonar::readXtf(in);
+    if (x.pings.empty()) throw io::InputError(in + ": XTF file has no side-scan pings");
+    const std::string tmp = out + ".partial-" + std::to_string(::getpid());
+    try
+    {
+        sonar::writeSideScanRawlog(x.pings, k, tmp);
+        std::error_code ec;
+        fs::rename(tmp, out, ec);
+        if (ec) throw io::InputError(out + ": cannot move output into place (" + ec.message() + ")");
+    }
+    catch (...)
+    {
+        std::error_code ec;
+        fs::remove(tmp, ec);
+        throw;
+    }
+    std::ostringstream s;
+    s << in << ": " << x.pings.size() << " pings (" << x.pings_without_nav << " without navigation) in "
+      << sonar::splitBlocks(x.pings.size(), k, k).size() << " blocks of up to " << k << " → " << out << "; packets "
+      << x.packets << ", skipped " << x.skipped();
+    for (const auto& [t, n] : x.skipped_by_type) s << " [type " << t << ": " << n << "]";
+    return s.str();
+}
+
+std::string runSonarView(const SonarViewOptions& o)
+{
+    const Processed P = processAll(o.input, o.pings_per_block, o.pings_per_block, o.processing);
+    io::OutputDir out(o.out_dir);
+    out.write("waterfall_raw.png", png(rawWaterfall(P.in.pings), "raw waterfall"));
+    std::ostringstream lm;
+    out.write("waterfall_processed.png", png(processedWaterfall(P, lm), "processed waterfall"));
+    out.write("landmarks.csv", lm.str());
+    out.write("pings.csv", pingsCsv(P.in.pings));
     out.write("config.ini", o.effective_ini);
     auto j = commonSummary(P);
     j["app"] = "amm-sonar-view";
@@ -229,12 +269,11 @@ std::string runSonarView(const SonarViewOptions& o)
     return s.str();
 }
 
-std::string runSonarMotion(const SonarMotionOptions& o)
+namespace
 {
-    if (o.step_pings == 0 || o.pings_per_block == 0) throw io::InputError("block length and step must be >= 1");
-    const Processed P = processAll(o.input, o.pings_per_block, o.step_pings, o.processing);
-    io::OutputDir out(o.out_dir);
-
+/// blocks.csv: one row per block (first ping, length, keypoints, landmarks, why skipped).
+std::string blocksCsv(const Processed& P)
+{
     std::ostringstream bcsv;
     bcsv << "block,first_ping,pings,ok,keypoints_detected,landmarks,skip_reason\n";
     for (size_t i = 0; i < P.blocks.size(); ++i)
@@ -243,118 +282,167 @@ std::string runSonarMotion(const SonarMotionOptions& o)
         bcsv << i << "," << b.first_ping << "," << b.num_pings << "," << b.ok << "," << b.keypoints_detected << ","
              << b.landmarks.size() << ",\"" << b.skip_reason << "\"\n";
     }
-    out.write("blocks.csv", bcsv.str());
+    return bcsv.str();
+}
 
-    // Every pair of blocks that share pings (and the next one beyond, as a
-    // control without shared pings).
+/// Counts over the block pairs of the overlap mode, for summary.json.
+struct OverlapTally
+{
+    size_t overlap = 0, fitted = 0, row_exact = 0, matched_overlap = 0;
+    size_t disjoint = 0, matches_disjoint = 0;
+    std::vector<double> dx_err;  ///< fitted dx − navigation offset, overlapping pairs [m]
+};
+
+/// One pair of blocks A, B (B starting later) and the motion fitted between them.
+struct BlockPair
+{
+    size_t a = 0, b = 0, shared = 0;  ///< block indices, pings they share
+    sonar::BlockMotion m;
+    double nav_m = 0;          ///< navigation distance from A's reference ping to B's [m]
+    double row_shift = NAN;    ///< median row shift of the inliers (NaN without inliers)
+    long offset_pings = 0;     ///< B.first_ping − A.first_ping
+};
+
+/// The pair (a, b): rigid fit, navigation offset, median row shift of the inliers.
+BlockPair fitPair(const Processed& P, const SonarMotionOptions& o, size_t a, size_t b, size_t shared)
+{
+    const auto& A = P.blocks[a];
+    const auto& B = P.blocks[b];
+    BlockPair q;
+    q.a = a, q.b = b, q.shared = shared;
+    q.m = sonar::estimateBlockMotion(A.landmarks, B.landmarks, o.matching);
+    q.offset_pings = static_cast<long>(B.first_ping) - static_cast<long>(A.first_ping);
+    // Navigation distance from A's reference ping to B's, in A's along-track metres.
+    q.nav_m = sonar::alongTrackOffsets(P.in.pings, A.first_ping, B.first_ping + 1, o.processing.ping_spacing_m).back();
+    std::vector<double> rs;
+    for (const auto& mm : q.m.matches)
+        if (mm.inlier) rs.push_back(A.landmarks[mm.a].row - B.landmarks[mm.b].row);
+    q.row_shift = std::nan("");
+    if (!rs.empty())
+    {
+        std::sort(rs.begin(), rs.end());
+        q.row_shift = rs.size() % 2 ? rs[rs.size() / 2] : 0.5 * (rs[rs.size() / 2 - 1] + rs[rs.size() / 2]);
+    }
+    return q;
+}
+
+/// Adds the pair to the counts: a control without shared pings, or an overlapping pair.
+void tally(const BlockPair& q, OverlapTally& t)
+{
+    if (q.shared == 0)
+    {
+        ++t.disjoint;
+        t.matches_disjoint += q.m.matches.size();
+        return;
+    }
+    ++t.overlap;
+    t.matched_overlap += q.m.matches.empty() ? 0 : 1;
+    if (q.m.ok)
+    {
+        ++t.fitted;
+        t.dx_err.push_back(q.m.dx_m - q.nav_m);
+        if (std::abs(q.row_shift - q.offset_pings) < 0.5) ++t.row_exact;
+    }
+}
+
+/// The pair's row of motion.csv.
+std::string motionCsvRow(const Processed& P, const BlockPair& q)
+{
+    const auto& A = P.blocks[q.a];
+    const auto& B = P.blocks[q.b];
+    const auto& m = q.m;
     std::ostringstream csv;
-    csv << "block_a,block_b,first_ping_a,first_ping_b,shared_pings,landmarks_a,landmarks_b,matches,inliers,ok,"
-           "dx_m,dy_m,dheading_deg,rms_m,nav_offset_m,row_shift_pings,block_offset_pings\n";
-    nlohmann::json pairs = nlohmann::json::array();
-    size_t nOverlap = 0, nOk = 0, nRowExact = 0, nMatchedOverlap = 0, nMatchesDisjoint = 0, nDisjoint = 0;
-    std::vector<double> dxErr;
+    csv << q.a << "," << q.b << "," << A.first_ping << "," << B.first_ping << "," << q.shared << ","
+        << A.landmarks.size() << "," << B.landmarks.size() << "," << m.matches.size() << "," << m.inliers << ","
+        << m.ok << "," << (m.ok ? fmt("%.4f", m.dx_m) : "") << "," << (m.ok ? fmt("%.4f", m.dy_m) : "") << ","
+        << (m.ok ? fmt("%.4f", m.dheading_rad * 180 / M_PI) : "") << "," << (m.ok ? fmt("%.4f", m.rms_m) : "")
+        << "," << fmt("%.4f", q.nav_m) << "," << (std::isnan(q.row_shift) ? "" : fmt("%.2f", q.row_shift)) << ","
+        << q.offset_pings << "\n";
+    return csv.str();
+}
+
+/// motion.csv, the "pairs" of summary.json and their counts: every pair of
+/// processed blocks that share pings, and the next one beyond, as a control
+/// without shared pings.
+std::string overlapPairs(const Processed& P, const SonarMotionOptions& o, nlohmann::json& pairs, OverlapTally& t)
+{
+    std::string csv =
+        "block_a,block_b,first_ping_a,first_ping_b,shared_pings,landmarks_a,landmarks_b,matches,inliers,ok,"
+        "dx_m,dy_m,dheading_deg,rms_m,nav_offset_m,row_shift_pings,block_offset_pings\n";
+    pairs = nlohmann::json::array();
     for (size_t a = 0; a < P.blocks.size(); ++a)
         for (size_t b = a + 1; b < P.blocks.size(); ++b)
         {
-            const auto& A = P.blocks[a];
-            const auto& B = P.blocks[b];
-            const size_t aEnd = A.first_ping + A.num_pings;
-            const size_t shared = B.first_ping < aEnd ? aEnd - B.first_ping : 0;
-            const bool control = shared == 0;
-            if (!A.ok || !B.ok)
+            const size_t aEnd = P.blocks[a].first_ping + P.blocks[a].num_pings;
+            const size_t shared = P.blocks[b].first_ping < aEnd ? aEnd - P.blocks[b].first_ping : 0;
+            if (P.blocks[a].ok && P.blocks[b].ok)
             {
-                if (control) break;
-                continue;
+                const BlockPair q = fitPair(P, o, a, b, shared);
+                tally(q, t);
+                csv += motionCsvRow(P, q);
+                pairs.push_back({{"block_a", a}, {"block_b", b}, {"shared_pings", shared},
+                                 {"matches", q.m.matches.size()}, {"inliers", q.m.inliers}, {"ok", q.m.ok},
+                                 {"why", q.m.why}});
             }
-            const auto m = estimateBlockMotion(A.landmarks, B.landmarks, o.matching);
-            const long offsetPings = static_cast<long>(B.first_ping) - static_cast<long>(A.first_ping);
-            // Navigation distance from A's reference ping to B's, in A's along-track metres.
-            const auto nav = alongTrackOffsets(P.in.pings, A.first_ping, B.first_ping + 1, o.processing.ping_spacing_m);
-            std::vector<double> rs;
-            for (const auto& mm : m.matches)
-                if (mm.inlier) rs.push_back(A.landmarks[mm.a].row - B.landmarks[mm.b].row);
-            double rowShift = std::nan("");
-            if (!rs.empty())
-            {
-                std::sort(rs.begin(), rs.end());
-                rowShift = rs.size() % 2 ? rs[rs.size() / 2] : 0.5 * (rs[rs.size() / 2 - 1] + rs[rs.size() / 2]);
-            }
-            if (control)
-            {
-                ++nDisjoint;
-                nMatchesDisjoint += m.matches.size();
-            }
-            else
-            {
-                ++nOverlap;
-                nMatchedOverlap += m.matches.empty() ? 0 : 1;
-                if (m.ok)
-                {
-                    ++nOk;
-                    dxErr.push_back(m.dx_m - nav.back());
-                    if (std::abs(rowShift - offsetPings) < 0.5) ++nRowExact;
-                }
-            }
-            csv << a << "," << b << "," << A.first_ping << "," << B.first_ping << "," << shared << ","
-                << A.landmarks.size() << "," << B.landmarks.size() << "," << m.matches.size() << "," << m.inliers
-                << "," << m.ok << "," << (m.ok ? fmt("%.4f", m.dx_m) : "") << "," << (m.ok ? fmt("%.4f", m.dy_m) : "")
-                << "," << (m.ok ? fmt("%.4f", m.dheading_rad * 180 / M_PI) : "") << ","
-                << (m.ok ? fmt("%.4f", m.rms_m) : "") << "," << fmt("%.4f", nav.back()) << ","
-                << (std::isnan(rowShift) ? "" : fmt("%.2f", rowShift)) << "," << offsetPings << "\n";
-            pairs.push_back({{"block_a", a}, {"block_b", b}, {"shared_pings", shared}, {"matches", m.matches.size()},
-                             {"inliers", m.inliers}, {"ok", m.ok}, {"why", m.why}});
-            if (control) break;  // one pair without shared pings per block, as a control
+            if (shared == 0) break;  // one pair without shared pings per block, as a control
         }
-    out.write("motion.csv", csv.str());
-    out.write("config.ini", o.effective_ini);
+    return csv;
+}
 
+/// summary.json of the overlap mode.
+nlohmann::json motionSummary(const Processed& P, const SonarMotionOptions& o, OverlapTally t,
+                             const nlohmann::json& pairs)
+{
     auto j = commonSummary(P);
     j["app"] = "amm-sonar-motion";
     j["pings_per_block"] = o.pings_per_block;
     j["step_pings"] = o.step_pings;
-    j["overlapping_pairs"] = nOverlap;
-    j["overlapping_pairs_with_matches"] = nMatchedOverlap;
-    j["overlapping_pairs_fitted"] = nOk;
-    j["overlapping_pairs_row_shift_equals_block_offset"] = nRowExact;
-    j["disjoint_pairs"] = nDisjoint;
-    j["disjoint_pairs_matches"] = nMatchesDisjoint;
-    if (!dxErr.empty())
+    j["overlapping_pairs"] = t.overlap;
+    j["overlapping_pairs_with_matches"] = t.matched_overlap;
+    j["overlapping_pairs_fitted"] = t.fitted;
+    j["overlapping_pairs_row_shift_equals_block_offset"] = t.row_exact;
+    j["disjoint_pairs"] = t.disjoint;
+    j["disjoint_pairs_matches"] = t.matches_disjoint;
+    if (!t.dx_err.empty())
     {
-        std::sort(dxErr.begin(), dxErr.end());
-        j["median_dx_minus_nav_offset_m"] = dxErr[dxErr.size() / 2];
+        std::sort(t.dx_err.begin(), t.dx_err.end());
+        j["median_dx_minus_nav_offset_m"] = t.dx_err[t.dx_err.size() / 2];
     }
     j["note"] =
         "Overlapping blocks of one waterfall share pings, so a keypoint's shift between them equals the block "
         "offset by construction (docs/sonar.md): this checks the pipeline, it does not observe motion.";
     j["pairs"] = pairs;
+    return j;
+}
+}  // namespace
 
-    // Plot with the system Python (matplotlib); the script reads the CSVs.
-    const std::string plot = out.stage("motion.png");
-    const std::string script = std::string(AMM_SOURCE_DIR) + "/modules/app/scripts/plot_sonar_motion.py";
-    const auto tmpDir = fs::temp_directory_path();
-    const std::string tag = std::to_string(::getpid());
-    const std::string mcsv = (tmpDir / ("amm_sonar_motion_" + tag + ".csv")).string();
-    const std::string bcsvPath = (tmpDir / ("amm_sonar_blocks_" + tag + ".csv")).string();
-    {
-        std::ofstream(mcsv) << csv.str();
-        std::ofstream(bcsvPath) << bcsv.str();
-    }
-    const std::string cmd = o.python + " " + script + " " + mcsv + " " + bcsvPath + " " + plot + " > /dev/null 2>&1";
-    const int rc = std::system(cmd.c_str());
-    fs::remove(mcsv);
-    fs::remove(bcsvPath);
-    if (rc != 0) throw std::runtime_error("plot failed (" + cmd + ")");
+std::string runSonarMotion(const SonarMotionOptions& o)
+{
+    if (o.step_pings == 0 || o.pings_per_block == 0) throw io::InputError("block length and step must be >= 1");
+    const Processed P = processAll(o.input, o.pings_per_block, o.step_pings, o.processing);
+    io::OutputDir out(o.out_dir);
+    const std::string bcsv = blocksCsv(P);
+    out.write("blocks.csv", bcsv);
+    nlohmann::json pairs;
+    OverlapTally t;
+    const std::string csv = overlapPairs(P, o, pairs, t);
+    out.write("motion.csv", csv);
+    out.write("config.ini", o.effective_ini);
+    const auto j = motionSummary(P, o, t, pairs);
+    plot(o.python, "plot_sonar_motion.py", {{"amm_sonar_motion", csv}, {"amm_sonar_blocks", bcsv}},
+         out.stage("motion.png"));
     out.write("summary.json", j.dump(2) + "\n");
     out.commit();
 
     std::ostringstream s;
-    s << o.input << ": " << P.blocks.size() << " blocks, " << nOverlap << " overlapping pairs, " << nOk
-      << " fitted, " << nRowExact << " with row shift = block offset → " << o.out_dir;
+    s << o.input << ": " << P.blocks.size() << " blocks, " << t.overlap << " overlapping pairs, " << t.fitted
+      << " fitted, " << t.row_exact << " with row shift = block offset → " << o.out_dir;
     return s.str();
 }
 
 namespace
 {
+/// Whether the file starts like an XTF file (FileFormat 0x7B).
 bool isXtf(const std::string& path)
 {
     std::ifstream f(path, std::ios::binary);
@@ -362,6 +450,7 @@ bool isXtf(const std::string& path)
     return f.get(c) && static_cast<unsigned char>(c) == 0x7B;
 }
 
+/// Whether the file is a mission rawlog whose every step has a velocity action (the DVL).
 bool hasVelocityActions(const std::string& path)
 {
     try
@@ -377,8 +466,10 @@ bool hasVelocityActions(const std::string& path)
     }
 }
 
+/// A CSV number, empty when not finite.
 std::string num(double x, const char* f = "%.4f") { return std::isfinite(x) ? fmt(f, x) : std::string(); }
 
+/// A JSON number, null when not finite.
 nlohmann::json numOrNull(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); }
 }  // namespace
 
@@ -398,31 +489,38 @@ SonarMotionMode selectSonarMotionMode(const std::string& requested, const std::s
     return SonarMotionMode::Revisit;
 }
 
-std::string runSonarRevisit(const SonarRevisitOptions& o)
+namespace
 {
-    const auto t0 = std::chrono::steady_clock::now();
+/// The mission rawlog (not an XTF file) and its truth, if given.
+data::Dataset loadMission(const SonarRevisitOptions& o, std::vector<io::TimedPose2>& truth)
+{
     if (isXtf(o.input))
         throw io::InputError(o.input + ": an XTF file has no DVL velocity actions; the revisit mode needs a "
                                        "mission rawlog (amm-simulate) — use --mode overlap");
-    const data::Dataset ds = data::loadRawlog(o.input);
-    std::vector<io::TimedPose2> truth;
+    data::Dataset ds = data::loadRawlog(o.input);
     if (!o.ground_truth.empty()) truth = io::readTum(o.ground_truth);
-    RevisitResult R;
+    return ds;
+}
+
+/// estimateRevisits, with the truth file named in truth-fit errors.
+sonar::RevisitResult estimateNamingTruth(const data::Dataset& ds, const std::vector<io::TimedPose2>& truth,
+                                         const SonarRevisitOptions& o)
+{
     try
     {
-        R = estimateRevisits(ds, truth, o.revisit, o.processing);
+        return sonar::estimateRevisits(ds, truth, o.revisit, o.processing);
     }
     catch (const io::InputError& e)
     {
-        // Name the truth file in truth-fit errors.
         const std::string m = e.what();
         if (m.rfind("ground truth:", 0) == 0) throw io::InputError(o.ground_truth + ": " + m.substr(14));
         throw;
     }
-    const RevisitStats st = summarize(R);
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    io::OutputDir out(o.out_dir);
+}
 
+/// windows.csv: each window's steps, DVL reference pose and landmarks, or why not processed.
+std::string windowsCsv(const sonar::RevisitResult& R)
+{
     std::ostringstream wcsv;
     wcsv << "window,first_step,ref_step,t_ref_s,dvl_x_m,dvl_y_m,dvl_heading_deg,ok,keypoints_detected,landmarks,"
             "skip_reason\n";
@@ -434,8 +532,13 @@ std::string runSonarRevisit(const SonarRevisitOptions& o)
              << fmt("%.3f", w.dvl_ref.yaw * 180 / M_PI) << "," << w.ok << "," << w.keypoints_detected << ","
              << w.landmarks.size() << ",\"" << w.why << "\"\n";
     }
-    out.write("windows.csv", wcsv.str());
+    return wcsv.str();
+}
 
+/// pairs.csv: each candidate pair's sonar, DVL and true motion and their errors
+/// (empty fields where there is none).
+std::string pairsCsv(const sonar::RevisitResult& R)
+{
     const double deg = 180 / M_PI;
     std::ostringstream csv;
     csv << "pair,window_a,window_b,step_a,step_b,t_a_s,t_b_s,time_gap_s,opposite,landmarks_a,landmarks_b,matches,"
@@ -461,9 +564,32 @@ std::string runSonarRevisit(const SonarRevisitOptions& o)
             << "," << num(ok && p.has_truth ? p.sonar_heading_error_rad * deg : nan) << ","
             << num(p.has_truth ? p.dvl_heading_error_rad * deg : nan) << ",\"" << p.sonar.why << "\"\n";
     }
-    out.write("pairs.csv", csv.str());
-    out.write("config.ini", o.effective_ini);
+    return csv.str();
+}
 
+/// j["seed"]: the seed of the simulation, from amm-simulate's summary.json
+/// beside the rawlog (null when there is none; a warning when it is unreadable).
+void simulationSeed(const std::string& input, nlohmann::json& j)
+{
+    j["seed"] = nullptr;
+    const fs::path sj = fs::path(input).parent_path() / "summary.json";
+    std::ifstream f(sj);
+    if (!f) return;
+    try
+    {
+        const auto s = nlohmann::json::parse(f);
+        if (s.contains("seed")) j["seed"] = s["seed"];
+    }
+    catch (const std::exception&)
+    {
+        j["warnings"]["unreadable_simulation_summary"] = 1;
+    }
+}
+
+/// summary.json of the revisit mode.
+nlohmann::json revisitSummary(const SonarRevisitOptions& o, const data::Dataset& ds, const sonar::RevisitResult& R,
+                              const sonar::RevisitStats& st, double seconds)
+{
     nlohmann::json j;
     j["app"] = "amm-sonar-motion";
     j["mode"] = "revisit";
@@ -493,42 +619,19 @@ std::string runSonarRevisit(const SonarRevisitOptions& o)
     nlohmann::json w = nlohmann::json::object();
     for (const auto& [kind, n] : R.warnings) w[kind] = n;
     j["warnings"] = w;
-    // Seed of the simulation, from amm-simulate's summary.json beside the rawlog.
-    j["seed"] = nullptr;
-    {
-        const fs::path sj = fs::path(o.input).parent_path() / "summary.json";
-        std::ifstream f(sj);
-        if (f)
-        {
-            try
-            {
-                const auto s = nlohmann::json::parse(f);
-                if (s.contains("seed")) j["seed"] = s["seed"];
-            }
-            catch (const std::exception&)
-            {
-                j["warnings"]["unreadable_simulation_summary"] = 1;
-            }
-        }
-    }
+    simulationSeed(o.input, j);
     io::IniWriter cfg;
     o.processing.toIni(cfg);
     o.revisit.toIni(cfg);
     j["config"] = cfg.str();
     j["versions"] = {{"amm", sim::projectVersion()}, {"mrpt", MRPT_version_str}, {"opencv", CV_VERSION}};
     j["processing_s"] = seconds;
+    return j;
+}
 
-    const std::string plot = out.stage("revisit.png");
-    const std::string script = std::string(AMM_SOURCE_DIR) + "/modules/app/scripts/plot_sonar_revisit.py";
-    const std::string pcsv = (fs::temp_directory_path() / ("amm_sonar_revisit_" + std::to_string(::getpid()) + ".csv")).string();
-    std::ofstream(pcsv) << csv.str();
-    const std::string cmd = o.python + " " + script + " " + pcsv + " " + plot + " > /dev/null 2>&1";
-    const int rc = std::system(cmd.c_str());
-    fs::remove(pcsv);
-    if (rc != 0) throw std::runtime_error("plot failed (" + cmd + ")");
-    out.write("summary.json", j.dump(2) + "\n");
-    out.commit();
-
+/// The one-line report of the revisit mode.
+std::string revisitReport(const SonarRevisitOptions& o, const sonar::RevisitResult& R, const sonar::RevisitStats& st)
+{
     std::ostringstream s;
     s << o.input << ": revisit mode, " << R.windows.size() << " windows, " << st.pairs << " candidate pairs, "
       << st.fitted << " fitted";
@@ -538,6 +641,27 @@ std::string runSonarRevisit(const SonarRevisitOptions& o)
     for (const auto& [kind, n] : R.warnings) s << "; warning " << kind << " ×" << n;
     s << " → " << o.out_dir;
     return s.str();
+}
+}  // namespace
+
+std::string runSonarRevisit(const SonarRevisitOptions& o)
+{
+    const auto t0 = std::chrono::steady_clock::now();
+    std::vector<io::TimedPose2> truth;
+    const data::Dataset ds = loadMission(o, truth);
+    const sonar::RevisitResult R = estimateNamingTruth(ds, truth, o);
+    const sonar::RevisitStats st = sonar::summarize(R);
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    io::OutputDir out(o.out_dir);
+    out.write("windows.csv", windowsCsv(R));
+    const std::string csv = pairsCsv(R);
+    out.write("pairs.csv", csv);
+    out.write("config.ini", o.effective_ini);
+    const nlohmann::json j = revisitSummary(o, ds, R, st, seconds);
+    plot(o.python, "plot_sonar_revisit.py", {{"amm_sonar_revisit", csv}}, out.stage("revisit.png"));
+    out.write("summary.json", j.dump(2) + "\n");
+    out.commit();
+    return revisitReport(o, R, st);
 }
 
 }  // namespace amm::app
