@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "../../sonar/tests/TestData.h"
 #include "amm/sonar/SideScanIo.h"
 #include "amm/sonar/XtfReader.h"
 #include "amm/sonar/registerClasses.h"
@@ -18,7 +19,7 @@ namespace fs = std::filesystem;
 
 namespace
 {
-const std::string kXtf = std::string(AMM_DATASETS_DIR) + "/sidescan/scotsman-iver2.xtf";
+const std::string& kXtf = amm::test::kIver2Xtf;
 const std::string kBin = std::string(AMM_BINARY_DIR) + "/bin/";
 
 fs::path scratch(const std::string& tag)
@@ -44,18 +45,27 @@ std::string slurp(const fs::path& p)
 
 size_t lines(const std::string& s) { return static_cast<size_t>(std::count(s.begin(), s.end(), '\n')); }
 
-fs::path truncatedCopy(const fs::path& dir)
+/// The Iver2 file the apps are run on, or a fatal failure naming it.
+void requireXtf(std::vector<uint8_t>& bytes)
 {
-    std::string b = slurp(kXtf);
-    b.resize(b.size() - 1000);
+    ASSERT_NO_FATAL_FAILURE(amm::test::readDataFile(kXtf, bytes));
+    ASSERT_GT(bytes.size(), 1000u) << kXtf << ": too short for the truncated copy";
+}
+
+/// The Iver2 file without its last 1000 bytes, in `dir`.
+fs::path truncatedCopy(const fs::path& dir, const std::vector<uint8_t>& xtf)
+{
     const auto p = dir / "truncated.xtf";
-    std::ofstream(p, std::ios::binary) << b;
+    std::ofstream(p, std::ios::binary)
+        .write(reinterpret_cast<const char*>(xtf.data()), static_cast<std::streamsize>(xtf.size() - 1000));
     return p;
 }
 }  // namespace
 
 TEST(SonarAppsE2E, Xtf2RawlogIsLossless)
 {
+    std::vector<uint8_t> xtf;
+    ASSERT_NO_FATAL_FAILURE(requireXtf(xtf));
     amm::sonar::registerClasses();
     const auto d = scratch("x2r");
     const auto out = d / "iver2.rawlog";
@@ -80,8 +90,10 @@ TEST(SonarAppsE2E, Xtf2RawlogIsLossless)
 
 TEST(SonarAppsE2E, Xtf2RawlogRefusesTruncatedInput)
 {
+    std::vector<uint8_t> xtf;
+    ASSERT_NO_FATAL_FAILURE(requireXtf(xtf));
     const auto d = scratch("x2rbad");
-    const auto in = truncatedCopy(d);
+    const auto in = truncatedCopy(d, xtf);
     const auto out = d / "out.rawlog";
     EXPECT_EQ(run(kBin + "amm-xtf2rawlog " + in.string() + " " + out.string(), d / "err"), 2);
     const std::string err = slurp(d / "err");
@@ -94,6 +106,8 @@ TEST(SonarAppsE2E, Xtf2RawlogRefusesTruncatedInput)
 
 TEST(SonarAppsE2E, SonarViewOnRealXtf)
 {
+    std::vector<uint8_t> xtf;
+    ASSERT_NO_FATAL_FAILURE(requireXtf(xtf));
     const auto d = scratch("view");
     const auto out = d / "out";
     ASSERT_EQ(run(kBin + "amm-sonar-view " + kXtf + " --out " + out.string(), d / "err"), 0) << slurp(d / "err");
@@ -119,6 +133,8 @@ TEST(SonarAppsE2E, SonarViewOnRealXtf)
 
 TEST(SonarAppsE2E, SonarViewReadsTheRawlogLikeTheXtf)
 {
+    std::vector<uint8_t> xtf;
+    ASSERT_NO_FATAL_FAILURE(requireXtf(xtf));
     const auto d = scratch("viewrl");
     const auto rl = d / "iver2.rawlog";
     ASSERT_EQ(run(kBin + "amm-xtf2rawlog " + kXtf + " " + rl.string(), d / "err"), 0);
@@ -132,8 +148,10 @@ TEST(SonarAppsE2E, SonarViewReadsTheRawlogLikeTheXtf)
 
 TEST(SonarAppsE2E, SonarViewBadInputLeavesNoOutput)
 {
+    std::vector<uint8_t> xtf;
+    ASSERT_NO_FATAL_FAILURE(requireXtf(xtf));
     const auto d = scratch("viewbad");
-    const auto in = truncatedCopy(d);
+    const auto in = truncatedCopy(d, xtf);
     const auto out = d / "out";
     EXPECT_EQ(run(kBin + "amm-sonar-view " + in.string() + " --out " + out.string(), d / "err"), 2);
     EXPECT_EQ(lines(slurp(d / "err")), 1u) << slurp(d / "err");
@@ -155,6 +173,8 @@ TEST(SonarAppsE2E, SonarViewBadInputLeavesNoOutput)
 
 TEST(SonarAppsE2E, SonarMotionOnRealXtf)
 {
+    std::vector<uint8_t> xtf;
+    ASSERT_NO_FATAL_FAILURE(requireXtf(xtf));
     const auto d = scratch("motion");
     const auto out = d / "out";
     ASSERT_EQ(run(kBin + "amm-sonar-motion " + kXtf + " --out " + out.string() +
@@ -176,6 +196,8 @@ TEST(SonarAppsE2E, SonarMotionOnRealXtf)
 
 TEST(SonarAppsE2E, SonarMotionRevisitOnASimulatedCircle)
 {
+    std::vector<uint8_t> xtf;
+    ASSERT_NO_FATAL_FAILURE(requireXtf(xtf));
     // amm-simulate's rawlog (DVL velocity actions + side-scan blocks) with
     // ground_truth.tum beside it selects the revisit mode by itself.
     const auto d = scratch("revisit");

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <random>
 
+#include "TestData.h"
 #include "amm/io/IniReader.h"
 #include "amm/io/InputError.h"
 #include "amm/sonar/XtfReader.h"
@@ -15,8 +16,6 @@ using amm::sonar::SideScanPing;
 
 namespace
 {
-const std::string kXtf = std::string(AMM_DATASETS_DIR) + "/sidescan/scotsman-iver2.xtf";
-
 constexpr double kRange = 30.0, kAlt = 5.0, kSpeed = 1.0, kDt = 0.1;
 constexpr int kN = 1024;
 
@@ -308,7 +307,9 @@ TEST(ProcessingParams, IniRoundTrip)
 
 TEST(ProcessBlockRealFile, CapRespectedAndLandmarksInsideSwath)
 {
-    const auto x = amm::sonar::readXtf(kXtf);
+    std::vector<uint8_t> bytes;
+    ASSERT_NO_FATAL_FAILURE(amm::test::readDataFile(amm::test::kIver2Xtf, bytes));
+    const auto x = amm::sonar::parseXtf(bytes, amm::test::kIver2Xtf);
     const ProcessingParams p;
     size_t blocks = 0, withLandmarks = 0;
     for (size_t b0 = 0; b0 + 64 <= x.pings.size(); b0 += 64)

@@ -6,6 +6,7 @@
 
 #include <chrono>
 
+#include "TestData.h"
 #include "amm/io/InputError.h"
 #include "amm/io/Rawlog.h"
 #include "amm/sonar/SonarProcessing.h"
@@ -17,10 +18,13 @@ using namespace amm;
 TEST(SonarRobustness, HugeSampleCountInSideScanBlockIsAnInputErrorAtOnce)
 {
     sonar::registerClasses();
+    const std::string path = std::string(AMM_SOURCE_DIR) + "/fuzz/regressions/rawlog/sidescan-huge-sample-count.rawlog";
+    std::vector<uint8_t> bytes;
+    ASSERT_NO_FATAL_FAILURE(test::readDataFile(path, bytes));  // a missing file is not the error expected below
     const auto t0 = std::chrono::steady_clock::now();
     try
     {
-        io::readRawlog(std::string(AMM_SOURCE_DIR) + "/fuzz/regressions/rawlog/sidescan-huge-sample-count.rawlog");
+        io::readRawlog(path);
         FAIL() << "expected InputError";
     }
     catch (const io::InputError& e)
@@ -33,7 +37,9 @@ TEST(SonarRobustness, HugeSampleCountInSideScanBlockIsAnInputErrorAtOnce)
 
 TEST(SonarRobustness, RealBlockGivesIdenticalKeypointsWithOneAndTwoOpenCvThreads)
 {
-    const auto x = sonar::readXtf(std::string(AMM_DATASETS_DIR) + "/sidescan/scotsman-iver2.xtf");
+    std::vector<uint8_t> bytes;
+    ASSERT_NO_FATAL_FAILURE(test::readDataFile(test::kIver2Xtf, bytes));
+    const auto x = sonar::parseXtf(bytes, test::kIver2Xtf);
     ASSERT_GE(x.pings.size(), 192u);
     const sonar::ProcessingParams p;
     std::vector<sonar::BlockResult> runs;

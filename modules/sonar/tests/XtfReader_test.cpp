@@ -7,18 +7,22 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <iterator>
+#include <optional>
 
+#include "TestData.h"
 #include "amm/io/InputError.h"
 
 namespace
 {
-const std::string kXtf = std::string(AMM_DATASETS_DIR) + "/sidescan/scotsman-iver2.xtf";
+const std::string& kXtf = amm::test::kIver2Xtf;
+constexpr size_t kXtfBytes = 2066304;
 
-std::vector<uint8_t> fileBytes()
+/// The bytes of the Iver2 file, or a fatal failure naming it (missing, or not
+/// the file whose packet offsets the tests below use).
+void fileBytes(std::vector<uint8_t>& b)
 {
-    std::ifstream f(kXtf, std::ios::binary);
-    return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
+    ASSERT_NO_FATAL_FAILURE(amm::test::readDataFile(kXtf, b));
+    ASSERT_EQ(b.size(), kXtfBytes) << kXtf << ": not the Iver2 file these tests index into";
 }
 
 std::string tempPath(const std::string& tag)
@@ -48,16 +52,25 @@ std::string errorOf(const std::string& path)
     return "";
 }
 
-const amm::sonar::XtfFile& realFile()
+/// The Iver2 file as readXtf reads it (once), or a fatal failure naming it.
+void realFile(const amm::sonar::XtfFile*& x)
 {
-    static const amm::sonar::XtfFile x = amm::sonar::readXtf(kXtf);
-    return x;
+    static std::optional<amm::sonar::XtfFile> parsed;
+    if (!parsed)
+    {
+        std::vector<uint8_t> b;
+        ASSERT_NO_FATAL_FAILURE(fileBytes(b));
+        parsed = amm::sonar::readXtf(kXtf);
+    }
+    x = &*parsed;
 }
 }  // namespace
 
 TEST(XtfReader, RealFileCounts)
 {
-    const auto& x = realFile();
+    const amm::sonar::XtfFile* f = nullptr;
+    ASSERT_NO_FATAL_FAILURE(realFile(f));
+    const auto& x = *f;
     EXPECT_EQ(x.packets, 461u);
     EXPECT_EQ(x.skipped(), 0u);
     ASSERT_EQ(x.pings.size(), 461u);
@@ -80,7 +93,9 @@ TEST(XtfReader, RealFileCounts)
 
 TEST(XtfReader, RealFileFirstPingHasNoNavigation)
 {
-    const auto& p = realFile().pings.front();
+    const amm::sonar::XtfFile* f = nullptr;
+    ASSERT_NO_FATAL_FAILURE(realFile(f));
+    const auto& p = f->pings.front();
     EXPECT_FALSE(p.has_nav);
     EXPECT_EQ(p.altitude_m, 0.0);
     // 2013-09-10 21:13:08.00 UTC
@@ -89,7 +104,9 @@ TEST(XtfReader, RealFileFirstPingHasNoNavigation)
 
 TEST(XtfReader, RealFileFirstNavigation)
 {
-    const auto& p = realFile().pings[1];
+    const amm::sonar::XtfFile* f = nullptr;
+    ASSERT_NO_FATAL_FAILURE(realFile(f));
+    const auto& p = f->pings[1];
     ASSERT_TRUE(p.has_nav);
     EXPECT_NEAR(p.lat_deg, 48.44545, 1e-9);
     EXPECT_NEAR(p.lon_deg, -68.827935, 1e-9);
@@ -104,7 +121,9 @@ TEST(XtfReader, RealFileFirstNavigation)
 
 TEST(XtfReader, RealFileLastNavigation)
 {
-    const auto& x = realFile();
+    const amm::sonar::XtfFile* f = nullptr;
+    ASSERT_NO_FATAL_FAILURE(realFile(f));
+    const auto& x = *f;
     const auto& p = x.pings.back();
     ASSERT_TRUE(p.has_nav);
     EXPECT_NEAR(p.lat_deg, 48.445863333333335, 1e-9);
@@ -123,12 +142,14 @@ TEST(XtfReader, RealFileRowsAreNearRangeFirst)
 {
     // Near nadir the Iver2 saturates (32767) on both sides; the far range is
     // weak. Port is stored far range first in the file and must come out reversed.
-    const auto& p = realFile().pings[1];
+    const amm::sonar::XtfFile* f = nullptr;
+    ASSERT_NO_FATAL_FAILURE(realFile(f));
+    const auto& p = f->pings[1];
     EXPECT_EQ(p.port.front(), 32767);
     EXPECT_EQ(p.stbd.front(), 32767);
     EXPECT_EQ(p.port.back(), 92);  // first port sample in the file
     EXPECT_EQ(p.stbd.back(), 110);
-    for (const auto& q : realFile().pings)
+    for (const auto& q : f->pings)
     {
         EXPECT_GE(q.port.front(), q.port.back());
         EXPECT_GE(q.stbd.front(), q.stbd.back());
@@ -137,14 +158,17 @@ TEST(XtfReader, RealFileRowsAreNearRangeFirst)
 
 TEST(XtfReader, RealFileTimesIncrease)
 {
-    const auto& x = realFile();
+    const amm::sonar::XtfFile* f = nullptr;
+    ASSERT_NO_FATAL_FAILURE(realFile(f));
+    const auto& x = *f;
     for (size_t i = 1; i < x.pings.size(); ++i)
         EXPECT_GT(x.pings[i].timestamp, x.pings[i - 1].timestamp) << i;
 }
 
 TEST(XtfReader, TruncatedFileNamesOffset)
 {
-    auto b = fileBytes();
+    std::vector<uint8_t> b;
+    ASSERT_NO_FATAL_FAILURE(fileBytes(b));
     ASSERT_EQ(b.size(), 2066304u);
     b.resize(b.size() - 100);  // the last packet (at byte 2061824) is cut
     const std::string path = tempPath("trunc");
@@ -158,7 +182,8 @@ TEST(XtfReader, TruncatedFileNamesOffset)
 
 TEST(XtfReader, TruncatedHeaderNamesOffset)
 {
-    auto b = fileBytes();
+    std::vector<uint8_t> b;
+    ASSERT_NO_FATAL_FAILURE(fileBytes(b));
     b.resize(500);
     const std::string path = tempPath("trunchdr");
     writeFile(path, b);
@@ -170,7 +195,8 @@ TEST(XtfReader, TruncatedHeaderNamesOffset)
 
 TEST(XtfReader, CorruptPacketMagicNamesOffset)
 {
-    auto b = fileBytes();
+    std::vector<uint8_t> b;
+    ASSERT_NO_FATAL_FAILURE(fileBytes(b));
     const size_t off = 1024 + 10 * 4480;  // packet 10
     b[off] = 0xAD;
     b[off + 1] = 0xDE;
@@ -186,7 +212,8 @@ TEST(XtfReader, CorruptPacketMagicNamesOffset)
 
 TEST(XtfReader, CorruptFileFormatByte)
 {
-    auto b = fileBytes();
+    std::vector<uint8_t> b;
+    ASSERT_NO_FATAL_FAILURE(fileBytes(b));
     b[0] = 0x7C;
     const std::string path = tempPath("format");
     writeFile(path, b);
@@ -197,7 +224,8 @@ TEST(XtfReader, CorruptFileFormatByte)
 
 TEST(XtfReader, OversizedSampleCountNamesOffset)
 {
-    auto b = fileBytes();
+    std::vector<uint8_t> b;
+    ASSERT_NO_FATAL_FAILURE(fileBytes(b));
     const size_t chan = 1024 + 256;  // first channel header of packet 0
     const uint32_t ns = 5000;
     std::memcpy(&b[chan + 42], &ns, 4);
@@ -218,7 +246,8 @@ TEST(XtfReader, OversizedSampleCountNamesOffset)
 
 TEST(XtfReader, SkipsAndCountsOtherPackets)
 {
-    auto b = fileBytes();
+    std::vector<uint8_t> b;
+    ASSERT_NO_FATAL_FAILURE(fileBytes(b));
     b.resize(1024 + 3 * 4480);
     // Make packet 1 a notes packet (HeaderType 1): skipped and counted.
     b[1024 + 4480 + 2] = 1;
@@ -232,7 +261,8 @@ TEST(XtfReader, SkipsAndCountsOtherPackets)
 
 TEST(XtfReader, EightBitSamples)
 {
-    auto b = fileBytes();
+    std::vector<uint8_t> b;
+    ASSERT_NO_FATAL_FAILURE(fileBytes(b));
     b.resize(1024 + 4480);
     // Declare both channels 8-bit and rewrite packet 0's channels as 1024 bytes each.
     for (int c = 0; c < 2; ++c) b[256 + 128 * c + 6] = 1;
