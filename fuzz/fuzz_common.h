@@ -1,5 +1,5 @@
 // Shared by the fuzz targets: the input as a file (the readers under test take
-// paths), and the one rule: io::InputError is the only acceptable failure.
+// paths), and the one rule: InputError is the only acceptable failure.
 #pragma once
 
 #include <unistd.h>

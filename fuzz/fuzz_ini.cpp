@@ -1,6 +1,6 @@
 // Fuzz target: the project configuration loader (amm::app::loadProjectConfig:
 // strict INI parsing, every section's bounds and enums) on arbitrary text.
-// Acceptable: a configuration or io::InputError. And a configuration that
+// Acceptable: a configuration or InputError. And a configuration that
 // loads must round-trip: its effective INI (what every run writes as
 // config.ini, "itself a valid input") must load again and reproduce itself.
 #include <cstdint>
@@ -8,7 +8,7 @@
 #include <cstdlib>
 
 #include "amm/app/ProjectConfig.h"
-#include "amm/io/InputError.h"
+#include "amm/config/InputError.h"
 #include "fuzz_common.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size)
@@ -19,7 +19,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size)
     {
         cfg = amm::app::loadProjectConfig(path, {});
     }
-    catch (const amm::io::InputError&)
+    catch (const amm::InputError&)
     {
         return 0;
     }
@@ -35,7 +35,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size)
             std::abort();
         }
     }
-    catch (const amm::io::InputError& e)
+    catch (const amm::InputError& e)
     {
         std::fprintf(stderr, "effective configuration does not load again: %s\n%s\n", e.what(), eff.c_str());
         std::abort();

@@ -1,13 +1,13 @@
 // Fuzz target: the strict rawlog reader (amm::io::readRawlog) and the dataset
 // loader on top of it (amm::data::loadRawlog), on arbitrary bytes (plain or
-// gz; MRPT decompresses). Acceptable outcomes: a result, or io::InputError.
+// gz; MRPT decompresses). Acceptable outcomes: a result, or InputError.
 // Anything else -- a crash, another exception escaping, a sanitizer report --
 // is a bug.
 #include <cstdint>
 
 #include "amm/app/Cli.h"
 #include "amm/data/Dataset.h"
-#include "amm/io/InputError.h"
+#include "amm/config/InputError.h"
 #include "amm/io/Rawlog.h"
 #include "fuzz_common.h"
 
@@ -21,7 +21,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size)
         const auto objs = amm::io::readRawlog(path);
         (void)objs;
     }
-    catch (const amm::io::InputError&)
+    catch (const amm::InputError&)
     {
     }
     try
@@ -29,7 +29,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size)
         const auto ds = amm::data::loadRawlog(path);
         (void)ds;
     }
-    catch (const amm::io::InputError&)
+    catch (const amm::InputError&)
     {
     }
     return 0;

@@ -1,12 +1,12 @@
 // Fuzz target: the hand-written XTF reader (amm::sonar::parseXtf, the
 // in-memory core of readXtf) on arbitrary bytes. Acceptable: a result or
-// io::InputError; anything else is a bug. The parsed pings are walked so that
+// InputError; anything else is a bug. The parsed pings are walked so that
 // wrong sizes show up under ASan.
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
 
-#include "amm/io/InputError.h"
+#include "amm/config/InputError.h"
 #include "amm/sonar/XtfReader.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size)
@@ -22,7 +22,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size)
             for (auto s : p.stbd) sum = sum + s;
         }
     }
-    catch (const amm::io::InputError&)
+    catch (const amm::InputError&)
     {
     }
     return 0;

@@ -19,7 +19,7 @@
 #include "amm/app/ProjectConfig.h"
 #include "amm/app/RawlogRun.h"
 #include "amm/em/EffectiveVariance.h"
-#include "amm/io/IniReader.h"
+#include "amm/config/IniReader.h"
 #include "amm/io/OutputDir.h"
 #include "amm/io/Rawlog.h"
 #include "amm/motion/MrptNoise.h"
@@ -91,12 +91,12 @@ int main(int argc, char** argv)
         for (size_t i = 0; i < br.trace.size(); ++i)
         {
             const auto& it = br.trace[i];
-            trace += std::to_string(i) + "," + io::formatDouble(it.log_evidence) + "," +
-                     io::formatDouble(it.mstep_objective) + "," + io::formatDouble(it.rmse_xy);
-            for (const auto& n : cfg.motion.namesInUse()) trace += "," + io::formatDouble(it.params.get(n));
+            trace += std::to_string(i) + "," + amm::config::formatDouble(it.log_evidence) + "," +
+                     amm::config::formatDouble(it.mstep_objective) + "," + amm::config::formatDouble(it.rmse_xy);
+            for (const auto& n : cfg.motion.namesInUse()) trace += "," + amm::config::formatDouble(it.params.get(n));
             trace += "\n";
         }
-        io::IniWriter pasted;
+        amm::config::IniWriter pasted;
         br.params.toIni(pasted, "motion");
         motion::Control op = ds.steps.empty() ? motion::Control{} : ds.steps.front().u;
         std::string mrpt_sections;
@@ -112,7 +112,7 @@ int main(int argc, char** argv)
             const auto g = motion::fitMrpt(br.params, us, Mrpt::mmGaussian);
             const auto t = motion::fitMrpt(br.params, us, Mrpt::mmThrun);
             const auto d = motion::fitMrptDummyOdometry(br.params, us);
-            io::IniWriter dummy;
+            amm::config::IniWriter dummy;
             dummy.set("DummyOdometryParams", "minStdXY", d.options.gaussianModel.minStdXY);
             dummy.set("DummyOdometryParams", "minStdPHI", d.options.gaussianModel.minStdPHI * 180.0 / M_PI);
             mrpt_sections =
@@ -160,13 +160,13 @@ int main(int argc, char** argv)
                 }
                 w.close();
                 if (recomputed == 0)
-                    throw io::InputError(rawlog + ": --calibrated-rawlog: no CActionRobotMovement2D to recompute "
+                    throw InputError(rawlog + ": --calibrated-rawlog: no CActionRobotMovement2D to recompute "
                                                   "(observations-only rawlogs: use [DummyOdometryParams])");
                 mrpt_fit["calibrated_rawlog_actions"] = recomputed;
             }
         }
         else if (cli.has("calibrated-rawlog"))
-            throw io::InputError(ini + ": --calibrated-rawlog needs [motion] model = odometry");
+            throw InputError(ini + ": --calibrated-rawlog needs [motion] model = odometry");
         out.write("learned_motion.ini",
                   "# Motion noise learned by amm-calibrate from " + rawlog + " (batch EM, " +
                       std::to_string(br.trace.size()) + " iterations" + (br.converged ? ", converged" : "") +

@@ -10,7 +10,7 @@
 #include <iostream>
 
 #include "amm/app/Cli.h"
-#include "amm/io/IniReader.h"
+#include "amm/config/IniReader.h"
 #include "amm/app/Localize.h"
 #include "amm/app/ProjectConfig.h"
 #include "amm/io/OutputDir.h"

@@ -8,8 +8,8 @@
 
 #include "amm/app/Cli.h"
 #include "amm/app/SonarApps.h"
-#include "amm/io/IniReader.h"
-#include "amm/io/InputError.h"
+#include "amm/config/IniReader.h"
+#include "amm/config/InputError.h"
 
 int main(int argc, char** argv)
 {
@@ -34,8 +34,8 @@ int main(int argc, char** argv)
         const std::string input = cli.positional(0, "IN");
         std::string truth = cli.get("ground-truth").value_or("");
         const auto mode = amm::app::selectSonarMotionMode(cli.get("mode").value_or("auto"), input, truth);
-        auto ini = cli.get("ini") ? amm::io::IniReader(*cli.get("ini"))
-                                  : amm::io::IniReader::fromText("", "(defaults)");
+        auto ini = cli.get("ini") ? amm::config::IniReader(*cli.get("ini"))
+                                  : amm::config::IniReader::fromText("", "(defaults)");
         for (const auto& s : cli.all("set")) ini.applyOverride(s);
         amm::sonar::ProcessingParams processing;
         amm::sonar::MatchParams matching;
@@ -47,7 +47,7 @@ int main(int argc, char** argv)
         if (mode == amm::app::SonarMotionMode::Revisit)
         {
             if (cli.has("pings-per-block") || cli.has("step"))
-                throw amm::io::InputError("--pings-per-block and --step apply to the overlap mode; the revisit "
+                throw amm::InputError("--pings-per-block and --step apply to the overlap mode; the revisit "
                                           "mode uses the rawlog's blocks ([sonar_revisit] window_blocks)");
             amm::app::SonarRevisitOptions o;
             o.input = input;
@@ -55,14 +55,14 @@ int main(int argc, char** argv)
             o.ground_truth = truth;
             o.processing = processing;
             o.revisit = revisit;
-            amm::io::IniWriter w;
+            amm::config::IniWriter w;
             processing.toIni(w);
             revisit.toIni(w);
             o.effective_ini = w.str();
             std::cout << amm::app::runSonarRevisit(o) << std::endl;
             return 0;
         }
-        if (!truth.empty()) throw amm::io::InputError("--ground-truth applies to the revisit mode only");
+        if (!truth.empty()) throw amm::InputError("--ground-truth applies to the revisit mode only");
         amm::app::SonarMotionOptions o;
         o.input = input;
         o.out_dir = cli.require("out");
@@ -71,7 +71,7 @@ int main(int argc, char** argv)
         o.step_pings = static_cast<size_t>(cli.getInt("step", static_cast<long long>(o.pings_per_block / 2 > 0 ? o.pings_per_block / 2 : 1), 1, 1000000));
         o.processing = processing;
         o.matching = matching;
-        amm::io::IniWriter w;
+        amm::config::IniWriter w;
         o.processing.toIni(w);
         o.matching.toIni(w);
         o.effective_ini = w.str();

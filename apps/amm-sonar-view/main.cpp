@@ -5,7 +5,7 @@
 #include "amm/app/Cli.h"
 #include "amm/app/SonarApps.h"
 #include "amm/sonar/BlockMotion.h"
-#include "amm/io/IniReader.h"
+#include "amm/config/IniReader.h"
 
 int main(int argc, char** argv)
 {
@@ -27,15 +27,15 @@ int main(int argc, char** argv)
         o.out_dir = cli.require("out");
         o.pings_per_block = static_cast<size_t>(
             cli.getInt("pings-per-block", static_cast<long long>(o.pings_per_block), 1, 1000000));
-        auto ini = cli.get("ini") ? amm::io::IniReader(*cli.get("ini"))
-                                  : amm::io::IniReader::fromText("", "(defaults)");
+        auto ini = cli.get("ini") ? amm::config::IniReader(*cli.get("ini"))
+                                  : amm::config::IniReader::fromText("", "(defaults)");
         for (const auto& s : cli.all("set")) ini.applyOverride(s);
         o.processing.fromIni(ini);
         // ini/sonar.ini also holds amm-sonar-motion's sections: validate them too.
         amm::sonar::MatchParams{}.fromIni(ini);
         amm::sonar::RevisitConfig{}.fromIni(ini);
         ini.checkUnknown();
-        amm::io::IniWriter w;
+        amm::config::IniWriter w;
         o.processing.toIni(w);
         o.effective_ini = w.str();
         std::cout << amm::app::runSonarView(o) << std::endl;

@@ -2,8 +2,8 @@
 
 #include <iostream>
 
-#include "amm/io/IniReader.h"
-#include "amm/io/InputError.h"
+#include "amm/config/IniReader.h"
+#include "amm/config/InputError.h"
 #include "amm/motion/registerClasses.h"
 #include "amm/sonar/registerClasses.h"
 
@@ -36,23 +36,23 @@ Cli::Cli(int argc, char** argv, std::vector<OptionSpec> options, std::string usa
         const OptionSpec* spec = nullptr;
         for (const auto& s : specs_)
             if (s.name == name) spec = &s;
-        if (!spec) throw io::InputError("unknown option --" + name + " (see --help)");
+        if (!spec) throw InputError("unknown option --" + name + " (see --help)");
         if (spec->takes_value && !inlineValue)
         {
-            if (i + 1 >= argc) throw io::InputError("option --" + name + " needs a value");
+            if (i + 1 >= argc) throw InputError("option --" + name + " needs a value");
             value = argv[++i];
         }
         if (!spec->takes_value && inlineValue)
-            throw io::InputError("option --" + name + " takes no value");
+            throw InputError("option --" + name + " takes no value");
         if (values_.count(name) && !spec->repeatable)
-            throw io::InputError("option --" + name + " given twice");
+            throw InputError("option --" + name + " given twice");
         values_[name].push_back(value);
     }
 }
 
 const std::string& Cli::positional(size_t i, const std::string& what) const
 {
-    if (i >= positional_.size()) throw io::InputError("missing argument " + what + " (see --help)");
+    if (i >= positional_.size()) throw InputError("missing argument " + what + " (see --help)");
     return positional_[i];
 }
 
@@ -66,7 +66,7 @@ std::optional<std::string> Cli::get(const std::string& name) const
 std::string Cli::require(const std::string& name) const
 {
     auto v = get(name);
-    if (!v) throw io::InputError("missing required option --" + name + " (see --help)");
+    if (!v) throw InputError("missing required option --" + name + " (see --help)");
     return *v;
 }
 
@@ -81,8 +81,8 @@ long long Cli::getInt(const std::string& name, long long def, long long lo, long
     auto v = get(name);
     if (!v) return def;
     long long x = 0;
-    if (!io::parseInt(*v, x) || x < lo || x > hi)
-        throw io::InputError("option --" + name + " = " + *v + ": expected an integer in [" +
+    if (!config::parseInt(*v, x) || x < lo || x > hi)
+        throw InputError("option --" + name + " = " + *v + ": expected an integer in [" +
                              std::to_string(lo) + ", " + std::to_string(hi) + "]");
     return x;
 }
@@ -109,7 +109,7 @@ int runApp(const char* app_name, const std::function<int()>& body)
         registerAllClasses();
         return body();
     }
-    catch (const io::InputError& e)
+    catch (const InputError& e)
     {
         std::cerr << app_name << ": error: " << e.what() << std::endl;
         return 2;

@@ -10,7 +10,7 @@
 #include <optional>
 
 #include "amm/em/EffectiveVariance.h"
-#include "amm/io/IniReader.h"
+#include "amm/config/IniReader.h"
 #include "amm/io/OutputDir.h"
 
 namespace amm::app

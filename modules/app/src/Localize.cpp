@@ -8,8 +8,8 @@
 #include <fstream>
 #include <sstream>
 
-#include "amm/io/IniReader.h"
-#include "amm/io/InputError.h"
+#include "amm/config/IniReader.h"
+#include "amm/config/InputError.h"
 
 #include "amm/sim/Summary.h"
 
@@ -30,7 +30,7 @@ Mode parseMode(const std::string& s)
 {
     for (Mode m : {Mode::Static, Mode::Adaptive, Mode::Oracle})
         if (s == modeName(m)) return m;
-    throw io::InputError("--mode " + s + ": must be one of: static, adaptive, oracle");
+    throw InputError("--mode " + s + ": must be one of: static, adaptive, oracle");
 }
 
 RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const io::BeaconMap& map, uint64_t seed,
@@ -40,7 +40,7 @@ RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const io::
 {
     const auto t0 = std::chrono::steady_clock::now();
     if (mode == Mode::Oracle && (!true_params || true_params->size() < ds.steps.size()))
-        throw io::InputError(ds.source + ": oracle mode needs the true parameters of every step (" +
+        throw InputError(ds.source + ": oracle mode needs the true parameters of every step (" +
                              std::to_string(ds.steps.size()) + " steps)");
     filter::FilterConfig fc = cfg.filter;
     fc.keep_history = mode == Mode::Adaptive;  // only EM needs the smoother's history
@@ -87,7 +87,7 @@ RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const io::
 std::vector<motion::MotionParams> readTrueParams(const std::string& path, const data::Dataset& ds)
 {
     std::ifstream f(path);
-    if (!f) throw io::InputError(path + ": cannot open true parameters file");
+    if (!f) throw InputError(path + ": cannot open true parameters file");
     std::string line;
     std::getline(f, line);
     std::vector<std::string> cols;
@@ -99,7 +99,7 @@ std::vector<motion::MotionParams> readTrueParams(const std::string& path, const 
     auto col = [&](const std::string& name) {
         for (size_t i = 0; i < cols.size(); ++i)
             if (cols[i] == name) return i;
-        throw io::InputError(path + ": line 1: column " + name + " missing");
+        throw InputError(path + ": line 1: column " + name + " missing");
     };
     const auto& names = motion::MotionParams::names();
     std::vector<size_t> idx;
@@ -115,13 +115,13 @@ std::vector<motion::MotionParams> readTrueParams(const std::string& path, const 
         while (std::getline(is, c, ','))
         {
             double x = 0;
-            if (!io::parseDouble(c, x))
-                throw io::InputError(path + ": line " + std::to_string(lineNo) + ": field " +
+            if (!config::parseDouble(c, x))
+                throw InputError(path + ": line " + std::to_string(lineNo) + ": field " +
                                      std::to_string(v.size() + 1) + " = " + c + ": expected a finite number");
             v.push_back(x);
         }
         if (v.size() != cols.size())
-            throw io::InputError(path + ": line " + std::to_string(lineNo) + ": " + std::to_string(v.size()) +
+            throw InputError(path + ": line " + std::to_string(lineNo) + ": " + std::to_string(v.size()) +
                                  " fields, expected " + std::to_string(cols.size()));
         motion::MotionParams p;
         for (size_t i = 0; i < names.size(); ++i) p.setValue(i, v[idx[i]]);

@@ -6,7 +6,7 @@
 
 #include <memory>
 
-#include "amm/io/InputError.h"
+#include "amm/config/InputError.h"
 
 namespace amm::app
 {
@@ -42,7 +42,7 @@ filter::ParticleFilter::Propagator rawlogPropagator(uint64_t seed)
     mrpt::random::getRandomGenerator().randomize(static_cast<uint32_t>(seed ^ (seed >> 32)));
     return [](const data::Step& s, filter::ParticleSet& ps) {
         if (!s.odometry_action)
-            throw io::InputError("step at t = " + std::to_string(s.t) +
+            throw InputError("step at t = " + std::to_string(s.t) +
                                  ": no CActionRobotMovement2D in the rawlog to take the recorded noise from");
         moveAll(*s.odometry_action, ps);
     };

@@ -2,8 +2,8 @@
 
 #include <filesystem>
 
-#include "amm/io/IniReader.h"
-#include "amm/io/InputError.h"
+#include "amm/config/IniReader.h"
+#include "amm/config/InputError.h"
 #include "amm/io/MrptText.h"
 
 namespace fs = std::filesystem;
@@ -12,7 +12,7 @@ namespace amm::app
 {
 ProjectConfig loadProjectConfig(const std::string& path, const std::vector<std::string>& overrides)
 {
-    io::IniReader ini(path);
+    config::IniReader ini(path);
     for (const auto& o : overrides) ini.applyOverride(o);
     ProjectConfig c;
     c.path = path;
@@ -39,7 +39,7 @@ ProjectConfig loadProjectConfig(const std::string& path, const std::vector<std::
         sonar::LandmarkConfig lc;
         lc.fromIni(ini);
         if (c.motion.model != motion::MotionModel::Velocity)
-            throw io::InputError(path + ": [sonar_landmarks] needs [motion] model = velocity (the keypoints' ping "
+            throw InputError(path + ": [sonar_landmarks] needs [motion] model = velocity (the keypoints' ping "
                                  "times are placed on the arcs of the DVL's velocities), not model = " +
                                  std::string(motion::motionModelName(c.motion.model)));
         c.sonar_landmarks = lc;
@@ -64,7 +64,7 @@ ProjectConfig loadProjectConfig(const std::string& path, const std::vector<std::
 
 std::string ProjectConfig::effectiveIni(uint64_t seed) const
 {
-    io::IniWriter w;
+    config::IniWriter w;
     sim::SimConfig s = sim;
     s.seed = seed;
     s.toIni(w);
@@ -89,7 +89,7 @@ io::BeaconMap loadMap(const ProjectConfig& cfg, const std::string& explicit_file
 {
     auto fromFile = [](const std::string& f) {
         if (fs::path(f).extension() != ".ini") return io::readLandmarkMap(f);
-        io::IniReader ini(f);
+        config::IniReader ini(f);
         io::BeaconMap m;
         m.fromIni(ini);
         ini.claimSectionPrefix("");  // a map file may carry other MRPT sections
@@ -106,7 +106,7 @@ io::BeaconMap loadMap(const ProjectConfig& cfg, const std::string& explicit_file
     const fs::path beside = fs::path(rawlog).parent_path() / "map.ini";
     if (!rawlog.empty() && fs::exists(beside)) return fromFile(beside.string());
     if (cfg.sonar_landmarks) return io::BeaconMap{};  // sonar landmarks alone
-    throw io::InputError(cfg.path + ": no landmark map: give --map FILE, [localize] map_file, a [" +
+    throw InputError(cfg.path + ": no landmark map: give --map FILE, [localize] map_file, a [" +
                          std::string(io::BeaconMap::kSection) + "] section, or a map.ini beside the rawlog");
 }
 

@@ -16,8 +16,8 @@
 #include <sstream>
 
 #include "amm/data/Dataset.h"
-#include "amm/io/IniReader.h"
-#include "amm/io/InputError.h"
+#include "amm/config/IniReader.h"
+#include "amm/config/InputError.h"
 #include "amm/io/OutputDir.h"
 #include "amm/io/Tum.h"
 #include "amm/sim/Summary.h"
@@ -221,16 +221,16 @@ std::string pingsCsv(const std::vector<SideScanPing>& pings)
 
 std::string convertXtfToRawlog(const std::string& in, const std::string& out, size_t k)
 {
-    if (k == 0) throw io::InputError("--pings-per-block must be >= 1");
+    if (k == 0) throw InputError("--pings-per-block must be >= 1");
     const auto x = sonar::readXtf(in);
-    if (x.pings.empty()) throw io::InputError(in + ": XTF file has no side-scan pings");
+    if (x.pings.empty()) throw InputError(in + ": XTF file has no side-scan pings");
     const std::string tmp = out + ".partial-" + std::to_string(::getpid());
     try
     {
         sonar::writeSideScanRawlog(x.pings, k, tmp);
         std::error_code ec;
         fs::rename(tmp, out, ec);
-        if (ec) throw io::InputError(out + ": cannot move output into place (" + ec.message() + ")");
+        if (ec) throw InputError(out + ": cannot move output into place (" + ec.message() + ")");
     }
     catch (...)
     {
@@ -418,7 +418,7 @@ nlohmann::json motionSummary(const Processed& P, const SonarMotionOptions& o, Ov
 
 std::string runSonarMotion(const SonarMotionOptions& o)
 {
-    if (o.step_pings == 0 || o.pings_per_block == 0) throw io::InputError("block length and step must be >= 1");
+    if (o.step_pings == 0 || o.pings_per_block == 0) throw InputError("block length and step must be >= 1");
     const Processed P = processAll(o.input, o.pings_per_block, o.step_pings, o.processing);
     io::OutputDir out(o.out_dir);
     const std::string bcsv = blocksCsv(P);
@@ -479,7 +479,7 @@ SonarMotionMode selectSonarMotionMode(const std::string& requested, const std::s
     if (requested == "overlap") return SonarMotionMode::Overlap;
     if (requested == "revisit") return SonarMotionMode::Revisit;
     if (requested != "auto")
-        throw io::InputError("--mode " + requested + ": expected auto, overlap or revisit");
+        throw InputError("--mode " + requested + ": expected auto, overlap or revisit");
     if (!ground_truth.empty()) return SonarMotionMode::Revisit;
     if (isXtf(input)) return SonarMotionMode::Overlap;
     const fs::path beside = fs::path(input).parent_path() / "ground_truth.tum";
@@ -495,7 +495,7 @@ namespace
 data::Dataset loadMission(const SonarRevisitOptions& o, std::vector<io::TimedPose2>& truth)
 {
     if (isXtf(o.input))
-        throw io::InputError(o.input + ": an XTF file has no DVL velocity actions; the revisit mode needs a "
+        throw InputError(o.input + ": an XTF file has no DVL velocity actions; the revisit mode needs a "
                                        "mission rawlog (amm-simulate) — use --mode overlap");
     data::Dataset ds = data::loadRawlog(o.input);
     if (!o.ground_truth.empty()) truth = io::readTum(o.ground_truth);
@@ -510,10 +510,10 @@ sonar::RevisitResult estimateNamingTruth(const data::Dataset& ds, const std::vec
     {
         return sonar::estimateRevisits(ds, truth, o.revisit, o.processing);
     }
-    catch (const io::InputError& e)
+    catch (const InputError& e)
     {
         const std::string m = e.what();
-        if (m.rfind("ground truth:", 0) == 0) throw io::InputError(o.ground_truth + ": " + m.substr(14));
+        if (m.rfind("ground truth:", 0) == 0) throw InputError(o.ground_truth + ": " + m.substr(14));
         throw;
     }
 }
@@ -620,7 +620,7 @@ nlohmann::json revisitSummary(const SonarRevisitOptions& o, const data::Dataset&
     for (const auto& [kind, n] : R.warnings) w[kind] = n;
     j["warnings"] = w;
     simulationSeed(o.input, j);
-    io::IniWriter cfg;
+    config::IniWriter cfg;
     o.processing.toIni(cfg);
     o.revisit.toIni(cfg);
     j["config"] = cfg.str();

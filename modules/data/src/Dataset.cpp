@@ -13,7 +13,7 @@
 #include <cmath>
 #include <optional>
 
-#include "amm/io/InputError.h"
+#include "amm/config/InputError.h"
 #include "amm/io/Rawlog.h"
 #include "amm/motion/CActionVelocity.h"
 
@@ -114,10 +114,10 @@ class Builder
     Dataset finish()
     {
         if (ds_.steps.empty() || !sawMotion_)
-            throw io::InputError(path_ + ": no usable motion input (expected amm::CActionVelocity, "
+            throw InputError(path_ + ": no usable motion input (expected amm::CActionVelocity, "
                                          "mrpt::obs::CActionRobotMovement2D or CObservationOdometry)");
         if (usable_ == 0)
-            throw io::InputError(path_ + ": no usable observations (expected CObservationBeaconRanges, "
+            throw InputError(path_ + ": no usable observations (expected CObservationBeaconRanges, "
                                          "CObservationBearingRange or side-scan sonar blocks)");
         ds_.source = path_;
         return std::move(ds_);
@@ -126,7 +126,7 @@ class Builder
    private:
     [[noreturn]] void fail(size_t record, const std::string& what) const
     {
-        throw io::InputError(path_ + ": record " + std::to_string(record) + ": " + what);
+        throw InputError(path_ + ": record " + std::to_string(record) + ": " + what);
     }
     double stampOf(mrpt::system::TTimeStamp ts) const
     {
@@ -181,7 +181,7 @@ Dataset loadRawlog(const std::string& path)
         else if (auto ob = std::dynamic_pointer_cast<mrpt::obs::CObservation>(o))
             b.observation(ob, i);
         else
-            throw io::InputError(path + ": record " + std::to_string(i) + ": unexpected object of class " +
+            throw InputError(path + ": record " + std::to_string(i) + ": unexpected object of class " +
                                  o->GetRuntimeClass()->className + " (expected actions, sensory frames or observations)");
     }
     return b.finish();

@@ -12,7 +12,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "amm/io/InputError.h"
+#include "amm/config/InputError.h"
 #include "amm/io/Rawlog.h"
 #include "amm/motion/CActionVelocity.h"
 #include "amm/motion/registerClasses.h"
@@ -67,7 +67,7 @@ std::string errorOf(const std::string& path)
     {
         amm::data::loadRawlog(path);
     }
-    catch (const amm::io::InputError& e)
+    catch (const amm::InputError& e)
     {
         return e.what();
     }

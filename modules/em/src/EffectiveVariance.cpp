@@ -3,7 +3,7 @@
 #include <sstream>
 
 #include "amm/em/ChannelLikelihood.h"
-#include "amm/io/IniReader.h"
+#include "amm/config/IniReader.h"
 
 namespace amm::em
 {
@@ -30,8 +30,8 @@ std::string EffectiveVariance::describe(const motion::MotionParams& p, double v,
     const auto s = all(p, v, w);
     for (int ci = 0; ci < motion::kNumChannels; ++ci)
         o << (ci ? "  " : "") << "s_" << motion::channelName(static_cast<motion::Channel>(ci))
-          << "(v=" << io::formatDouble(v) << ", w=" << io::formatDouble(w)
-          << ") = " << io::formatDouble(s[ci]);
+          << "(v=" << config::formatDouble(v) << ", w=" << config::formatDouble(w)
+          << ") = " << config::formatDouble(s[ci]);
     return o.str();
 }
 

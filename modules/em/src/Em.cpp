@@ -6,19 +6,19 @@
 #include <iostream>
 #include <stdexcept>
 
-#include "amm/io/IniReader.h"
+#include "amm/config/IniReader.h"
 
 namespace amm::em
 {
-void EmConfig::fromIni(io::IniReader& ini, const std::string& s)
+void EmConfig::fromIni(config::IniReader& ini, const std::string& s)
 {
-    using io::Bounds;
+    using config::Bounds;
     ini.claimSection(s);
     every = static_cast<size_t>(ini.getInt(s, "every", every, 1, 1'000'000));
     window = static_cast<size_t>(ini.getInt(s, "window", window, 1, 1'000'000));
     lag = static_cast<size_t>(ini.getInt(s, "lag", lag, 1, 1'000'000));
     iterations = static_cast<size_t>(ini.getInt(s, "iterations", iterations, 1, 1000));
-    overrelax = ini.getDouble(s, "overrelax", overrelax, io::Bounds::closed(1.0, 10.0));
+    overrelax = ini.getDouble(s, "overrelax", overrelax, config::Bounds::closed(1.0, 10.0));
     resmooth_every = static_cast<size_t>(ini.getInt(s, "resmooth_every", resmooth_every, 0, 1'000'000));
     start_step = static_cast<size_t>(ini.getInt(s, "start_step", start_step, 1, 100'000'000));
     min_steps = static_cast<size_t>(ini.getInt(s, "min_steps", min_steps, 1, 1'000'000));
@@ -29,7 +29,7 @@ void EmConfig::fromIni(io::IniReader& ini, const std::string& s)
     batch_burn_in = static_cast<size_t>(ini.getInt(s, "batch_burn_in", batch_burn_in, 0, 100'000'000));
 }
 
-void EmConfig::toIni(io::IniWriter& o, const std::string& s) const
+void EmConfig::toIni(config::IniWriter& o, const std::string& s) const
 {
     o.set(s, "every", every);
     o.set(s, "window", window);

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "amm/em/ChannelLikelihood.h"
-#include "amm/io/IniReader.h"
+#include "amm/config/IniReader.h"
 
 namespace amm::em
 {
@@ -45,18 +45,18 @@ struct Objective
 };
 }  // namespace
 
-void MStepOptions::fromIni(io::IniReader& ini, const std::string& section)
+void MStepOptions::fromIni(config::IniReader& ini, const std::string& section)
 {
     ini.claimSection(section);
-    a_min = ini.getDouble(section, "a_min", a_min, io::Bounds::gt(0.0));
-    prior_weight = ini.getDouble(section, "prior_weight", prior_weight, io::Bounds::ge(0.0));
+    a_min = ini.getDouble(section, "a_min", a_min, config::Bounds::gt(0.0));
+    prior_weight = ini.getDouble(section, "prior_weight", prior_weight, config::Bounds::ge(0.0));
     max_iterations = static_cast<int>(ini.getInt(section, "max_iterations", max_iterations, 1, 100000));
-    tolerance = ini.getDouble(section, "tolerance", tolerance, io::Bounds::gt(0.0));
+    tolerance = ini.getDouble(section, "tolerance", tolerance, config::Bounds::gt(0.0));
     determined_rel_se =
-        ini.getDouble(section, "determined_rel_se", determined_rel_se, io::Bounds::gt(0.0));
+        ini.getDouble(section, "determined_rel_se", determined_rel_se, config::Bounds::gt(0.0));
 }
 
-void MStepOptions::toIni(io::IniWriter& out, const std::string& section) const
+void MStepOptions::toIni(config::IniWriter& out, const std::string& section) const
 {
     out.set(section, "a_min", a_min);
     out.set(section, "prior_weight", prior_weight);
@@ -68,7 +68,7 @@ void MStepOptions::toIni(io::IniWriter& out, const std::string& section) const
 void MStepOptions::validate(const std::string& where) const
 {
     auto fail = [&](const char* key, double v, const char* what) {
-        throw io::InputError(where + ": [em_mstep] " + key + " = " + io::formatDouble(v) + ": " + what);
+        throw InputError(where + ": [em_mstep] " + key + " = " + config::formatDouble(v) + ": " + what);
     };
     if (!(a_min > 0) || !std::isfinite(a_min)) fail("a_min", a_min, "must be > 0");
     if (!(prior_weight >= 0) || !std::isfinite(prior_weight))
@@ -282,10 +282,10 @@ std::string MStepResult::summary() const
         if (!c.learned) continue;
  o << "channel " << motion::channelName(params.model, c.channel) << ": " << c.iterations
           << " Newton iterations, " << (c.converged ? "converged" : "NOT converged")
-          << ", log-likelihood " << io::formatDouble(c.log_likelihood) << "\n"
+          << ", log-likelihood " << config::formatDouble(c.log_likelihood) << "\n"
           << c.identifiability.summary() << "\n";
     }
-    o << "M-step time " << io::formatDouble(seconds) << " s";
+    o << "M-step time " << config::formatDouble(seconds) << " s";
     return o.str();
 }
 

@@ -12,7 +12,7 @@
 
 #include "Synthetic.h"
 #include "amm/em/ChannelLikelihood.h"
-#include "amm/io/IniReader.h"
+#include "amm/config/IniReader.h"
 
 using namespace amm;
 using amm::motion::Channel;
@@ -330,9 +330,9 @@ TEST(MStepOptions, IniRoundTripAndStrictErrors)
     o.a_min = 1e-5;
     o.prior_weight = 0.5;
     o.max_iterations = 17;
-    io::IniWriter w;
+    config::IniWriter w;
     o.toIni(w);
-    auto ini = io::IniReader::fromText(w.str(), "mem.ini");
+    auto ini = config::IniReader::fromText(w.str(), "mem.ini");
     em::MStepOptions q;
     q.fromIni(ini);
     ini.checkUnknown();
@@ -341,24 +341,24 @@ TEST(MStepOptions, IniRoundTripAndStrictErrors)
     EXPECT_EQ(q.max_iterations, 17);
     EXPECT_EQ(q.tolerance, o.tolerance);
 
-    auto bad = io::IniReader::fromText("[em_mstep]\na_min = -1\n", "ini/em.ini");
+    auto bad = config::IniReader::fromText("[em_mstep]\na_min = -1\n", "ini/em.ini");
     try
     {
         q.fromIni(bad);
         FAIL() << "no error";
     }
-    catch (const io::InputError& e)
+    catch (const InputError& e)
     {
         EXPECT_STREQ(e.what(), "ini/em.ini: [em_mstep] a_min = -1: must be > 0");
     }
-    auto typo = io::IniReader::fromText("[em_mstep]\nprior_wieght = 1\n", "ini/em.ini");
+    auto typo = config::IniReader::fromText("[em_mstep]\nprior_wieght = 1\n", "ini/em.ini");
     q.fromIni(typo);
-    EXPECT_THROW(typo.checkUnknown(), io::InputError);
+    EXPECT_THROW(typo.checkUnknown(), InputError);
 
     em::MStepOptions v;
     v.tolerance = 0;
-    EXPECT_THROW(v.validate("test"), io::InputError);
-    EXPECT_THROW(em::MStep{v}, io::InputError);
+    EXPECT_THROW(v.validate("test"), InputError);
+    EXPECT_THROW(em::MStep{v}, InputError);
 }
 
 TEST(MStep, EmptyDataIsAProgrammingError)

@@ -4,7 +4,7 @@
 
 #include <algorithm>
 
-#include "amm/io/IniReader.h"
+#include "amm/config/IniReader.h"
 
 namespace amm::filter
 {
@@ -19,7 +19,7 @@ const char* smootherMethodName(SmootherMethod m)
     return "?";
 }
 
-void BackwardSmootherConfig::fromIni(io::IniReader& ini, const std::string& s)
+void BackwardSmootherConfig::fromIni(config::IniReader& ini, const std::string& s)
 {
     ini.claimSection(s);
     trajectories = static_cast<size_t>(ini.getInt(s, "trajectories", static_cast<long long>(trajectories), 1, 1'000'000));
@@ -33,7 +33,7 @@ void BackwardSmootherConfig::validate() const
     if (mh_steps < 1) throw std::invalid_argument("BackwardSmootherConfig: mh_steps must be >= 1");
 }
 
-void BackwardSmootherConfig::toIni(io::IniWriter& o, const std::string& s) const
+void BackwardSmootherConfig::toIni(config::IniWriter& o, const std::string& s) const
 {
     o.set(s, "trajectories", trajectories);
     o.set(s, "method", smootherMethodName(method));

@@ -1,12 +1,12 @@
 #include "amm/filter/FilterConfig.h"
 
-#include "amm/io/IniReader.h"
+#include "amm/config/IniReader.h"
 
 namespace amm::filter
 {
-void FilterConfig::fromIni(io::IniReader& ini, const std::string& s)
+void FilterConfig::fromIni(config::IniReader& ini, const std::string& s)
 {
-    using io::Bounds;
+    using config::Bounds;
     ini.claimSection(s);
     particles = static_cast<size_t>(ini.getInt(s, "particles", particles, 1, 10'000'000));
     resample_beta = ini.getDouble(s, "resample_beta", resample_beta, Bounds::openClosed(0, 1));
@@ -21,9 +21,9 @@ void FilterConfig::fromIni(io::IniReader& ini, const std::string& s)
     init_y_min_m = ini.getDouble(s, "init_y_min_m", init_y_min_m);
     init_y_max_m = ini.getDouble(s, "init_y_max_m", init_y_max_m);
     if (!(init_x_max_m > init_x_min_m))
-        ini.fail(s, "init_x_max_m", io::formatDouble(init_x_max_m), "must be > init_x_min_m");
+        ini.fail(s, "init_x_max_m", config::formatDouble(init_x_max_m), "must be > init_x_min_m");
     if (!(init_y_max_m > init_y_min_m))
-        ini.fail(s, "init_y_max_m", io::formatDouble(init_y_max_m), "must be > init_y_min_m");
+        ini.fail(s, "init_y_max_m", config::formatDouble(init_y_max_m), "must be > init_y_min_m");
     init_x_m = ini.getDouble(s, "init_x_m", init_x_m);
     init_y_m = ini.getDouble(s, "init_y_m", init_y_m);
     init_yaw_deg = ini.getDouble(s, "init_yaw_deg", init_yaw_deg);
@@ -41,7 +41,7 @@ void FilterConfig::fromIni(io::IniReader& ini, const std::string& s)
     keep_history = ini.getBool(s, "keep_history", keep_history);
 }
 
-void FilterConfig::toIni(io::IniWriter& o, const std::string& s) const
+void FilterConfig::toIni(config::IniWriter& o, const std::string& s) const
 {
     o.set(s, "particles", particles);
     o.set(s, "resample_beta", resample_beta);

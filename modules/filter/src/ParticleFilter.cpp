@@ -4,7 +4,7 @@
 #include <iostream>
 #include <limits>
 
-#include "amm/io/InputError.h"
+#include "amm/config/InputError.h"
 
 namespace amm::filter
 {
@@ -236,7 +236,7 @@ const StepStats& ParticleFilter::step(const data::Step& s)
     if (particles_.size() == 0) initialize();
     const bool odometry = s.motion_kind == data::Step::Motion::Odometry;
     if (odometry != (params_.model == motion::MotionModel::Odometry))
-        throw io::InputError("step " + std::to_string(t_ + 1) + ": " +
+        throw InputError("step " + std::to_string(t_ + 1) + ": " +
                              (odometry ? "odometry" : "velocity") + " motion input needs [motion] model = " +
                              (odometry ? "odometry" : "velocity") + " (the configuration has " +
                              motion::motionModelName(params_.model) + ")");

@@ -16,7 +16,7 @@
 #include <numeric>
 
 #include "amm/filter/Resampling.h"
-#include "amm/io/IniReader.h"
+#include "amm/config/IniReader.h"
 
 using namespace amm;
 using filter::StepRecord;
@@ -413,39 +413,39 @@ TEST(BackwardSmootherConfig, IniRoundTripAndStrictErrors)
     c.trajectories = 7;
     c.method = filter::SmootherMethod::Imh;
     c.mh_steps = 3;
-    io::IniWriter out;
+    config::IniWriter out;
     c.toIni(out);
-    auto ini = io::IniReader::fromText(out.str(), "mem.ini");
+    auto ini = config::IniReader::fromText(out.str(), "mem.ini");
     filter::BackwardSmootherConfig d;
     d.fromIni(ini);
     ini.checkUnknown();
     EXPECT_EQ(d.trajectories, 7u);
     EXPECT_EQ(d.method, filter::SmootherMethod::Imh);
     EXPECT_EQ(d.mh_steps, 3u);
-    auto g = io::IniReader::fromText("[smoother]\nmethod = genealogy\n", "mem.ini");
+    auto g = config::IniReader::fromText("[smoother]\nmethod = genealogy\n", "mem.ini");
     d.fromIni(g);
     EXPECT_EQ(d.method, filter::SmootherMethod::Genealogy);
     EXPECT_STREQ(filter::smootherMethodName(d.method), "genealogy");
 
-    auto bad = io::IniReader::fromText("[smoother]\nmethod = rejection\n", "ini/x.ini");
+    auto bad = config::IniReader::fromText("[smoother]\nmethod = rejection\n", "ini/x.ini");
     try
     {
         d.fromIni(bad);
         ADD_FAILURE() << "no throw";
     }
-    catch (const io::InputError& e)
+    catch (const InputError& e)
     {
         const std::string m = e.what();
         EXPECT_NE(m.find("ini/x.ini"), std::string::npos) << m;
         EXPECT_NE(m.find("ffbsi, imh"), std::string::npos) << m;
     }
-    auto zero = io::IniReader::fromText("[smoother]\nmh_steps = 0\n", "ini/x.ini");
-    EXPECT_THROW(d.fromIni(zero), io::InputError);
-    auto junk = io::IniReader::fromText("[smoother]\ntrajectories = 3x\n", "ini/x.ini");
-    EXPECT_THROW(d.fromIni(junk), io::InputError);
-    auto typo = io::IniReader::fromText("[smoother]\nmh_step = 2\n", "ini/x.ini");
+    auto zero = config::IniReader::fromText("[smoother]\nmh_steps = 0\n", "ini/x.ini");
+    EXPECT_THROW(d.fromIni(zero), InputError);
+    auto junk = config::IniReader::fromText("[smoother]\ntrajectories = 3x\n", "ini/x.ini");
+    EXPECT_THROW(d.fromIni(junk), InputError);
+    auto typo = config::IniReader::fromText("[smoother]\nmh_step = 2\n", "ini/x.ini");
     d.fromIni(typo);
-    EXPECT_THROW(typo.checkUnknown(), io::InputError);
+    EXPECT_THROW(typo.checkUnknown(), InputError);
 }
 
 // ---------------------------------------------------------------------------

@@ -5,7 +5,7 @@
 #include <cmath>
 
 #include "amm/filter/ParticleFilter.h"
-#include "amm/io/InputError.h"
+#include "amm/config/InputError.h"
 
 using namespace amm;
 
@@ -101,7 +101,7 @@ TEST(OdometryFilter, ParticlesFollowTheOdometryInTheirOwnFrame)
         pf.step(v);
         FAIL() << "velocity step accepted by the odometry model";
     }
-    catch (const io::InputError& e)
+    catch (const InputError& e)
     {
         EXPECT_NE(std::string(e.what()).find("model = velocity"), std::string::npos) << e.what();
     }

@@ -2,7 +2,7 @@
 
 #include <cstdio>
 
-#include "amm/io/IniReader.h"
+#include "amm/config/IniReader.h"
 
 namespace amm::io
 {

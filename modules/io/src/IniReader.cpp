@@ -1,4 +1,4 @@
-#include "amm/io/IniReader.h"
+#include "amm/config/IniReader.h"
 
 #include <mrpt/config/CConfigFileMemory.h>
 

@@ -5,8 +5,8 @@
 #include <limits>
 #include <map>
 
-#include "amm/io/IniReader.h"
-#include "amm/io/InputError.h"
+#include "amm/config/IniReader.h"
+#include "amm/config/InputError.h"
 
 namespace amm::io
 {

@@ -11,7 +11,7 @@
 #include <fstream>
 #include <stdexcept>
 
-#include "amm/io/InputError.h"
+#include "amm/config/InputError.h"
 
 namespace fs = std::filesystem;
 

@@ -7,7 +7,7 @@
 
 #include <filesystem>
 
-#include "amm/io/InputError.h"
+#include "amm/config/InputError.h"
 
 namespace amm::io
 {

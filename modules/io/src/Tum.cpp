@@ -4,8 +4,8 @@
 #include <fstream>
 #include <sstream>
 
-#include "amm/io/IniReader.h"
-#include "amm/io/InputError.h"
+#include "amm/config/IniReader.h"
+#include "amm/config/InputError.h"
 
 namespace amm::io
 {

@@ -1,10 +1,10 @@
-#include "amm/io/IniReader.h"
+#include "amm/config/IniReader.h"
 
 #include <gtest/gtest.h>
 
-using amm::io::Bounds;
-using amm::io::IniReader;
-using amm::io::InputError;
+using amm::config::Bounds;
+using amm::config::IniReader;
+using amm::InputError;
 
 namespace
 {
@@ -76,7 +76,7 @@ TEST(IniReader, MissingFile)
 
 TEST(IniReader, ListsAndWriterRoundTrip)
 {
-    amm::io::IniWriter w;
+    amm::config::IniWriter w;
     w.set("s", "x", 0.1);
     w.set("s", "n", 3);
     w.set("s", "b", true);

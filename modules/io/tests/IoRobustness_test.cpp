@@ -1,11 +1,11 @@
 // Regressions found by the fuzzers (fuzz/): each committed input must end in
-// io::InputError, never a crash or another exception type.
+// InputError, never a crash or another exception type.
 #include <gtest/gtest.h>
 
 #include <string>
 
-#include "amm/io/IniReader.h"
-#include "amm/io/InputError.h"
+#include "amm/config/IniReader.h"
+#include "amm/config/InputError.h"
 #include "amm/io/Rawlog.h"
 
 using namespace amm;
@@ -26,7 +26,7 @@ TEST(IoRobustness, CorruptGzipStreamIsAnInputError)
         io::readRawlog(regression("rawlog", "corrupt-gzip-stream.rawlog.gz"));
         FAIL() << "expected InputError";
     }
-    catch (const io::InputError& e)
+    catch (const InputError& e)
     {
         EXPECT_NE(std::string(e.what()).find("corrupt compressed data"), std::string::npos) << e.what();
     }
@@ -40,16 +40,16 @@ TEST(IoRobustness, MalformedMrptIniSyntaxIsAnInputError)
         const std::string path = regression("ini", f);
         try
         {
-            io::IniReader r(path);
+            config::IniReader r(path);
             FAIL() << f << ": expected InputError";
         }
-        catch (const io::InputError& e)
+        catch (const InputError& e)
         {
             EXPECT_NE(std::string(e.what()).find(path + ": malformed configuration file"), std::string::npos)
                 << e.what();
         }
     }
-    EXPECT_THROW(io::IniReader::fromText("[a]\nb = $env{X\n", "text"), io::InputError);
+    EXPECT_THROW(config::IniReader::fromText("[a]\nb = $env{X\n", "text"), InputError);
 }
 
 TEST(IoRobustness, NulByteInIniIsAnInputError)
@@ -58,13 +58,13 @@ TEST(IoRobustness, NulByteInIniIsAnInputError)
     const std::string path = regression("ini", "nul-byte-truncates-and-default-pose-outside-world.ini");
     try
     {
-        io::IniReader r(path);
+        config::IniReader r(path);
         FAIL() << "expected InputError";
     }
-    catch (const io::InputError& e)
+    catch (const InputError& e)
     {
         EXPECT_NE(std::string(e.what()).find("NUL byte"), std::string::npos) << e.what();
     }
     const char text[] = "[a]\nb = 1\0\nc = 2\n";
-    EXPECT_THROW(io::IniReader::fromText(std::string(text, sizeof text - 1), "text"), io::InputError);
+    EXPECT_THROW(config::IniReader::fromText(std::string(text, sizeof text - 1), "text"), InputError);
 }

@@ -1,5 +1,5 @@
 // MRPT text ground truth: the real files shipped with MRPT's datasets, and
-// malformed input, which must end in io::InputError naming file and line.
+// malformed input, which must end in InputError naming file and line.
 #include "amm/io/MrptText.h"
 
 #include <gtest/gtest.h>
@@ -10,8 +10,8 @@
 #include <fstream>
 #include <functional>
 
-#include "amm/io/IniReader.h"
-#include "amm/io/InputError.h"
+#include "amm/config/IniReader.h"
+#include "amm/config/InputError.h"
 
 using namespace amm;
 namespace fs = std::filesystem;
@@ -27,7 +27,7 @@ std::string errorOf(const std::function<void()>& f)
     {
         f();
     }
-    catch (const io::InputError& e)
+    catch (const InputError& e)
     {
         return e.what();
     }
@@ -112,7 +112,7 @@ TEST(MrptText, RoSlamBeaconsMatchTheShippedIni)
     // The same 15 beacons as pf-localization's ro-localization-demo.ini.
     const std::string ini = kConfigs + "/pf-localization/ro-localization-demo.ini";
     REQUIRE_FILE(ini);
-    io::IniReader r(ini);
+    config::IniReader r(ini);
     io::BeaconMap fromIni;
     fromIni.fromIni(r);
     ASSERT_EQ(fromIni.beacons.size(), map.beacons.size());

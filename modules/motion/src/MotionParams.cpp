@@ -3,7 +3,7 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "amm/io/IniReader.h"
+#include "amm/config/IniReader.h"
 
 namespace amm::motion
 {
@@ -112,7 +112,7 @@ std::vector<std::string> MotionParams::namesInUse() const
     return out;
 }
 
-void MotionParams::fromIni(io::IniReader& ini, const std::string& section)
+void MotionParams::fromIni(config::IniReader& ini, const std::string& section)
 {
     ini.claimSection(section);
     const MotionModel m = ini.getEnum(section, "model", model,
@@ -124,7 +124,7 @@ void MotionParams::fromIni(io::IniReader& ini, const std::string& section)
         // Constant terms keep every variance > 0 (also at v = w = 0).
         const bool constant = (i % 3) == 2;
         setValue(i, ini.getDouble(section, n[i], value(i),
-                                  constant ? io::Bounds::gt(0.0) : io::Bounds::ge(0.0)));
+                                  constant ? config::Bounds::gt(0.0) : config::Bounds::ge(0.0)));
     }
     for (size_t i = 9; i < 12; ++i) setValue(i, ini.getDouble(section, n[i], value(i)));
     if (model == MotionModel::Velocity)
@@ -135,7 +135,7 @@ void MotionParams::fromIni(io::IniReader& ini, const std::string& section)
     learn_bias = ini.getBool(section, "learn_bias", learn_bias);
 }
 
-void MotionParams::toIni(io::IniWriter& out, const std::string& section) const
+void MotionParams::toIni(config::IniWriter& out, const std::string& section) const
 {
     out.set(section, "model", motionModelName(model));
     const auto& n = names(model);

@@ -9,7 +9,7 @@
 #include <cstdio>
 #include <stdexcept>
 
-#include "amm/io/IniReader.h"
+#include "amm/config/IniReader.h"
 #include "amm/motion/OdometryModel.h"
 
 namespace amm::motion
@@ -188,7 +188,7 @@ MrptFit fitMrptDummyOdometry(const MotionParams& p, const std::vector<Control>& 
 
 std::string mrptFitIni(const MrptFit& fit, const std::string& section)
 {
-    io::IniWriter w;
+    config::IniWriter w;
     const auto& o = fit.options;
     if (o.modelSelection == Mrpt::mmGaussian)
     {

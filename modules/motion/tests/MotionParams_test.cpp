@@ -2,7 +2,7 @@
 
 #include <gtest/gtest.h>
 
-#include "amm/io/IniReader.h"
+#include "amm/config/IniReader.h"
 
 using amm::motion::Channel;
 using amm::motion::MotionParams;
@@ -20,9 +20,9 @@ TEST(MotionParams, IniRoundTrip)
     p.set("a_Wv", 0.25);
     p.set("b_V", -0.1);
     p.learn_bias = true;
-    amm::io::IniWriter w;
+    amm::config::IniWriter w;
     p.toIni(w, "motion");
-    auto ini = amm::io::IniReader::fromText(w.str(), "mem.ini");
+    auto ini = amm::config::IniReader::fromText(w.str(), "mem.ini");
     MotionParams q;
     q.fromIni(ini, "motion");
     ini.checkUnknown();
@@ -33,17 +33,17 @@ TEST(MotionParams, IniRoundTrip)
 
 TEST(MotionParams, RejectsNegativeVarianceNamingFileAndKey)
 {
-    auto ini = amm::io::IniReader::fromText("[motion]\na_Vv = -0.5\n", "ini/thesis.ini");
+    auto ini = amm::config::IniReader::fromText("[motion]\na_Vv = -0.5\n", "ini/thesis.ini");
     MotionParams p;
     try
     {
         p.fromIni(ini, "motion");
         FAIL() << "no error";
     }
-    catch (const amm::io::InputError& e)
+    catch (const amm::InputError& e)
     {
         EXPECT_STREQ(e.what(), "ini/thesis.ini: [motion] a_Vv = -0.5: must be >= 0");
     }
-    auto ini2 = amm::io::IniReader::fromText("[motion]\na_G1 = 0\n", "x.ini");
-    EXPECT_THROW(p.fromIni(ini2, "motion"), amm::io::InputError);
+    auto ini2 = amm::config::IniReader::fromText("[motion]\na_G1 = 0\n", "x.ini");
+    EXPECT_THROW(p.fromIni(ini2, "motion"), amm::InputError);
 }

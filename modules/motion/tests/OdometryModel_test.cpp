@@ -7,7 +7,7 @@
 
 #include <cmath>
 
-#include "amm/io/IniReader.h"
+#include "amm/config/IniReader.h"
 
 using namespace amm::motion;
 
@@ -120,11 +120,11 @@ TEST(OdometryModel, IniRoundTripAndModelSpecificKeys)
 {
     MotionParams p = odoParams();
     p.learn_bias = true;
-    amm::io::IniWriter w;
+    amm::config::IniWriter w;
     p.toIni(w, "motion");
     EXPECT_NE(w.str().find("a_Pr"), std::string::npos);
     EXPECT_EQ(w.str().find("learn_gamma"), std::string::npos);
-    auto ini = amm::io::IniReader::fromText(w.str(), "mem.ini");
+    auto ini = amm::config::IniReader::fromText(w.str(), "mem.ini");
     MotionParams q;
     q.fromIni(ini, "motion");
     ini.checkUnknown();
@@ -134,23 +134,23 @@ TEST(OdometryModel, IniRoundTripAndModelSpecificKeys)
     EXPECT_DOUBLE_EQ(q.get("a_Yr"), 0.0025);
 
     // Velocity keys are unknown under model = odometry, and vice versa.
-    auto bad = amm::io::IniReader::fromText("[motion]\nmodel = odometry\na_Vv = 0.1\n", "odo.ini");
+    auto bad = amm::config::IniReader::fromText("[motion]\nmodel = odometry\na_Vv = 0.1\n", "odo.ini");
     MotionParams r;
     r.fromIni(bad, "motion");
-    EXPECT_THROW(bad.checkUnknown(), amm::io::InputError);
-    auto bad2 = amm::io::IniReader::fromText("[motion]\nmodel = odometry\nlearn_gamma = true\n", "odo.ini");
+    EXPECT_THROW(bad.checkUnknown(), amm::InputError);
+    auto bad2 = amm::config::IniReader::fromText("[motion]\nmodel = odometry\nlearn_gamma = true\n", "odo.ini");
     try
     {
         MotionParams s;
         s.fromIni(bad2, "motion");
         FAIL() << "learn_gamma accepted under model = odometry";
     }
-    catch (const amm::io::InputError& e)
+    catch (const amm::InputError& e)
     {
         EXPECT_NE(std::string(e.what()).find("learn_gamma"), std::string::npos);
         EXPECT_NE(std::string(e.what()).find("odo.ini"), std::string::npos);
     }
-    auto bad3 = amm::io::IniReader::fromText("[motion]\nmodel = wheels\n", "odo.ini");
+    auto bad3 = amm::config::IniReader::fromText("[motion]\nmodel = wheels\n", "odo.ini");
     MotionParams s;
-    EXPECT_THROW(s.fromIni(bad3, "motion"), amm::io::InputError);
+    EXPECT_THROW(s.fromIni(bad3, "motion"), amm::InputError);
 }

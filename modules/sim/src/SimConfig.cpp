@@ -7,8 +7,8 @@
 #include <limits>
 #include <sstream>
 
-#include "amm/io/IniReader.h"
-#include "amm/io/InputError.h"
+#include "amm/config/IniReader.h"
+#include "amm/config/InputError.h"
 
 namespace amm::sim
 {
@@ -42,14 +42,14 @@ const char* profileName(ControlProfile p)
 }
 
 /// Bounds a true motion parameter must satisfy (as motion::MotionParams::fromIni).
-io::Bounds paramBounds(const std::string& name)
+config::Bounds paramBounds(const std::string& name)
 {
-    if (name.rfind("b_", 0) == 0) return io::Bounds::any();
-    return name.back() == '1' ? io::Bounds::gt(0.0) : io::Bounds::ge(0.0);
+    if (name.rfind("b_", 0) == 0) return config::Bounds::any();
+    return name.back() == '1' ? config::Bounds::gt(0.0) : config::Bounds::ge(0.0);
 }
 
 /// Parses `change_N = STEP ACTION ARGS…` (grammar in ini/thesis.ini).
-Change parseChange(io::IniReader& ini, const std::string& key, int steps)
+Change parseChange(config::IniReader& ini, const std::string& key, int steps)
 {
     const std::string raw = ini.getString(kChanges, key, "");
     auto bad = [&](const std::string& what) { ini.fail(kChanges, key, raw, what); };
@@ -59,7 +59,7 @@ Change parseChange(io::IniReader& ini, const std::string& key, int steps)
         long long n = 0;
         const bool prefixed = key.rfind("change_", 0) == 0 && key.size() > 7;
         const std::string num = prefixed ? key.substr(7) : std::string();
-        if (!prefixed || !io::parseInt(num, n) || n < 1 || num[0] == '+')
+        if (!prefixed || !config::parseInt(num, n) || n < 1 || num[0] == '+')
             bad("unknown key (keys of [changes] are change_1, change_2, …)");
         c.index = static_cast<int>(std::min<long long>(n, std::numeric_limits<int>::max()));
     }
@@ -69,14 +69,14 @@ Change parseChange(io::IniReader& ini, const std::string& key, int steps)
         "'STEP drift_multiplicative A B'";
     if (t.size() < 2) bad(grammar);
     long long step = 0;
-    if (!io::parseInt(t[0], step)) bad("STEP '" + t[0] + "' is not an integer; " + grammar);
+    if (!config::parseInt(t[0], step)) bad("STEP '" + t[0] + "' is not an integer; " + grammar);
     if (step < 1 || step > steps)
         bad("STEP " + t[0] + " out of range: must be in [1, " + std::to_string(steps) +
             "] ([simulation] steps)");
     c.step = static_cast<int>(step);
-    auto number = [&](size_t i, const std::string& what, const io::Bounds& b) {
+    auto number = [&](size_t i, const std::string& what, const config::Bounds& b) {
         double x = 0;
-        if (!io::parseDouble(t[i], x)) bad(what + " '" + t[i] + "' is not a finite number");
+        if (!config::parseDouble(t[i], x)) bad(what + " '" + t[i] + "' is not a finite number");
         if (!b.contains(x)) bad(what + " " + t[i] + ": " + b.describe());
         return x;
     };
@@ -99,15 +99,15 @@ Change parseChange(io::IniReader& ini, const std::string& key, int steps)
     {
         if (t.size() != 3) bad("expected 'STEP range_std VALUE'");
         c.kind = Change::Kind::RangeStd;
-        c.a = number(2, "range_std", io::Bounds::gt(0.0));
+        c.a = number(2, "range_std", config::Bounds::gt(0.0));
     }
     else if (action == "drift_additive" || action == "drift_multiplicative")
     {
         if (t.size() != 4) bad("expected 'STEP " + action + " A B'");
         c.kind = action == "drift_additive" ? Change::Kind::DriftAdditive
                                             : Change::Kind::DriftMultiplicative;
-        c.a = number(2, "A", io::Bounds::any());
-        c.b = number(3, "B", io::Bounds::any());
+        c.a = number(2, "A", config::Bounds::any());
+        c.b = number(3, "B", config::Bounds::any());
     }
     else
         bad("unknown action '" + action + "'; " + grammar);
@@ -120,12 +120,12 @@ std::string Change::text() const
     std::string s = std::to_string(step) + " ";
     switch (kind)
     {
-        case Kind::Set: return s + "set " + param + " " + io::formatDouble(a);
-        case Kind::RangeStd: return s + "range_std " + io::formatDouble(a);
+        case Kind::Set: return s + "set " + param + " " + config::formatDouble(a);
+        case Kind::RangeStd: return s + "range_std " + config::formatDouble(a);
         case Kind::DriftAdditive:
-            return s + "drift_additive " + io::formatDouble(a) + " " + io::formatDouble(b);
+            return s + "drift_additive " + config::formatDouble(a) + " " + config::formatDouble(b);
         case Kind::DriftMultiplicative:
-            return s + "drift_multiplicative " + io::formatDouble(a) + " " + io::formatDouble(b);
+            return s + "drift_multiplicative " + config::formatDouble(a) + " " + config::formatDouble(b);
     }
     return s;
 }
@@ -166,7 +166,7 @@ motion::MotionParams SimConfig::defaultTrueMotion()
     return p;
 }
 
-void SimConfig::fromIni(io::IniReader& ini)
+void SimConfig::fromIni(config::IniReader& ini)
 {
     source = ini.name();
 
@@ -176,34 +176,34 @@ void SimConfig::fromIni(io::IniReader& ini)
     if (steps > kMaxSteps)
         ini.fail(kSimulation, "steps", ini.raw(kSimulation, "steps"),
                  "must be <= " + std::to_string(kMaxSteps));
-    dt = ini.getDouble(kSimulation, "dt", dt, io::Bounds::gt(0.0));
-    world_size_x = ini.getDouble(kSimulation, "world_size_x", world_size_x, io::Bounds::gt(0.0));
-    world_size_y = ini.getDouble(kSimulation, "world_size_y", world_size_y, io::Bounds::gt(0.0));
+    dt = ini.getDouble(kSimulation, "dt", dt, config::Bounds::gt(0.0));
+    world_size_x = ini.getDouble(kSimulation, "world_size_x", world_size_x, config::Bounds::gt(0.0));
+    world_size_y = ini.getDouble(kSimulation, "world_size_y", world_size_y, config::Bounds::gt(0.0));
     landmarks = ini.getDoubleList(kSimulation, "landmarks", landmarks);
     if (landmarks.empty() || landmarks.size() % 2 != 0)
         ini.fail(kSimulation, "landmarks", ini.raw(kSimulation, "landmarks"),
                  "expected a non-empty list of pairs x1 y1 x2 y2 …");
     initial_pose = ini.getEnum<InitialPose>(kSimulation, "initial_pose", initial_pose,
                                             {{"fixed", InitialPose::Fixed}, {"uniform", InitialPose::Uniform}});
-    initial_x = ini.getDouble(kSimulation, "initial_x", initial_x, io::Bounds::closed(0, world_size_x));
-    initial_y = ini.getDouble(kSimulation, "initial_y", initial_y, io::Bounds::closed(0, world_size_y));
+    initial_x = ini.getDouble(kSimulation, "initial_x", initial_x, config::Bounds::closed(0, world_size_x));
+    initial_y = ini.getDouble(kSimulation, "initial_y", initial_y, config::Bounds::closed(0, world_size_y));
     initial_yaw_deg =
-        ini.getDouble(kSimulation, "initial_yaw_deg", initial_yaw_deg, io::Bounds::closed(-360, 360));
+        ini.getDouble(kSimulation, "initial_yaw_deg", initial_yaw_deg, config::Bounds::closed(-360, 360));
     // A defaulted initial pose must lie inside a world smaller than the default
     // one, or the effective config.ini would not load again (fuzz/fuzz_ini.cpp).
     if (initial_pose == InitialPose::Fixed)
         for (auto [k, w, v] : {std::tuple{"x", world_size_x, initial_x}, std::tuple{"y", world_size_y, initial_y}})
             if (v > w)
                 ini.fail(kSimulation, std::string("world_size_") + k, ini.raw(kSimulation, std::string("world_size_") + k),
-                         "must be >= initial_" + std::string(k) + " = " + io::formatDouble(v) +
+                         "must be >= initial_" + std::string(k) + " = " + config::formatDouble(v) +
                              " (the default initial pose; set initial_" + k + ")");
     if (initial_pose == InitialPose::Uniform)
         for (const char* k : {"initial_x", "initial_y", "initial_yaw_deg"})
             if (ini.has(kSimulation, k))
                 ini.fail(kSimulation, k, ini.raw(kSimulation, k),
                          "only used with initial_pose = fixed (initial_pose = uniform draws the pose)");
-    range_std = ini.getDouble(kSimulation, "range_std", range_std, io::Bounds::gt(0.0));
-    max_range = ini.getDouble(kSimulation, "max_range", max_range, io::Bounds::gt(0.0));
+    range_std = ini.getDouble(kSimulation, "range_std", range_std, config::Bounds::gt(0.0));
+    max_range = ini.getDouble(kSimulation, "max_range", max_range, config::Bounds::gt(0.0));
     seed = static_cast<uint64_t>(ini.getInt(kSimulation, "seed", static_cast<long long>(seed), 0));
 
     // [true_motion]
@@ -241,13 +241,13 @@ void SimConfig::fromIni(io::IniReader& ini)
     c.w = ini.getDouble(kControls, "w", c.w);
     c.amp_v = ini.getDouble(kControls, "amp_v", c.amp_v);
     c.amp_w = ini.getDouble(kControls, "amp_w", c.amp_w);
-    c.period_v = ini.getDouble(kControls, "period_v", c.period_v, io::Bounds::gt(0.0));
-    c.period_w = ini.getDouble(kControls, "period_w", c.period_w, io::Bounds::gt(0.0));
+    c.period_v = ini.getDouble(kControls, "period_v", c.period_v, config::Bounds::gt(0.0));
+    c.period_w = ini.getDouble(kControls, "period_w", c.period_w, config::Bounds::gt(0.0));
     if (c.profile == ControlProfile::Piecewise)
     {
         const std::string raw = ini.raw(kControls, "segments");
         if (!ini.has(kControls, "segments"))
-            throw io::InputError(ini.name() + ": [controls] segments: missing (profile = piecewise needs "
+            throw InputError(ini.name() + ": [controls] segments: missing (profile = piecewise needs "
                                               "segments = STEP v w STEP v w …)");
         const auto list = ini.getDoubleList(kControls, "segments", {});
         if (list.empty() || list.size() % 3 != 0)
@@ -259,7 +259,7 @@ void SimConfig::fromIni(io::IniReader& ini)
             const int prev = c.segments.empty() ? 0 : c.segments.back().step;
             if (s != std::floor(s) || s <= prev || s > steps)
                 ini.fail(kControls, "segments", raw,
-                         "segment " + std::to_string(i / 3 + 1) + ": STEP " + io::formatDouble(s) +
+                         "segment " + std::to_string(i / 3 + 1) + ": STEP " + config::formatDouble(s) +
                              " must be an integer in [" + std::to_string(prev + 1) + ", " +
                              std::to_string(steps) + "], increasing");
             if (c.segments.empty() && s != 1)
@@ -272,22 +272,22 @@ void SimConfig::fromIni(io::IniReader& ini)
 void SimConfig::validate() const
 {
     const std::string where = (source.empty() ? std::string("simulation config") : source) + ": ";
-    auto bad = [&](const std::string& what) { throw io::InputError(where + what); };
+    auto bad = [&](const std::string& what) { throw InputError(where + what); };
     if (steps < 1 || steps > kMaxSteps)
         bad("[simulation] steps = " + std::to_string(steps) + ": must be >= 1 and <= " + std::to_string(kMaxSteps));
-    if (!(dt > 0) || !std::isfinite(dt)) bad("[simulation] dt = " + io::formatDouble(dt) + ": must be > 0");
+    if (!(dt > 0) || !std::isfinite(dt)) bad("[simulation] dt = " + config::formatDouble(dt) + ": must be > 0");
     if (landmarks.empty() || landmarks.size() % 2 != 0)
         bad("[simulation] landmarks: expected a non-empty list of pairs x1 y1 x2 y2 …");
     for (double x : landmarks)
         if (!std::isfinite(x)) bad("[simulation] landmarks: expected finite numbers");
     if (!(range_std > 0) || !std::isfinite(range_std))
-        bad("[simulation] range_std = " + io::formatDouble(range_std) + ": must be > 0");
+        bad("[simulation] range_std = " + config::formatDouble(range_std) + ": must be > 0");
     const auto& names = motion::MotionParams::names();
     for (size_t i = 0; i < names.size(); ++i)
     {
         const double x = true_motion.value(i);
         if (!paramBounds(names[i]).contains(x))
-            bad("[true_motion] " + names[i] + " = " + io::formatDouble(x) + ": " + paramBounds(names[i]).describe());
+            bad("[true_motion] " + names[i] + " = " + config::formatDouble(x) + ": " + paramBounds(names[i]).describe());
     }
     for (const auto& c : changes)
     {
@@ -304,14 +304,14 @@ void SimConfig::validate() const
         bad("[controls] period_v, period_w: must be > 0");
 }
 
-void SimConfig::toIni(io::IniWriter& out) const
+void SimConfig::toIni(config::IniWriter& out) const
 {
     out.set(kSimulation, "steps", steps);
     out.set(kSimulation, "dt", dt);
     out.set(kSimulation, "world_size_x", world_size_x);
     out.set(kSimulation, "world_size_y", world_size_y);
     std::string lm;
-    for (double x : landmarks) lm += (lm.empty() ? "" : " ") + io::formatDouble(x);
+    for (double x : landmarks) lm += (lm.empty() ? "" : " ") + config::formatDouble(x);
     out.set(kSimulation, "landmarks", lm);
     out.set(kSimulation, "initial_pose", initial_pose == InitialPose::Fixed ? "fixed" : "uniform");
     if (initial_pose == InitialPose::Fixed)
@@ -339,8 +339,8 @@ void SimConfig::toIni(io::IniWriter& out) const
         {
             std::string s;
             for (const auto& seg : controls.segments)
-                s += (s.empty() ? "" : "  ") + std::to_string(seg.step) + " " + io::formatDouble(seg.v) +
-                     " " + io::formatDouble(seg.w);
+                s += (s.empty() ? "" : "  ") + std::to_string(seg.step) + " " + config::formatDouble(seg.v) +
+                     " " + config::formatDouble(seg.w);
             out.set(kControls, "segments", s);
             break;
         }

@@ -7,8 +7,8 @@
 
 #include <cmath>
 
-#include "amm/io/IniReader.h"
-#include "amm/io/InputError.h"
+#include "amm/config/IniReader.h"
+#include "amm/config/InputError.h"
 #include "amm/io/OutputDir.h"
 #include "amm/io/Rawlog.h"
 #include "amm/io/Tum.h"
@@ -127,10 +127,10 @@ std::string formatTrueParamsCsv(const SimResult& r)
     {
         out += std::to_string(i + 1);
         for (size_t j = 0; j < motion::MotionParams::names().size(); ++j)
-            out += "," + io::formatDouble(r.true_params[i].value(j));
+            out += "," + config::formatDouble(r.true_params[i].value(j));
         const Drift& d = r.true_drift[i];
         for (double x : {d.add_V, d.add_W, d.mul_V, d.mul_W, r.true_range_std[i]})
-            out += "," + io::formatDouble(x);
+            out += "," + config::formatDouble(x);
         out += "\n";
     }
     return out;
@@ -182,7 +182,7 @@ void writeOutputs(const SimConfig& cfg, const SimResult& r, io::OutputDir& out)
         traj.push_back({k * cfg.dt, r.truth[k].x, r.truth[k].y, r.truth[k].yaw});
     out.write("ground_truth.tum", io::formatTum(traj));
 
-    io::IniWriter map;
+    config::IniWriter map;
     r.map.toIni(map);
     out.write("map.ini", "# Beacons of the simulated world (MRPT beacon-map form, as in\n"
                          "# config_files/pf-localization/ro-localization-demo.ini).\n" +

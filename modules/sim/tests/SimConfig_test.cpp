@@ -4,8 +4,8 @@
 
 #include <cmath>
 
-#include "amm/io/IniReader.h"
-#include "amm/io/InputError.h"
+#include "amm/config/IniReader.h"
+#include "amm/config/InputError.h"
 
 using namespace amm;
 
@@ -13,7 +13,7 @@ namespace
 {
 sim::SimConfig parse(const std::string& text)
 {
-    auto ini = io::IniReader::fromText(text, "test.ini");
+    auto ini = config::IniReader::fromText(text, "test.ini");
     sim::SimConfig c;
     c.fromIni(ini);
     ini.checkUnknown();
@@ -27,7 +27,7 @@ std::string errorOf(const std::string& text)
     {
         parse(text);
     }
-    catch (const io::InputError& e)
+    catch (const InputError& e)
     {
         return e.what();
     }
@@ -163,10 +163,10 @@ TEST(SimConfig, ToIniRoundTrips)
           std::string("[controls]\nprofile = sinusoidal\namp_v = 1\nperiod_w = 33\n")})
     {
         const auto a = parse(text);
-        io::IniWriter w;
+        config::IniWriter w;
         a.toIni(w);
         const auto b = parse(w.str());
-        io::IniWriter w2;
+        config::IniWriter w2;
         b.toIni(w2);
         EXPECT_EQ(w.str(), w2.str());
         EXPECT_EQ(a.steps, b.steps);
@@ -182,7 +182,7 @@ TEST(SimConfig, ShippedConfigsParse)
 {
     for (const char* f : {"/ini/thesis.ini", "/ini/exciting_controls.ini"})
     {
-        io::IniReader ini(std::string(AMM_SOURCE_DIR) + f);
+        config::IniReader ini(std::string(AMM_SOURCE_DIR) + f);
         sim::SimConfig c;
         ASSERT_NO_THROW(c.fromIni(ini)) << f;
         // Other components' sections may follow ours in these files.
@@ -195,7 +195,7 @@ TEST(SimConfig, ValidateChecksConfigsBuiltInCode)
     sim::SimConfig c;
     EXPECT_NO_THROW(c.validate());
     c.steps = 0;
-    EXPECT_THROW(c.validate(), io::InputError);
+    EXPECT_THROW(c.validate(), InputError);
     c = sim::SimConfig{};
     c.changes.push_back({"change_1", 1, 500, sim::Change::Kind::RangeStd, "", 3, 0});
     try
@@ -203,11 +203,11 @@ TEST(SimConfig, ValidateChecksConfigsBuiltInCode)
         c.validate();
         FAIL();
     }
-    catch (const io::InputError& e)
+    catch (const InputError& e)
     {
         EXPECT_NE(std::string(e.what()).find("[changes] change_1 = 500 range_std 3"), std::string::npos) << e.what();
     }
     c = sim::SimConfig{};
     c.true_motion.set("a_V1", 0);
-    EXPECT_THROW(c.validate(), io::InputError);
+    EXPECT_THROW(c.validate(), InputError);
 }

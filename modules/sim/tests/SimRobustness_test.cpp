@@ -3,29 +3,29 @@
 // run did not load again.
 #include <gtest/gtest.h>
 
-#include "amm/io/IniReader.h"
-#include "amm/io/InputError.h"
+#include "amm/config/IniReader.h"
+#include "amm/config/InputError.h"
 #include "amm/sim/SimConfig.h"
 
 using namespace amm;
 
 TEST(SimRobustness, WorldSmallerThanDefaultInitialPoseIsAnInputError)
 {
-    auto ini = io::IniReader(std::string(AMM_SOURCE_DIR) + "/fuzz/regressions/ini/world-smaller-than-default-initial-pose.ini");
+    auto ini = config::IniReader(std::string(AMM_SOURCE_DIR) + "/fuzz/regressions/ini/world-smaller-than-default-initial-pose.ini");
     sim::SimConfig c;
     try
     {
         c.fromIni(ini);
         FAIL() << "expected InputError";
     }
-    catch (const io::InputError& e)
+    catch (const InputError& e)
     {
         EXPECT_NE(std::string(e.what()).find("[simulation] world_size_x = 4: must be >= initial_x = 200"),
                   std::string::npos)
             << e.what();
     }
     // Given explicitly inside the small world, it loads.
-    auto ok = io::IniReader::fromText("[simulation]\nworld_size_x = 4\ninitial_x = 2\n", "text");
+    auto ok = config::IniReader::fromText("[simulation]\nworld_size_x = 4\ninitial_x = 2\n", "text");
     EXPECT_NO_THROW(c.fromIni(ok));
     EXPECT_EQ(c.initial_x, 2);
 }

@@ -12,7 +12,7 @@
 #include <sstream>
 
 #include "amm/data/Dataset.h"
-#include "amm/io/IniReader.h"
+#include "amm/config/IniReader.h"
 #include "amm/io/OutputDir.h"
 #include "amm/io/Rawlog.h"
 #include "amm/io/Tum.h"
@@ -26,7 +26,7 @@ namespace
 {
 sim::SimConfig config(const std::string& text)
 {
-    auto ini = io::IniReader::fromText(text, "test.ini");
+    auto ini = config::IniReader::fromText(text, "test.ini");
     sim::SimConfig c;
     c.fromIni(ini);
     ini.checkUnknown();
@@ -281,7 +281,7 @@ TEST(Simulator, RawlogReadsBackAsTheDataset)
     EXPECT_NEAR(tum[50].x, r.truth[50].x, 1e-5);
     EXPECT_NEAR(tum[50].t, 50.0, 1e-9);
 
-    auto ini = io::IniReader((d / "map.ini").string());
+    auto ini = config::IniReader((d / "map.ini").string());
     io::BeaconMap map;
     map.fromIni(ini);
     ini.checkUnknown();

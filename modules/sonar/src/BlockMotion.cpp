@@ -5,19 +5,19 @@
 #include <opencv2/core.hpp>
 #include <opencv2/features2d.hpp>
 
-#include "amm/io/IniReader.h"
+#include "amm/config/IniReader.h"
 
 namespace amm::sonar
 {
-void MatchParams::fromIni(io::IniReader& ini, const std::string& s)
+void MatchParams::fromIni(config::IniReader& ini, const std::string& s)
 {
     ini.claimSection(s);
-    ratio = ini.getDouble(s, "ratio", ratio, io::Bounds::openClosed(0, 1));
-    ransac_threshold_m = ini.getDouble(s, "ransac_threshold_m", ransac_threshold_m, io::Bounds::gt(0));
+    ratio = ini.getDouble(s, "ratio", ratio, config::Bounds::openClosed(0, 1));
+    ransac_threshold_m = ini.getDouble(s, "ransac_threshold_m", ransac_threshold_m, config::Bounds::gt(0));
     min_inliers = static_cast<int>(ini.getInt(s, "min_inliers", min_inliers, 2, 1000000));
 }
 
-void MatchParams::toIni(io::IniWriter& out, const std::string& s) const
+void MatchParams::toIni(config::IniWriter& out, const std::string& s) const
 {
     out.set(s, "ratio", ratio);
     out.set(s, "ransac_threshold_m", ransac_threshold_m);

@@ -4,30 +4,30 @@
 #include <cmath>
 #include <limits>
 
-#include "amm/io/IniReader.h"
+#include "amm/config/IniReader.h"
 #include "amm/sonar/CObservationSideScan.h"
 
 namespace amm::sonar
 {
-void LandmarkConfig::fromIni(io::IniReader& ini)
+void LandmarkConfig::fromIni(config::IniReader& ini)
 {
     const std::string s = kSection;
     ini.claimSection(s);
-    range_std_m = ini.getDouble(s, "range_std_m", range_std_m, io::Bounds::gt(0));
-    along_std_m = ini.getDouble(s, "along_std_m", along_std_m, io::Bounds::gt(0));
-    gate_m = ini.getDouble(s, "gate_m", gate_m, io::Bounds::gt(0));
-    max_descriptor_distance = ini.getDouble(s, "max_descriptor_distance", max_descriptor_distance, io::Bounds::gt(0));
-    outlier_weight = ini.getDouble(s, "outlier_weight", outlier_weight, io::Bounds::ge(0));
+    range_std_m = ini.getDouble(s, "range_std_m", range_std_m, config::Bounds::gt(0));
+    along_std_m = ini.getDouble(s, "along_std_m", along_std_m, config::Bounds::gt(0));
+    gate_m = ini.getDouble(s, "gate_m", gate_m, config::Bounds::gt(0));
+    max_descriptor_distance = ini.getDouble(s, "max_descriptor_distance", max_descriptor_distance, config::Bounds::gt(0));
+    outlier_weight = ini.getDouble(s, "outlier_weight", outlier_weight, config::Bounds::ge(0));
     max_landmarks = static_cast<int>(ini.getInt(s, "max_landmarks", max_landmarks, 0, 100000000));
     min_age_steps = static_cast<int>(ini.getInt(s, "min_age_steps", min_age_steps, 0, 100000000));
-    same_point_m = ini.getDouble(s, "same_point_m", same_point_m, io::Bounds::ge(0));
-    gate_sigma = ini.getDouble(s, "gate_sigma", gate_sigma, io::Bounds::gt(0));
-    descriptor_scale = ini.getDouble(s, "descriptor_scale", descriptor_scale, io::Bounds::gt(0));
-    association_margin = ini.getDouble(s, "association_margin", association_margin, io::Bounds::ge(0));
+    same_point_m = ini.getDouble(s, "same_point_m", same_point_m, config::Bounds::ge(0));
+    gate_sigma = ini.getDouble(s, "gate_sigma", gate_sigma, config::Bounds::gt(0));
+    descriptor_scale = ini.getDouble(s, "descriptor_scale", descriptor_scale, config::Bounds::gt(0));
+    association_margin = ini.getDouble(s, "association_margin", association_margin, config::Bounds::ge(0));
     context_blocks = static_cast<int>(ini.getInt(s, "context_blocks", context_blocks, 0, 10));
 }
 
-void LandmarkConfig::toIni(io::IniWriter& out) const
+void LandmarkConfig::toIni(config::IniWriter& out) const
 {
     const std::string s = kSection;
     out.set(s, "range_std_m", range_std_m);

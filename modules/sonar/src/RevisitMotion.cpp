@@ -3,15 +3,15 @@
 #include <algorithm>
 #include <cmath>
 
-#include "amm/io/IniReader.h"
-#include "amm/io/InputError.h"
+#include "amm/config/IniReader.h"
+#include "amm/config/InputError.h"
 #include "amm/motion/OdometryModel.h"
 #include "amm/sonar/CObservationSideScan.h"
 #include "amm/sonar/SonarSimulator.h"
 
 namespace amm::sonar
 {
-void RevisitConfig::fromIni(io::IniReader& ini)
+void RevisitConfig::fromIni(config::IniReader& ini)
 {
     const std::string s = kSection;
     ini.claimSection(s);
@@ -19,15 +19,15 @@ void RevisitConfig::fromIni(io::IniReader& ini)
     window_stride_blocks = static_cast<int>(ini.getInt(s, "window_stride_blocks", window_stride_blocks, 1, 1000));
     max_keypoints_per_window =
         static_cast<int>(ini.getInt(s, "max_keypoints_per_window", max_keypoints_per_window, 1, 100000));
-    max_distance_m = ini.getDouble(s, "max_distance_m", max_distance_m, io::Bounds::gt(0));
+    max_distance_m = ini.getDouble(s, "max_distance_m", max_distance_m, config::Bounds::gt(0));
     max_heading_difference_deg =
-        ini.getDouble(s, "max_heading_difference_deg", max_heading_difference_deg, io::Bounds::closed(0, 90));
+        ini.getDouble(s, "max_heading_difference_deg", max_heading_difference_deg, config::Bounds::closed(0, 90));
     opposite_headings = ini.getBool(s, "opposite_headings", opposite_headings);
-    min_time_gap_s = ini.getDouble(s, "min_time_gap_s", min_time_gap_s, io::Bounds::ge(0));
+    min_time_gap_s = ini.getDouble(s, "min_time_gap_s", min_time_gap_s, config::Bounds::ge(0));
     match.fromIni(ini, s);
 }
 
-void RevisitConfig::toIni(io::IniWriter& out) const
+void RevisitConfig::toIni(config::IniWriter& out) const
 {
     const std::string s = kSection;
     out.set(s, "window_blocks", window_blocks);
@@ -127,18 +127,18 @@ namespace
 void checkSteps(const data::Dataset& ds)
 {
     const auto& steps = ds.steps;
-    if (steps.empty()) throw io::InputError(ds.source + ": no steps");
+    if (steps.empty()) throw InputError(ds.source + ": no steps");
     size_t withBlock = 0;
     for (size_t k = 0; k < steps.size(); ++k)
     {
         if (steps[k].motion_kind != data::Step::Motion::Velocity)
-            throw io::InputError(ds.source + ": step " + std::to_string(k + 1) +
+            throw InputError(ds.source + ": step " + std::to_string(k + 1) +
                                  " has no velocity action (amm::CActionVelocity, the DVL reading): the revisit "
                                  "mode integrates the DVL (use --mode overlap for a plain side-scan rawlog)");
         withBlock += blockOf(steps[k]) != nullptr;
     }
     if (withBlock == 0)
-        throw io::InputError(ds.source + ": no step has a side-scan block (amm::CObservationSideScan)");
+        throw InputError(ds.source + ": no step has a side-scan block (amm::CObservationSideScan)");
 }
 
 /// The truth must be x_0..x_T at the step times (messages start "ground truth:").
@@ -146,11 +146,11 @@ void checkTruth(const std::vector<io::TimedPose2>& truth, const std::vector<data
 {
     const size_t T = steps.size();
     if (truth.size() != T + 1)
-        throw io::InputError("ground truth: " + std::to_string(truth.size()) + " poses, expected " +
+        throw InputError("ground truth: " + std::to_string(truth.size()) + " poses, expected " +
                              std::to_string(T + 1) + " (x_0..x_T for the rawlog's " + std::to_string(T) + " steps)");
     for (size_t k = 1; k <= T; ++k)
         if (std::abs(truth[k].t - steps[k - 1].t) > 1e-3 * std::max(1.0, std::abs(steps[k - 1].t)))
-            throw io::InputError("ground truth: pose " + std::to_string(k) + " at t = " + std::to_string(truth[k].t) +
+            throw InputError("ground truth: pose " + std::to_string(k) + " at t = " + std::to_string(truth[k].t) +
                                  " s, but step " + std::to_string(k) + " of the rawlog is at t = " +
                                  std::to_string(steps[k - 1].t) + " s");
 }

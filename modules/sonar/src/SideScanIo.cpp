@@ -6,7 +6,7 @@
 #include <fstream>
 #include <memory>
 
-#include "amm/io/InputError.h"
+#include "amm/config/InputError.h"
 #include "amm/io/Rawlog.h"
 #include "amm/sonar/CObservationSideScan.h"
 #include "amm/sonar/XtfReader.h"
@@ -32,7 +32,7 @@ SideScanInput loadSideScan(const std::string& path, size_t pings_per_block)
     char first = 0;
     {
         std::ifstream f(path, std::ios::binary);
-        if (!f) throw io::InputError(path + ": cannot open input");
+        if (!f) throw InputError(path + ": cannot open input");
         f.read(&first, 1);
     }
     if (static_cast<unsigned char>(first) == 0x7B)
@@ -43,7 +43,7 @@ SideScanInput loadSideScan(const std::string& path, size_t pings_per_block)
         in.packets = x.packets;
         in.skipped_by_type = x.skipped_by_type;
         in.blocks = splitBlocks(in.pings.size(), pings_per_block, pings_per_block);
-        if (in.pings.empty()) throw io::InputError(path + ": XTF file has no side-scan pings");
+        if (in.pings.empty()) throw InputError(path + ": XTF file has no side-scan pings");
         return in;
     }
     in.kind = "rawlog";
@@ -65,7 +65,7 @@ SideScanInput loadSideScan(const std::string& path, size_t pings_per_block)
         ++index;
     }
     if (in.pings.empty())
-        throw io::InputError(path + ": rawlog has " + std::to_string(index) +
+        throw InputError(path + ": rawlog has " + std::to_string(index) +
                              " records but no CObservationSideScan pings (expected a file from amm-xtf2rawlog)");
     return in;
 }

@@ -8,51 +8,51 @@
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
-#include "amm/io/IniReader.h"
-#include "amm/io/InputError.h"
+#include "amm/config/IniReader.h"
+#include "amm/config/InputError.h"
 
 namespace amm::sonar
 {
-void ProcessingParams::fromIni(io::IniReader& ini, const std::string& s)
+void ProcessingParams::fromIni(config::IniReader& ini, const std::string& s)
 {
     ini.claimSection(s);
-    ground_resolution_m = ini.getDouble(s, "ground_resolution_m", ground_resolution_m, io::Bounds::gt(0));
-    max_ground_range_m = ini.getDouble(s, "max_ground_range_m", max_ground_range_m, io::Bounds::ge(0));
+    ground_resolution_m = ini.getDouble(s, "ground_resolution_m", ground_resolution_m, config::Bounds::gt(0));
+    max_ground_range_m = ini.getDouble(s, "max_ground_range_m", max_ground_range_m, config::Bounds::ge(0));
     median_kernel_pings = static_cast<int>(ini.getInt(s, "median_kernel_pings", median_kernel_pings, 1, 99));
     column_gain_normalisation = ini.getBool(s, "column_gain_normalisation", column_gain_normalisation);
-    clip_low_percent = ini.getDouble(s, "clip_low_percent", clip_low_percent, io::Bounds::closed(0, 100));
-    clip_high_percent = ini.getDouble(s, "clip_high_percent", clip_high_percent, io::Bounds::closed(0, 100));
+    clip_low_percent = ini.getDouble(s, "clip_low_percent", clip_low_percent, config::Bounds::closed(0, 100));
+    clip_high_percent = ini.getDouble(s, "clip_high_percent", clip_high_percent, config::Bounds::closed(0, 100));
     sift_contrast_threshold =
-        ini.getDouble(s, "sift_contrast_threshold", sift_contrast_threshold, io::Bounds::gt(0));
-    sift_edge_threshold = ini.getDouble(s, "sift_edge_threshold", sift_edge_threshold, io::Bounds::gt(0));
-    sift_sigma = ini.getDouble(s, "sift_sigma", sift_sigma, io::Bounds::gt(0));
+        ini.getDouble(s, "sift_contrast_threshold", sift_contrast_threshold, config::Bounds::gt(0));
+    sift_edge_threshold = ini.getDouble(s, "sift_edge_threshold", sift_edge_threshold, config::Bounds::gt(0));
+    sift_sigma = ini.getDouble(s, "sift_sigma", sift_sigma, config::Bounds::gt(0));
     sift_upright = ini.getBool(s, "sift_upright", sift_upright);
     keypoint_polarity = ini.getEnum(s, "keypoint_polarity", keypoint_polarity,
                                     {{"any", Polarity::Any}, {"bright", Polarity::Bright}, {"dark", Polarity::Dark}});
     max_keypoints_per_block =
         static_cast<int>(ini.getInt(s, "max_keypoints_per_block", max_keypoints_per_block, 0, 100000));
-    ping_spacing_m = ini.getDouble(s, "ping_spacing_m", ping_spacing_m, io::Bounds::gt(0));
-    min_ground_range_m = ini.getDouble(s, "min_ground_range_m", min_ground_range_m, io::Bounds::ge(0));
-    despeckle_sigma_px = ini.getDouble(s, "despeckle_sigma_px", despeckle_sigma_px, io::Bounds::closed(0, 50));
+    ping_spacing_m = ini.getDouble(s, "ping_spacing_m", ping_spacing_m, config::Bounds::gt(0));
+    min_ground_range_m = ini.getDouble(s, "min_ground_range_m", min_ground_range_m, config::Bounds::ge(0));
+    despeckle_sigma_px = ini.getDouble(s, "despeckle_sigma_px", despeckle_sigma_px, config::Bounds::closed(0, 50));
     min_pings_per_block = static_cast<int>(ini.getInt(s, "min_pings_per_block", min_pings_per_block, 1, 100000));
     validate(ini.name() + ": [" + s + "]");
 }
 
 void ProcessingParams::validate(const std::string& where) const
 {
-    auto fail = [&](const std::string& what) { throw io::InputError(where + " " + what); };
-    if (!(ground_resolution_m > 0)) fail("ground_resolution_m = " + io::formatDouble(ground_resolution_m) + ": must be > 0");
+    auto fail = [&](const std::string& what) { throw InputError(where + " " + what); };
+    if (!(ground_resolution_m > 0)) fail("ground_resolution_m = " + config::formatDouble(ground_resolution_m) + ": must be > 0");
     if (median_kernel_pings < 1 || median_kernel_pings % 2 == 0)
         fail("median_kernel_pings = " + std::to_string(median_kernel_pings) + ": must be odd and >= 1");
     if (!(clip_low_percent < clip_high_percent))
-        fail("clip_low_percent = " + io::formatDouble(clip_low_percent) + ", clip_high_percent = " +
-             io::formatDouble(clip_high_percent) + ": must have clip_low_percent < clip_high_percent");
+        fail("clip_low_percent = " + config::formatDouble(clip_low_percent) + ", clip_high_percent = " +
+             config::formatDouble(clip_high_percent) + ": must have clip_low_percent < clip_high_percent");
     if (!(sift_contrast_threshold > 0)) fail("sift_contrast_threshold: must be > 0");
     if (max_keypoints_per_block < 0) fail("max_keypoints_per_block: must be >= 0");
     if (!(ping_spacing_m > 0)) fail("ping_spacing_m: must be > 0");
 }
 
-void ProcessingParams::toIni(io::IniWriter& out, const std::string& s) const
+void ProcessingParams::toIni(config::IniWriter& out, const std::string& s) const
 {
     out.set(s, "ground_resolution_m", ground_resolution_m);
     out.set(s, "max_ground_range_m", max_ground_range_m);

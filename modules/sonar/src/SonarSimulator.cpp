@@ -4,8 +4,8 @@
 #include <cmath>
 #include <limits>
 
-#include "amm/io/IniReader.h"
-#include "amm/io/InputError.h"
+#include "amm/config/IniReader.h"
+#include "amm/config/InputError.h"
 #include "amm/sim/Simulator.h"
 #include "amm/sonar/CObservationSideScan.h"
 
@@ -35,47 +35,47 @@ uint64_t hash3(uint64_t a, int64_t i, int64_t j)
 }  // namespace
 
 // ---------------------------------------------------------------- config
-void SonarSimConfig::fromIni(io::IniReader& ini)
+void SonarSimConfig::fromIni(config::IniReader& ini)
 {
     const std::string s = kSection;
     ini.claimSection(s);
     pings_per_step = static_cast<int>(ini.getInt(s, "pings_per_step", pings_per_step, 8, 10000));
-    slant_range_m = ini.getDouble(s, "slant_range_m", slant_range_m, io::Bounds::gt(0));
+    slant_range_m = ini.getDouble(s, "slant_range_m", slant_range_m, config::Bounds::gt(0));
     samples_per_side = static_cast<int>(ini.getInt(s, "samples_per_side", samples_per_side, 16, 65536));
-    altitude_m = ini.getDouble(s, "altitude_m", altitude_m, io::Bounds::gt(0));
-    speckle_looks = ini.getDouble(s, "speckle_looks", speckle_looks, io::Bounds::ge(0));
-    noise_floor = ini.getDouble(s, "noise_floor", noise_floor, io::Bounds::ge(0));
-    sediment_contrast = ini.getDouble(s, "sediment_contrast", sediment_contrast, io::Bounds::closed(0, 0.9));
-    sediment_scale_m = ini.getDouble(s, "sediment_scale_m", sediment_scale_m, io::Bounds::gt(0));
-    feature_density = ini.getDouble(s, "feature_density", feature_density, io::Bounds::closed(0, 100));
-    feature_radius_min_m = ini.getDouble(s, "feature_radius_min_m", feature_radius_min_m, io::Bounds::gt(0));
-    feature_radius_max_m = ini.getDouble(s, "feature_radius_max_m", feature_radius_max_m, io::Bounds::gt(0));
-    feature_height_ratio = ini.getDouble(s, "feature_height_ratio", feature_height_ratio, io::Bounds::ge(0));
-    feature_gain = ini.getDouble(s, "feature_gain", feature_gain, io::Bounds::ge(1));
-    patch_density = ini.getDouble(s, "patch_density", patch_density, io::Bounds::closed(0, 100));
-    patch_radius_min_m = ini.getDouble(s, "patch_radius_min_m", patch_radius_min_m, io::Bounds::gt(0));
-    patch_radius_max_m = ini.getDouble(s, "patch_radius_max_m", patch_radius_max_m, io::Bounds::gt(0));
-    patch_gain_min = ini.getDouble(s, "patch_gain_min", patch_gain_min, io::Bounds::gt(0));
-    patch_gain_max = ini.getDouble(s, "patch_gain_max", patch_gain_max, io::Bounds::gt(0));
-    target_density = ini.getDouble(s, "target_density", target_density, io::Bounds::closed(0, 100));
-    target_length_min_m = ini.getDouble(s, "target_length_min_m", target_length_min_m, io::Bounds::gt(0));
-    target_length_max_m = ini.getDouble(s, "target_length_max_m", target_length_max_m, io::Bounds::gt(0));
-    target_width_min_m = ini.getDouble(s, "target_width_min_m", target_width_min_m, io::Bounds::gt(0));
-    target_width_max_m = ini.getDouble(s, "target_width_max_m", target_width_max_m, io::Bounds::gt(0));
-    target_height_m = ini.getDouble(s, "target_height_m", target_height_m, io::Bounds::ge(0));
-    target_gain = ini.getDouble(s, "target_gain", target_gain, io::Bounds::ge(1));
+    altitude_m = ini.getDouble(s, "altitude_m", altitude_m, config::Bounds::gt(0));
+    speckle_looks = ini.getDouble(s, "speckle_looks", speckle_looks, config::Bounds::ge(0));
+    noise_floor = ini.getDouble(s, "noise_floor", noise_floor, config::Bounds::ge(0));
+    sediment_contrast = ini.getDouble(s, "sediment_contrast", sediment_contrast, config::Bounds::closed(0, 0.9));
+    sediment_scale_m = ini.getDouble(s, "sediment_scale_m", sediment_scale_m, config::Bounds::gt(0));
+    feature_density = ini.getDouble(s, "feature_density", feature_density, config::Bounds::closed(0, 100));
+    feature_radius_min_m = ini.getDouble(s, "feature_radius_min_m", feature_radius_min_m, config::Bounds::gt(0));
+    feature_radius_max_m = ini.getDouble(s, "feature_radius_max_m", feature_radius_max_m, config::Bounds::gt(0));
+    feature_height_ratio = ini.getDouble(s, "feature_height_ratio", feature_height_ratio, config::Bounds::ge(0));
+    feature_gain = ini.getDouble(s, "feature_gain", feature_gain, config::Bounds::ge(1));
+    patch_density = ini.getDouble(s, "patch_density", patch_density, config::Bounds::closed(0, 100));
+    patch_radius_min_m = ini.getDouble(s, "patch_radius_min_m", patch_radius_min_m, config::Bounds::gt(0));
+    patch_radius_max_m = ini.getDouble(s, "patch_radius_max_m", patch_radius_max_m, config::Bounds::gt(0));
+    patch_gain_min = ini.getDouble(s, "patch_gain_min", patch_gain_min, config::Bounds::gt(0));
+    patch_gain_max = ini.getDouble(s, "patch_gain_max", patch_gain_max, config::Bounds::gt(0));
+    target_density = ini.getDouble(s, "target_density", target_density, config::Bounds::closed(0, 100));
+    target_length_min_m = ini.getDouble(s, "target_length_min_m", target_length_min_m, config::Bounds::gt(0));
+    target_length_max_m = ini.getDouble(s, "target_length_max_m", target_length_max_m, config::Bounds::gt(0));
+    target_width_min_m = ini.getDouble(s, "target_width_min_m", target_width_min_m, config::Bounds::gt(0));
+    target_width_max_m = ini.getDouble(s, "target_width_max_m", target_width_max_m, config::Bounds::gt(0));
+    target_height_m = ini.getDouble(s, "target_height_m", target_height_m, config::Bounds::ge(0));
+    target_gain = ini.getDouble(s, "target_gain", target_gain, config::Bounds::ge(1));
     noise_line_probability =
-        ini.getDouble(s, "noise_line_probability", noise_line_probability, io::Bounds::closed(0, 1));
-    noise_line_level = ini.getDouble(s, "noise_line_level", noise_line_level, io::Bounds::gt(0));
-    intensity_scale = ini.getDouble(s, "intensity_scale", intensity_scale, io::Bounds::gt(0));
-    dvl_std_v = ini.getDouble(s, "dvl_std_v", dvl_std_v, io::Bounds::ge(0));
-    dvl_std_w = ini.getDouble(s, "dvl_std_w", dvl_std_w, io::Bounds::ge(0));
+        ini.getDouble(s, "noise_line_probability", noise_line_probability, config::Bounds::closed(0, 1));
+    noise_line_level = ini.getDouble(s, "noise_line_level", noise_line_level, config::Bounds::gt(0));
+    intensity_scale = ini.getDouble(s, "intensity_scale", intensity_scale, config::Bounds::gt(0));
+    dvl_std_v = ini.getDouble(s, "dvl_std_v", dvl_std_v, config::Bounds::ge(0));
+    dvl_std_w = ini.getDouble(s, "dvl_std_w", dvl_std_w, config::Bounds::ge(0));
     dvl_changes = ini.getDoubleList(s, "dvl_changes", dvl_changes);
     try
     {
         validate(ini.name() + ": [" + s + "]");
     }
-    catch (const io::InputError&)
+    catch (const InputError&)
     {
         throw;
     }
@@ -83,19 +83,19 @@ void SonarSimConfig::fromIni(io::IniReader& ini)
 
 void SonarSimConfig::validate(const std::string& where) const
 {
-    auto fail = [&](const std::string& w) { throw io::InputError(where + " " + w); };
-    if (!(altitude_m < slant_range_m)) fail("altitude_m = " + io::formatDouble(altitude_m) + ": must be < slant_range_m");
+    auto fail = [&](const std::string& w) { throw InputError(where + " " + w); };
+    if (!(altitude_m < slant_range_m)) fail("altitude_m = " + config::formatDouble(altitude_m) + ": must be < slant_range_m");
     if (!(feature_radius_min_m <= feature_radius_max_m))
-        fail("feature_radius_min_m = " + io::formatDouble(feature_radius_min_m) + ": must be <= feature_radius_max_m");
+        fail("feature_radius_min_m = " + config::formatDouble(feature_radius_min_m) + ": must be <= feature_radius_max_m");
     if (pings_per_step < 8) fail("pings_per_step: must be >= 8");
     if (!(patch_radius_min_m <= patch_radius_max_m))
-        fail("patch_radius_min_m = " + io::formatDouble(patch_radius_min_m) + ": must be <= patch_radius_max_m");
+        fail("patch_radius_min_m = " + config::formatDouble(patch_radius_min_m) + ": must be <= patch_radius_max_m");
     if (!(patch_gain_min <= patch_gain_max))
-        fail("patch_gain_min = " + io::formatDouble(patch_gain_min) + ": must be <= patch_gain_max");
+        fail("patch_gain_min = " + config::formatDouble(patch_gain_min) + ": must be <= patch_gain_max");
     if (!(target_length_min_m <= target_length_max_m))
-        fail("target_length_min_m = " + io::formatDouble(target_length_min_m) + ": must be <= target_length_max_m");
+        fail("target_length_min_m = " + config::formatDouble(target_length_min_m) + ": must be <= target_length_max_m");
     if (!(target_width_min_m <= target_width_max_m))
-        fail("target_width_min_m = " + io::formatDouble(target_width_min_m) + ": must be <= target_width_max_m");
+        fail("target_width_min_m = " + config::formatDouble(target_width_min_m) + ": must be <= target_width_max_m");
     if (dvl_changes.size() % 3 != 0)
         fail("dvl_changes: expected triples STEP STD_V STD_W");
     double last = 0;
@@ -103,13 +103,13 @@ void SonarSimConfig::validate(const std::string& where) const
     {
         const double st = dvl_changes[i];
         if (!(st >= 1) || st != std::floor(st) || st <= last)
-            fail("dvl_changes = … " + io::formatDouble(st) + " …: STEP must be an integer >= 1, increasing");
+            fail("dvl_changes = … " + config::formatDouble(st) + " …: STEP must be an integer >= 1, increasing");
         if (!(dvl_changes[i + 1] >= 0) || !(dvl_changes[i + 2] >= 0)) fail("dvl_changes: STD_V, STD_W must be >= 0");
         last = st;
     }
 }
 
-void SonarSimConfig::toIni(io::IniWriter& out) const
+void SonarSimConfig::toIni(config::IniWriter& out) const
 {
     const std::string s = kSection;
     out.set(s, "pings_per_step", pings_per_step);
@@ -143,7 +143,7 @@ void SonarSimConfig::toIni(io::IniWriter& out) const
     out.set(s, "dvl_std_v", dvl_std_v);
     out.set(s, "dvl_std_w", dvl_std_w);
     std::string ch;
-    for (double x : dvl_changes) ch += (ch.empty() ? "" : " ") + io::formatDouble(x);
+    for (double x : dvl_changes) ch += (ch.empty() ? "" : " ") + config::formatDouble(x);
     out.set(s, "dvl_changes", ch);
 }
 
@@ -417,7 +417,7 @@ SonarSimStats addSonar(sim::SimResult& sim, const SonarSimConfig& cfg, uint64_t 
     SonarSimStats st;
     const size_t T = sim.dataset.steps.size();
     if (sim.truth.size() != T + 1 || sim.true_velocities.size() != T)
-        throw io::InputError("addSonar: simulation result with inconsistent sizes");
+        throw InputError("addSonar: simulation result with inconsistent sizes");
     // Seabed region: the path's bounding box grown by the swath.
     const double swath = std::sqrt(cfg.slant_range_m * cfg.slant_range_m - cfg.altitude_m * cfg.altitude_m) + 5;
     double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;

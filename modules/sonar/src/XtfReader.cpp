@@ -8,7 +8,7 @@
 #include <iterator>
 #include <sstream>
 
-#include "amm/io/InputError.h"
+#include "amm/config/InputError.h"
 
 namespace amm::sonar
 {
@@ -54,7 +54,7 @@ class Bytes
     }
     [[noreturn]] void fail(size_t off, const std::string& what) const
     {
-        throw io::InputError(name_ + ": byte " + std::to_string(off) + ": " + what);
+        throw InputError(name_ + ": byte " + std::to_string(off) + ": " + what);
     }
 
    private:
@@ -285,9 +285,9 @@ size_t XtfFile::skipped() const
 XtfFile readXtf(const std::string& path)
 {
     std::ifstream f(path, std::ios::binary);
-    if (!f) throw io::InputError(path + ": cannot open XTF file");
+    if (!f) throw InputError(path + ": cannot open XTF file");
     std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-    if (f.bad()) throw io::InputError(path + ": read error");
+    if (f.bad()) throw InputError(path + ": read error");
     return parseXtf(bytes, path);
 }
 

@@ -6,7 +6,7 @@
 #include <cstdio>
 #include <cstdlib>
 
-#include "amm/io/IniReader.h"
+#include "amm/config/IniReader.h"
 #include "amm/sim/Simulator.h"
 #include "amm/sonar/SonarSimulator.h"
 #include "CircleMission.h"
@@ -73,19 +73,19 @@ TEST(DynamicLandmarkMap, BackAlongArcInvertsPropagation)
 
 TEST(DynamicLandmarkMap, IniStrict)
 {
-    auto ini = io::IniReader::fromText("[sonar_landmarks]\ngate_m = 5\nalong_std_m = 0.5\n", "t.ini");
+    auto ini = config::IniReader::fromText("[sonar_landmarks]\ngate_m = 5\nalong_std_m = 0.5\n", "t.ini");
     LandmarkConfig c;
     c.fromIni(ini);
     ini.checkUnknown();
     EXPECT_EQ(c.gate_m, 5);
     EXPECT_EQ(c.along_std_m, 0.5);
-    auto bad = io::IniReader::fromText("[sonar_landmarks]\nratio = 1.5\n", "t.ini");
+    auto bad = config::IniReader::fromText("[sonar_landmarks]\nratio = 1.5\n", "t.ini");
     EXPECT_ANY_THROW({
         LandmarkConfig c2;
         c2.fromIni(bad);
         bad.checkUnknown();
     });
-    auto zero = io::IniReader::fromText("[sonar_landmarks]\nalong_std_m = 0\n", "t.ini");
+    auto zero = config::IniReader::fromText("[sonar_landmarks]\nalong_std_m = 0\n", "t.ini");
     EXPECT_ANY_THROW(LandmarkConfig().fromIni(zero));
 }
 

@@ -6,8 +6,8 @@
 #include <cstdio>
 #include <map>
 
-#include "amm/io/IniReader.h"
-#include "amm/io/InputError.h"
+#include "amm/config/IniReader.h"
+#include "amm/config/InputError.h"
 #include "amm/sim/Simulator.h"
 #include "amm/sonar/SonarSimulator.h"
 #include "CircleMission.h"
@@ -51,7 +51,7 @@ const RevisitResult& circleResult()
 
 TEST(RevisitMotion, IniStrict)
 {
-    auto ini = io::IniReader::fromText(
+    auto ini = config::IniReader::fromText(
         "[sonar_revisit]\nwindow_blocks = 7\nmax_distance_m = 12\nopposite_headings = false\nmin_inliers = 8\n", "t.ini");
     RevisitConfig c;
     c.fromIni(ini);
@@ -61,7 +61,7 @@ TEST(RevisitMotion, IniStrict)
     EXPECT_FALSE(c.opposite_headings);
     EXPECT_EQ(c.match.min_inliers, 8);
     EXPECT_EQ(c.match.ratio, 0.8);
-    auto typo = io::IniReader::fromText("[sonar_revisit]\nwindow_block = 5\n", "t.ini");
+    auto typo = config::IniReader::fromText("[sonar_revisit]\nwindow_block = 5\n", "t.ini");
     EXPECT_THROW(
         {
             RevisitConfig c2;
@@ -69,9 +69,9 @@ TEST(RevisitMotion, IniStrict)
             typo.checkUnknown();
         },
         std::exception);
-    auto zero = io::IniReader::fromText("[sonar_revisit]\nwindow_blocks = 0\n", "t.ini");
+    auto zero = config::IniReader::fromText("[sonar_revisit]\nwindow_blocks = 0\n", "t.ini");
     EXPECT_THROW(RevisitConfig().fromIni(zero), std::exception);
-    auto junk = io::IniReader::fromText("[sonar_revisit]\nmax_distance_m = 3x\n", "t.ini");
+    auto junk = config::IniReader::fromText("[sonar_revisit]\nmax_distance_m = 3x\n", "t.ini");
     EXPECT_THROW(RevisitConfig().fromIni(junk), std::exception);
 }
 
@@ -146,18 +146,18 @@ TEST(RevisitMotion, BadInput)
         estimateRevisits(odo, m.truth, RevisitConfig{}, ProcessingParams{});
         ADD_FAILURE() << "no error";
     }
-    catch (const io::InputError& e)
+    catch (const InputError& e)
     {
         EXPECT_NE(std::string(e.what()).find("step 4 has no velocity action"), std::string::npos) << e.what();
     }
     // A truth that does not fit the steps.
     auto shortTruth = m.truth;
     shortTruth.pop_back();
-    EXPECT_THROW(estimateRevisits(m.ds, shortTruth, RevisitConfig{}, ProcessingParams{}), io::InputError);
+    EXPECT_THROW(estimateRevisits(m.ds, shortTruth, RevisitConfig{}, ProcessingParams{}), InputError);
     // No block at all.
     data::Dataset blind = m.ds;
     for (auto& s : blind.steps) s.other.clear();
-    EXPECT_THROW(estimateRevisits(blind, m.truth, RevisitConfig{}, ProcessingParams{}), io::InputError);
+    EXPECT_THROW(estimateRevisits(blind, m.truth, RevisitConfig{}, ProcessingParams{}), InputError);
     // Too short to come back: no pair, counted, no crash.
     data::Dataset shortRun = m.ds;
     shortRun.steps.resize(40);

@@ -6,8 +6,8 @@
 #include <random>
 
 #include "TestData.h"
-#include "amm/io/IniReader.h"
-#include "amm/io/InputError.h"
+#include "amm/config/IniReader.h"
+#include "amm/config/InputError.h"
 #include "amm/sonar/XtfReader.h"
 
 using amm::sonar::BlockResult;
@@ -260,34 +260,34 @@ TEST(ProcessBlockBadInput, TooFewPings)
 
 TEST(ProcessingParams, IniIsStrict)
 {
-    auto ini = amm::io::IniReader::fromText("[sonar_processing]\nmedian_kernel_pings = 5\nmax_keypoints_per_block = 7\n", "t.ini");
+    auto ini = amm::config::IniReader::fromText("[sonar_processing]\nmedian_kernel_pings = 5\nmax_keypoints_per_block = 7\n", "t.ini");
     ProcessingParams p;
     p.fromIni(ini);
     EXPECT_EQ(p.median_kernel_pings, 5);
     EXPECT_EQ(p.max_keypoints_per_block, 7);
     EXPECT_NO_THROW(ini.checkUnknown());
 
-    auto typo = amm::io::IniReader::fromText("[sonar_processing]\nmedian_kernel = 5\n", "t.ini");
+    auto typo = amm::config::IniReader::fromText("[sonar_processing]\nmedian_kernel = 5\n", "t.ini");
     ProcessingParams q;
     q.fromIni(typo);
-    EXPECT_THROW(typo.checkUnknown(), amm::io::InputError);
+    EXPECT_THROW(typo.checkUnknown(), amm::InputError);
 
-    auto even = amm::io::IniReader::fromText("[sonar_processing]\nmedian_kernel_pings = 4\n", "t.ini");
+    auto even = amm::config::IniReader::fromText("[sonar_processing]\nmedian_kernel_pings = 4\n", "t.ini");
     try
     {
         ProcessingParams r;
         r.fromIni(even);
         FAIL() << "even kernel accepted";
     }
-    catch (const amm::io::InputError& e)
+    catch (const amm::InputError& e)
     {
         EXPECT_NE(std::string(e.what()).find("t.ini: [sonar_processing] median_kernel_pings = 4: must be odd"),
                   std::string::npos)
             << e.what();
     }
-    auto junk = amm::io::IniReader::fromText("[sonar_processing]\nground_resolution_m = 0.1abc\n", "t.ini");
+    auto junk = amm::config::IniReader::fromText("[sonar_processing]\nground_resolution_m = 0.1abc\n", "t.ini");
     ProcessingParams s;
-    EXPECT_THROW(s.fromIni(junk), amm::io::InputError);
+    EXPECT_THROW(s.fromIni(junk), amm::InputError);
 }
 
 TEST(ProcessingParams, IniRoundTrip)
@@ -295,9 +295,9 @@ TEST(ProcessingParams, IniRoundTrip)
     ProcessingParams p;
     p.sift_contrast_threshold = 0.123;
     p.column_gain_normalisation = false;
-    amm::io::IniWriter w;
+    amm::config::IniWriter w;
     p.toIni(w);
-    auto ini = amm::io::IniReader::fromText(w.str(), "rt.ini");
+    auto ini = amm::config::IniReader::fromText(w.str(), "rt.ini");
     ProcessingParams q;
     q.fromIni(ini);
     EXPECT_NO_THROW(ini.checkUnknown());

@@ -7,7 +7,7 @@
 #include <chrono>
 
 #include "TestData.h"
-#include "amm/io/InputError.h"
+#include "amm/config/InputError.h"
 #include "amm/io/Rawlog.h"
 #include "amm/sonar/SonarProcessing.h"
 #include "amm/sonar/XtfReader.h"
@@ -27,7 +27,7 @@ TEST(SonarRobustness, HugeSampleCountInSideScanBlockIsAnInputErrorAtOnce)
         io::readRawlog(path);
         FAIL() << "expected InputError";
     }
-    catch (const io::InputError& e)
+    catch (const InputError& e)
     {
         EXPECT_NE(std::string(e.what()).find("record"), std::string::npos) << e.what();
     }

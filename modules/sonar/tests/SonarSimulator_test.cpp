@@ -6,8 +6,8 @@
 #include <cmath>
 #include <numeric>
 
-#include "amm/io/IniReader.h"
-#include "amm/io/InputError.h"
+#include "amm/config/IniReader.h"
+#include "amm/config/InputError.h"
 #include "amm/sim/Simulator.h"
 #include "amm/sonar/CObservationSideScan.h"
 #include "amm/sonar/SonarProcessing.h"
@@ -51,7 +51,7 @@ sim::SimResult circle(int steps, uint64_t seed)
 
 TEST(SonarSimConfig, StrictIniRoundTrip)
 {
-    auto ini = io::IniReader::fromText("[sonar]\npings_per_step = 20\ndvl_std_v = 0.2\ndvl_changes = 100 0.5 0.05\n", "t.ini");
+    auto ini = config::IniReader::fromText("[sonar]\npings_per_step = 20\ndvl_std_v = 0.2\ndvl_changes = 100 0.5 0.05\n", "t.ini");
     SonarSimConfig c;
     c.fromIni(ini);
     ini.checkUnknown();
@@ -59,23 +59,23 @@ TEST(SonarSimConfig, StrictIniRoundTrip)
     EXPECT_DOUBLE_EQ(c.dvlStd(99).first, 0.2);
     EXPECT_DOUBLE_EQ(c.dvlStd(100).first, 0.5);
     EXPECT_DOUBLE_EQ(c.dvlStd(400).second, 0.05);
-    io::IniWriter w;
+    config::IniWriter w;
     c.toIni(w);
-    auto ini2 = io::IniReader::fromText(w.str(), "w.ini");
+    auto ini2 = config::IniReader::fromText(w.str(), "w.ini");
     SonarSimConfig d;
     d.fromIni(ini2);
     ini2.checkUnknown();
     EXPECT_EQ(d.dvl_changes, c.dvl_changes);
     EXPECT_EQ(d.pings_per_step, 20);
 
-    auto bad = io::IniReader::fromText("[sonar]\naltitude_m = 30\n", "b.ini");
-    EXPECT_THROW(SonarSimConfig().fromIni(bad), io::InputError);
-    auto typo = io::IniReader::fromText("[sonar]\npings_per_stp = 3\n", "b.ini");
+    auto bad = config::IniReader::fromText("[sonar]\naltitude_m = 30\n", "b.ini");
+    EXPECT_THROW(SonarSimConfig().fromIni(bad), InputError);
+    auto typo = config::IniReader::fromText("[sonar]\npings_per_stp = 3\n", "b.ini");
     SonarSimConfig e;
     e.fromIni(typo);
-    EXPECT_THROW(typo.checkUnknown(), io::InputError);
-    auto badch = io::IniReader::fromText("[sonar]\ndvl_changes = 100 0.5\n", "b.ini");
-    EXPECT_THROW(SonarSimConfig().fromIni(badch), io::InputError);
+    EXPECT_THROW(typo.checkUnknown(), InputError);
+    auto badch = config::IniReader::fromText("[sonar]\ndvl_changes = 100 0.5\n", "b.ini");
+    EXPECT_THROW(SonarSimConfig().fromIni(badch), InputError);
 }
 
 TEST(SonarSimulator, DeterministicWithSeed)

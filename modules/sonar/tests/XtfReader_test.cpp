@@ -10,7 +10,7 @@
 #include <optional>
 
 #include "TestData.h"
-#include "amm/io/InputError.h"
+#include "amm/config/InputError.h"
 
 namespace
 {
@@ -45,7 +45,7 @@ std::string errorOf(const std::string& path)
     {
         amm::sonar::readXtf(path);
     }
-    catch (const amm::io::InputError& e)
+    catch (const amm::InputError& e)
     {
         return e.what();
     }
@@ -234,7 +234,7 @@ TEST(XtfReader, OversizedSampleCountNamesOffset)
         {
             amm::sonar::parseXtf(b, "mem.xtf");
         }
-        catch (const amm::io::InputError& e)
+        catch (const amm::InputError& e)
         {
             return std::string(e.what());
         }

@@ -2,7 +2,7 @@
 //
 // Contract: positional arguments first-come, options `--name value` or
 // `--name=value`, repeatable `--set SECTION.KEY=VALUE`, `--help`. Bad usage is an
-// io::InputError; `runApp` prints it as one line "APP: error: MESSAGE" and
+// InputError; `runApp` prints it as one line "APP: error: MESSAGE" and
 // returns exit code 2 (1 for unexpected failures).
 #pragma once
 
@@ -25,7 +25,7 @@ struct OptionSpec
 class Cli
 {
    public:
-    /// Parses argv; throws io::InputError for unknown options or missing values.
+    /// Parses argv; throws InputError for unknown options or missing values.
     Cli(int argc, char** argv, std::vector<OptionSpec> options, std::string usage);
 
     const std::string& program() const { return program_; }

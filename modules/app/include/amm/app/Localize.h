@@ -39,7 +39,7 @@ enum class Mode
     Oracle     ///< the simulator's true, changing parameters
 };
 const char* modeName(Mode m);
-Mode parseMode(const std::string& s);  ///< throws io::InputError
+Mode parseMode(const std::string& s);  ///< throws InputError
 
 /// Runs the filter over `ds` in `mode` starting from `params`. Oracle mode
 /// needs `true_params` (one per step). A `propagator` replaces the motion

@@ -18,7 +18,7 @@ namespace amm::app
 filter::ParticleFilter::Propagator mrptPropagator(const motion::MrptMotionOptions& o, uint64_t seed);
 
 /// Moves particles with the noise stored in each step's rawlog action
-/// (data::Step::odometry_action); throws io::InputError at a step without one.
+/// (data::Step::odometry_action); throws InputError at a step without one.
 filter::ParticleFilter::Propagator rawlogPropagator(uint64_t seed);
 
 /// The odometry increments of a dataset's steps (for fitting MRPT's models).

@@ -68,14 +68,14 @@ struct ProjectConfig
 };
 
 /// Loads `path`, applies `overrides` ("SECTION.KEY=VALUE"), reads every section.
-/// Throws io::InputError naming file, section, key, value and expectation.
+/// Throws InputError naming file, section, key, value and expectation.
 ProjectConfig loadProjectConfig(const std::string& path, const std::vector<std::string>& overrides);
 
 /// Loads the beacon map of a run: `explicit_file` if given, else
 /// [localize] map_file, else the configuration's own map section, else map.ini
 /// beside `rawlog`. A file ending in .ini is read for MRPT's map section; any
 /// other as a landmark text file (io::readLandmarkMap: MRPT's CBeaconMap /
-/// CLandmarksMap text, or ID x y z). Throws io::InputError if none is found or
+/// CLandmarksMap text, or ID x y z). Throws InputError if none is found or
 /// it is invalid, unless the configuration has [sonar_landmarks]: then the
 /// map is empty when none is given.
 io::BeaconMap loadMap(const ProjectConfig& cfg, const std::string& explicit_file, const std::string& rawlog);

@@ -33,7 +33,7 @@ struct RawlogRun
 };
 
 /// Reads and validates every input named on the command line; throws
-/// io::InputError naming what is wrong.
+/// InputError naming what is wrong.
 RawlogRun loadRawlogRun(const Cli& cli);
 
 }  // namespace amm::app

@@ -59,7 +59,7 @@ enum class SonarMotionMode
 /// Resolves --mode (`auto`, `overlap`, `revisit`). `auto` is `revisit` when a
 /// ground truth is given, or when the input is a rawlog with velocity actions
 /// (the DVL) and `ground_truth.tum` lies beside it (then `ground_truth` is set
-/// to that file); otherwise `overlap`. Throws io::InputError for an unknown mode.
+/// to that file); otherwise `overlap`. Throws InputError for an unknown mode.
 SonarMotionMode selectSonarMotionMode(const std::string& requested, const std::string& input,
                                       std::string& ground_truth);
 

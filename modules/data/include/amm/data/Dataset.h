@@ -70,7 +70,7 @@ struct Dataset
 };
 
 /// Builds a dataset from an actions–observations or observations-only rawlog.
-/// Throws io::InputError for unreadable data, NaN/inf values, or a rawlog with
+/// Throws InputError for unreadable data, NaN/inf values, or a rawlog with
 /// no usable motion input or observations.
 Dataset loadRawlog(const std::string& path);
 

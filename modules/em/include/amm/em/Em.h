@@ -33,11 +33,11 @@
 #include "amm/filter/BackwardSmoother.h"
 #include "amm/filter/ParticleFilter.h"
 
-namespace amm::io
+namespace amm::config
 {
 class IniReader;
 class IniWriter;
-}  // namespace amm::io
+}  // namespace amm::config
 
 namespace amm::em
 {
@@ -78,8 +78,8 @@ struct EmConfig
     /// Batch: steps at the start of the mission left out of the M-step.
     size_t batch_burn_in = 20;
 
-    void fromIni(io::IniReader& ini, const std::string& section = kSection);
-    void toIni(io::IniWriter& out, const std::string& section = kSection) const;
+    void fromIni(config::IniReader& ini, const std::string& section = kSection);
+    void toIni(config::IniWriter& out, const std::string& section = kSection) const;
 };
 
 /// One online update, for traces and reports.

@@ -40,11 +40,11 @@
 #include "amm/em/MStepData.h"
 #include "amm/motion/MotionParams.h"
 
-namespace amm::io
+namespace amm::config
 {
 class IniReader;
 class IniWriter;
-}  // namespace amm::io
+}  // namespace amm::config
 
 namespace amm::em
 {
@@ -68,9 +68,9 @@ struct MStepOptions
     double determined_rel_se = 0.3;
 
     /// Reads [section]; unknown keys are reported by IniReader::checkUnknown.
-    void fromIni(io::IniReader& ini, const std::string& section = "em_mstep");
-    void toIni(io::IniWriter& out, const std::string& section = "em_mstep") const;
-    /// Throws io::InputError "<where>: [em_mstep] key = value: must be …".
+    void fromIni(config::IniReader& ini, const std::string& section = "em_mstep");
+    void toIni(config::IniWriter& out, const std::string& section = "em_mstep") const;
+    /// Throws InputError "<where>: [em_mstep] key = value: must be …".
     void validate(const std::string& where = "MStepOptions") const;
 };
 

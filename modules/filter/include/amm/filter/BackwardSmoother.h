@@ -64,11 +64,11 @@
 #include "amm/motion/OdometryModel.h"
 #include "amm/motion/VelocityModel.h"
 
-namespace amm::io
+namespace amm::config
 {
 class IniReader;
 class IniWriter;
-}  // namespace amm::io
+}  // namespace amm::config
 
 namespace amm::filter
 {
@@ -101,11 +101,11 @@ struct BackwardSmootherConfig
     /// MH steps K per backward draw of the imh method (≥ 1).
     size_t mh_steps = 2;
 
-    /// Reads keys trajectories, method, mh_steps; throws io::InputError.
-    void fromIni(io::IniReader& ini, const std::string& section = kSection);
+    /// Reads keys trajectories, method, mh_steps; throws InputError.
+    void fromIni(config::IniReader& ini, const std::string& section = kSection);
     /// Throws std::invalid_argument if a field is out of range.
     void validate() const;
-    void toIni(io::IniWriter& out, const std::string& section = kSection) const;
+    void toIni(config::IniWriter& out, const std::string& section = kSection) const;
 };
 
 /// A window [t0, t1] of absolute steps in a history whose first record is step

@@ -5,11 +5,11 @@
 
 #include "amm/filter/Resampling.h"
 
-namespace amm::io
+namespace amm::config
 {
 class IniReader;
 class IniWriter;
-}  // namespace amm::io
+}  // namespace amm::config
 
 namespace amm::filter
 {
@@ -60,8 +60,8 @@ struct FilterConfig
     /// Keep per-step particles, weights and ancestors for the smoother.
     bool keep_history = true;
 
-    void fromIni(io::IniReader& ini, const std::string& section = kSection);
-    void toIni(io::IniWriter& out, const std::string& section = kSection) const;
+    void fromIni(config::IniReader& ini, const std::string& section = kSection);
+    void toIni(config::IniWriter& out, const std::string& section = kSection) const;
 };
 
 }  // namespace amm::filter

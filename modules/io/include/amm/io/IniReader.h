@@ -14,7 +14,7 @@
 #include <utility>
 #include <vector>
 
-#include "amm/io/InputError.h"
+#include "amm/config/InputError.h"
 
 namespace mrpt::config
 {

@@ -6,7 +6,7 @@
 // lines whose first non-blank characters are '%', '#' or "//" are comments
 // (MRPT writes '%' headers); CRLF line ends are accepted. Every data line must
 // have the column count of the first data line, and every field must be a
-// finite number. Errors are io::InputError naming the file, the line, the
+// finite number. Errors are InputError naming the file, the line, the
 // field and the layout the file was being read as.
 #pragma once
 

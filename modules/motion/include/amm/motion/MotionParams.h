@@ -22,11 +22,11 @@
 #include <string>
 #include <vector>
 
-namespace amm::io
+namespace amm::config
 {
 class IniReader;
 class IniWriter;
-}  // namespace amm::io
+}  // namespace amm::config
 
 namespace amm::motion
 {
@@ -107,8 +107,8 @@ struct MotionParams
 
     /// Reads section [section]: `model` (velocity | odometry), then that model's
     /// keys (a_Vv … b_G, learn_gamma, learn_bias; or a_Xt … b_P, learn_bias).
-    void fromIni(io::IniReader& ini, const std::string& section);
-    void toIni(io::IniWriter& out, const std::string& section) const;
+    void fromIni(config::IniReader& ini, const std::string& section);
+    void toIni(config::IniWriter& out, const std::string& section) const;
 
     /// Initial parameters of the odometry model (MotionParams.cpp says which).
     static MotionParams odometryDefaults();

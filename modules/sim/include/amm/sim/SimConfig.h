@@ -17,11 +17,11 @@
 #include "amm/motion/MotionParams.h"
 #include "amm/motion/VelocityModel.h"
 
-namespace amm::io
+namespace amm::config
 {
 class IniReader;
 class IniWriter;
-}  // namespace amm::io
+}  // namespace amm::config
 
 namespace amm::sim
 {
@@ -123,12 +123,12 @@ struct SimConfig
 
     /// Reads [simulation], [true_motion], [changes], [controls] strictly
     /// (claims the sections; unknown keys are reported by ini.checkUnknown()).
-    /// Throws io::InputError naming the file, section, key, value and expectation.
-    void fromIni(io::IniReader& ini);
-    void toIni(io::IniWriter& out) const;
+    /// Throws InputError naming the file, section, key, value and expectation.
+    void fromIni(config::IniReader& ini);
+    void toIni(config::IniWriter& out) const;
     /// Checks a configuration built in code (fromIni already checks everything
     /// it reads): steps, dt, landmarks, noise, change steps and names, segments.
-    /// Throws io::InputError naming `source` and the offending field.
+    /// Throws InputError naming `source` and the offending field.
     void validate() const;
 
     /// Beacon positions as pairs.

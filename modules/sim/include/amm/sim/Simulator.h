@@ -46,7 +46,7 @@ struct SimResult
     io::BeaconMap map;
 };
 
-/// Runs the simulation. Throws io::InputError if the config is invalid.
+/// Runs the simulation. Throws InputError if the config is invalid.
 SimResult simulate(const SimConfig& cfg, uint64_t seed);
 
 /// Writes into `out` (staged, committed by the caller):

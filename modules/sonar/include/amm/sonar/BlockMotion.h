@@ -32,8 +32,8 @@ struct MatchParams
     /// cannot check it; 3 give one independent check.
     int min_inliers = 3;
 
-    void fromIni(io::IniReader& ini, const std::string& section = "sonar_motion");
-    void toIni(io::IniWriter& out, const std::string& section = "sonar_motion") const;
+    void fromIni(config::IniReader& ini, const std::string& section = "sonar_motion");
+    void toIni(config::IniWriter& out, const std::string& section = "sonar_motion") const;
 };
 
 struct LandmarkMatch

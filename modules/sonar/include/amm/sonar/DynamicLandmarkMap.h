@@ -64,11 +64,11 @@
 #include "amm/filter/ParticleFilter.h"
 #include "amm/sonar/SonarProcessing.h"
 
-namespace amm::io
+namespace amm::config
 {
 class IniReader;
 class IniWriter;
-}  // namespace amm::io
+}  // namespace amm::config
 
 namespace amm::sonar
 {
@@ -96,8 +96,8 @@ struct LandmarkConfig
     /// C: blocks of context on each side of the block whose keypoints are used.
     int context_blocks = 1;
 
-    void fromIni(io::IniReader& ini);
-    void toIni(io::IniWriter& out) const;
+    void fromIni(config::IniReader& ini);
+    void toIni(config::IniWriter& out) const;
 };
 
 /// Keypoints of one block with the time of each (ping-interpolated).

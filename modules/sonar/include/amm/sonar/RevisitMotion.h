@@ -60,8 +60,8 @@ struct RevisitConfig
     /// with hundreds of keypoints per window, 3 chance inliers are too easy).
     MatchParams match{0.8, 0.3, 6};
 
-    void fromIni(io::IniReader& ini);
-    void toIni(io::IniWriter& out) const;
+    void fromIni(config::IniReader& ini);
+    void toIni(config::IniWriter& out) const;
 };
 
 /// Keypoints of one window, placed in its reference frame.
@@ -126,7 +126,7 @@ void placeKeypoint(const std::vector<data::Step>& steps, const std::vector<motio
                    const motion::Pose2& ref, double t_p, double y, double& qx, double& qy, double side_sign = 1);
 
 /// Windows, candidate pairs and their motions. `truth` (x_0..x_T at the step
-/// times, may be empty) is used only for the comparison. Throws io::InputError
+/// times, may be empty) is used only for the comparison. Throws InputError
 /// when a step has no velocity control or no side-scan block, or when the
 /// truth does not fit the steps. `side_sign` as in placeKeypoint.
 RevisitResult estimateRevisits(const data::Dataset& ds, const std::vector<io::TimedPose2>& truth,

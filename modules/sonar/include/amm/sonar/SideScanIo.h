@@ -36,7 +36,7 @@ struct SideScanInput
 };
 
 /// Reads `path` (XTF if it starts with the XTF format byte 0x7B, else a rawlog).
-/// Throws io::InputError for unreadable input or a rawlog without side-scan blocks.
+/// Throws InputError for unreadable input or a rawlog without side-scan blocks.
 SideScanInput loadSideScan(const std::string& path, size_t pings_per_block);
 
 /// Writes the pings as blocks of `k` (the last one shorter) to `path`. Not

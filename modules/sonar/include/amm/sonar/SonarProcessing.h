@@ -33,11 +33,11 @@
 
 #include "amm/sonar/SideScanPing.h"
 
-namespace amm::io
+namespace amm::config
 {
 class IniReader;
 class IniWriter;
-}  // namespace amm::io
+}  // namespace amm::config
 
 namespace amm::sonar
 {
@@ -103,10 +103,10 @@ struct ProcessingParams
     int min_pings_per_block = 8;
 
     /// Reads [section]; every key optional, unknown keys are errors (checkUnknown).
-    void fromIni(io::IniReader& ini, const std::string& section = "sonar_processing");
-    /// Cross-field checks; throws io::InputError naming `where`.
+    void fromIni(config::IniReader& ini, const std::string& section = "sonar_processing");
+    /// Cross-field checks; throws InputError naming `where`.
     void validate(const std::string& where = "[sonar_processing]") const;
-    void toIni(io::IniWriter& out, const std::string& section = "sonar_processing") const;
+    void toIni(config::IniWriter& out, const std::string& section = "sonar_processing") const;
 };
 
 /// A float image, row-major.

@@ -63,11 +63,11 @@
 #include "amm/motion/VelocityModel.h"
 #include "amm/sonar/SideScanPing.h"
 
-namespace amm::io
+namespace amm::config
 {
 class IniReader;
 class IniWriter;
-}  // namespace amm::io
+}  // namespace amm::config
 namespace amm::sim
 {
 struct SimResult;
@@ -113,8 +113,8 @@ struct SonarSimConfig
     /// Scheduled DVL noise: STEP STD_V STD_W [STEP STD_V STD_W …], from STEP on.
     std::vector<double> dvl_changes;
 
-    void fromIni(io::IniReader& ini);
-    void toIni(io::IniWriter& out) const;
+    void fromIni(config::IniReader& ini);
+    void toIni(config::IniWriter& out) const;
     void validate(const std::string& where) const;
     /// σ_V, σ_W in effect at step k (1-based).
     std::pair<double, double> dvlStd(int k) const;

@@ -30,7 +30,7 @@
 // Times are UTC from the ping's date fields (hundredths of a second).
 //
 // Packets other than sonar pings are skipped and counted by HeaderType. A
-// corrupt or truncated file raises io::InputError naming the file and the byte
+// corrupt or truncated file raises InputError naming the file and the byte
 // offset of the bad field.
 #pragma once
 
@@ -65,7 +65,7 @@ struct XtfFile
     size_t skipped() const;
 };
 
-/// Reads a whole XTF file; throws io::InputError for unreadable, corrupt or
+/// Reads a whole XTF file; throws InputError for unreadable, corrupt or
 /// truncated files (message: "PATH: byte OFFSET: what was found, what was expected").
 XtfFile readXtf(const std::string& path);
 /// Parses XTF bytes in memory; `name` is used in messages.
