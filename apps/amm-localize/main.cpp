@@ -12,6 +12,7 @@
 #include "amm/app/Localize.h"
 #include "amm/app/ProjectConfig.h"
 #include "amm/app/RawlogRun.h"
+#include "amm/config/InputError.h"
 #include "amm/io/OutputDir.h"
 
 int main(int argc, char** argv)
@@ -38,14 +39,22 @@ int main(int argc, char** argv)
         const uint64_t seed = in.seed;
         std::cerr << "amm-localize: " << ds.steps.size() << " steps, " << map.beacons.size() << " beacons, "
                   << (cfg.sonar_landmarks ? "sonar landmarks, " : "") << cfg.filter.particles << " particles\n";
-        std::vector<motion::MotionParams> trueParams;
-        if (mode == app::Mode::Oracle)
-            trueParams = app::readTrueParams(
-                cli.get("true-params")
-                    .value_or((std::filesystem::path(rawlog).parent_path() / "true_params.csv").string()),
-                ds);
+        const std::string trueParamsFile =
+            cli.get("true-params").value_or((std::filesystem::path(rawlog).parent_path() / "true_params.csv").string());
         io::OutputDir out(cli.require("out"));
-        const app::RunTrace run = app::runFilter(cfg, ds, map, seed, mode, cfg.motion, &trueParams);
+        const app::RunTrace run = app::withMotionModel(cfg.motion, [&](const auto& noise) {
+            using Noise = std::decay_t<decltype(noise)>;
+            using Motion = typename motion::ModelOf<Noise>::type;
+            std::vector<Noise> trueParams;
+            if (mode == app::Mode::Oracle)
+            {
+                if constexpr (std::is_same_v<Noise, motion::VelocityNoise>)
+                    trueParams = app::readTrueParams(trueParamsFile, ds);
+                else
+                    throw InputError("--mode oracle needs the simulator's true_params.csv of a velocity-model run");
+            }
+            return app::runFilter<Motion>(cfg, ds, map, seed, mode, noise, &trueParams);
+        });
         const auto truth = in.truthAtSteps();
         const app::ErrorFigures err = app::errorFigures(run, truth);
 
@@ -70,7 +79,7 @@ int main(int argc, char** argv)
         j["mean_err_xy"] = hasTruth ? nlohmann::json(err.mean_err_xy) : nlohmann::json(nullptr);
         j["rmse_yaw"] = hasTruth ? nlohmann::json(err.rmse_yaw) : nlohmann::json(nullptr);
         nlohmann::json params = nlohmann::json::object();
-        for (const auto& n : run.param_names) params[n] = run.params.back().get(n);
+        for (const auto& n : run.param_names) params[n] = motion::parameter(run.params.back(), run.names, n);
         j["params"] = params;
         j["warnings"] = {{"rejected_observations", run.rejected_observations},
                          {"unknown_beacon_measurements", run.unknown_beacon_measurements},

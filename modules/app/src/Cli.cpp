@@ -1,5 +1,7 @@
 #include "amm/app/Cli.h"
 
+#include "amm/core/Log.h"
+
 #include <iostream>
 
 #include "amm/config/IniReader.h"
@@ -104,6 +106,11 @@ void registerAllClasses()
 
 int runApp(const char* app_name, const std::function<int()>& body)
 {
+    // Library warnings go to stderr under the app's name.
+    const std::string name = app_name;
+    log::ScopedSink sink([name](log::Level level, const std::string& m) {
+        std::cerr << name << (level == log::Level::Warning ? ": warning: " : ": ") << m << "\n";
+    });
     try
     {
         registerAllClasses();

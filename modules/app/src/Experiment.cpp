@@ -9,19 +9,20 @@
 #include <map>
 #include <optional>
 
-#include "amm/em/EffectiveVariance.h"
+#include "amm/config/InputError.h"
+#include "amm/core/Log.h"
 #include "amm/config/IniReader.h"
 #include "amm/io/OutputDir.h"
 
 namespace amm::app
 {
-std::vector<motion::MotionParams> oracleParams(const sim::SimResult& sim)
+std::vector<motion::VelocityNoise> oracleParams(const sim::SimResult& sim)
 {
-    std::vector<motion::MotionParams> out = sim.true_params;
+    std::vector<motion::VelocityNoise> out = sim.true_params;
     for (size_t k = 0; k < out.size(); ++k)
     {
         const auto& d = sim.true_drift[k];
-        const auto& u = sim.dataset.steps[k].u;
+        const auto& u = std::get<motion::VelocityControl>(sim.dataset.steps[k].u);
         out[k].b[0] += u.v * (d.mul_V - 1.0) - d.add_V;
         out[k].b[1] += u.w * (d.mul_W - 1.0) - d.add_W;
     }
@@ -43,13 +44,12 @@ size_t changeStep(const ProjectConfig& cfg)
     return s;
 }
 
-RunTrace deadReckoningTrace(const sim::SimResult& sim, const motion::MotionParams& params)
+RunTrace deadReckoningTrace(const sim::SimResult& sim, const motion::VelocityNoise& params)
 {
-    std::vector<motion::Control> u;
-    for (const auto& st : sim.dataset.steps) u.push_back(st.u);
-    const auto poses = sonar::deadReckoning(sim.truth.at(0), u);
+    const auto poses = motion::VelocityModel::deadReckoning(sim.truth.at(0), data::velocityControls(sim.dataset));
     RunTrace r;
-    r.param_names = params.namesInUse();
+    r.names = motion::VelocityNoise::names();
+    r.param_names = motion::namesInUse(params, r.names);
     for (size_t k = 1; k < poses.size(); ++k)
     {
         filter::StepStats st;
@@ -94,127 +94,125 @@ std::vector<std::optional<motion::Pose2>> truthOf(const sim::SimResult& s)
 }
 }  // namespace
 
-nlohmann::json runExperiment(const ProjectConfig& cfg, const ExperimentOptions& opt, io::OutputDir& out)
+namespace
+{
+/// Per-seed figures gathered over the seeds: [mode][metric] and [parameter].
+struct Aggregates
+{
+    std::map<std::string, std::map<std::string, std::vector<double>>> metric;
+    std::map<std::string, std::vector<double>> learned, truth_final, wall_per_step, eff_true, eff_learned;
+};
+
+/// RMSE over the mission, after the change and over the last half, into the
+/// seed's JSON and the aggregates.
+nlohmann::json errorJson(const RunTrace& r, const std::vector<std::optional<motion::Pose2>>& truth, size_t after_from,
+                         size_t T, const std::string& mode, Aggregates& agg)
+{
+    const auto all = errorFigures(r, truth), after = errorFigures(r, truth, after_from),
+               half = errorFigures(r, truth, T / 2);
+    agg.metric[mode]["rmse_xy"].push_back(all.rmse_xy);
+    agg.metric[mode]["rmse_after_change"].push_back(after.rmse_xy);
+    agg.metric[mode]["rmse_last_half"].push_back(half.rmse_xy);
+    return {{"rmse_xy", all.rmse_xy}, {"rmse_after_change", after.rmse_xy}, {"rmse_last_half", half.rmse_xy}};
+}
+
+/// The learned and true parameters at the end, and the effective variances of
+/// V and W at the mission's mean control, into the seed's JSON and the aggregates.
+void paramsJson(const RunTrace& adaptive, const motion::VelocityNoise& truth_final, const std::vector<std::string>& names,
+                const motion::Regressor& op, nlohmann::json& js, Aggregates& agg)
+{
+    const motion::NoiseTable& pf = adaptive.params.back();
+    const auto& vn = motion::VelocityNoise::names();
+    for (const auto& n : names)
+    {
+        agg.learned[n].push_back(motion::parameter(pf, vn, n));
+        agg.truth_final[n].push_back(motion::parameter(truth_final, vn, n));
+        js["params_final"][n] = motion::parameter(pf, vn, n);
+        js["params_true_final"][n] = motion::parameter(truth_final, vn, n);
+    }
+    for (int c : {motion::VelocityModel::V, motion::VelocityModel::W})
+    {
+        const std::string cn = vn.channel[c];
+        const double et = truth_final.variance(c, op), el = pf.variance(c, op);
+        agg.eff_true[cn].push_back(et);
+        agg.eff_learned[cn].push_back(el);
+        js["effective_variance"][cn] = {{"true", et}, {"learned", el}, {"ratio", el / et}};
+    }
+    js["operating_point"] = {{"v", op.r1}, {"w", op.r2}};
+}
+
+/// error.png, params_V.png, params_W.png, weights.png of one seed, from the CSVs just staged.
+void plotSeed(const ProjectConfig& cfg, uint64_t seed, size_t change, size_t T, const std::string& dir,
+              io::OutputDir& out)
+{
+    const std::string script = std::string(AMM_SOURCE_DIR) + "/modules/app/scripts/plot_experiment.py";
+    nlohmann::json spec;
+    for (const char* mn : {"static", "adaptive", "oracle"}) spec["steps"][mn] = out.stagedPath(dir + "steps_" + mn + ".csv");
+    spec["dead_reckoning"] = out.stagedPath(dir + "steps_dead_reckoning.csv");
+    spec["true_params"] = out.stagedPath(dir + "true_params.csv");
+    spec["change_step"] = change <= T ? nlohmann::json(change) : nlohmann::json(nullptr);
+    spec["title"] = cfg.path + ", seed " + std::to_string(seed);
+    for (const char* p : {"error.png", "params_V.png", "params_W.png", "weights.png"}) spec["out"][p] = out.stage(dir + p);
+    const std::string specPath = out.stage(dir + ".plot_spec.json");
+    std::ofstream(specPath) << spec.dump();
+    const std::string cmd = "/usr/bin/python3 '" + script + "' '" + specPath + "'";
+    if (std::system(cmd.c_str()) != 0) throw std::runtime_error("plotting failed: " + cmd);
+    out.discard(dir + ".plot_spec.json");
+}
+
+/// Simulates one seed, runs every mode on it, writes the seed's folder; returns its summary.
+nlohmann::json runSeed(const ProjectConfig& cfg, const ExperimentOptions& opt, uint64_t seed, Aggregates& agg,
+                       io::OutputDir& out)
 {
     const size_t T = static_cast<size_t>(cfg.sim.steps);
     const size_t change = changeStep(cfg);
     const size_t afterFrom = change <= T ? change - 1 : T / 2;  // row index of the first step after the change
-    const Mode modes[3] = {Mode::Static, Mode::Adaptive, Mode::Oracle};
-    std::map<std::string, std::map<std::string, std::vector<double>>> metric;  // mode → name → per seed
-    std::map<std::string, std::vector<double>> learned, truthFinal, wallPerStep;
-    std::map<std::string, std::vector<double>> effTrue, effLearned;
-    nlohmann::json perSeed = nlohmann::json::array();
-    // Operating point: the mean control of the mission.
-    const auto names = cfg.motion.namesInUse();
-
-    for (size_t i = 0; i < opt.seeds; ++i)
+    sim::SimResult sim = sim::simulate(cfg.sim, seed);
+    std::optional<sonar::SonarSimStats> sonarStats;
+    if (cfg.sonar) sonarStats = sonar::addSonar(sim, *cfg.sonar, seed);
+    // One SIFT pass per block, shared by the static, adaptive and oracle runs.
+    const auto features = cfg.sonar_landmarks ? std::make_shared<sonar::FeatureCache>(cfg.sonar_processing) : nullptr;
+    const auto oracle = oracleParams(sim);
+    const auto truth = truthOf(sim);
+    const auto& start = std::get<motion::VelocityNoise>(cfg.motion.noise);
+    const std::string dir = "seed_" + std::to_string(seed) + "/";
+    nlohmann::json js;
+    js["seed"] = seed;
+    std::map<Mode, RunTrace> runs;
+    for (Mode m : {Mode::Static, Mode::Adaptive, Mode::Oracle})
     {
-        const uint64_t seed = opt.first_seed + i;
-        std::cerr << "amm-experiment: seed " << seed << " (" << (i + 1) << "/" << opt.seeds << ")\n";
-        sim::SimResult sim = sim::simulate(cfg.sim, seed);
-        std::optional<sonar::SonarSimStats> sonarStats;
-        if (cfg.sonar) sonarStats = sonar::addSonar(sim, *cfg.sonar, seed);
-        // One SIFT pass per block, shared by the static, adaptive and oracle runs.
-        const auto features =
-            cfg.sonar_landmarks ? std::make_shared<sonar::FeatureCache>(cfg.sonar_processing) : nullptr;
-        const auto oracle = oracleParams(sim);
-        const auto truth = truthOf(sim);
-        double v = 0, w = 0;
-        for (const auto& s : sim.dataset.steps)
-        {
-            v += s.u.v;
-            w += s.u.w;
-        }
-        v /= static_cast<double>(T);
-        w /= static_cast<double>(T);
-        const std::string dir = "seed_" + std::to_string(seed) + "/";
-        nlohmann::json js;
-        js["seed"] = seed;
-        std::map<Mode, RunTrace> runs;
-        for (Mode m : modes)
-        {
-            RunTrace r = runFilter(cfg, sim.dataset, sim.map, seed, m, cfg.motion, &oracle, {}, features);
-            const auto all = errorFigures(r, truth), after = errorFigures(r, truth, afterFrom),
-                       half = errorFigures(r, truth, T / 2);
-            const std::string mn = modeName(m);
-            metric[mn]["rmse_xy"].push_back(all.rmse_xy);
-            metric[mn]["rmse_after_change"].push_back(after.rmse_xy);
-            metric[mn]["rmse_last_half"].push_back(half.rmse_xy);
-            wallPerStep[mn].push_back(r.wall_seconds / static_cast<double>(T));
-            js["modes"][mn] = {{"rmse_xy", all.rmse_xy},
-                               {"rmse_after_change", after.rmse_xy},
-                               {"rmse_last_half", half.rmse_xy},
-                               {"wall_seconds", r.wall_seconds},
-                               {"log_evidence", r.log_evidence}};
-            if (cfg.sonar_landmarks)
-                js["modes"][mn]["sonar"] = sonarJson(r);
-            out.write(dir + "steps_" + mn + ".csv", formatStepsCsv(r, truth, true));
-            runs.emplace(m, std::move(r));
-        }
-        {
-            // The controls (the DVL's velocities on a sonar run) integrated from
-            // the true start: what the vehicle knows without any observation.
-            const RunTrace dr = deadReckoningTrace(sim, cfg.motion);
-            const auto all = errorFigures(dr, truth), after = errorFigures(dr, truth, afterFrom),
-                       half = errorFigures(dr, truth, T / 2);
-            metric["dead_reckoning"]["rmse_xy"].push_back(all.rmse_xy);
-            metric["dead_reckoning"]["rmse_after_change"].push_back(after.rmse_xy);
-            metric["dead_reckoning"]["rmse_last_half"].push_back(half.rmse_xy);
-            js["modes"]["dead_reckoning"] = {{"rmse_xy", all.rmse_xy},
-                                             {"rmse_after_change", after.rmse_xy},
-                                             {"rmse_last_half", half.rmse_xy}};
-            out.write(dir + "steps_dead_reckoning.csv", formatStepsCsv(dr, truth));
-        }
-        if (sonarStats)
-            js["sonar"] = sonarJson(*sonarStats);
-        const auto& ad = runs.at(Mode::Adaptive);
-        const motion::MotionParams& pf = ad.params.back();
-        const motion::MotionParams& pt = oracle.back();
-        for (const auto& n : names)
-        {
-            learned[n].push_back(pf.get(n));
-            truthFinal[n].push_back(pt.get(n));
-            js["params_final"][n] = pf.get(n);
-            js["params_true_final"][n] = pt.get(n);
-        }
-        for (auto c : {motion::Channel::V, motion::Channel::W})
-        {
-            const std::string cn = motion::channelName(c);
-            const double et = em::EffectiveVariance::of(pt, c, v, w), el = em::EffectiveVariance::of(pf, c, v, w);
-            effTrue[cn].push_back(et);
-            effLearned[cn].push_back(el);
-            js["effective_variance"][cn] = {{"true", et}, {"learned", el}, {"ratio", el / et}};
-        }
-        js["operating_point"] = {{"v", v}, {"w", w}};
-        js["em_updates"] = ad.em_updates;
-        out.write(dir + "true_params.csv", sim::formatTrueParamsCsv(sim));
-        out.write(dir + "summary.json", js.dump(2) + "\n");
-        if (opt.plots)
-        {
-            // The plots read the CSVs just staged (under their temporary names).
-            const std::string script = std::string(AMM_SOURCE_DIR) + "/modules/app/scripts/plot_experiment.py";
-            nlohmann::json spec;
-            for (Mode m : modes)
-            {
-                const std::string mn = modeName(m);
-                spec["steps"][mn] = out.stagedPath(dir + "steps_" + mn + ".csv");
-            }
-            spec["dead_reckoning"] = out.stagedPath(dir + "steps_dead_reckoning.csv");
-            spec["true_params"] = out.stagedPath(dir + "true_params.csv");
-            spec["change_step"] = change <= T ? nlohmann::json(change) : nlohmann::json(nullptr);
-            spec["title"] = cfg.path + ", seed " + std::to_string(seed);
-            for (const char* p : {"error.png", "params_V.png", "params_W.png", "weights.png"})
-                spec["out"][p] = out.stage(dir + p);
-            const std::string specPath = out.stage(dir + ".plot_spec.json");
-            std::ofstream(specPath) << spec.dump();
-            const std::string cmd = "/usr/bin/python3 " + script + " " + specPath;
-            if (std::system(cmd.c_str()) != 0)
-                throw std::runtime_error("plotting failed: " + cmd);
-            out.discard(dir + ".plot_spec.json");
-        }
-        perSeed.push_back(js);
+        RunTrace r = runFilter<motion::VelocityModel>(cfg, sim.dataset, sim.map, seed, m, start, &oracle, features);
+        const std::string mn = modeName(m);
+        js["modes"][mn] = errorJson(r, truth, afterFrom, T, mn, agg);
+        js["modes"][mn]["wall_seconds"] = r.wall_seconds;
+        js["modes"][mn]["log_evidence"] = r.log_evidence;
+        if (cfg.sonar_landmarks) js["modes"][mn]["sonar"] = sonarJson(r);
+        agg.wall_per_step[mn].push_back(r.wall_seconds / static_cast<double>(T));
+        out.write(dir + "steps_" + mn + ".csv", formatStepsCsv(r, truth, true));
+        runs.emplace(m, std::move(r));
     }
+    // The controls (the DVL's velocities on a sonar run) integrated from the
+    // true start: what the vehicle knows without any observation.
+    const RunTrace dr = deadReckoningTrace(sim, start);
+    js["modes"]["dead_reckoning"] = errorJson(dr, truth, afterFrom, T, "dead_reckoning", agg);
+    out.write(dir + "steps_dead_reckoning.csv", formatStepsCsv(dr, truth));
+    if (sonarStats) js["sonar"] = sonarJson(*sonarStats);
+    const auto us = data::velocityControls(sim.dataset);
+    motion::Regressor op;
+    for (const auto& u : us) op.r1 += u.v / static_cast<double>(us.size()), op.r2 += u.w / static_cast<double>(us.size());
+    paramsJson(runs.at(Mode::Adaptive), oracle.back(), cfg.motion.namesInUse(), op, js, agg);
+    js["em_updates"] = runs.at(Mode::Adaptive).em_updates;
+    out.write(dir + "true_params.csv", sim::formatTrueParamsCsv(sim));
+    out.write(dir + "summary.json", js.dump(2) + "\n");
+    if (opt.plots) plotSeed(cfg, seed, change, T, dir, out);
+    return js;
+}
 
+/// The top-level summary: medians and quartiles over the seeds.
+nlohmann::json summaryJson(const ProjectConfig& cfg, const ExperimentOptions& opt, const Aggregates& agg)
+{
+    const size_t T = static_cast<size_t>(cfg.sim.steps);
+    const size_t change = changeStep(cfg);
     nlohmann::json j;
     j["app"] = "amm-experiment";
     j["config"] = cfg.path;
@@ -225,26 +223,44 @@ nlohmann::json runExperiment(const ProjectConfig& cfg, const ExperimentOptions& 
     j["change_step"] = change <= T ? nlohmann::json(change) : nlohmann::json(nullptr);
     j["sonar"] = cfg.sonar.has_value();
     j["sonar_landmarks"] = cfg.sonar_landmarks.has_value();
-    for (const auto& [mode, ms] : metric)
+    for (const auto& [mode, ms] : agg.metric)
         for (const auto& [name, vals] : ms)
         {
             j["modes"][mode][name] = median(vals);
             j["iqr"][mode][name] = stat(vals);
         }
-    for (const auto& n : names)
+    for (const auto& n : cfg.motion.namesInUse())
     {
-        j["params_final"][n] = median(learned[n]);
-        j["params_true_final"][n] = median(truthFinal[n]);
+        j["params_final"][n] = median(agg.learned.at(n));
+        j["params_true_final"][n] = median(agg.truth_final.at(n));
     }
-    for (const auto& [cn, vals] : effTrue)
+    for (const auto& [cn, vals] : agg.eff_true)
     {
         std::vector<double> ratio;
-        for (size_t i = 0; i < vals.size(); ++i) ratio.push_back(effLearned[cn][i] / vals[i]);
-        j["effective_variance"][cn] = {{"true", median(vals)}, {"learned", median(effLearned[cn])},
-                                       {"ratio", stat(ratio)}};
+        for (size_t i = 0; i < vals.size(); ++i) ratio.push_back(agg.eff_learned.at(cn)[i] / vals[i]);
+        j["effective_variance"][cn] = {
+            {"true", median(vals)}, {"learned", median(agg.eff_learned.at(cn))}, {"ratio", stat(ratio)}};
     }
-    for (const auto& [mode, vals] : wallPerStep)
+    for (const auto& [mode, vals] : agg.wall_per_step)
         if (mode != "oracle") j["wall_seconds_per_step"][mode] = median(vals);
+    return j;
+}
+}  // namespace
+
+nlohmann::json runExperiment(const ProjectConfig& cfg, const ExperimentOptions& opt, io::OutputDir& out)
+{
+    if (!cfg.motion.isVelocity())
+        throw InputError(cfg.path + ": [motion] model = " + std::string(cfg.motion.modelName()) +
+                         ": amm-experiment simulates a robot driven by velocity commands (model = velocity)");
+    Aggregates agg;
+    nlohmann::json perSeed = nlohmann::json::array();
+    for (size_t i = 0; i < opt.seeds; ++i)
+    {
+        const uint64_t seed = opt.first_seed + i;
+        log::info("seed " + std::to_string(seed) + " (" + std::to_string(i + 1) + "/" + std::to_string(opt.seeds) + ")");
+        perSeed.push_back(runSeed(cfg, opt, seed, agg, out));
+    }
+    nlohmann::json j = summaryJson(cfg, opt, agg);
     j["per_seed"] = perSeed;
     j["versions"] = versionsJson();
     out.write("summary.json", j.dump(2) + "\n");

@@ -6,11 +6,16 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <optional>
 #include <sstream>
+#include <type_traits>
 
+#include "amm/app/OdometryBaseline.h"
+#include "amm/app/StepSensors.h"
 #include "amm/config/IniReader.h"
 #include "amm/config/InputError.h"
-
+#include "amm/em/Em.h"
+#include "amm/motion/MotionConfig.h"
 #include "amm/sim/Summary.h"
 
 namespace amm::app
@@ -33,58 +38,136 @@ Mode parseMode(const std::string& s)
     throw InputError("--mode " + s + ": must be one of: static, adaptive, oracle");
 }
 
+namespace
+{
+/// Step k's control for motion model M (app::MrptOdometryModel takes the rawlog's action too).
+template <class M, class = void>
+struct StepControl
+{
+    static typename M::Control of(const data::Step& s, size_t k, const std::string& source)
+    {
+        return data::controlOf<typename M::Control>(s, k, source);
+    }
+};
+template <class M>
+struct StepControl<M, std::void_t<decltype(&M::controlOf)>>
+{
+    static typename M::Control of(const data::Step& s, size_t k, const std::string& source)
+    {
+        return M::controlOf(s, k, source);
+    }
+};
+
+/// Models with a transition density can be smoothed, hence learned online.
+template <class M, class = void>
+struct Learnable : std::false_type
+{
+};
+template <class M>
+struct Learnable<M, std::void_t<typename M::Density>> : std::true_type
+{
+};
+
+/// Online EM for a learnable model (adaptive mode), nothing otherwise.
+template <class Motion, bool = Learnable<Motion>::value>
+struct Adapter
+{
+    Adapter(const ProjectConfig&, uint64_t, Mode mode)
+    {
+        if (mode == Mode::Adaptive) throw InputError("adaptive mode needs a motion model with a density");
+    }
+    void afterStep(filter::ParticleFilter<Motion>&) {}
+    void report(RunTrace&) const {}
+};
+template <class Motion>
+struct Adapter<Motion, true>
+{
+    std::optional<em::OnlineEm<Motion>> online;
+    Adapter(const ProjectConfig& cfg, uint64_t seed, Mode mode)
+    {
+        if (mode == Mode::Adaptive) online.emplace(cfg.em, cfg.smoother, cfg.mstep, seed);
+    }
+    void afterStep(filter::ParticleFilter<Motion>& pf)
+    {
+        if (online) online->afterStep(pf);  // the new θ is used from the next step on
+    }
+    void report(RunTrace& run) const
+    {
+        if (!online) return;
+        run.em_updates = online->updates();
+        run.em_failed_updates = online->failedUpdates();
+    }
+};
+
+/// The noise in use at a step, for the trace (models with a noise table only).
+template <class Noise>
+void recordParams(RunTrace& run, const Noise& n)
+{
+    if constexpr (std::is_base_of_v<motion::NoiseTable, Noise>)
+    {
+        if (run.params.empty())
+        {
+            run.names = Noise::names();
+            run.param_names = motion::namesInUse(n, run.names);
+        }
+        run.params.push_back(n);
+    }
+}
+}  // namespace
+
+template <class Motion>
 RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const io::BeaconMap& map, uint64_t seed,
-                   Mode mode, const motion::MotionParams& params, const std::vector<motion::MotionParams>* true_params,
-                   const filter::ParticleFilter::Propagator& propagator,
-                   std::shared_ptr<sonar::FeatureCache> features)
+                   Mode mode, const typename Motion::Noise& noise,
+                   const std::vector<typename Motion::Noise>* true_params, std::shared_ptr<sonar::FeatureCache> features)
 {
     const auto t0 = std::chrono::steady_clock::now();
     if (mode == Mode::Oracle && (!true_params || true_params->size() < ds.steps.size()))
         throw InputError(ds.source + ": oracle mode needs the true parameters of every step (" +
-                             std::to_string(ds.steps.size()) + " steps)");
+                         std::to_string(ds.steps.size()) + " steps)");
     filter::FilterConfig fc = cfg.filter;
     fc.keep_history = mode == Mode::Adaptive;  // only EM needs the smoother's history
-    filter::ParticleFilter pf(fc, map, params, seed);
-    if (propagator) pf.setPropagator(propagator);
-    std::optional<sonar::DynamicLandmarkMap> landmarks;
-    if (cfg.sonar_landmarks)
-    {
-        if (!features) features = std::make_shared<sonar::FeatureCache>(cfg.sonar_processing);
-        landmarks.emplace(*cfg.sonar_landmarks, features);
-        landmarks->install(pf);
-    }
+    filter::ParticleFilter<Motion> pf(fc, noise, seed);
+    StepSensors sensors(cfg, map, std::move(features));
+    Adapter<Motion> adapter(cfg, seed, mode);
     pf.initialize();
-    std::optional<em::OnlineEm> online;
-    if (mode == Mode::Adaptive) online.emplace(cfg.em, cfg.smoother, cfg.mstep, seed);
     RunTrace run;
-    run.param_names = params.namesInUse();
     for (size_t k = 0; k < ds.steps.size(); ++k)
     {
-        if (mode == Mode::Oracle) pf.setParams(true_params->at(k));
-        run.stats.push_back(pf.step(ds.steps[k]));
-        run.t.push_back(ds.steps[k].t);
-        run.params.push_back(pf.params());
-        if (online) online->afterStep(pf);  // the new θ is used from the next step on
+        const data::Step& s = ds.steps[k];
+        if (mode == Mode::Oracle) pf.setNoise(true_params->at(k));
+        run.stats.push_back(pf.step(StepControl<Motion>::of(s, k, ds.source), sensors.bind(s)));
+        run.t.push_back(s.t);
+        recordParams(run, pf.noise());
+        adapter.afterStep(pf);
     }
-    if (online)
-    {
-        run.em_updates = online->updates();
-        run.em_failed_updates = online->failedUpdates();
-    }
+    adapter.report(run);
     run.log_evidence = pf.logEvidence();
-    run.rejected_observations = pf.rejectedObservations();
-    run.unknown_beacon_measurements = pf.unknownBeaconMeasurements();
-    if (landmarks)
+    run.rejected_observations = pf.rejectedObservations() + sensors.rejected();
+    run.unknown_beacon_measurements = sensors.unknownIds();
+    if (const auto* lm = sensors.landmarks())
     {
-        run.sonar_keypoints = landmarks->keypoints();
-        run.sonar_matched = landmarks->matched();
-        run.sonar_landmarks = landmarks->landmarks().size();
+        run.sonar_keypoints = lm->keypoints();
+        run.sonar_matched = lm->matched();
+        run.sonar_landmarks = lm->landmarks().size();
     }
     run.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return run;
 }
 
-std::vector<motion::MotionParams> readTrueParams(const std::string& path, const data::Dataset& ds)
+template RunTrace runFilter<motion::VelocityModel>(const ProjectConfig&, const data::Dataset&, const io::BeaconMap&,
+                                                   uint64_t, Mode, const motion::VelocityNoise&,
+                                                   const std::vector<motion::VelocityNoise>*,
+                                                   std::shared_ptr<sonar::FeatureCache>);
+template RunTrace runFilter<motion::OdometryModel>(const ProjectConfig&, const data::Dataset&, const io::BeaconMap&,
+                                                   uint64_t, Mode, const motion::OdometryNoise&,
+                                                   const std::vector<motion::OdometryNoise>*,
+                                                   std::shared_ptr<sonar::FeatureCache>);
+template RunTrace runFilter<MrptOdometryModel>(const ProjectConfig&, const data::Dataset&, const io::BeaconMap&,
+                                               uint64_t, Mode, const MrptOdometryNoise&,
+                                               const std::vector<MrptOdometryNoise>*,
+                                               std::shared_ptr<sonar::FeatureCache>);
+
+std::vector<motion::VelocityNoise> readTrueParams(const std::string& path, const data::Dataset& ds)
 {
     std::ifstream f(path);
     if (!f) throw InputError(path + ": cannot open true parameters file");
@@ -101,11 +184,11 @@ std::vector<motion::MotionParams> readTrueParams(const std::string& path, const 
             if (cols[i] == name) return i;
         throw InputError(path + ": line 1: column " + name + " missing");
     };
-    const auto& names = motion::MotionParams::names();
+    const auto names = motion::VelocityNoise::names().all();
     std::vector<size_t> idx;
     for (const auto& n : names) idx.push_back(col(n));
     const size_t iaV = col("drift_add_V"), iaW = col("drift_add_W"), imV = col("drift_mul_V"), imW = col("drift_mul_W");
-    std::vector<motion::MotionParams> out;
+    std::vector<motion::VelocityNoise> out;
     for (int lineNo = 2; std::getline(f, line); ++lineNo)
     {
         if (line.empty()) continue;
@@ -123,11 +206,12 @@ std::vector<motion::MotionParams> readTrueParams(const std::string& path, const 
         if (v.size() != cols.size())
             throw InputError(path + ": line " + std::to_string(lineNo) + ": " + std::to_string(v.size()) +
                                  " fields, expected " + std::to_string(cols.size()));
-        motion::MotionParams p;
+        motion::VelocityNoise p;
         for (size_t i = 0; i < names.size(); ++i) p.setValue(i, v[idx[i]]);
         // Drift as the filter's biases: V ~ N(v·m − a, …) ⇒ b_V = v·(m − 1) − a.
         const size_t k = out.size();
-        const double cv = k < ds.steps.size() ? ds.steps[k].u.v : 0.0, cw = k < ds.steps.size() ? ds.steps[k].u.w : 0.0;
+        const auto* u = k < ds.steps.size() ? std::get_if<motion::VelocityControl>(&ds.steps[k].u) : nullptr;
+        const double cv = u ? u->v : 0.0, cw = u ? u->w : 0.0;
         p.b[0] += cv * (v[imV] - 1.0) - v[iaV];
         p.b[1] += cw * (v[imW] - 1.0) - v[iaW];
         out.push_back(p);
@@ -210,7 +294,7 @@ std::string formatStepsCsv(const RunTrace& run, const std::vector<std::optional<
         out += "," + num(e.x) + "," + num(e.y) + "," + num(e.yaw);
         out += truth[k] ? "," + num(std::hypot(e.x - truth[k]->x, e.y - truth[k]->y)) : std::string(",");
         out += "," + num(run.stats[k].ess);
-        for (const auto& n : run.param_names) out += "," + num(run.params[k].get(n));
+        for (const auto& n : run.param_names) out += "," + num(motion::parameter(run.params[k], run.names, n));
         if (weights) out += "," + num(run.stats[k].max_minus_mean_w);
         out += "\n";
     }

@@ -4,56 +4,43 @@
 #include <mrpt/poses/CPose2D.h>
 #include <mrpt/random/RandomGenerators.h>
 
-#include <memory>
-
 #include "amm/config/InputError.h"
 
 namespace amm::app
 {
-namespace
+void MrptOdometryModel::sample(motion::PoseArray& ps, const Control& u, const Noise& n, const motion::Proposal&,
+                               Rng&, double*)
 {
-void moveAll(const mrpt::obs::CActionRobotMovement2D& act, filter::ParticleSet& ps)
-{
-    act.prepareFastDrawSingleSamples();
+    mrpt::obs::CActionRobotMovement2D computed;
+    const mrpt::obs::CActionRobotMovement2D* act = u.recorded.get();
+    if (n.use_recorded && !act)
+        throw InputError("no CActionRobotMovement2D in the rawlog to take the recorded noise from at this step");
+    if (!n.use_recorded)
+    {
+        computed.computeFromOdometry(mrpt::poses::CPose2D(u.odometry.dx, u.odometry.dy, u.odometry.dyaw), n.options);
+        act = &computed;
+    }
+    act->prepareFastDrawSingleSamples();
     mrpt::poses::CPose2D d;
     for (size_t i = 0; i < ps.size(); ++i)
     {
-        act.fastDrawSingleSample(d);
-        const double c = std::cos(ps.yaw[i]), s = std::sin(ps.yaw[i]);
-        ps.x[i] += c * d.x() - s * d.y();
-        ps.y[i] += s * d.x() + c * d.y();
-        ps.yaw[i] = motion::wrapToPi(ps.yaw[i] + d.phi());
+        act->fastDrawSingleSample(d);
+        ps.set(i, motion::compose(ps.pose(i), ps.cos_yaw[i], ps.sin_yaw[i], d.x(), d.y(), d.phi()));
     }
 }
-}  // namespace
 
-filter::ParticleFilter::Propagator mrptPropagator(const motion::MrptMotionOptions& o, uint64_t seed)
+MrptOdometryModel::Control MrptOdometryModel::controlOf(const data::Step& s, size_t k, const std::string& source)
 {
-    mrpt::random::getRandomGenerator().randomize(static_cast<uint32_t>(seed ^ (seed >> 32)));
-    return [o](const data::Step& s, filter::ParticleSet& ps) {
-        mrpt::obs::CActionRobotMovement2D act;
-        act.computeFromOdometry(mrpt::poses::CPose2D(s.u.odo_x, s.u.odo_y, s.u.odo_yaw), o);
-        moveAll(act, ps);
-    };
+    Control c{data::controlOf<motion::OdometryControl>(s, k, source), s.odometry_action};
+    // Observations before the first action: no motion, and nothing recorded to sample.
+    if (!c.recorded && std::holds_alternative<std::monostate>(s.u))
+        c.recorded = std::make_shared<mrpt::obs::CActionRobotMovement2D>();
+    return c;
 }
 
-filter::ParticleFilter::Propagator rawlogPropagator(uint64_t seed)
+void MrptOdometryModel::seed(uint64_t seed)
 {
     mrpt::random::getRandomGenerator().randomize(static_cast<uint32_t>(seed ^ (seed >> 32)));
-    return [](const data::Step& s, filter::ParticleSet& ps) {
-        if (!s.odometry_action)
-            throw InputError("step at t = " + std::to_string(s.t) +
-                                 ": no CActionRobotMovement2D in the rawlog to take the recorded noise from");
-        moveAll(*s.odometry_action, ps);
-    };
-}
-
-std::vector<motion::Control> odometryControls(const data::Dataset& ds)
-{
-    std::vector<motion::Control> us;
-    for (const auto& s : ds.steps)
-        if (s.motion_kind == data::Step::Motion::Odometry) us.push_back(s.u);
-    return us;
 }
 
 }  // namespace amm::app

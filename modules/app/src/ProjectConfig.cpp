@@ -10,6 +10,34 @@ namespace fs = std::filesystem;
 
 namespace amm::app
 {
+void LocalizeConfig::fromIni(config::IniReader& ini, const std::string& s)
+{
+    ini.claimSection(s);
+    map_file = ini.getString(s, "map_file", map_file);
+    truth_origin_x_m = ini.getDouble(s, "truth_origin_x_m", truth_origin_x_m);
+    truth_origin_y_m = ini.getDouble(s, "truth_origin_y_m", truth_origin_y_m);
+    truth_origin_yaw_deg = ini.getDouble(s, "truth_origin_yaw_deg", truth_origin_yaw_deg);
+    truth_frame_offset = ini.getInt(s, "truth_frame_offset", truth_frame_offset);
+    validate(ini.name(), s, &ini);
+}
+
+void LocalizeConfig::toIni(config::IniWriter& w, const std::string& s) const
+{
+    w.set(s, "map_file", map_file);
+    w.set(s, "truth_origin_x_m", truth_origin_x_m);
+    w.set(s, "truth_origin_y_m", truth_origin_y_m);
+    w.set(s, "truth_origin_yaw_deg", truth_origin_yaw_deg);
+    w.set(s, "truth_frame_offset", truth_frame_offset);
+}
+
+void LocalizeConfig::validate(const std::string& where, const std::string& s, const config::IniReader* ini) const
+{
+    const config::FieldCheck check(where, s, ini);
+    check.range("truth_origin_x_m", truth_origin_x_m, config::Bounds::any());
+    check.range("truth_origin_y_m", truth_origin_y_m, config::Bounds::any());
+    check.range("truth_origin_yaw_deg", truth_origin_yaw_deg, config::Bounds::closed(-360, 360));
+}
+
 ProjectConfig loadProjectConfig(const std::string& path, const std::vector<std::string>& overrides)
 {
     config::IniReader ini(path);
@@ -17,17 +45,13 @@ ProjectConfig loadProjectConfig(const std::string& path, const std::vector<std::
     ProjectConfig c;
     c.path = path;
     c.sim.fromIni(ini);
-    c.motion.fromIni(ini, "motion");
+    c.motion.fromIni(ini);
     c.filter.fromIni(ini);
+    c.sensors.fromIni(ini);
     c.smoother.fromIni(ini);
     c.em.fromIni(ini);
     c.mstep.fromIni(ini);
-    ini.claimSection(LocalizeConfig::kSection);
-    c.localize.map_file = ini.getString(LocalizeConfig::kSection, "map_file", "");
-    c.localize.truth_origin_x_m = ini.getDouble(LocalizeConfig::kSection, "truth_origin_x_m", 0.0);
-    c.localize.truth_origin_y_m = ini.getDouble(LocalizeConfig::kSection, "truth_origin_y_m", 0.0);
-    c.localize.truth_origin_yaw_deg = ini.getDouble(LocalizeConfig::kSection, "truth_origin_yaw_deg", 0.0);
-    c.localize.truth_frame_offset = ini.getInt(LocalizeConfig::kSection, "truth_frame_offset", 0);
+    c.localize.fromIni(ini);
     if (ini.hasSection(sonar::SonarSimConfig::kSection))
     {
         sonar::SonarSimConfig sc;
@@ -38,10 +62,10 @@ ProjectConfig loadProjectConfig(const std::string& path, const std::vector<std::
     {
         sonar::LandmarkConfig lc;
         lc.fromIni(ini);
-        if (c.motion.model != motion::MotionModel::Velocity)
+        if (!c.motion.isVelocity())
             throw InputError(path + ": [sonar_landmarks] needs [motion] model = velocity (the keypoints' ping "
                                  "times are placed on the arcs of the DVL's velocities), not model = " +
-                                 std::string(motion::motionModelName(c.motion.model)));
+                                 std::string(c.motion.modelName()));
         c.sonar_landmarks = lc;
     }
     c.sonar_processing.fromIni(ini);
@@ -68,16 +92,13 @@ std::string ProjectConfig::effectiveIni(uint64_t seed) const
     sim::SimConfig s = sim;
     s.seed = seed;
     s.toIni(w);
-    motion.toIni(w, "motion");
+    motion.toIni(w);
     filter.toIni(w);
+    sensors.toIni(w);
     smoother.toIni(w);
     em.toIni(w);
     mstep.toIni(w);
-    w.set(LocalizeConfig::kSection, "map_file", localize.map_file);
-    w.set(LocalizeConfig::kSection, "truth_origin_x_m", localize.truth_origin_x_m);
-    w.set(LocalizeConfig::kSection, "truth_origin_y_m", localize.truth_origin_y_m);
-    w.set(LocalizeConfig::kSection, "truth_origin_yaw_deg", localize.truth_origin_yaw_deg);
-    w.set(LocalizeConfig::kSection, "truth_frame_offset", localize.truth_frame_offset);
+    localize.toIni(w);
     if (inline_map) inline_map->toIni(w);
     if (sonar) sonar->toIni(w);
     if (sonar_landmarks) sonar_landmarks->toIni(w);

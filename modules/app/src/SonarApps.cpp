@@ -457,7 +457,7 @@ bool hasVelocityActions(const std::string& path)
     {
         const auto ds = data::loadRawlog(path);
         for (const auto& s : ds.steps)
-            if (s.motion_kind != data::Step::Motion::Velocity) return false;
+            if (!std::holds_alternative<motion::VelocityControl>(s.u)) return false;
         return !ds.steps.empty();
     }
     catch (const std::exception&)

@@ -113,15 +113,17 @@ DynamicLandmarkMap::DynamicLandmarkMap(LandmarkConfig cfg, std::shared_ptr<Featu
 {
 }
 
-void DynamicLandmarkMap::install(filter::ParticleFilter& pf)
+void DynamicLandmarkMap::setObservation(double t, const motion::VelocityControl& u,
+                                        const std::vector<std::shared_ptr<mrpt::obs::CObservation>>& observations)
 {
-    filter::ParticleFilter* p = &pf;
-    pf.setExtraLikelihood([this, p](const data::Step& s, const filter::ParticleSet& ps, std::vector<double>& ll) {
-        return apply(s, ps, p->logWeights(), p->ancestors(), ll);
-    });
+    controls_.emplace_back(t, u);
+    while (controls_.size() > static_cast<size_t>(4 * cfg_.context_blocks + 8)) controls_.pop_front();
+    block_.reset();
+    for (const auto& o : observations)
+        if (o && dynamic_cast<const CObservationSideScan*>(o.get())) block_ = o;
 }
 
-motion::Pose2 DynamicLandmarkMap::backAlongArc(const motion::Pose2& x, const motion::Control& u, double back)
+motion::Pose2 DynamicLandmarkMap::backAlongArc(const motion::Pose2& x, const motion::VelocityControl& u, double back)
 {
     if (back <= 0) return x;
     return motion::VelocityModel::propagate(x, motion::Velocities{-u.v, -u.w, 0}, back);
@@ -183,202 +185,228 @@ double descDist(const std::array<float, 128>& a, const std::array<float, 128>& b
 }
 }  // namespace
 
-bool DynamicLandmarkMap::apply(const data::Step& s, const filter::ParticleSet& ps, const std::vector<double>& logw,
-                               const std::vector<uint32_t>& ancestors, std::vector<double>& loglik)
+void DynamicLandmarkMap::normalisedWeights(const filter::ParticleView& view)
 {
-    ++step_;
-    const size_t N = ps.size();
-    if (N == 0) return false;
-    if (!lx_.empty() && lx_.front().size() != N)
-        throw std::logic_error("DynamicLandmarkMap: the number of particles changed");
-    if (ancestors.size() == N) reindex(ancestors);
-    controls_.emplace_back(s.t, s.u);
-    while (controls_.size() > static_cast<size_t>(4 * cfg_.context_blocks + 8)) controls_.pop_front();
-    // Normalised weights of the predicted particles (the previous posterior's).
-    std::vector<double> w(N, 1.0 / static_cast<double>(N));
-    if (logw.size() == N)
-    {
-        double mx = -std::numeric_limits<double>::infinity(), sum = 0;
-        for (double l : logw) mx = std::max(mx, l);
-        if (std::isfinite(mx))
-        {
-            for (size_t i = 0; i < N; ++i) sum += (w[i] = std::exp(logw[i] - mx));
-            for (auto& x : w) x /= sum;
-        }
-    }
+    const size_t N = view.particles.size();
+    w_.assign(N, 1.0 / static_cast<double>(N));
+    if (view.logw.size() != N) return;
+    double mx = -std::numeric_limits<double>::infinity(), sum = 0;
+    for (double l : view.logw) mx = std::max(mx, l);
+    if (!std::isfinite(mx)) return;
+    for (size_t i = 0; i < N; ++i) sum += (w_[i] = std::exp(view.logw[i] - mx));
+    for (auto& x : w_) x /= sum;
+}
 
-    // The block whose keypoints are used this step: the middle of the window.
-    const std::shared_ptr<mrpt::obs::CObservation>* newest = nullptr;
-    for (const auto& o : s.other)
-        if (o && dynamic_cast<const CObservationSideScan*>(o.get())) newest = &o;
-    if (!newest) return false;
+const BlockFeatures* DynamicLandmarkMap::windowFeatures()
+{
+    if (!block_) return nullptr;
     const size_t C = static_cast<size_t>(cfg_.context_blocks);
-    window_.push_back(*newest);
+    window_.push_back(block_);
     while (window_.size() > 2 * C + 1) window_.pop_front();
-    if (window_.size() < C + 1) return false;
+    if (window_.size() < C + 1) return nullptr;
     const size_t middle = window_.size() - 1 - C;  // C blocks after it (fewer only while filling)
     const std::vector<std::shared_ptr<mrpt::obs::CObservation>> win(window_.begin(), window_.end());
     const BlockFeatures& f = cache_->get(win, middle);
-    if (!f.ok) return false;
+    return f.ok ? &f : nullptr;
+}
 
-    bool any = false;
+void DynamicLandmarkMap::predict(const SeabedLandmark& kp, double t, const filter::ParticleSet& ps,
+                                 Prediction& pr) const
+{
+    // z_i = x_i ⊕ Δ ⊕ (0, y), and the measurement noise R in the world
+    // frame at the mean sensor heading.
+    const size_t N = ps.size();
     const double r2 = cfg_.range_std_m * cfg_.range_std_m, a2 = cfg_.along_std_m * cfg_.along_std_m;
-    std::vector<double> zx(N), zy(N), tmp(N);
-    for (size_t k = 0; k < f.landmarks.size(); ++k)
+    const motion::Pose2 d = relativePose(t);
+    const double cd = std::cos(d.yaw), sd = std::sin(d.yaw);
+    pr.zx.resize(N);
+    pr.zy.resize(N);
+    double qx = 0, qy = 0, qxx = 0, qyy = 0, mc = 0, ms = 0;
+    for (size_t i = 0; i < N; ++i)
     {
-        const auto& kp = f.landmarks[k];
-        ++keypoints_;
-        // z_i = x_i ⊕ Δ ⊕ (0, y), and the measurement noise R in the world
-        // frame at the mean sensor heading.
-        const motion::Pose2 d = relativePose(f.t[k]);
-        const double cd = std::cos(d.yaw), sd = std::sin(d.yaw);
-        double qx = 0, qy = 0, qxx = 0, qyy = 0, mc = 0, ms = 0;
+        const double c = ps.cos_yaw[i], sn = ps.sin_yaw[i];
+        const double px = ps.x[i] + c * d.x - sn * d.y, py = ps.y[i] + sn * d.x + c * d.y;
+        const double cr = c * cd - sn * sd, sr = sn * cd + c * sd;  // heading of p_r
+        pr.zx[i] = px - sr * kp.y_m;
+        pr.zy[i] = py + cr * kp.y_m;
+        qx += w_[i] * pr.zx[i], qy += w_[i] * pr.zy[i];
+        qxx += w_[i] * pr.zx[i] * pr.zx[i], qyy += w_[i] * pr.zy[i] * pr.zy[i];
+        mc += w_[i] * cr, ms += w_[i] * sr;
+    }
+    pr.qx = qx, pr.qy = qy;
+    pr.qvar = std::max(0.0, 0.5 * ((qxx - qx * qx) + (qyy - qy * qy)));
+    const double th = std::atan2(ms, mc), ct = std::cos(th), st = std::sin(th);
+    // R = Rot·diag(σ_a², σ_r²)·Rotᵀ (along = heading, across = left).
+    pr.Rxx = a2 * ct * ct + r2 * st * st;
+    pr.Ryy = a2 * st * st + r2 * ct * ct;
+    pr.Rxy = (a2 - r2) * ct * st;
+}
+
+DynamicLandmarkMap::Association DynamicLandmarkMap::associate(const SeabedLandmark& kp, const Prediction& pr) const
+{
+    // Candidates: old landmarks near the prediction; young ones within
+    // same_point_m (this pass) only stop the keypoint from being stored twice.
+    Association as;
+    std::vector<std::pair<double, int>> score;  // (association score, index)
+    const size_t N = pr.zx.size();
+    const double pre = cfg_.gate_m + 3 * std::sqrt(pr.qvar) + 1;
+    for (size_t j = 0; j < map_.size(); ++j)
+    {
+        const auto& L = map_[j];
+        if (std::abs(L.x - pr.qx) > pre || std::abs(L.y - pr.qy) > pre) continue;
+        // Innovation statistics over the particles.
+        double nx = 0, ny = 0, nxx = 0, nyy = 0;
+        const float* lx = lx_[j].data();
+        const float* ly = ly_[j].data();
         for (size_t i = 0; i < N; ++i)
         {
-            const double c = std::cos(ps.yaw[i]), sn = std::sin(ps.yaw[i]);
-            const double px = ps.x[i] + c * d.x - sn * d.y, py = ps.y[i] + sn * d.x + c * d.y;
-            const double cr = c * cd - sn * sd, sr = sn * cd + c * sd;  // heading of p_r
-            zx[i] = px - sr * kp.y_m;
-            zy[i] = py + cr * kp.y_m;
-            qx += w[i] * zx[i], qy += w[i] * zy[i], qxx += w[i] * zx[i] * zx[i], qyy += w[i] * zy[i] * zy[i];
-            mc += w[i] * cr, ms += w[i] * sr;
+            const double ex = pr.zx[i] - lx[i], ey = pr.zy[i] - ly[i];
+            nx += w_[i] * ex, ny += w_[i] * ey, nxx += w_[i] * ex * ex, nyy += w_[i] * ey * ey;
         }
-        const double qvar = std::max(0.0, 0.5 * ((qxx - qx * qx) + (qyy - qy * qy)));
-        const double th = std::atan2(ms, mc), ct = std::cos(th), st = std::sin(th);
-        // R = Rot·diag(σ_a², σ_r²)·Rotᵀ (along = heading, across = left).
-        const double Rxx = a2 * ct * ct + r2 * st * st, Ryy = a2 * st * st + r2 * ct * ct, Rxy = (a2 - r2) * ct * st;
-
-        // Candidates: old landmarks near the prediction; young ones within
-        // same_point_m (this pass) only stop the keypoint from being stored twice.
-        bool young = false;
-        std::vector<std::pair<double, int>> cand;   // (descriptor distance, index), in the gate
-        std::vector<std::pair<double, int>> score;  // (association score, index)
-        const double pre = cfg_.gate_m + 3 * std::sqrt(qvar) + 1;
-        for (size_t j = 0; j < map_.size(); ++j)
+        const double g = std::hypot(nx, ny);
+        if (L.created_step + cfg_.min_age_steps > step_)
         {
-            const auto& L = map_[j];
-            if (std::abs(L.x - qx) > pre || std::abs(L.y - qy) > pre) continue;
-            // Innovation statistics over the particles.
-            double nx = 0, ny = 0, nxx = 0, nyy = 0;
-            const float* lx = lx_[j].data();
-            const float* ly = ly_[j].data();
-            for (size_t i = 0; i < N; ++i)
-            {
-                const double ex = zx[i] - lx[i], ey = zy[i] - ly[i];
-                nx += w[i] * ex, ny += w[i] * ey, nxx += w[i] * ex * ex, nyy += w[i] * ey * ey;
-            }
-            const double g = std::hypot(nx, ny);
-            if (L.created_step + cfg_.min_age_steps > step_)
-            {
-                young = young || g < cfg_.same_point_m;
-                continue;
-            }
-            const double v = 0.5 * (L.pxx + L.pyy + Rxx + Ryy) + std::max(0.0, 0.5 * ((nxx - nx * nx) + (nyy - ny * ny)));
-            if (g > cfg_.gate_m || g * g > cfg_.gate_sigma * cfg_.gate_sigma * v) continue;
-            const double dd = std::min(descDist(L.descriptor, kp.descriptor), descDist(L.descriptor, kp.descriptor_turned));
-            cand.push_back({dd, static_cast<int>(j)});
-            if (dd >= cfg_.max_descriptor_distance) continue;
-            const double sdd = dd / cfg_.descriptor_scale;
-            score.push_back({g * g / v + sdd * sdd + std::log(v), static_cast<int>(j)});
-        }
-        std::sort(cand.begin(), cand.end());
-        std::sort(score.begin(), score.end());
-        // The best-scoring landmark alone if the best one of another seabed
-        // point scores at least association_margin worse; else all within the
-        // margin (soft association).
-        std::vector<int> use;
-        if (!score.empty())
-        {
-            const auto& B = map_[score[0].second];
-            use.push_back(score[0].second);
-            for (size_t m = 1; m < score.size() && use.size() < 64; ++m)
-            {
-                if (score[m].first > score[0].first + cfg_.association_margin) break;
-                const auto& L = map_[score[m].second];
-                if (std::hypot(L.x - B.x, L.y - B.y) > cfg_.same_point_m) use.push_back(score[m].second);
-            }
-        }
-        if (use.empty())
-        {
-            int created = -1;
-            if (!young && static_cast<int>(map_.size()) < cfg_.max_landmarks)
-            {
-                Landmark L;
-                L.x = qx, L.y = qy;
-                L.pxx = Rxx, L.pxy = Rxy, L.pyy = Ryy;
-                L.var = 0.5 * (Rxx + Ryy);
-                L.descriptor = kp.descriptor;
-                L.created_step = step_;
-                map_.push_back(L);
-                lx_.emplace_back(zx.begin(), zx.end());
-                ly_.emplace_back(zy.begin(), zy.end());
-                created = static_cast<int>(map_.size() - 1);
-            }
-            if (observer_) observer_({step_, f.t[k], kp.y_m, created, {}, cand, qx, qy});
+            as.young = as.young || g < cfg_.same_point_m;
             continue;
         }
-        if (observer_) observer_({step_, f.t[k], kp.y_m, -1, use, cand, qx, qy});
-        if (use.size() > 1) ++ambiguous_;
-        for (const int j : use) ++map_[j].observations;
+        const double v = 0.5 * (L.pxx + L.pyy + pr.Rxx + pr.Ryy) + std::max(0.0, 0.5 * ((nxx - nx * nx) + (nyy - ny * ny)));
+        if (g > cfg_.gate_m || g * g > cfg_.gate_sigma * cfg_.gate_sigma * v) continue;
+        const double dd = std::min(descDist(L.descriptor, kp.descriptor), descDist(L.descriptor, kp.descriptor_turned));
+        as.candidates.push_back({dd, static_cast<int>(j)});
+        if (dd >= cfg_.max_descriptor_distance) continue;
+        const double sdd = dd / cfg_.descriptor_scale;
+        score.push_back({g * g / v + sdd * sdd + std::log(v), static_cast<int>(j)});
+    }
+    std::sort(as.candidates.begin(), as.candidates.end());
+    std::sort(score.begin(), score.end());
+    // The best-scoring landmark alone if the best one of another seabed
+    // point scores at least association_margin worse; else all within the
+    // margin (soft association).
+    if (score.empty()) return as;
+    const auto& B = map_[score[0].second];
+    as.use.push_back(score[0].second);
+    for (size_t m = 1; m < score.size(); ++m)
+    {
+        if (score[m].first > score[0].first + cfg_.association_margin) break;
+        const auto& L = map_[score[m].second];
+        if (std::hypot(L.x - B.x, L.y - B.y) > cfg_.same_point_m) as.use.push_back(score[m].second);
+    }
+    return as;
+}
+
+void DynamicLandmarkMap::createLandmark(const SeabedLandmark& kp, const Prediction& pr)
+{
+    Landmark L;
+    L.x = pr.qx, L.y = pr.qy;
+    L.pxx = pr.Rxx, L.pxy = pr.Rxy, L.pyy = pr.Ryy;
+    L.var = 0.5 * (pr.Rxx + pr.Ryy);
+    L.descriptor = kp.descriptor;
+    L.created_step = step_;
+    map_.push_back(L);
+    lx_.emplace_back(pr.zx.begin(), pr.zx.end());
+    ly_.emplace_back(pr.zy.begin(), pr.zy.end());
+}
+
+bool DynamicLandmarkMap::addMixtureLikelihood(const std::vector<int>& use, const Prediction& pr, double* loglik)
+{
+    // Per-particle likelihood, an equal-weight mixture over the associated
+    // landmarks, each Gaussian with S = P_j + R.
+    const size_t N = pr.zx.size(), M = use.size();
+    gauss_.resize(4 * M);
+    for (size_t m = 0; m < M; ++m)
+    {
+        const auto& L = map_[use[m]];
+        const double sxx = L.pxx + pr.Rxx, sxy = L.pxy + pr.Rxy, syy = L.pyy + pr.Ryy;
+        const double det = sxx * syy - sxy * sxy;
+        gauss_[4 * m] = syy / det, gauss_[4 * m + 1] = -sxy / det, gauss_[4 * m + 2] = sxx / det;
+        gauss_[4 * m + 3] = -0.5 * std::log(4 * kPi * kPi * det);
+    }
+    lls_.resize(M);
+    tmp_.resize(N);
+    double mx = -std::numeric_limits<double>::infinity();
+    const double lw = -std::log(double(M));
+    for (size_t i = 0; i < N; ++i)
+    {
+        double best = -std::numeric_limits<double>::infinity();
+        for (size_t m = 0; m < M; ++m)
+        {
+            const double ex = pr.zx[i] - lx_[use[m]][i], ey = pr.zy[i] - ly_[use[m]][i];
+            const double* G = &gauss_[4 * m];
+            lls_[m] = G[3] - 0.5 * (G[0] * ex * ex + 2 * G[1] * ex * ey + G[2] * ey * ey);
+            best = std::max(best, lls_[m]);
+        }
+        double sum = 0;
+        for (size_t m = 0; m < M; ++m) sum += std::exp(lls_[m] - best);
+        tmp_[i] = best + std::log(sum) + lw;
+        mx = std::max(mx, tmp_[i]);
+    }
+    if (!std::isfinite(mx)) return false;
+    // Robust: log(ε + ℓ_i/ℓ_max), so one wrong association cannot empty the particle set.
+    for (size_t i = 0; i < N; ++i) loglik[i] += std::log(cfg_.outlier_weight + std::exp(tmp_[i] - mx));
+    return true;
+}
+
+void DynamicLandmarkMap::update(int j, const Prediction& pr)
+{
+    auto& L = map_[j];
+    const double sxx = L.pxx + pr.Rxx, sxy = L.pxy + pr.Rxy, syy = L.pyy + pr.Ryy;
+    const double det = sxx * syy - sxy * sxy;
+    const double ixx = syy / det, ixy = -sxy / det, iyy = sxx / det;
+    // K = P S⁻¹
+    const double kxx = L.pxx * ixx + L.pxy * ixy, kxy = L.pxx * ixy + L.pxy * iyy;
+    const double kyx = L.pxy * ixx + L.pyy * ixy, kyy = L.pxy * ixy + L.pyy * iyy;
+    float* lx = lx_[j].data();
+    float* ly = ly_[j].data();
+    for (size_t i = 0; i < pr.zx.size(); ++i)
+    {
+        const double ex = pr.zx[i] - lx[i], ey = pr.zy[i] - ly[i];
+        lx[i] = static_cast<float>(lx[i] + kxx * ex + kxy * ey);
+        ly[i] = static_cast<float>(ly[i] + kyx * ex + kyy * ey);
+    }
+    // P ← (I − K) P
+    const double pxx = (1 - kxx) * L.pxx - kxy * L.pxy, pxy = (1 - kxx) * L.pxy - kxy * L.pyy;
+    const double pyy = -kyx * L.pxy + (1 - kyy) * L.pyy;
+    L.pxx = pxx, L.pxy = pxy, L.pyy = pyy;
+    L.var = 0.5 * (pxx + pyy);
+    refreshMean(j, w_);
+}
+
+bool DynamicLandmarkMap::addLogLikelihood(const filter::ParticleView& view, double* loglik)
+{
+    ++step_;
+    const size_t N = view.particles.size();
+    if (N == 0) return false;
+    if (!lx_.empty() && lx_.front().size() != N)
+        throw std::logic_error("DynamicLandmarkMap: the number of particles changed");
+    if (view.ancestors.size() == N) reindex(view.ancestors);
+    normalisedWeights(view);
+    const BlockFeatures* f = windowFeatures();
+    if (!f) return false;
+    bool any = false;
+    for (size_t k = 0; k < f->landmarks.size(); ++k)
+    {
+        const auto& kp = f->landmarks[k];
+        ++keypoints_;
+        predict(kp, f->t[k], view.particles, pred_);
+        const Association as = associate(kp, pred_);
+        if (as.use.empty())
+        {
+            int created = -1;
+            if (!as.young && static_cast<int>(map_.size()) < cfg_.max_landmarks)
+            {
+                createLandmark(kp, pred_);
+                created = static_cast<int>(map_.size() - 1);
+            }
+            if (observer_) observer_({step_, f->t[k], kp.y_m, created, {}, as.candidates, pred_.qx, pred_.qy});
+            continue;
+        }
+        if (observer_) observer_({step_, f->t[k], kp.y_m, -1, as.use, as.candidates, pred_.qx, pred_.qy});
+        if (as.use.size() > 1) ++ambiguous_;
+        for (const int j : as.use) ++map_[j].observations;
         ++matched_;
         any = true;
-        // Per-particle likelihood, a mixture over the associated landmarks.
-        struct Gauss
-        {
-            double ixx, ixy, iyy, lognorm;
-        };
-        std::vector<Gauss> G;
-        for (const int j : use)
-        {
-            const auto& L = map_[j];
-            const double sxx = L.pxx + Rxx, sxy = L.pxy + Rxy, syy = L.pyy + Ryy;
-            const double det = sxx * syy - sxy * sxy;
-            G.push_back({syy / det, -sxy / det, sxx / det, -0.5 * std::log(4 * M_PI * M_PI * det)});
-        }
-        double mx = -std::numeric_limits<double>::infinity();
-        const double lw = -std::log(double(use.size()));
-        for (size_t i = 0; i < N; ++i)
-        {
-            double best = -std::numeric_limits<double>::infinity(), lls[64];
-            for (size_t m = 0; m < use.size(); ++m)
-            {
-                const double ex = zx[i] - lx_[use[m]][i], ey = zy[i] - ly_[use[m]][i];
-                lls[m] = G[m].lognorm - 0.5 * (G[m].ixx * ex * ex + 2 * G[m].ixy * ex * ey + G[m].iyy * ey * ey);
-                best = std::max(best, lls[m]);
-            }
-            double sum = 0;
-            for (size_t m = 0; m < use.size(); ++m) sum += std::exp(lls[m] - best);
-            tmp[i] = best + std::log(sum) + lw;
-            mx = std::max(mx, tmp[i]);
-        }
-        if (!std::isfinite(mx)) continue;
-        for (size_t i = 0; i < N; ++i) loglik[i] += std::log(cfg_.outlier_weight + std::exp(tmp[i] - mx));
-        // Kalman update of each particle's landmark (unique association only).
-        if (use.size() == 1)
-        {
-            const int j = use[0];
-            auto& L = map_[j];
-            const double sxx = L.pxx + Rxx, sxy = L.pxy + Rxy, syy = L.pyy + Ryy;
-            const double det = sxx * syy - sxy * sxy;
-            const double ixx = syy / det, ixy = -sxy / det, iyy = sxx / det;
-            // K = P S⁻¹
-            const double kxx = L.pxx * ixx + L.pxy * ixy, kxy = L.pxx * ixy + L.pxy * iyy;
-            const double kyx = L.pxy * ixx + L.pyy * ixy, kyy = L.pxy * ixy + L.pyy * iyy;
-            float* lx = lx_[j].data();
-            float* ly = ly_[j].data();
-            for (size_t i = 0; i < N; ++i)
-            {
-                const double ex = zx[i] - lx[i], ey = zy[i] - ly[i];
-                lx[i] = static_cast<float>(lx[i] + kxx * ex + kxy * ey);
-                ly[i] = static_cast<float>(ly[i] + kyx * ex + kyy * ey);
-            }
-            // P ← (I − K) P
-            const double pxx = (1 - kxx) * L.pxx - kxy * L.pxy, pxy = (1 - kxx) * L.pxy - kxy * L.pyy;
-            const double pyy = -kyx * L.pxy + (1 - kyy) * L.pyy;
-            L.pxx = pxx, L.pxy = pxy, L.pyy = pyy;
-            L.var = 0.5 * (pxx + pyy);
-            refreshMean(j, w);
-        }
+        if (!addMixtureLikelihood(as.use, pred_, loglik)) continue;
+        if (as.use.size() == 1) update(as.use[0], pred_);  // unique association only
     }
     return any;
 }

@@ -5,7 +5,6 @@
 
 #include "amm/config/IniReader.h"
 #include "amm/config/InputError.h"
-#include "amm/motion/OdometryModel.h"
 #include "amm/sonar/CObservationSideScan.h"
 #include "amm/sonar/SonarSimulator.h"
 
@@ -95,11 +94,7 @@ void composePoint(const motion::Pose2& x, double px, double py, double& wx, doub
     wy = x.y + s * px + c * py;
 }
 
-motion::Pose2 relativePose(const motion::Pose2& a, const motion::Pose2& b)
-{
-    const auto d = motion::OdometryModel::inverse(a, b);
-    return {d.x, d.y, d.yaw};
-}
+motion::Pose2 relativePose(const motion::Pose2& a, const motion::Pose2& b) { return motion::between(a, b); }
 
 motion::Pose2 dvlPoseAt(const std::vector<data::Step>& steps, const std::vector<motion::Pose2>& dr, double t)
 {
@@ -109,9 +104,10 @@ motion::Pose2 dvlPoseAt(const std::vector<data::Step>& steps, const std::vector<
                                [](const data::Step& s, double tt) { return s.t < tt; });
     if (it == steps.end()) return dr.back();
     const size_t k = static_cast<size_t>(it - steps.begin()) + 1;
-    const double start = it->t - it->u.dt;
-    const double tau = std::clamp(t - start, 0.0, it->u.dt);
-    return motion::VelocityModel::propagate(dr[k - 1], motion::Velocities{it->u.v, it->u.w, 0}, tau);
+    const auto& u = std::get<motion::VelocityControl>(it->u);  // checkSteps: every step has one
+    const double start = it->t - u.dt;
+    const double tau = std::clamp(t - start, 0.0, u.dt);
+    return motion::VelocityModel::propagate(dr[k - 1], motion::Velocities{u.v, u.w, 0}, tau);
 }
 
 void placeKeypoint(const std::vector<data::Step>& steps, const std::vector<motion::Pose2>& dr,
@@ -131,7 +127,7 @@ void checkSteps(const data::Dataset& ds)
     size_t withBlock = 0;
     for (size_t k = 0; k < steps.size(); ++k)
     {
-        if (steps[k].motion_kind != data::Step::Motion::Velocity)
+        if (!std::holds_alternative<motion::VelocityControl>(steps[k].u))
             throw InputError(ds.source + ": step " + std::to_string(k + 1) +
                                  " has no velocity action (amm::CActionVelocity, the DVL reading): the revisit "
                                  "mode integrates the DVL (use --mode overlap for a plain side-scan rawlog)");
@@ -166,7 +162,7 @@ std::vector<RevisitWindow> makeWindows(const std::vector<data::Step>& steps, con
         RevisitWindow w;
         w.first_step = s;
         w.ref_step = s - 1 + W / 2;
-        w.t_ref = w.ref_step == 0 ? steps[0].t - steps[0].u.dt : steps[w.ref_step - 1].t;
+        w.t_ref = w.ref_step == 0 ? steps[0].t - std::get<motion::VelocityControl>(steps[0].u).dt : steps[w.ref_step - 1].t;
         w.dvl_ref = dr[w.ref_step];
         windows.push_back(std::move(w));
     }
@@ -296,9 +292,7 @@ RevisitResult estimateRevisits(const data::Dataset& ds, const std::vector<io::Ti
     const auto& steps = ds.steps;
     checkSteps(ds);
     if (!truth.empty()) checkTruth(truth, steps);
-    std::vector<motion::Control> u;
-    for (const auto& s : steps) u.push_back(s.u);
-    const auto dr = deadReckoning(motion::Pose2{0, 0, 0}, u);
+    const auto dr = motion::VelocityModel::deadReckoning(motion::Pose2{0, 0, 0}, data::velocityControls(ds));
 
     RevisitResult R;
     R.windows = makeWindows(steps, dr, cfg);

@@ -13,25 +13,23 @@ namespace amm::sonar
 {
 namespace
 {
-uint64_t splitmix(uint64_t& s)
+/// A deterministic hash of (a, i, j) for the seabed's value noise (not a
+/// random stream: the same cell always gets the same value).
+uint64_t hash3(uint64_t a, int64_t i, int64_t j)
 {
-    uint64_t z = (s += 0x9E3779B97F4A7C15ULL);
+    uint64_t z = a ^ (uint64_t(i) * 0x9E3779B97F4A7C15ULL) ^ (uint64_t(j) * 0xC2B2AE3D27D4EB4FULL);
+    z += 0x9E3779B97F4A7C15ULL;  // splitmix64 finaliser
     z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
     z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
     return z ^ (z >> 31);
 }
-double u01(uint64_t& s) { return (splitmix(s) >> 11) * (1.0 / 9007199254740992.0); }
-double gauss(uint64_t& s)
+/// Sub-streams of the side-scan simulator (core/Random.h, Stream::SonarSimulation).
+enum SonarSubStream : uint64_t
 {
-    double u = u01(s);
-    while (u <= 0) u = u01(s);
-    return std::sqrt(-2 * std::log(u)) * std::cos(2 * M_PI * u01(s));
-}
-uint64_t hash3(uint64_t a, int64_t i, int64_t j)
-{
-    uint64_t s = a ^ (uint64_t(i) * 0x9E3779B97F4A7C15ULL) ^ (uint64_t(j) * 0xC2B2AE3D27D4EB4FULL);
-    return splitmix(s);
-}
+    kSeabedStream = 0,
+    kPingStream = 1,
+    kDvlStream = 2
+};
 }  // namespace
 
 // ---------------------------------------------------------------- config
@@ -159,19 +157,19 @@ std::pair<double, double> SonarSimConfig::dvlStd(int k) const
 Seabed::Seabed(const SonarSimConfig& cfg, uint64_t seed, double xmin, double ymin, double xmax, double ymax)
     : cfg_(cfg), seed_(seed)
 {
-    uint64_t s = seed ^ 0x5EABEDULL;
+    Rng s = Rng::stream(seed, Stream::SonarSimulation, kSeabedStream);
     const double area = (xmax - xmin) * (ymax - ymin);
     // Poisson count by a normal approximation for large means, exact otherwise.
     auto poisson = [&](double density) {
         const double mean = density * area / 100.0;
         size_t n = 0;
         if (mean > 50)
-            n = static_cast<size_t>(std::max(0.0, std::round(mean + std::sqrt(mean) * gauss(s))));
+            n = static_cast<size_t>(std::max(0.0, std::round(mean + std::sqrt(mean) * s.gaussian())));
         else
         {
             const double L = std::exp(-mean);
             double p = 1;
-            while ((p *= u01(s)) > L) ++n;
+            while ((p *= s.uniform()) > L) ++n;
         }
         return n;
     };
@@ -179,17 +177,17 @@ Seabed::Seabed(const SonarSimConfig& cfg, uint64_t seed, double xmin, double ymi
     for (size_t i = 0; i < n; ++i)
     {
         SeabedFeature f;
-        f.x = xmin + u01(s) * (xmax - xmin);
-        f.y = ymin + u01(s) * (ymax - ymin);
-        const double r = cfg.feature_radius_min_m + u01(s) * (cfg.feature_radius_max_m - cfg.feature_radius_min_m);
-        const double aspect = 1 + 1.5 * u01(s);
+        f.x = xmin + s.uniform() * (xmax - xmin);
+        f.y = ymin + s.uniform() * (ymax - ymin);
+        const double r = cfg.feature_radius_min_m + s.uniform() * (cfg.feature_radius_max_m - cfg.feature_radius_min_m);
+        const double aspect = 1 + 1.5 * s.uniform();
         f.a = r * std::sqrt(aspect);
         f.b = r / std::sqrt(aspect);
-        const double th = M_PI * u01(s);
+        const double th = kPi * s.uniform();
         f.cos_t = std::cos(th);
         f.sin_t = std::sin(th);
         f.height = cfg.feature_height_ratio * r;
-        f.gain = cfg.feature_gain * (0.5 + 0.5 * u01(s));
+        f.gain = cfg.feature_gain * (0.5 + 0.5 * s.uniform());
         features_.push_back(f);
     }
     // Patches and targets are drawn after the rocks, from the same stream, so
@@ -199,14 +197,14 @@ Seabed::Seabed(const SonarSimConfig& cfg, uint64_t seed, double xmin, double ymi
     {
         SeabedFeature f;
         f.kind = SeabedFeature::Kind::Patch;
-        f.x = xmin + u01(s) * (xmax - xmin);
-        f.y = ymin + u01(s) * (ymax - ymin);
-        f.a = f.b = cfg.patch_radius_min_m + u01(s) * (cfg.patch_radius_max_m - cfg.patch_radius_min_m);
-        const double th = 2 * M_PI * u01(s);
+        f.x = xmin + s.uniform() * (xmax - xmin);
+        f.y = ymin + s.uniform() * (ymax - ymin);
+        f.a = f.b = cfg.patch_radius_min_m + s.uniform() * (cfg.patch_radius_max_m - cfg.patch_radius_min_m);
+        const double th = 2 * kPi * s.uniform();
         f.cos_t = std::cos(th);
         f.sin_t = std::sin(th);
-        for (int m = 0; m < 3; ++m) f.lobe_amp[m] = 0.2 * u01(s), f.lobe_phase[m] = 2 * M_PI * u01(s);
-        f.gain = std::exp(std::log(cfg.patch_gain_min) + u01(s) * (std::log(cfg.patch_gain_max) - std::log(cfg.patch_gain_min)));
+        for (int m = 0; m < 3; ++m) f.lobe_amp[m] = 0.2 * s.uniform(), f.lobe_phase[m] = 2 * kPi * s.uniform();
+        f.gain = std::exp(std::log(cfg.patch_gain_min) + s.uniform() * (std::log(cfg.patch_gain_max) - std::log(cfg.patch_gain_min)));
         features_.push_back(f);
     }
     const size_t nt = cfg.target_density > 0 ? poisson(cfg.target_density) : 0;
@@ -214,12 +212,12 @@ Seabed::Seabed(const SonarSimConfig& cfg, uint64_t seed, double xmin, double ymi
     {
         SeabedFeature f;
         f.kind = SeabedFeature::Kind::Target;
-        f.x = xmin + u01(s) * (xmax - xmin);
-        f.y = ymin + u01(s) * (ymax - ymin);
-        f.a = 0.5 * (cfg.target_length_min_m + u01(s) * (cfg.target_length_max_m - cfg.target_length_min_m));
-        f.b = 0.5 * (cfg.target_width_min_m + u01(s) * (cfg.target_width_max_m - cfg.target_width_min_m));
+        f.x = xmin + s.uniform() * (xmax - xmin);
+        f.y = ymin + s.uniform() * (ymax - ymin);
+        f.a = 0.5 * (cfg.target_length_min_m + s.uniform() * (cfg.target_length_max_m - cfg.target_length_min_m));
+        f.b = 0.5 * (cfg.target_width_min_m + s.uniform() * (cfg.target_width_max_m - cfg.target_width_min_m));
         f.b = std::min(f.b, f.a);
-        const double th = M_PI * u01(s);
+        const double th = kPi * s.uniform();
         f.cos_t = std::cos(th);
         f.sin_t = std::sin(th);
         f.height = cfg.target_height_m;
@@ -314,12 +312,12 @@ void Seabed::sample(double x, double y, double& refl, double& height) const
 
 // ---------------------------------------------------------------- pings
 PingRenderer::PingRenderer(const SonarSimConfig& cfg, const Seabed& seabed, uint64_t seed)
-    : cfg_(cfg), seabed_(seabed), s_(seed ^ 0x50A4ULL)
+    : cfg_(cfg), seabed_(seabed), s_(Rng::stream(seed, Stream::SonarSimulation, kPingStream))
 {
 }
 
-double PingRenderer::gaussian() { return gauss(s_); }
-double PingRenderer::uniform() { return u01(s_); }
+double PingRenderer::gaussian() { return s_.gaussian(); }
+double PingRenderer::uniform() { return s_.uniform(); }
 
 std::vector<uint16_t> PingRenderer::side(const motion::Pose2& pose, double sign)
 {
@@ -393,7 +391,7 @@ SideScanPing PingRenderer::render(const motion::Pose2& pose, double t, double sp
     p.altitude_m = cfg_.altitude_m;
     p.has_nav = true;
     p.speed_mps = speed_mps;
-    p.heading_rad = motion::wrapToPi(M_PI / 2 - pose.yaw);  // compass: clockwise from north (+y)
+    p.heading_rad = motion::wrapToPi(kPi / 2 - pose.yaw);  // compass: clockwise from north (+y)
     p.depth_m = 20;
     p.port = side(pose, +1);
     p.stbd = side(pose, -1);
@@ -429,13 +427,14 @@ SonarSimStats addSonar(sim::SimResult& sim, const SonarSimConfig& cfg, uint64_t 
     const Seabed seabed(cfg, seed, x0 - swath, y0 - swath, x1 + swath, y1 + swath);
     st.features = seabed.features().size();
     PingRenderer renderer(cfg, seabed, seed);
-    uint64_t dvl = seed ^ 0xD71ULL;
+    Rng dvl = Rng::stream(seed, Stream::SonarSimulation, kDvlStream);
     const int K = cfg.pings_per_step;
     for (size_t k = 1; k <= T; ++k)
     {
         auto& step = sim.dataset.steps[k - 1];
         const auto& vel = sim.true_velocities[k - 1];
-        const double dt = step.u.dt;
+        auto& u = std::get<motion::VelocityControl>(step.u);
+        const double dt = u.dt;
         const double t0 = step.t - dt;
         auto obs = std::make_shared<CObservationSideScan>();
         obs->sensorLabel = "SIDESCAN";
@@ -452,11 +451,11 @@ SonarSimStats addSonar(sim::SimResult& sim, const SonarSimConfig& cfg, uint64_t 
         step.range_std_m = 0;
         // DVL reading as the control.
         const auto [sv, sw] = cfg.dvlStd(static_cast<int>(k));
-        step.u.v = vel.V + sv * gauss(dvl);
-        step.u.w = vel.W + sw * gauss(dvl);
+        u.v = vel.V + sv * dvl.gaussian();
+        u.w = vel.W + sw * dvl.gaussian();
         // The noise the filter faces.
         auto& p = sim.true_params[k - 1];
-        motion::MotionParams q = p;
+        motion::VelocityNoise q = p;
         q.a[0] = {0.0, 0.0, std::max(sv * sv, 1e-12)};
         q.a[1] = {0.0, 0.0, std::max(sw * sw, 1e-12)};
         q.b[0] = q.b[1] = 0.0;
@@ -467,13 +466,6 @@ SonarSimStats addSonar(sim::SimResult& sim, const SonarSimConfig& cfg, uint64_t 
     }
     st.noise_lines = renderer.noiseLines();
     return st;
-}
-
-std::vector<motion::Pose2> deadReckoning(const motion::Pose2& x0, const std::vector<motion::Control>& u)
-{
-    std::vector<motion::Pose2> out{x0};
-    for (const auto& c : u) out.push_back(motion::VelocityModel::propagate(out.back(), {c.v, c.w, 0}, c.dt));
-    return out;
 }
 
 }  // namespace amm::sonar

@@ -20,7 +20,7 @@ namespace amm::app
 {
 /// The simulator's truth as the filter's parameters at every step: drift
 /// becomes the biases b_V = v·(m_V − 1) − a_V, b_W = w·(m_W − 1) − a_W.
-std::vector<motion::MotionParams> oracleParams(const sim::SimResult& sim);
+std::vector<motion::VelocityNoise> oracleParams(const sim::SimResult& sim);
 
 /// First step of the first scheduled change (the steps count + 1 when none).
 size_t changeStep(const sim::SimConfig& cfg);
@@ -29,7 +29,7 @@ size_t changeStep(const ProjectConfig& cfg);
 
 /// Dead reckoning as a run: the controls integrated from the true x_0 (no
 /// noise, no filter), rows k = 1..T, parameters `params` throughout.
-RunTrace deadReckoningTrace(const sim::SimResult& sim, const motion::MotionParams& params);
+RunTrace deadReckoningTrace(const sim::SimResult& sim, const motion::VelocityNoise& params);
 
 struct ExperimentOptions
 {
@@ -41,7 +41,8 @@ struct ExperimentOptions
 /// Runs the experiment and writes everything into `out` (staged; the caller
 /// commits): seed_<S>/{steps_<mode>.csv, steps_dead_reckoning.csv,
 /// true_params.csv, summary.json, *.png}
-/// and the top-level summary.json, which it also returns.
+/// and the top-level summary.json, which it also returns. The simulated world
+/// is driven by velocity commands: [motion] model must be velocity.
 nlohmann::json runExperiment(const ProjectConfig& cfg, const ExperimentOptions& opt, io::OutputDir& out);
 
 }  // namespace amm::app

@@ -13,6 +13,7 @@
 #include "amm/data/Dataset.h"
 #include "amm/filter/ParticleFilter.h"
 #include "amm/io/Tum.h"
+#include "amm/motion/NoiseTable.h"
 
 namespace amm::app
 {
@@ -21,8 +22,11 @@ struct RunTrace
 {
     std::vector<double> t;                     ///< time of step k [s]
     std::vector<filter::StepStats> stats;      ///< after step k
-    std::vector<motion::MotionParams> params;  ///< parameters the filter used at step k
-    std::vector<std::string> param_names;      ///< columns of steps.csv
+    /// The noise the filter used at step k (empty for a model without a noise
+    /// table: MRPT's sampler) and the model's names for it.
+    std::vector<motion::NoiseTable> params;
+    motion::NoiseNames names{"?", {{"?", "?", "?"}}, {{"?", "?", "?"}}, {{"?", "?"}}};
+    std::vector<std::string> param_names;      ///< the parameters in use: columns of steps.csv
     double wall_seconds = 0;
     double log_evidence = 0;
     size_t em_updates = 0, em_failed_updates = 0;
@@ -41,21 +45,30 @@ enum class Mode
 const char* modeName(Mode m);
 Mode parseMode(const std::string& s);  ///< throws InputError
 
-/// Runs the filter over `ds` in `mode` starting from `params`. Oracle mode
-/// needs `true_params` (one per step). A `propagator` replaces the motion
-/// model's propagation (OdometryBaseline.h; static mode only). With
-/// [sonar_landmarks] the side-scan blocks of the steps weight the particles
-/// through a sonar::DynamicLandmarkMap; `features` (shared by the runs over
-/// one dataset, so SIFT runs once per block) is made if null.
+/// Runs the filter with motion model `Motion` over `ds` in `mode`, starting
+/// from `noise`. Oracle mode needs `true_params` (one per step). The sensors
+/// are those of StepSensors (beacons of `map`; with [sonar_landmarks] the
+/// side-scan landmark map, `features` shared by the runs over one dataset so
+/// SIFT runs once per block). Instantiated for motion::VelocityModel,
+/// motion::OdometryModel and app::MrptOdometryModel (static mode only).
+template <class Motion>
 RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const io::BeaconMap& map, uint64_t seed,
-                   Mode mode, const motion::MotionParams& params,
-                   const std::vector<motion::MotionParams>* true_params = nullptr,
-                   const filter::ParticleFilter::Propagator& propagator = {},
+                   Mode mode, const typename Motion::Noise& noise,
+                   const std::vector<typename Motion::Noise>* true_params = nullptr,
                    std::shared_ptr<sonar::FeatureCache> features = {});
+
+/// Calls f(noise) with the configured model's noise ([motion] model): the
+/// one place an app turns the configuration into a motion-model type, via
+/// motion::ModelOf<decltype(noise)>.
+template <class F>
+decltype(auto) withMotionModel(const motion::MotionConfig& m, F&& f)
+{
+    return std::visit(std::forward<F>(f), m.noise);
+}
 
 /// Reads true_params.csv as amm-simulate writes it (one row per step); the
 /// simulated drift becomes the biases b_V, b_W at each step's control.
-std::vector<motion::MotionParams> readTrueParams(const std::string& path, const data::Dataset& ds);
+std::vector<motion::VelocityNoise> readTrueParams(const std::string& path, const data::Dataset& ds);
 
 /// Truth at each step's time by linear interpolation of a trajectory (yaw along
 /// the shorter arc); std::nullopt outside its time span (1 ms tolerance).

@@ -14,7 +14,8 @@
 #include "amm/filter/BackwardSmoother.h"
 #include "amm/filter/FilterConfig.h"
 #include "amm/io/BeaconMap.h"
-#include "amm/motion/MotionParams.h"
+#include "amm/motion/MotionConfig.h"
+#include "amm/sensors/RangeSensors.h"
 #include "amm/sim/SimConfig.h"
 #include "amm/sonar/DynamicLandmarkMap.h"
 #include "amm/sonar/SonarProcessing.h"
@@ -39,14 +40,20 @@ struct LocalizeConfig
     /// Step k of a dataset holds sensory frame k (frame 0 before the first
     /// action is step 0). uwb_ro-localization_demo_GT.txt: 1.
     long long truth_frame_offset = 0;
+
+    void fromIni(config::IniReader& ini, const std::string& section = kSection);
+    void toIni(config::IniWriter& out, const std::string& section = kSection) const;
+    void validate(const std::string& where = "LocalizeConfig", const std::string& section = kSection,
+                  const config::IniReader* ini = nullptr) const;
 };
 
 struct ProjectConfig
 {
     std::string path;  ///< the INI file
     sim::SimConfig sim;
-    motion::MotionParams motion;  ///< [motion]: the filter's (initial) noise parameters
+    motion::MotionConfig motion;  ///< [motion]: the filter's motion model and its (initial) noise
     filter::FilterConfig filter;
+    sensors::RangeSensorConfig sensors;  ///< [sensors]: range and range-bearing noise
     filter::BackwardSmootherConfig smoother;
     em::EmConfig em;
     em::MStepOptions mstep;

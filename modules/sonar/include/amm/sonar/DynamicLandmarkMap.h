@@ -60,9 +60,14 @@
 #include <string>
 #include <vector>
 
-#include "amm/data/Dataset.h"
-#include "amm/filter/ParticleFilter.h"
+#include "amm/filter/SensorModel.h"
+#include "amm/motion/VelocityModel.h"
 #include "amm/sonar/SonarProcessing.h"
+
+namespace mrpt::obs
+{
+class CObservation;
+}
 
 namespace amm::config
 {
@@ -136,20 +141,22 @@ struct Landmark
     size_t created_step = 0, observations = 0;
 };
 
-class DynamicLandmarkMap
+/// The landmarks as a sensor model of the filter (filter::SensorModel): the
+/// caller hands it each step's side-scan blocks and the DVL's control
+/// (setObservation) before every filter step, also at steps without a block;
+/// it keeps one map per particle and follows the filter's ancestors.
+class DynamicLandmarkMap : public filter::SensorModel
 {
    public:
     DynamicLandmarkMap(LandmarkConfig cfg, std::shared_ptr<FeatureCache> cache);
 
-    /// Installs the likelihood in `pf` (which must outlive the hook's use).
-    void install(filter::ParticleFilter& pf);
-
-    /// The likelihood at step `s` for the predicted particles `ps`, with the
-    /// previous step's normalised log-weights `logw` (empty: equal weights)
-    /// and the particles' ancestors in the previous step's set (empty: the
-    /// identity).
-    bool apply(const data::Step& s, const filter::ParticleSet& ps, const std::vector<double>& logw,
-               const std::vector<uint32_t>& ancestors, std::vector<double>& loglik);
+    /// The coming step: its time, the control that moved the vehicle into it
+    /// and its observations (the side-scan block among them, if any).
+    void setObservation(double t, const motion::VelocityControl& u,
+                        const std::vector<std::shared_ptr<mrpt::obs::CObservation>>& observations);
+    /// Weighs the predicted particles with this step's keypoints and updates
+    /// every particle's map; false if no keypoint was associated.
+    bool addLogLikelihood(const filter::ParticleView& view, double* loglik) override;
 
     const std::vector<Landmark>& landmarks() const { return map_; }
     /// Particle i's position of landmark j.
@@ -173,20 +180,52 @@ class DynamicLandmarkMap
     void setObserver(std::function<void(const Event&)> f) { observer_ = std::move(f); }
 
     /// Pose at time t_k − back on the arc of u ending at x.
-    static motion::Pose2 backAlongArc(const motion::Pose2& x, const motion::Control& u, double back);
+    static motion::Pose2 backAlongArc(const motion::Pose2& x, const motion::VelocityControl& u, double back);
 
    private:
+    /// A keypoint's predicted world position per particle and its noise.
+    struct Prediction
+    {
+        std::vector<double> zx, zy;       ///< z_i per particle
+        double qx = 0, qy = 0, qvar = 0;  ///< weighted mean and spread of z
+        double Rxx = 0, Rxy = 0, Ryy = 0; ///< keypoint noise in the world frame
+    };
+    /// The landmarks a keypoint is associated with (empty: none), its gate candidates, and
+    /// whether a young landmark of this pass is at the same point.
+    struct Association
+    {
+        std::vector<int> use;
+        std::vector<std::pair<double, int>> candidates;
+        bool young = false;
+    };
+
     /// Δ: pose at time t relative to the pose at the newest recorded step.
     motion::Pose2 relativePose(double t) const;
     void reindex(const std::vector<uint32_t>& ancestors);
     void refreshMean(size_t j, const std::vector<double>& w);
+    /// Normalised weights of the predicted particles (the previous posterior's).
+    void normalisedWeights(const filter::ParticleView& view);
+    /// The features of the middle block of the window, once C blocks follow it; null before.
+    const BlockFeatures* windowFeatures();
+    void predict(const SeabedLandmark& kp, double t, const filter::ParticleSet& ps, Prediction& pr) const;
+    Association associate(const SeabedLandmark& kp, const Prediction& pr) const;
+    void createLandmark(const SeabedLandmark& kp, const Prediction& pr);
+    /// Adds the robust mixture likelihood over the associated landmarks; false if it is zero everywhere.
+    bool addMixtureLikelihood(const std::vector<int>& use, const Prediction& pr, double* loglik);
+    /// Kalman update of every particle's position of landmark j.
+    void update(int j, const Prediction& pr);
 
     LandmarkConfig cfg_;
     std::shared_ptr<FeatureCache> cache_;
     std::vector<Landmark> map_;
     std::vector<std::vector<float>> lx_, ly_;  ///< per landmark, per particle
     std::deque<std::shared_ptr<mrpt::obs::CObservation>> window_;
-    std::deque<std::pair<double, motion::Control>> controls_;  ///< (t_k, u_k), newest last
+    std::deque<std::pair<double, motion::VelocityControl>> controls_;  ///< (t_k, u_k), newest last
+    std::shared_ptr<mrpt::obs::CObservation> block_;  ///< this step's side-scan block, or null
+    std::vector<double> w_, tmp_;
+    std::vector<double> gauss_;  ///< per associated landmark: ixx, ixy, iyy, lognorm
+    std::vector<double> lls_;    ///< per associated landmark, one particle's terms
+    Prediction pred_;
     size_t step_ = 0, matched_ = 0, keypoints_ = 0, ambiguous_ = 0;
     std::function<void(const Event&)> observer_;
 };

@@ -49,9 +49,9 @@
 //   probability noise_line_probability the whole ping (both sides) is replaced
 //   by a bright line (electrical noise, thesis §5.2).
 //
-// Determinism: everything is drawn from splitmix64/xorshift generators seeded
-// from `seed` (one stream each for the seabed, the pings and the DVL), in a
-// fixed order; the same seed gives the same blocks, byte for byte.
+// Determinism: everything is drawn from the SonarSimulation streams of `seed`
+// (core/Random.h; one sub-stream each for the seabed, the pings and the DVL),
+// in a fixed order; the same seed gives the same blocks, byte for byte.
 #pragma once
 
 #include <array>
@@ -174,7 +174,7 @@ class PingRenderer
     double uniform();
     const SonarSimConfig& cfg_;
     const Seabed& seabed_;
-    uint64_t s_;
+    Rng s_;
     size_t noise_lines_ = 0;
 };
 
@@ -189,8 +189,5 @@ struct SonarSimStats
 /// oracle filter uses the noise it really faces). `seed` is the run's seed.
 SonarSimStats addSonar(sim::SimResult& sim, const SonarSimConfig& cfg, uint64_t seed);
 
-/// Dead reckoning: the controls integrated from `x0` (no noise, no filter);
-/// poses x_0..x_T.
-std::vector<motion::Pose2> deadReckoning(const motion::Pose2& x0, const std::vector<motion::Control>& u);
 
 }  // namespace amm::sonar

@@ -1,0 +1,45 @@
+// The sensor models of a run and, at each step, the handing over of that
+// step's observations to them (the one place that knows which observation
+// type goes to which sensor model): ranges to the beacon-range model,
+// range-bearing to the landmark model, side-scan blocks to the sonar
+// landmark map. The filter only sees filter::SensorModel.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "amm/app/ProjectConfig.h"
+#include "amm/data/Dataset.h"
+#include "amm/filter/SensorModel.h"
+#include "amm/sensors/RangeSensors.h"
+#include "amm/sonar/DynamicLandmarkMap.h"
+
+namespace amm::app
+{
+class StepSensors
+{
+   public:
+    /// The beacon models when the map has beacons; the sonar landmark map with
+    /// [sonar_landmarks] (`features` shared between runs over one dataset, so
+    /// SIFT runs once per block; made if null).
+    StepSensors(const ProjectConfig& cfg, const io::BeaconMap& map, std::shared_ptr<sonar::FeatureCache> features = {});
+
+    /// Hands step s's observations to the sensor models; returns the models to
+    /// weigh the particles with (every model, also those without an observation
+    /// at this step: the sonar map follows the particles at every step).
+    const std::vector<filter::SensorModel*>& bind(const data::Step& s);
+
+    /// Measurements skipped by the outlier gate, and to IDs missing from the map.
+    size_t rejected() const;
+    size_t unknownIds() const;
+    const sonar::DynamicLandmarkMap* landmarks() const { return landmarks_ ? &*landmarks_ : nullptr; }
+
+   private:
+    std::optional<sensors::BeaconRangeSensor> ranges_;
+    std::optional<sensors::RangeBearingSensor> bearings_;
+    std::optional<sonar::DynamicLandmarkMap> landmarks_;
+    std::vector<filter::SensorModel*> all_;
+};
+
+}  // namespace amm::app

@@ -1,0 +1,285 @@
+#include "amm/app/Calibrate.h"
+
+#include <mrpt/obs/CActionCollection.h>
+#include <mrpt/obs/CActionRobotMovement2D.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "amm/app/Localize.h"
+#include "amm/app/OdometryBaseline.h"
+#include "amm/app/StepSensors.h"
+#include "amm/config/IniReader.h"
+#include "amm/config/InputError.h"
+#include "amm/core/Log.h"
+#include "amm/em/Em.h"
+#include "amm/io/OutputDir.h"
+#include "amm/io/Rawlog.h"
+#include "amm/motion/MrptNoise.h"
+
+namespace amm::app
+{
+namespace
+{
+using Mrpt = mrpt::obs::CActionRobotMovement2D;
+
+nlohmann::json numOrNull(bool ok, double x) { return ok ? nlohmann::json(x) : nlohmann::json(nullptr); }
+
+/// The filter through every step of the rawlog with its sensors.
+template <class Motion>
+std::vector<filter::StepStats> stepThrough(const RawlogRun& in, filter::ParticleFilter<Motion>& pf)
+{
+    StepSensors sensors(in.cfg, in.map);
+    std::vector<filter::StepStats> stats;
+    stats.reserve(in.ds.steps.size());
+    for (size_t k = 0; k < in.ds.steps.size(); ++k)
+    {
+        const auto& s = in.ds.steps[k];
+        stats.push_back(pf.step(data::controlOf<typename Motion::Control>(s, k, in.ds.source), sensors.bind(s)));
+    }
+    return stats;
+}
+
+/// em_trace.csv: per iteration the log-evidence, M-step objective, RMSE and parameters.
+template <class Noise>
+std::string traceCsv(const em::BatchResult<Noise>& br, const std::vector<std::string>& names)
+{
+    std::string trace = "iteration,log_evidence,mstep_objective,rmse_xy";
+    for (const auto& n : names) trace += "," + n;
+    trace += "\n";
+    for (size_t i = 0; i < br.trace.size(); ++i)
+    {
+        const auto& it = br.trace[i];
+        trace += std::to_string(i) + "," + config::formatDouble(it.log_evidence) + "," +
+                 config::formatDouble(it.mstep_objective) + "," + config::formatDouble(it.rmse_xy);
+        for (const auto& n : names) trace += "," + config::formatDouble(motion::parameter(it.params, Noise::names(), n));
+        trace += "\n";
+    }
+    return trace;
+}
+
+/// MRPT's parameterisations of a learned odometry noise: fits as JSON, and
+/// INI sections for learned_motion.ini.
+struct MrptHandOff
+{
+    nlohmann::json fits;
+    std::string sections;
+    motion::MrptFit gaussian;
+};
+
+nlohmann::json fitJson(const motion::MrptFit& f)
+{
+    const auto& gm = f.options.gaussianModel;
+    const auto& th = f.options.thrunModel;
+    nlohmann::json j = f.options.modelSelection == Mrpt::mmGaussian
+                           ? nlohmann::json{{"a1", gm.a1}, {"a2", gm.a2}, {"a3", gm.a3}, {"a4", gm.a4},
+                                            {"minStdXY", gm.minStdXY}, {"minStdPHI", gm.minStdPHI}}
+                           : nlohmann::json{{"alfa1_rot_rot", th.alfa1_rot_rot}, {"alfa2_rot_trans", th.alfa2_rot_trans},
+                                            {"alfa3_trans_trans", th.alfa3_trans_trans},
+                                            {"alfa4_trans_rot", th.alfa4_trans_rot},
+                                            {"additional_std_XY", th.additional_std_XY},
+                                            {"additional_std_phi", th.additional_std_phi}};
+    j["rms_rel_error"] = f.rms_rel_error;
+    j["max_rel_error"] = f.max_rel_error;
+    return j;
+}
+
+MrptHandOff mrptHandOff(const motion::OdometryNoise& learned, const std::vector<motion::OdometryControl>& us)
+{
+    MrptHandOff h;
+    h.gaussian = motion::fitMrpt(learned, us, Mrpt::mmGaussian);
+    const auto t = motion::fitMrpt(learned, us, Mrpt::mmThrun);
+    const auto d = motion::fitMrptDummyOdometry(learned, us);
+    config::IniWriter dummy;
+    dummy.set("DummyOdometryParams", "minStdXY", d.options.gaussianModel.minStdXY);
+    dummy.set("DummyOdometryParams", "minStdPHI", d.options.gaussianModel.minStdPHI * 180.0 / kPi);
+    const std::string dummyFit = motion::mrptFitIni(d, "x");
+    h.sections =
+        "\n# MRPT's parameterisations of the same noise (fits; errors are per-axis std).\n"
+        "# pf-localization / ro-localization, observations-only rawlogs (minStdPHI in degrees,\n"
+        "# a1..a4 at MRPT's defaults):\n" +
+        dummyFit.substr(0, dummyFit.find('\n') + 1) + dummy.str() +
+        "\n# CActionRobotMovement2D::TMotionModelOptions::gaussianModel (modelSelection = mmGaussian;\n"
+        "# radians), for computeFromOdometry():\n" +
+        motion::mrptFitIni(h.gaussian, "mrpt_mmGaussian") +
+        "\n# CActionRobotMovement2D::TMotionModelOptions::thrunModel (modelSelection = mmThrun; radians):\n" +
+        motion::mrptFitIni(t, "mrpt_mmThrun");
+    h.fits = {{"mmGaussian", fitJson(h.gaussian)}, {"mmThrun", fitJson(t)}, {"DummyOdometryParams", fitJson(d)}};
+    return h;
+}
+
+/// calibrated.rawlog: the input with every action's noise recomputed with `g`
+/// (MRPT's localisers sample each action's stored noise); returns how many.
+size_t writeCalibratedRawlog(const std::string& rawlog, const motion::MrptFit& g, const std::string& path)
+{
+    size_t recomputed = 0;
+    io::RawlogWriter w(path);
+    for (const auto& o : io::readRawlog(rawlog))
+    {
+        if (auto ac = std::dynamic_pointer_cast<mrpt::obs::CActionCollection>(o))
+            for (auto& a : *ac)
+                if (auto* m = dynamic_cast<Mrpt*>(a.get()))
+                {
+                    m->computeFromOdometry(m->rawOdometryIncrementReading, g.options);
+                    ++recomputed;
+                }
+        w.write(*o);
+    }
+    w.close();
+    if (recomputed == 0)
+        throw InputError(rawlog + ": --calibrated-rawlog: no CActionRobotMovement2D to recompute "
+                                  "(observations-only rawlogs: use [DummyOdometryParams])");
+    return recomputed;
+}
+
+/// Effective variance per channel at the operating point (mean regressor of
+/// the moving steps), and the mean over those steps of each step's variance.
+template <class Motion>
+nlohmann::json effectiveVarianceJson(const std::vector<typename Motion::Control>& us, const motion::NoiseTable& learned,
+                                     const motion::NoiseTable& initial, const motion::NoiseNames& names)
+{
+    motion::Regressor op;
+    std::vector<motion::Regressor> moving;
+    for (const auto& u : us)
+    {
+        const motion::Regressor r = Motion::regressor(u);
+        op.r1 += r.r1 / static_cast<double>(us.size());
+        op.r2 += r.r2 / static_cast<double>(us.size());
+        if (r.r1 != 0 || r.r2 != 0) moving.push_back(r);
+    }
+    nlohmann::json ev;
+    for (int c = 0; c < motion::kChannels; ++c)
+    {
+        if (!learned.learn[c]) continue;
+        double sum = 0, sum0 = 0;
+        for (const auto& r : moving) sum += learned.variance(c, r), sum0 += initial.variance(c, r);
+        const double n = static_cast<double>(moving.size());
+        ev[names.channel[c]] = {{names.regressor[0], op.r1},
+                                {names.regressor[1], op.r2},
+                                {"learned", learned.variance(c, op)},
+                                {"initial", initial.variance(c, op)},
+                                {"moving_steps", moving.size()},
+                                {"learned_mean_over_moving_steps", moving.empty() ? 0.0 : sum / n},
+                                {"initial_mean_over_moving_steps", moving.empty() ? 0.0 : sum0 / n}};
+    }
+    return ev;
+}
+
+/// The odometry model's extras: MRPT's baselines and hand-off.
+struct OdometryExtras
+{
+    std::optional<RunTrace> recorded;  ///< MRPT's sampler with the rawlog's recorded noise
+    MrptHandOff handoff;
+};
+}  // namespace
+
+template <class Motion>
+nlohmann::json Calibrate::runModel(const typename Motion::Noise& initial, io::OutputDir& out) const
+{
+    constexpr bool odometry = std::is_same_v<Motion, motion::OdometryModel>;
+    const auto& cfg = in_.cfg;
+    const auto& ds = in_.ds;
+    const auto truth = in_.truthAtSteps();
+    if (opt_.calibrated_rawlog && !odometry) throw InputError(in_.ini + ": --calibrated-rawlog needs [motion] model = odometry");
+    log::info(std::to_string(ds.steps.size()) + " steps; batch EM, up to " + std::to_string(cfg.em.batch_iterations) +
+              " iterations");
+    auto rmseOf = [&](const std::vector<filter::StepStats>& stats) {
+        RunTrace r;
+        r.stats = stats;
+        const auto e = errorFigures(r, truth);
+        return e.steps_with_truth ? e.rmse_xy : -1.0;
+    };
+    const auto br = em::batchEm<Motion>([&](filter::ParticleFilter<Motion>& pf) { return stepThrough(in_, pf); },
+                                        cfg.filter, initial, cfg.em, cfg.smoother, cfg.mstep, in_.seed, rmseOf);
+    // The filter with the learned noise and, as the baseline, with the initial
+    // one — for the odometry model MRPT's default noise sampled by MRPT itself
+    // (and the noise recorded in the rawlog, when every step has it).
+    const RunTrace learned = runFilter<Motion>(cfg, ds, in_.map, in_.seed, Mode::Static, br.params);
+    RunTrace baseline;
+    OdometryExtras extras;
+    if constexpr (odometry)
+    {
+        MrptOdometryModel::seed(in_.seed);
+        baseline = runFilter<MrptOdometryModel>(cfg, ds, in_.map, in_.seed, Mode::Static, MrptOdometryNoise::mrptDefault());
+        if (!ds.steps.empty() && std::all_of(ds.steps.begin() + 1, ds.steps.end(),
+                                             [](const data::Step& s) { return s.odometry_action != nullptr; }))
+            extras.recorded =
+                runFilter<MrptOdometryModel>(cfg, ds, in_.map, in_.seed, Mode::Static, MrptOdometryNoise::recordedInRawlog());
+        extras.handoff = mrptHandOff(br.params, data::odometryControls(ds));
+        if (opt_.calibrated_rawlog)
+            extras.handoff.fits["calibrated_rawlog_actions"] =
+                writeCalibratedRawlog(in_.rawlog, extras.handoff.gaussian, out.stage("calibrated.rawlog"));
+    }
+    else
+        baseline = runFilter<Motion>(cfg, ds, in_.map, in_.seed, Mode::Static, initial);
+    const auto names = motion::namesInUse(initial, Motion::Noise::names());
+    config::IniWriter pasted;
+    pasted.set("motion", "model", Motion::kName);
+    br.params.toIni(pasted, "motion");
+    out.write("learned_motion.ini", "# Motion noise learned by amm-calibrate from " + in_.rawlog + " (batch EM, " +
+                                        std::to_string(br.trace.size()) + " iterations" +
+                                        (br.converged ? ", converged" : "") +
+                                        ").\n# Paste this section into your configuration.\n" + pasted.str() +
+                                        extras.handoff.sections);
+    out.write("em_trace.csv", traceCsv(br, names));
+    out.write("mstep_report.txt", br.last_mstep.summary() + "\n");
+    out.write("steps.csv", formatStepsCsv(learned, truth));
+    out.write("trajectory.tum", formatTrajectory(learned));
+    out.write("config.ini", cfg.effectiveIni(in_.seed));
+
+    const auto eL = errorFigures(learned, truth), eB = errorFigures(baseline, truth);
+    nlohmann::json j;
+    j["app"] = "amm-calibrate";
+    j["config"] = in_.ini;
+    j["rawlog"] = in_.rawlog;
+    j["seed"] = in_.seed;
+    j["steps"] = ds.steps.size();
+    j["particles"] = cfg.filter.particles;
+    j["iterations"] = br.trace.size();
+    j["converged"] = br.converged;
+    j["model"] = Motion::kName;
+    for (const auto& n : names)
+    {
+        j["params"][n] = motion::parameter(br.params, Motion::Noise::names(), n);
+        j["params_initial"][n] = motion::parameter(initial, Motion::Noise::names(), n);
+    }
+    std::vector<typename Motion::Control> us;
+    for (size_t k = 0; k < ds.steps.size(); ++k) us.push_back(data::controlOf<typename Motion::Control>(ds.steps[k], k, ds.source));
+    j["effective_variance"] = effectiveVarianceJson<Motion>(us, br.params, initial, Motion::Noise::names());
+    j["rmse_xy"] = numOrNull(eL.steps_with_truth > 0, eL.rmse_xy);
+    j["rmse_yaw"] = numOrNull(eL.steps_with_truth > 0, eL.rmse_yaw);
+    j["baseline"] = {{"params", odometry ? "MRPT's default odometry noise (TMotionModelOptions{}: mmGaussian, "
+                                           "sampled by CActionRobotMovement2D)"
+                                         : "initial [motion] section"},
+                     {"rmse_xy", numOrNull(eB.steps_with_truth > 0, eB.rmse_xy)},
+                     {"rmse_yaw", numOrNull(eB.steps_with_truth > 0, eB.rmse_yaw)}};
+    if (odometry) j["mrpt"] = extras.handoff.fits;
+    if (extras.recorded)
+    {
+        const auto eR = errorFigures(*extras.recorded, truth);
+        j["baseline_rawlog"] = {{"params", "the noise recorded in each CActionRobotMovement2D of the rawlog "
+                                           "(what MRPT's pf-localization uses)"},
+                                {"rmse_xy", numOrNull(eR.steps_with_truth > 0, eR.rmse_xy)},
+                                {"rmse_yaw", numOrNull(eR.steps_with_truth > 0, eR.rmse_yaw)}};
+    }
+    j["steps_with_truth"] = eL.steps_with_truth;
+    j["log_evidence"] = {{"learned", learned.log_evidence}, {"baseline", baseline.log_evidence}};
+    j["wall_seconds"] = learned.wall_seconds;
+    j["versions"] = versionsJson();
+    std::string line = std::to_string(br.trace.size()) + " iterations; learned:";
+    for (const auto& n : names) line += " " + n + "=" + config::formatDouble(motion::parameter(br.params, Motion::Noise::names(), n));
+    log::info(line);
+    return j;
+}
+
+nlohmann::json Calibrate::run(io::OutputDir& out) const
+{
+    return withMotionModel(in_.cfg.motion, [&](const auto& noise) {
+        using Motion = typename motion::ModelOf<std::decay_t<decltype(noise)>>::type;
+        nlohmann::json j = runModel<Motion>(noise, out);
+        out.write("summary.json", j.dump(2) + "\n");
+        return j;
+    });
+}
+
+}  // namespace amm::app
