@@ -2,7 +2,7 @@
 # filter-vs-MRPT comparison; the sonar and smoother benchmarks join the same
 # binary when their sources exist (they must not define main()).
 set(AMM_BENCH_SOURCES filter_bench.cpp em_bench.cpp)
-set(AMM_BENCH_LIBS amm_filter amm_em amm_sim benchmark::benchmark
+set(AMM_BENCH_LIBS amm_filter amm_sensors amm_em amm_sim benchmark::benchmark
   mrpt::slam mrpt::maps mrpt::obs mrpt::poses mrpt::random)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/smoother_bench.cpp)

@@ -10,6 +10,7 @@
 #include <map>
 
 #include "amm/em/Em.h"
+#include "amm/sensors/RangeSensors.h"
 #include "amm/sim/Simulator.h"
 
 using namespace amm;
@@ -44,15 +45,17 @@ void runMission(benchmark::State& state, bool adaptive)
     {
         filter::FilterConfig fc;  // N = 500, defaults
         fc.keep_history = adaptive;
-        filter::ParticleFilter pf(fc, s.map, motion::MotionParams{}, 1);
+        filter::ParticleFilter<motion::VelocityModel> pf(fc, motion::VelocityNoise{}, 1);
         pf.initialize();
-        em::OnlineEm online(em::EmConfig{}, filter::BackwardSmootherConfig{}, em::MStepOptions{}, 1);
+        sensors::BeaconRangeSensor ranges(s.map, {});
+        em::OnlineEm<motion::VelocityModel> online(em::EmConfig{}, filter::BackwardSmootherConfig{}, em::MStepOptions{}, 1);
         for (const auto& st : s.dataset.steps)
         {
-            pf.step(st);
+            ranges.setObservation(st.ranges, st.range_std_m);
+            pf.step(std::get<motion::VelocityControl>(st.u), {&ranges});
             if (adaptive) online.afterStep(pf);
         }
-        benchmark::DoNotOptimize(pf.params());
+        benchmark::DoNotOptimize(pf.noise());
         steps += s.dataset.steps.size();
     }
     // CPU seconds per filter step (printed with an SI prefix: 5m = 5 ms).

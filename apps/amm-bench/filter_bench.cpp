@@ -7,11 +7,14 @@
 //            (300,300) [m], x_0 = (200, 170, 0), 100 steps, seed 7
 //   motion   v = 3 m/s, w = 0.1 rad/s, Δt = 1 s; truth drawn from the velocity
 //            model with the thesis noise (SimConfig::defaultTrueMotion() =
-//            MotionParams{}), no scheduled change
+//            VelocityNoise{}), no scheduled change
 //   sensing  range to every beacon each step, Gaussian noise σ = 2 m
-//   filter   N particles uniform over [0,400]² × (−π,π], bootstrap proposal,
-//            range likelihood σ = 2 m, systematic resampling when ESS/N < 0.5
-// Ours:  amm::filter::ParticleFilter fed the velocity commands (keep_history off).
+//   filter   N particles uniform over [0,400]² × (−π,π], range likelihood σ = 2 m,
+//            systematic resampling when ESS/N < 0.5
+// Ours:  amm::filter::ParticleFilter<VelocityModel> fed the velocity commands, with
+//        [filter]'s default proposal: the defensive mixture (α = 0.5 of the particles
+//        with the V, W variances × 9, importance-weighted back), not a bootstrap;
+//        weighted by sensors::BeaconRangeSensor (keep_history off).
 // MRPT:  CParticleFilter::executeOn(pfStandardProposal, prSystematic, BETA 0.5) on a
 //        CMonteCarloLocalization2D whose options.metricMap is a CBeaconMap
 //        (rangeStd 2), fed CActionRobotMovement2D (mmGaussian, computeFromOdometry
@@ -54,6 +57,7 @@
 #include <unistd.h>
 
 #include "amm/filter/ParticleFilter.h"
+#include "amm/sensors/RangeSensors.h"
 #include "amm/sim/Simulator.h"
 
 using namespace amm;
@@ -163,12 +167,37 @@ void resetMrpt(mrpt::slam::CMonteCarloLocalization2D& pdf, size_t N)
 
 filter::FilterConfig oursConfig(size_t N)
 {
-    filter::FilterConfig cfg;  // uniform over [0,400]², range_std 2, β 0.5, systematic
+    filter::FilterConfig cfg;  // uniform over [0,400]², β 0.5, systematic
     cfg.particles = N;
-    cfg.range_std_m = kRangeStd_m;
     cfg.keep_history = false;
     return cfg;
 }
+
+using OursFilter = filter::ParticleFilter<motion::VelocityModel>;
+
+/// Our filter and its range sensor on the world.
+struct Ours
+{
+    OursFilter pf;
+    sensors::BeaconRangeSensor ranges;
+    Ours(size_t N, uint64_t seed)
+        : pf(oursConfig(N), motion::VelocityNoise{}, seed), ranges(world().map, rangeConfig())
+    {
+        pf.initialize();
+    }
+    static sensors::RangeSensorConfig rangeConfig()
+    {
+        sensors::RangeSensorConfig rc;
+        rc.range_std_m = kRangeStd_m;
+        return rc;
+    }
+    const filter::StepStats& step(size_t k)
+    {
+        const data::Step& s = world().dataset.steps[k];
+        ranges.setObservation(s.ranges, s.range_std_m);
+        return pf.step(std::get<motion::VelocityControl>(s.u), {&ranges});
+    }
+};
 
 void setCounters(benchmark::State& st, int64_t N, int64_t T)
 {
@@ -186,15 +215,14 @@ void BM_FilterOurs(benchmark::State& st)
     const int64_t N = st.range(0), T = st.range(1);
     const sim::SimResult& w = world();
     const filter::FilterConfig cfg = oursConfig(static_cast<size_t>(N));
-    std::optional<filter::ParticleFilter> pf;
+    std::optional<Ours> ours;
     uint64_t seed = 1;
     for (auto _ : st)
     {
         st.PauseTiming();
-        pf.emplace(cfg, w.map, motion::MotionParams{}, seed++);
-        pf->initialize();
+        ours.emplace(cfg.particles, seed++);
         st.ResumeTiming();
-        for (int64_t k = 0; k < T; ++k) benchmark::DoNotOptimize(pf->step(w.dataset.steps[static_cast<size_t>(k)]));
+        for (int64_t k = 0; k < T; ++k) benchmark::DoNotOptimize(ours->step(static_cast<size_t>(k)));
     }
     setCounters(st, N, T);
 }
@@ -239,13 +267,12 @@ struct SanityResult
 SanityResult sanityOurs(size_t N)
 {
     const sim::SimResult& w = world();
-    filter::ParticleFilter pf(oursConfig(N), w.map, motion::MotionParams{}, 11);
-    pf.initialize();
+    Ours ours(N, 11);
     SanityResult r;
     double sum = 0;
     for (size_t k = 0; k < w.dataset.steps.size(); ++k)
     {
-        const auto& s = pf.step(w.dataset.steps[k]);
+        const auto& s = ours.step(k);
         const double e = std::hypot(s.estimate.x - w.truth[k + 1].x, s.estimate.y - w.truth[k + 1].y);
         if (k + 20 >= w.dataset.steps.size()) sum += e;
         r.final_err_m = e;
@@ -324,9 +351,8 @@ int profileRun(const std::string& spec)
     const sim::SimResult& w = world();
     if (std::strcmp(which, "ours") == 0)
     {
-        filter::ParticleFilter pf(oursConfig(static_cast<size_t>(N)), w.map, motion::MotionParams{}, 1);
-        pf.initialize();
-        for (long long k = 0; k < T; ++k) pf.step(w.dataset.steps[static_cast<size_t>(k)]);
+        Ours ours(static_cast<size_t>(N), 1);
+        for (long long k = 0; k < T; ++k) ours.step(static_cast<size_t>(k));
         std::printf("ours: N = %lld, %lld steps done\n", N, T);
     }
     else

@@ -3,12 +3,13 @@
 // O(M·(K+1)·T) density evaluations), see modules/filter/include/amm/filter/BackwardSmoother.h.
 //
 // The job (history generated once per N, outside the timed loop):
-//   world    the thesis world of filter_bench.cpp (4 beacons, v = 3, w = 0.1, Δt = 1,
-//            range noise σ = 2 m, truth from MotionParams{}), T = 100 steps
-//   filter   amm::filter::ParticleFilter, N particles uniform over [0,400]², systematic
-//            resampling when ESS/N < 0.5, keep_history on
+//   world    the thesis world of filter_bench.cpp (sim::simulate: 4 beacons, v = 3,
+//            w = 0.1, Δt = 1, range noise σ = 2 m, truth from VelocityNoise{}), T = 100
+//            steps, seed 7
+//   filter   amm::filter::ParticleFilter<VelocityModel>, N particles uniform over
+//            [0,400]², systematic resampling when ESS/N < 0.5, keep_history on
 //   smoother M = 3 trajectories over the whole window [0, 100], the velocity model's
-//            two-branch VelocityModel::logDensity at MotionParams{}
+//            two-branch density (VelocityModel::Density) at VelocityNoise{}
 //
 // Counters
 //   density_evals     transition-density evaluations per smoothing run
@@ -22,8 +23,6 @@
 // No main(): filter_bench.cpp provides it.
 #include <benchmark/benchmark.h>
 
-#include <mrpt/random/RandomGenerators.h>
-
 #include <cmath>
 #include <ctime>
 #include <map>
@@ -33,6 +32,8 @@
 
 #include "amm/filter/BackwardSmoother.h"
 #include "amm/filter/ParticleFilter.h"
+#include "amm/sensors/RangeSensors.h"
+#include "amm/sim/Simulator.h"
 
 using namespace amm;
 
@@ -41,49 +42,43 @@ namespace
 constexpr size_t kSteps = 100, kTrajectories = 3;
 constexpr uint32_t kWorldSeed = 7;
 
+using Filter = filter::ParticleFilter<motion::VelocityModel>;
+
 /// The filter's history after kSteps thesis-world steps with N particles.
-std::unique_ptr<filter::ParticleFilter> thesisHistory(size_t N)
+std::unique_ptr<Filter> thesisHistory(size_t N)
 {
-    io::BeaconMap map;
-    for (auto [x, y] : {std::pair{100.0, 100.0}, {300.0, 100.0}, {100.0, 300.0}, {300.0, 300.0}})
-        map.beacons.push_back({static_cast<int>(map.beacons.size()), x, y, 0.0});
+    sim::SimConfig world;  // the thesis world; no change scheduled
+    world.steps = static_cast<int>(kSteps);
+    const sim::SimResult w = sim::simulate(world, kWorldSeed);
     filter::FilterConfig cfg;
     cfg.particles = N;
     cfg.keep_history = true;
-    auto pf = std::make_unique<filter::ParticleFilter>(cfg, map, motion::MotionParams{}, 11);
+    auto pf = std::make_unique<Filter>(cfg, motion::VelocityNoise{}, 11);
     pf->initialize();
-    mrpt::random::CRandomGenerator rng(kWorldSeed);
-    const motion::MotionParams p;
-    motion::Pose2 x{200, 170, 0};
-    for (size_t k = 1; k <= kSteps; ++k)
+    sensors::BeaconRangeSensor ranges(w.map, {});
+    for (const auto& s : w.dataset.steps)
     {
-        data::Step s;
-        s.u = {3.0, 0.1, 1.0};
-        s.t = static_cast<double>(k);
-        x = motion::VelocityModel::sample(x, s.u, p, rng);
-        for (const auto& b : map.beacons)
-            s.ranges.push_back({b.id, std::hypot(x.x - b.x, x.y - b.y) + 2.0 * rng.drawGaussian1D_normalized()});
-        pf->step(s);
+        ranges.setObservation(s.ranges, s.range_std_m);
+        pf->step(std::get<motion::VelocityControl>(s.u), {&ranges});
     }
     return pf;
 }
 
-const filter::ParticleFilter& historyFor(size_t N)
+const Filter& historyFor(size_t N)
 {
-    static std::map<size_t, std::unique_ptr<filter::ParticleFilter>> cache;
+    static std::map<size_t, std::unique_ptr<Filter>> cache;
     auto& p = cache[N];
     if (!p) p = thesisHistory(N);
     return *p;
 }
 
-filter::SmootherResult runSmoother(const filter::ParticleFilter& pf, filter::SmootherMethod m, size_t K,
-                                   mrpt::random::CRandomGenerator& rng)
+filter::SmootherResultOf<motion::VelocityModel> runSmoother(const Filter& pf, filter::SmootherMethod m, size_t K, Rng& rng)
 {
     filter::BackwardSmootherConfig c;
     c.trajectories = kTrajectories;
     c.method = m;
     c.mh_steps = K;
-    return filter::backwardSmooth(filter::HistoryWindow::of(pf, 0, kSteps), c, pf.params(), rng);
+    return filter::smoothWindow(pf, 0, kSteps, c, pf.noise(), rng);
 }
 
 std::map<size_t, double>& ffbsiSeconds()  // per N, wall seconds per run
@@ -100,7 +95,7 @@ void BM_SmootherFfbsi(benchmark::State& state)
 {
     const size_t N = static_cast<size_t>(state.range(0));
     const auto& pf = historyFor(N);
-    mrpt::random::CRandomGenerator rng(1);
+    Rng rng = Rng::stream(1, Stream::Benchmark);
     size_t evals = 0;
     const std::clock_t t0 = std::clock();
     for (auto _ : state)
@@ -117,7 +112,7 @@ void BM_SmootherImh(benchmark::State& state)
 {
     const size_t N = static_cast<size_t>(state.range(0)), K = static_cast<size_t>(state.range(1));
     const auto& pf = historyFor(N);
-    mrpt::random::CRandomGenerator rng(2);
+    Rng rng = Rng::stream(2, Stream::Benchmark);
     if (!ffbsiSeconds().count(N))
     {
         const int reps = 3;

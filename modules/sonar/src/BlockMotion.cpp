@@ -12,9 +12,18 @@ namespace amm::sonar
 void MatchParams::fromIni(config::IniReader& ini, const std::string& s)
 {
     ini.claimSection(s);
-    ratio = ini.getDouble(s, "ratio", ratio, config::Bounds::openClosed(0, 1));
-    ransac_threshold_m = ini.getDouble(s, "ransac_threshold_m", ransac_threshold_m, config::Bounds::gt(0));
-    min_inliers = static_cast<int>(ini.getInt(s, "min_inliers", min_inliers, 2, 1000000));
+    ratio = ini.getDouble(s, "ratio", ratio);
+    ransac_threshold_m = ini.getDouble(s, "ransac_threshold_m", ransac_threshold_m);
+    min_inliers = static_cast<int>(ini.getInt(s, "min_inliers", min_inliers));
+    validate(ini.name(), s, &ini);
+}
+
+void MatchParams::validate(const std::string& where, const std::string& s, const config::IniReader* ini) const
+{
+    const config::FieldCheck check(where, s, ini);
+    check.range("ratio", ratio, config::Bounds::openClosed(0, 1));
+    check.range("ransac_threshold_m", ransac_threshold_m, config::Bounds::gt(0));
+    check.range("min_inliers", min_inliers, 2, 1000000);
 }
 
 void MatchParams::toIni(config::IniWriter& out, const std::string& s) const

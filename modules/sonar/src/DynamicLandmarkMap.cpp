@@ -9,27 +9,42 @@
 
 namespace amm::sonar
 {
-void LandmarkConfig::fromIni(config::IniReader& ini)
+void LandmarkConfig::fromIni(config::IniReader& ini, const std::string& s)
 {
-    const std::string s = kSection;
     ini.claimSection(s);
-    range_std_m = ini.getDouble(s, "range_std_m", range_std_m, config::Bounds::gt(0));
-    along_std_m = ini.getDouble(s, "along_std_m", along_std_m, config::Bounds::gt(0));
-    gate_m = ini.getDouble(s, "gate_m", gate_m, config::Bounds::gt(0));
-    max_descriptor_distance = ini.getDouble(s, "max_descriptor_distance", max_descriptor_distance, config::Bounds::gt(0));
-    outlier_weight = ini.getDouble(s, "outlier_weight", outlier_weight, config::Bounds::ge(0));
-    max_landmarks = static_cast<int>(ini.getInt(s, "max_landmarks", max_landmarks, 0, 100000000));
-    min_age_steps = static_cast<int>(ini.getInt(s, "min_age_steps", min_age_steps, 0, 100000000));
-    same_point_m = ini.getDouble(s, "same_point_m", same_point_m, config::Bounds::ge(0));
-    gate_sigma = ini.getDouble(s, "gate_sigma", gate_sigma, config::Bounds::gt(0));
-    descriptor_scale = ini.getDouble(s, "descriptor_scale", descriptor_scale, config::Bounds::gt(0));
-    association_margin = ini.getDouble(s, "association_margin", association_margin, config::Bounds::ge(0));
-    context_blocks = static_cast<int>(ini.getInt(s, "context_blocks", context_blocks, 0, 10));
+    range_std_m = ini.getDouble(s, "range_std_m", range_std_m);
+    along_std_m = ini.getDouble(s, "along_std_m", along_std_m);
+    gate_m = ini.getDouble(s, "gate_m", gate_m);
+    max_descriptor_distance = ini.getDouble(s, "max_descriptor_distance", max_descriptor_distance);
+    outlier_weight = ini.getDouble(s, "outlier_weight", outlier_weight);
+    max_landmarks = static_cast<int>(ini.getInt(s, "max_landmarks", max_landmarks));
+    min_age_steps = static_cast<int>(ini.getInt(s, "min_age_steps", min_age_steps));
+    same_point_m = ini.getDouble(s, "same_point_m", same_point_m);
+    gate_sigma = ini.getDouble(s, "gate_sigma", gate_sigma);
+    descriptor_scale = ini.getDouble(s, "descriptor_scale", descriptor_scale);
+    association_margin = ini.getDouble(s, "association_margin", association_margin);
+    context_blocks = static_cast<int>(ini.getInt(s, "context_blocks", context_blocks));
+    validate(ini.name(), s, &ini);
 }
 
-void LandmarkConfig::toIni(config::IniWriter& out) const
+void LandmarkConfig::validate(const std::string& where, const std::string& s, const config::IniReader* ini) const
 {
-    const std::string s = kSection;
+    using config::Bounds;
+    const config::FieldCheck check(where, s, ini);
+    for (const auto& [key, v] : {std::pair{"range_std_m", range_std_m}, {"along_std_m", along_std_m}, {"gate_m", gate_m},
+                                 {"max_descriptor_distance", max_descriptor_distance}, {"gate_sigma", gate_sigma},
+                                 {"descriptor_scale", descriptor_scale}})
+        check.range(key, v, Bounds::gt(0));
+    for (const auto& [key, v] : {std::pair{"outlier_weight", outlier_weight}, {"same_point_m", same_point_m},
+                                 {"association_margin", association_margin}})
+        check.range(key, v, Bounds::ge(0));
+    check.range("max_landmarks", max_landmarks, 0, 100000000);
+    check.range("min_age_steps", min_age_steps, 0, 100000000);
+    check.range("context_blocks", context_blocks, 0, 10);
+}
+
+void LandmarkConfig::toIni(config::IniWriter& out, const std::string& s) const
+{
     out.set(s, "range_std_m", range_std_m);
     out.set(s, "along_std_m", along_std_m);
     out.set(s, "gate_m", gate_m);

@@ -10,25 +10,34 @@
 
 namespace amm::sonar
 {
-void RevisitConfig::fromIni(config::IniReader& ini)
+void RevisitConfig::fromIni(config::IniReader& ini, const std::string& s)
 {
-    const std::string s = kSection;
     ini.claimSection(s);
-    window_blocks = static_cast<int>(ini.getInt(s, "window_blocks", window_blocks, 1, 1000));
-    window_stride_blocks = static_cast<int>(ini.getInt(s, "window_stride_blocks", window_stride_blocks, 1, 1000));
-    max_keypoints_per_window =
-        static_cast<int>(ini.getInt(s, "max_keypoints_per_window", max_keypoints_per_window, 1, 100000));
-    max_distance_m = ini.getDouble(s, "max_distance_m", max_distance_m, config::Bounds::gt(0));
-    max_heading_difference_deg =
-        ini.getDouble(s, "max_heading_difference_deg", max_heading_difference_deg, config::Bounds::closed(0, 90));
+    window_blocks = static_cast<int>(ini.getInt(s, "window_blocks", window_blocks));
+    window_stride_blocks = static_cast<int>(ini.getInt(s, "window_stride_blocks", window_stride_blocks));
+    max_keypoints_per_window = static_cast<int>(ini.getInt(s, "max_keypoints_per_window", max_keypoints_per_window));
+    max_distance_m = ini.getDouble(s, "max_distance_m", max_distance_m);
+    max_heading_difference_deg = ini.getDouble(s, "max_heading_difference_deg", max_heading_difference_deg);
     opposite_headings = ini.getBool(s, "opposite_headings", opposite_headings);
-    min_time_gap_s = ini.getDouble(s, "min_time_gap_s", min_time_gap_s, config::Bounds::ge(0));
+    min_time_gap_s = ini.getDouble(s, "min_time_gap_s", min_time_gap_s);
     match.fromIni(ini, s);
+    validate(ini.name(), s, &ini);
 }
 
-void RevisitConfig::toIni(config::IniWriter& out) const
+void RevisitConfig::validate(const std::string& where, const std::string& s, const config::IniReader* ini) const
 {
-    const std::string s = kSection;
+    const config::FieldCheck check(where, s, ini);
+    check.range("window_blocks", window_blocks, 1, 1000);
+    check.range("window_stride_blocks", window_stride_blocks, 1, 1000);
+    check.range("max_keypoints_per_window", max_keypoints_per_window, 1, 100000);
+    check.range("max_distance_m", max_distance_m, config::Bounds::gt(0));
+    check.range("max_heading_difference_deg", max_heading_difference_deg, config::Bounds::closed(0, 90));
+    check.range("min_time_gap_s", min_time_gap_s, config::Bounds::ge(0));
+    match.validate(where, s, ini);
+}
+
+void RevisitConfig::toIni(config::IniWriter& out, const std::string& s) const
+{
     out.set(s, "window_blocks", window_blocks);
     out.set(s, "window_stride_blocks", window_stride_blocks);
     out.set(s, "max_keypoints_per_window", max_keypoints_per_window);

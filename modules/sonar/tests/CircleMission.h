@@ -15,7 +15,7 @@ inline sim::SimResult circleMission(uint64_t seed, int steps, double dvl_v, doub
 {
     sim::SimConfig s;
     s.steps = steps;
-    s.true_motion = motion::MotionParams{};
+    s.true_motion = motion::VelocityNoise{};
     s.true_motion.a[0] = {0.0, 0.0, 1e-3};
     s.true_motion.a[1] = {0.0, 0.0, 1e-5};
     s.true_motion.a[2] = {0.0, 0.0, 1e-8};

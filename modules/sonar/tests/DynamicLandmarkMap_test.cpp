@@ -7,6 +7,7 @@
 #include <cstdlib>
 
 #include "amm/config/IniReader.h"
+#include "amm/filter/ParticleFilter.h"
 #include "amm/sim/Simulator.h"
 #include "amm/sonar/SonarSimulator.h"
 #include "CircleMission.h"
@@ -33,20 +34,19 @@ Run circleRun(uint64_t seed, int steps, double along_std, double dvl_v = 0.1, do
     fc.init_x_m = r.truth[0].x, fc.init_y_m = r.truth[0].y, fc.init_yaw_deg = 0;  // the true start, heading 0
     fc.init_std_xy_m = 0.5, fc.init_std_yaw_deg = 0.5;
     fc.keep_history = false;
-    motion::MotionParams mp = r.true_params[0];
-    filter::ParticleFilter pf(fc, r.map, mp, seed);
+    filter::ParticleFilter<motion::VelocityModel> pf(fc, r.true_params[0], seed);
     pf.initialize();
     LandmarkConfig lc;
     lc.along_std_m = along_std;
     DynamicLandmarkMap lm(lc, std::make_shared<FeatureCache>(ProcessingParams{}));
-    lm.install(pf);
-    std::vector<motion::Control> u;
-    for (const auto& st : r.dataset.steps) u.push_back(st.u);
-    const auto dr = deadReckoning(r.truth[0], u);
+    const auto u = data::velocityControls(r.dataset);
+    const auto dr = motion::VelocityModel::deadReckoning(r.truth[0], u);
     Run out;
     for (int k = 1; k <= steps; ++k)
     {
-        const auto& e = pf.step(r.dataset.steps[k - 1]).estimate;
+        const auto& s = r.dataset.steps[k - 1];
+        lm.setObservation(s.t, u[k - 1], s.other);
+        const auto& e = pf.step(u[k - 1], {&lm}).estimate;
         const double err = std::hypot(e.x - r.truth[k].x, e.y - r.truth[k].y);
         const double errd = std::hypot(dr[k].x - r.truth[k].x, dr[k].y - r.truth[k].y);
         out.rmse += err * err / steps;
@@ -63,7 +63,7 @@ Run circleRun(uint64_t seed, int steps, double along_std, double dvl_v = 0.1, do
 TEST(DynamicLandmarkMap, BackAlongArcInvertsPropagation)
 {
     const motion::Pose2 x0{1, 2, 0.3};
-    const motion::Control u{3, 0.1, 1};
+    const motion::VelocityControl u{3, 0.1, 1};
     const auto x1 = motion::VelocityModel::propagate(x0, {u.v, u.w, 0}, 0.6);
     const auto b = DynamicLandmarkMap::backAlongArc(x1, u, 0.6);
     EXPECT_NEAR(b.x, x0.x, 1e-9);

@@ -36,7 +36,8 @@ const Mission& circle(uint64_t seed)
     m.ds = r.dataset;
     for (size_t k = 0; k < r.truth.size(); ++k)
     {
-        const double t = k == 0 ? m.ds.steps[0].t - m.ds.steps[0].u.dt : m.ds.steps[k - 1].t;
+        const double t = k == 0 ? m.ds.steps[0].t - std::get<motion::VelocityControl>(m.ds.steps[0].u).dt
+                                : m.ds.steps[k - 1].t;
         m.truth.push_back({t, r.truth[k].x, r.truth[k].y, r.truth[k].yaw});
     }
     return cache.emplace(seed, std::move(m)).first->second;
@@ -80,14 +81,14 @@ TEST(RevisitMotion, KeypointsArePlacedOnTheDvlArc)
     // Constant turn: the keypoint at ping time t_p lies at x̂(t_p) ⊕ (0, y) in
     // the world, whatever the reference; port (y > 0) is to the left.
     std::vector<data::Step> steps(10);
-    std::vector<motion::Control> u;
+    std::vector<motion::VelocityControl> u;
     for (size_t k = 0; k < steps.size(); ++k)
     {
         steps[k].t = double(k + 1);
-        steps[k].u = {3.0, 0.1, 1.0};
-        u.push_back(steps[k].u);
+        u.push_back({3.0, 0.1, 1.0});
+        steps[k].u = u.back();
     }
-    const auto dr = deadReckoning({0, 0, 0}, u);
+    const auto dr = motion::VelocityModel::deadReckoning({0, 0, 0}, u);
     const motion::Pose2 ref = dr[4];  // x̂_4, at t = 4 s
     for (const double tp : {1.5, 4.0, 6.25, 9.0})
         for (const double y : {-12.0, 7.0})
@@ -140,7 +141,7 @@ TEST(RevisitMotion, BadInput)
     const auto& m = circle(1);
     // Odometry instead of the DVL's velocity.
     data::Dataset odo = m.ds;
-    odo.steps[3].motion_kind = data::Step::Motion::Odometry;
+    odo.steps[3].u = motion::OdometryControl{0.1, 0.0, 0.0, 1.0};
     try
     {
         estimateRevisits(odo, m.truth, RevisitConfig{}, ProcessingParams{});

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include <algorithm>
 #include <cmath>
 #include <numeric>
@@ -41,7 +43,7 @@ sim::SimResult circle(int steps, uint64_t seed)
 {
     sim::SimConfig s;
     s.steps = steps;
-    s.true_motion = motion::MotionParams{};
+    s.true_motion = motion::VelocityNoise{};
     s.true_motion.a[0] = {0.0, 0.0, 1e-4};
     s.true_motion.a[1] = {0.0, 0.0, 1e-6};
     s.true_motion.a[2] = {0.0, 0.0, 1e-8};
@@ -101,7 +103,8 @@ TEST(SonarSimulator, DeterministicWithSeed)
         const auto& o2 = dynamic_cast<const CObservationSideScan&>(*s2.dataset.steps[k].other.at(0));
         ASSERT_EQ(o1.pings.size(), 30u);
         EXPECT_EQ(o1.pings[5].port, o2.pings[5].port);
-        EXPECT_EQ(s1.dataset.steps[k].u.v, s2.dataset.steps[k].u.v);
+        EXPECT_EQ(std::get<motion::VelocityControl>(s1.dataset.steps[k].u).v,
+                  std::get<motion::VelocityControl>(s2.dataset.steps[k].u).v);
     }
 }
 
@@ -210,7 +213,17 @@ TEST(SonarSimulator, MedianFilterRemovesNoiseLines)
     const double med = s1[s1.size() / 2];
     EXPECT_GT(m1[10], 3 * med);
     EXPECT_GT(m1[27], 3 * med);
-    EXPECT_LT(*std::max_element(m3.begin(), m3.end()), 1.3 * med);
+    // After the filter no row is brighter than the brightest row of the clean
+    // seabed (a bright feature can put that above the median row: seed 5 of
+    // the simulator's stream has one at 1.31 x the median).
+    double clean_max = 0;
+    for (size_t r = 0; r < m1.size(); ++r)
+        if (r != 10 && r != 27) clean_max = std::max(clean_max, m1[r]);
+    std::printf("median row %.1f, brightest clean row %.1f, brightest filtered row %.1f\n", med, clean_max,
+                *std::max_element(m3.begin(), m3.end()));
+    EXPECT_LT(*std::max_element(m3.begin(), m3.end()), 1.05 * clean_max);
+    EXPECT_LT(m3[10], 1.3 * med);
+    EXPECT_LT(m3[27], 1.3 * med);
 
     // The renderer's own rate.
     SonarSimConfig r = c;
@@ -239,8 +252,9 @@ TEST(SonarSimulator, DvlNoiseAsConfiguredAndBlocksOnThePath)
         const auto& step = s.dataset.steps[k];
         EXPECT_TRUE(step.ranges.empty());
         const int h = k >= 200;
-        e[h][0] += std::pow(step.u.v - V[k].V, 2) / 200;
-        e[h][1] += std::pow(step.u.w - V[k].W, 2) / 200;
+        const auto& u = std::get<motion::VelocityControl>(step.u);
+        e[h][0] += std::pow(u.v - V[k].V, 2) / 200;
+        e[h][1] += std::pow(u.w - V[k].W, 2) / 200;
         // Oracle parameters = the DVL noise.
         EXPECT_DOUBLE_EQ(s.true_params[k].a[0][2], h ? 0.16 : 0.01);
         const auto& o = dynamic_cast<const CObservationSideScan&>(*step.other.at(0));
@@ -254,9 +268,9 @@ TEST(SonarSimulator, DvlNoiseAsConfiguredAndBlocksOnThePath)
     EXPECT_NEAR(std::sqrt(e[1][1]), 0.03, 0.0045);
 
     // Dead reckoning with the true velocities reproduces the truth.
-    std::vector<motion::Control> u;
+    std::vector<motion::VelocityControl> u;
     for (const auto& v : V) u.push_back({v.V, v.W, 1.0});
-    const auto dr = deadReckoning(s.truth[0], u);
+    const auto dr = motion::VelocityModel::deadReckoning(s.truth[0], u);
     EXPECT_NEAR(dr[400].x, s.truth[400].x, 0.5);  // Γ (a_G1 = 1e-8) ignored
 }
 

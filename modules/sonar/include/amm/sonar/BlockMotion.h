@@ -32,8 +32,13 @@ struct MatchParams
     /// cannot check it; 3 give one independent check.
     int min_inliers = 3;
 
-    void fromIni(config::IniReader& ini, const std::string& section = "sonar_motion");
-    void toIni(config::IniWriter& out, const std::string& section = "sonar_motion") const;
+    static constexpr const char* kSection = "sonar_motion";
+    /// Reads [section] and validates it.
+    void fromIni(config::IniReader& ini, const std::string& section = kSection);
+    void toIni(config::IniWriter& out, const std::string& section = kSection) const;
+    /// Throws InputError "<where>: [section] key = value: must be …".
+    void validate(const std::string& where = "MatchParams", const std::string& section = kSection,
+                  const config::IniReader* ini = nullptr) const;
 };
 
 struct LandmarkMatch

@@ -101,8 +101,12 @@ struct LandmarkConfig
     /// C: blocks of context on each side of the block whose keypoints are used.
     int context_blocks = 1;
 
-    void fromIni(config::IniReader& ini);
-    void toIni(config::IniWriter& out) const;
+    /// Reads [section] and validates it.
+    void fromIni(config::IniReader& ini, const std::string& section = kSection);
+    void toIni(config::IniWriter& out, const std::string& section = kSection) const;
+    /// Throws InputError "<where>: [section] key = value: must be …".
+    void validate(const std::string& where = "LandmarkConfig", const std::string& section = kSection,
+                  const config::IniReader* ini = nullptr) const;
 };
 
 /// Keypoints of one block with the time of each (ping-interpolated).

@@ -60,8 +60,12 @@ struct RevisitConfig
     /// with hundreds of keypoints per window, 3 chance inliers are too easy).
     MatchParams match{0.8, 0.3, 6};
 
-    void fromIni(config::IniReader& ini);
-    void toIni(config::IniWriter& out) const;
+    /// Reads [section] (its own keys and MatchParams') and validates it.
+    void fromIni(config::IniReader& ini, const std::string& section = kSection);
+    void toIni(config::IniWriter& out, const std::string& section = kSection) const;
+    /// Throws InputError "<where>: [section] key = value: must be …".
+    void validate(const std::string& where = "RevisitConfig", const std::string& section = kSection,
+                  const config::IniReader* ini = nullptr) const;
 };
 
 /// Keypoints of one window, placed in its reference frame.
