@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <optional>
 #include <sstream>
@@ -14,6 +15,8 @@
 #include "amm/app/StepSensors.h"
 #include "amm/config/IniReader.h"
 #include "amm/config/InputError.h"
+#include "amm/core/Log.h"
+#include "amm/io/OutputDir.h"
 #include "amm/em/Em.h"
 #include "amm/motion/MotionConfig.h"
 #include "amm/sim/Summary.h"
@@ -166,6 +169,73 @@ template RunTrace runFilter<MrptOdometryModel>(const ProjectConfig&, const data:
                                                uint64_t, Mode, const MrptOdometryNoise&,
                                                const std::vector<MrptOdometryNoise>*,
                                                std::shared_ptr<sonar::FeatureCache>);
+
+namespace
+{
+/// summary.json of amm-localize.
+nlohmann::json localizeSummary(const RawlogRun& in, Mode mode, const RunTrace& run, const ErrorFigures& err)
+{
+    nlohmann::json j;
+    j["app"] = "amm-localize";
+    j["config"] = in.ini;
+    j["rawlog"] = in.rawlog;
+    j["ground_truth"] = in.truth_file ? nlohmann::json(*in.truth_file) : nlohmann::json(nullptr);
+    j["mode"] = modeName(mode);
+    j["model"] = in.cfg.motion.modelName();
+    j["log_evidence"] = run.log_evidence;
+    j["em_updates"] = run.em_updates;
+    j["seed"] = in.seed;
+    j["steps"] = in.ds.steps.size();
+    j["particles"] = in.cfg.filter.particles;
+    j["wall_seconds"] = run.wall_seconds;
+    j["steps_with_truth"] = err.steps_with_truth;
+    const bool hasTruth = err.steps_with_truth > 0;
+    j["rmse_xy"] = hasTruth ? nlohmann::json(err.rmse_xy) : nlohmann::json(nullptr);
+    j["mean_err_xy"] = hasTruth ? nlohmann::json(err.mean_err_xy) : nlohmann::json(nullptr);
+    j["rmse_yaw"] = hasTruth ? nlohmann::json(err.rmse_yaw) : nlohmann::json(nullptr);
+    nlohmann::json params = nlohmann::json::object();
+    for (const auto& n : run.param_names) params[n] = motion::parameter(run.params.back(), run.names, n);
+    j["params"] = params;
+    j["warnings"] = {{"rejected_observations", run.rejected_observations},
+                     {"unknown_beacon_measurements", run.unknown_beacon_measurements},
+                     {"em_failed_updates", run.em_failed_updates}};
+    if (in.cfg.sonar_landmarks) j["sonar"] = sonarJson(run);
+    j["versions"] = versionsJson();
+    return j;
+}
+}  // namespace
+
+nlohmann::json localize(const RawlogRun& in, Mode mode, const std::string& true_params_file, io::OutputDir& out)
+{
+    const auto& cfg = in.cfg;
+    log::info(std::to_string(in.ds.steps.size()) + " steps, " + std::to_string(in.map.beacons.size()) + " beacons, " +
+              (cfg.sonar_landmarks ? "sonar landmarks, " : "") + std::to_string(cfg.filter.particles) + " particles");
+    const std::string trueParamsFile =
+        !true_params_file.empty() ? true_params_file
+                                  : (std::filesystem::path(in.rawlog).parent_path() / "true_params.csv").string();
+    const RunTrace run = withMotionModel(cfg.motion, [&](const auto& noise) {
+        using Noise = std::decay_t<decltype(noise)>;
+        std::vector<Noise> trueParams;
+        if (mode == Mode::Oracle)
+        {
+            if constexpr (std::is_same_v<Noise, motion::VelocityNoise>)
+                trueParams = readTrueParams(trueParamsFile, in.ds);
+            else
+                throw InputError("--mode oracle needs the simulator's true_params.csv of a velocity-model run");
+        }
+        return runFilter<typename motion::ModelOf<Noise>::type>(cfg, in.ds, in.map, in.seed, mode, noise, &trueParams);
+    });
+    const auto truth = in.truthAtSteps();
+    const ErrorFigures err = errorFigures(run, truth);
+    out.write("trajectory.tum", formatTrajectory(run));
+    out.write("steps.csv", formatStepsCsv(run, truth));
+    out.write("config.ini", cfg.effectiveIni(in.seed));
+    const nlohmann::json j = localizeSummary(in, mode, run, err);
+    out.write("summary.json", j.dump(2) + "\n");
+    log::info("done in " + config::formatDouble(run.wall_seconds) + " s" +
+              (err.steps_with_truth ? ", rmse_xy " + config::formatDouble(err.rmse_xy) : std::string()));
+    return j;
+}
 
 std::vector<motion::VelocityNoise> readTrueParams(const std::string& path, const data::Dataset& ds)
 {

@@ -12,13 +12,23 @@ namespace amm::app
 {
 void LocalizeConfig::fromIni(config::IniReader& ini, const std::string& s)
 {
-    ini.claimSection(s);
-    map_file = ini.getString(s, "map_file", map_file);
-    truth_origin_x_m = ini.getDouble(s, "truth_origin_x_m", truth_origin_x_m);
-    truth_origin_y_m = ini.getDouble(s, "truth_origin_y_m", truth_origin_y_m);
-    truth_origin_yaw_deg = ini.getDouble(s, "truth_origin_yaw_deg", truth_origin_yaw_deg);
-    truth_frame_offset = ini.getInt(s, "truth_frame_offset", truth_frame_offset);
-    validate(ini.name(), s, &ini);
+    // Assigned key by key, then validated: a rejected file leaves *this as it was.
+    const LocalizeConfig before = *this;
+    try
+    {
+        ini.claimSection(s);
+        map_file = ini.getString(s, "map_file", map_file);
+        truth_origin_x_m = ini.getDouble(s, "truth_origin_x_m", truth_origin_x_m);
+        truth_origin_y_m = ini.getDouble(s, "truth_origin_y_m", truth_origin_y_m);
+        truth_origin_yaw_deg = ini.getDouble(s, "truth_origin_yaw_deg", truth_origin_yaw_deg);
+        truth_frame_offset = ini.getInt(s, "truth_frame_offset", truth_frame_offset);
+        validate(ini.name(), s, &ini);
+    }
+    catch (...)
+    {
+        *this = before;
+        throw;
+    }
 }
 
 void LocalizeConfig::toIni(config::IniWriter& w, const std::string& s) const

@@ -10,22 +10,32 @@ namespace amm::em
 {
 void EmConfig::fromIni(config::IniReader& ini, const std::string& s)
 {
-    ini.claimSection(s);
-    auto getSize = [&](const char* key, size_t def) {
-        return static_cast<size_t>(ini.getInt(s, key, static_cast<long long>(def)));
-    };
-    every = getSize("every", every);
-    window = getSize("window", window);
-    lag = getSize("lag", lag);
-    iterations = getSize("iterations", iterations);
-    overrelax = ini.getDouble(s, "overrelax", overrelax);
-    resmooth_every = getSize("resmooth_every", resmooth_every);
-    start_step = getSize("start_step", start_step);
-    min_steps = getSize("min_steps", min_steps);
-    batch_iterations = getSize("batch_iterations", batch_iterations);
-    batch_tolerance = ini.getDouble(s, "batch_tolerance", batch_tolerance);
-    batch_burn_in = getSize("batch_burn_in", batch_burn_in);
-    validate(ini.name(), s, &ini);
+    // Assigned key by key, then validated: a rejected file leaves *this as it was.
+    const EmConfig before = *this;
+    try
+    {
+        ini.claimSection(s);
+        auto getSize = [&](const char* key, size_t def) {
+            return static_cast<size_t>(ini.getInt(s, key, static_cast<long long>(def)));
+        };
+        every = getSize("every", every);
+        window = getSize("window", window);
+        lag = getSize("lag", lag);
+        iterations = getSize("iterations", iterations);
+        overrelax = ini.getDouble(s, "overrelax", overrelax);
+        resmooth_every = getSize("resmooth_every", resmooth_every);
+        start_step = getSize("start_step", start_step);
+        min_steps = getSize("min_steps", min_steps);
+        batch_iterations = getSize("batch_iterations", batch_iterations);
+        batch_tolerance = ini.getDouble(s, "batch_tolerance", batch_tolerance);
+        batch_burn_in = getSize("batch_burn_in", batch_burn_in);
+        validate(ini.name(), s, &ini);
+    }
+    catch (...)
+    {
+        *this = before;
+        throw;
+    }
 }
 
 void EmConfig::validate(const std::string& where, const std::string& s, const config::IniReader* ini) const

@@ -161,13 +161,23 @@ bool liftFloored(const ChannelLikelihood& L, const NewtonRun& best, double b, do
 
 void MStepOptions::fromIni(config::IniReader& ini, const std::string& section)
 {
-    ini.claimSection(section);
-    a_min = ini.getDouble(section, "a_min", a_min);
-    prior_weight = ini.getDouble(section, "prior_weight", prior_weight);
-    max_iterations = static_cast<int>(ini.getInt(section, "max_iterations", max_iterations));
-    tolerance = ini.getDouble(section, "tolerance", tolerance);
-    determined_rel_se = ini.getDouble(section, "determined_rel_se", determined_rel_se);
-    validate(ini.name(), section, &ini);
+    // Assigned key by key, then validated: a rejected file leaves *this as it was.
+    const MStepOptions before = *this;
+    try
+    {
+        ini.claimSection(section);
+        a_min = ini.getDouble(section, "a_min", a_min);
+        prior_weight = ini.getDouble(section, "prior_weight", prior_weight);
+        max_iterations = static_cast<int>(ini.getInt(section, "max_iterations", max_iterations));
+        tolerance = ini.getDouble(section, "tolerance", tolerance);
+        determined_rel_se = ini.getDouble(section, "determined_rel_se", determined_rel_se);
+        validate(ini.name(), section, &ini);
+    }
+    catch (...)
+    {
+        *this = before;
+        throw;
+    }
 }
 
 void MStepOptions::toIni(config::IniWriter& out, const std::string& section) const

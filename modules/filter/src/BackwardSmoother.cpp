@@ -19,12 +19,22 @@ const char* smootherMethodName(SmootherMethod m)
 
 void BackwardSmootherConfig::fromIni(config::IniReader& ini, const std::string& s)
 {
-    ini.claimSection(s);
-    trajectories = static_cast<size_t>(ini.getInt(s, "trajectories", static_cast<long long>(trajectories)));
-    method = ini.getEnum(s, "method", method,
-                         {{"ffbsi", SmootherMethod::Ffbsi}, {"imh", SmootherMethod::Imh}, {"genealogy", SmootherMethod::Genealogy}});
-    mh_steps = static_cast<size_t>(ini.getInt(s, "mh_steps", static_cast<long long>(mh_steps)));
-    validate(ini.name(), s, &ini);
+    // Assigned key by key, then validated: a rejected file leaves *this as it was.
+    const BackwardSmootherConfig before = *this;
+    try
+    {
+        ini.claimSection(s);
+        trajectories = static_cast<size_t>(ini.getInt(s, "trajectories", static_cast<long long>(trajectories)));
+        method = ini.getEnum(s, "method", method,
+                             {{"ffbsi", SmootherMethod::Ffbsi}, {"imh", SmootherMethod::Imh}, {"genealogy", SmootherMethod::Genealogy}});
+        mh_steps = static_cast<size_t>(ini.getInt(s, "mh_steps", static_cast<long long>(mh_steps)));
+        validate(ini.name(), s, &ini);
+    }
+    catch (...)
+    {
+        *this = before;
+        throw;
+    }
 }
 
 void BackwardSmootherConfig::validate(const std::string& where, const std::string& s,

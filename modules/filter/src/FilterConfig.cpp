@@ -6,29 +6,39 @@ namespace amm::filter
 {
 void FilterConfig::fromIni(config::IniReader& ini, const std::string& s)
 {
-    ini.claimSection(s);
-    particles = static_cast<size_t>(ini.getInt(s, "particles", static_cast<long long>(particles)));
-    resample_beta = ini.getDouble(s, "resample_beta", resample_beta);
-    resampling = ini.getEnum(s, "resampling", resampling,
-                             {{"systematic", Resampling::Systematic},
-                              {"stratified", Resampling::Stratified},
-                              {"residual", Resampling::Residual},
-                              {"multinomial", Resampling::Multinomial}});
-    init = ini.getEnum(s, "init", init, {{"uniform", Init::Uniform}, {"gaussian", Init::Gaussian}});
-    init_x_min_m = ini.getDouble(s, "init_x_min_m", init_x_min_m);
-    init_x_max_m = ini.getDouble(s, "init_x_max_m", init_x_max_m);
-    init_y_min_m = ini.getDouble(s, "init_y_min_m", init_y_min_m);
-    init_y_max_m = ini.getDouble(s, "init_y_max_m", init_y_max_m);
-    init_x_m = ini.getDouble(s, "init_x_m", init_x_m);
-    init_y_m = ini.getDouble(s, "init_y_m", init_y_m);
-    init_yaw_deg = ini.getDouble(s, "init_yaw_deg", init_yaw_deg);
-    init_std_xy_m = ini.getDouble(s, "init_std_xy_m", init_std_xy_m);
-    init_std_yaw_deg = ini.getDouble(s, "init_std_yaw_deg", init_std_yaw_deg);
-    proposal_inflation_vw = ini.getDouble(s, "proposal_inflation_vw", proposal_inflation_vw);
-    proposal_inflation_g = ini.getDouble(s, "proposal_inflation_g", proposal_inflation_g);
-    proposal_mixture = ini.getDouble(s, "proposal_mixture", proposal_mixture);
-    keep_history = ini.getBool(s, "keep_history", keep_history);
-    validate(ini.name(), s, &ini);
+    // Assigned key by key, then validated: a rejected file leaves *this as it was.
+    const FilterConfig before = *this;
+    try
+    {
+        ini.claimSection(s);
+        particles = static_cast<size_t>(ini.getInt(s, "particles", static_cast<long long>(particles)));
+        resample_beta = ini.getDouble(s, "resample_beta", resample_beta);
+        resampling = ini.getEnum(s, "resampling", resampling,
+                                 {{"systematic", Resampling::Systematic},
+                                  {"stratified", Resampling::Stratified},
+                                  {"residual", Resampling::Residual},
+                                  {"multinomial", Resampling::Multinomial}});
+        init = ini.getEnum(s, "init", init, {{"uniform", Init::Uniform}, {"gaussian", Init::Gaussian}});
+        init_x_min_m = ini.getDouble(s, "init_x_min_m", init_x_min_m);
+        init_x_max_m = ini.getDouble(s, "init_x_max_m", init_x_max_m);
+        init_y_min_m = ini.getDouble(s, "init_y_min_m", init_y_min_m);
+        init_y_max_m = ini.getDouble(s, "init_y_max_m", init_y_max_m);
+        init_x_m = ini.getDouble(s, "init_x_m", init_x_m);
+        init_y_m = ini.getDouble(s, "init_y_m", init_y_m);
+        init_yaw_deg = ini.getDouble(s, "init_yaw_deg", init_yaw_deg);
+        init_std_xy_m = ini.getDouble(s, "init_std_xy_m", init_std_xy_m);
+        init_std_yaw_deg = ini.getDouble(s, "init_std_yaw_deg", init_std_yaw_deg);
+        proposal_inflation_vw = ini.getDouble(s, "proposal_inflation_vw", proposal_inflation_vw);
+        proposal_inflation_g = ini.getDouble(s, "proposal_inflation_g", proposal_inflation_g);
+        proposal_mixture = ini.getDouble(s, "proposal_mixture", proposal_mixture);
+        keep_history = ini.getBool(s, "keep_history", keep_history);
+        validate(ini.name(), s, &ini);
+    }
+    catch (...)
+    {
+        *this = before;
+        throw;
+    }
 }
 
 void FilterConfig::validate(const std::string& where, const std::string& s, const config::IniReader* ini) const

@@ -56,6 +56,11 @@ void FilterCore::drawInitial()
 void FilterCore::weigh(const std::vector<SensorModel*>& sensors)
 {
     const size_t N = particles_.size();
+    // The predictive weights w_{t−1}·p/q (the proposal's importance ratio is
+    // already in logw_), normalised for the sensors; their log-sum is kept for
+    // the evidence, whose estimator is log Σ w_{t−1}·(p/q)·g.
+    const double lsePred = normaliseLogWeights(logw_, w_);
+    for (auto& l : logw_) l -= lsePred;
     loglik_.assign(N, 0.0);
     bool any = false;
     const ParticleView view{particles_, logw_, ancestors_, t_};
@@ -83,11 +88,11 @@ void FilterCore::weigh(const std::vector<SensorModel*>& sensors)
         else
             for (size_t i = 0; i < N; ++i) logw_[i] += loglik_[i];
     }
-    // Normalise: log w_i − log Σ_j w_j. The previous weights were normalised,
-    // so the log-sum is the log predictive likelihood of this observation.
+    // Normalise: log w_i − log Σ_j w_j; the log-sum is the log predictive
+    // likelihood of this observation (relative to the normalised prediction).
     const double lse = normaliseLogWeights(logw_, w_);
     for (auto& l : logw_) l -= lse;
-    if (!zero_likelihood && std::isfinite(lse)) log_evidence_ += lse;
+    if (!zero_likelihood && std::isfinite(lse) && std::isfinite(lsePred)) log_evidence_ += lsePred + lse;
 }
 
 void FilterCore::summariseAndResample()

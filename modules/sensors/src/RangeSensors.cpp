@@ -25,13 +25,23 @@ void reject(SensorCounts& counts, size_t step, const char* kind, int id, double 
 
 void RangeSensorConfig::fromIni(config::IniReader& ini, const std::string& s)
 {
-    ini.claimSection(s);
-    range_std_m = ini.getDouble(s, "range_std_m", range_std_m);
-    range_std_from_observation = ini.getBool(s, "range_std_from_observation", range_std_from_observation);
-    range_outlier_probability = ini.getDouble(s, "range_outlier_probability", range_outlier_probability);
-    range_outlier_span_m = ini.getDouble(s, "range_outlier_span_m", range_outlier_span_m);
-    bearing_std_deg = ini.getDouble(s, "bearing_std_deg", bearing_std_deg);
-    validate(ini.name(), s, &ini);
+    // Assigned key by key, then validated: a rejected file leaves *this as it was.
+    const RangeSensorConfig before = *this;
+    try
+    {
+        ini.claimSection(s);
+        range_std_m = ini.getDouble(s, "range_std_m", range_std_m);
+        range_std_from_observation = ini.getBool(s, "range_std_from_observation", range_std_from_observation);
+        range_outlier_probability = ini.getDouble(s, "range_outlier_probability", range_outlier_probability);
+        range_outlier_span_m = ini.getDouble(s, "range_outlier_span_m", range_outlier_span_m);
+        bearing_std_deg = ini.getDouble(s, "bearing_std_deg", bearing_std_deg);
+        validate(ini.name(), s, &ini);
+    }
+    catch (...)
+    {
+        *this = before;
+        throw;
+    }
 }
 
 void RangeSensorConfig::toIni(config::IniWriter& o, const std::string& s) const

@@ -11,11 +11,21 @@ namespace amm::sonar
 {
 void MatchParams::fromIni(config::IniReader& ini, const std::string& s)
 {
-    ini.claimSection(s);
-    ratio = ini.getDouble(s, "ratio", ratio);
-    ransac_threshold_m = ini.getDouble(s, "ransac_threshold_m", ransac_threshold_m);
-    min_inliers = static_cast<int>(ini.getInt(s, "min_inliers", min_inliers));
-    validate(ini.name(), s, &ini);
+    // Assigned key by key, then validated: a rejected file leaves *this as it was.
+    const MatchParams before = *this;
+    try
+    {
+        ini.claimSection(s);
+        ratio = ini.getDouble(s, "ratio", ratio);
+        ransac_threshold_m = ini.getDouble(s, "ransac_threshold_m", ransac_threshold_m);
+        min_inliers = static_cast<int>(ini.getInt(s, "min_inliers", min_inliers));
+        validate(ini.name(), s, &ini);
+    }
+    catch (...)
+    {
+        *this = before;
+        throw;
+    }
 }
 
 void MatchParams::validate(const std::string& where, const std::string& s, const config::IniReader* ini) const

@@ -11,20 +11,30 @@ namespace amm::sonar
 {
 void LandmarkConfig::fromIni(config::IniReader& ini, const std::string& s)
 {
-    ini.claimSection(s);
-    range_std_m = ini.getDouble(s, "range_std_m", range_std_m);
-    along_std_m = ini.getDouble(s, "along_std_m", along_std_m);
-    gate_m = ini.getDouble(s, "gate_m", gate_m);
-    max_descriptor_distance = ini.getDouble(s, "max_descriptor_distance", max_descriptor_distance);
-    outlier_weight = ini.getDouble(s, "outlier_weight", outlier_weight);
-    max_landmarks = static_cast<int>(ini.getInt(s, "max_landmarks", max_landmarks));
-    min_age_steps = static_cast<int>(ini.getInt(s, "min_age_steps", min_age_steps));
-    same_point_m = ini.getDouble(s, "same_point_m", same_point_m);
-    gate_sigma = ini.getDouble(s, "gate_sigma", gate_sigma);
-    descriptor_scale = ini.getDouble(s, "descriptor_scale", descriptor_scale);
-    association_margin = ini.getDouble(s, "association_margin", association_margin);
-    context_blocks = static_cast<int>(ini.getInt(s, "context_blocks", context_blocks));
-    validate(ini.name(), s, &ini);
+    // Assigned key by key, then validated: a rejected file leaves *this as it was.
+    const LandmarkConfig before = *this;
+    try
+    {
+        ini.claimSection(s);
+        range_std_m = ini.getDouble(s, "range_std_m", range_std_m);
+        along_std_m = ini.getDouble(s, "along_std_m", along_std_m);
+        gate_m = ini.getDouble(s, "gate_m", gate_m);
+        max_descriptor_distance = ini.getDouble(s, "max_descriptor_distance", max_descriptor_distance);
+        outlier_weight = ini.getDouble(s, "outlier_weight", outlier_weight);
+        max_landmarks = static_cast<int>(ini.getInt(s, "max_landmarks", max_landmarks));
+        min_age_steps = static_cast<int>(ini.getInt(s, "min_age_steps", min_age_steps));
+        same_point_m = ini.getDouble(s, "same_point_m", same_point_m);
+        gate_sigma = ini.getDouble(s, "gate_sigma", gate_sigma);
+        descriptor_scale = ini.getDouble(s, "descriptor_scale", descriptor_scale);
+        association_margin = ini.getDouble(s, "association_margin", association_margin);
+        context_blocks = static_cast<int>(ini.getInt(s, "context_blocks", context_blocks));
+        validate(ini.name(), s, &ini);
+    }
+    catch (...)
+    {
+        *this = before;
+        throw;
+    }
 }
 
 void LandmarkConfig::validate(const std::string& where, const std::string& s, const config::IniReader* ini) const

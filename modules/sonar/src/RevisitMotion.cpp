@@ -12,16 +12,26 @@ namespace amm::sonar
 {
 void RevisitConfig::fromIni(config::IniReader& ini, const std::string& s)
 {
-    ini.claimSection(s);
-    window_blocks = static_cast<int>(ini.getInt(s, "window_blocks", window_blocks));
-    window_stride_blocks = static_cast<int>(ini.getInt(s, "window_stride_blocks", window_stride_blocks));
-    max_keypoints_per_window = static_cast<int>(ini.getInt(s, "max_keypoints_per_window", max_keypoints_per_window));
-    max_distance_m = ini.getDouble(s, "max_distance_m", max_distance_m);
-    max_heading_difference_deg = ini.getDouble(s, "max_heading_difference_deg", max_heading_difference_deg);
-    opposite_headings = ini.getBool(s, "opposite_headings", opposite_headings);
-    min_time_gap_s = ini.getDouble(s, "min_time_gap_s", min_time_gap_s);
-    match.fromIni(ini, s);
-    validate(ini.name(), s, &ini);
+    // Assigned key by key, then validated: a rejected file leaves *this as it was.
+    const RevisitConfig before = *this;
+    try
+    {
+        ini.claimSection(s);
+        window_blocks = static_cast<int>(ini.getInt(s, "window_blocks", window_blocks));
+        window_stride_blocks = static_cast<int>(ini.getInt(s, "window_stride_blocks", window_stride_blocks));
+        max_keypoints_per_window = static_cast<int>(ini.getInt(s, "max_keypoints_per_window", max_keypoints_per_window));
+        max_distance_m = ini.getDouble(s, "max_distance_m", max_distance_m);
+        max_heading_difference_deg = ini.getDouble(s, "max_heading_difference_deg", max_heading_difference_deg);
+        opposite_headings = ini.getBool(s, "opposite_headings", opposite_headings);
+        min_time_gap_s = ini.getDouble(s, "min_time_gap_s", min_time_gap_s);
+        match.fromIni(ini, s);
+        validate(ini.name(), s, &ini);
+    }
+    catch (...)
+    {
+        *this = before;
+        throw;
+    }
 }
 
 void RevisitConfig::validate(const std::string& where, const std::string& s, const config::IniReader* ini) const

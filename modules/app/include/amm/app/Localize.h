@@ -10,10 +10,16 @@
 #include <vector>
 
 #include "amm/app/ProjectConfig.h"
+#include "amm/app/RawlogRun.h"
 #include "amm/data/Dataset.h"
 #include "amm/filter/ParticleFilter.h"
 #include "amm/io/Tum.h"
 #include "amm/motion/NoiseTable.h"
+
+namespace amm::io
+{
+class OutputDir;
+}
 
 namespace amm::app
 {
@@ -65,6 +71,12 @@ decltype(auto) withMotionModel(const motion::MotionConfig& m, F&& f)
 {
     return std::visit(std::forward<F>(f), m.noise);
 }
+
+/// amm-localize's work: the filter in `mode` over the run's rawlog with the
+/// configured motion model; stages trajectory.tum, steps.csv, config.ini and
+/// summary.json in `out` (the caller commits) and returns the summary. Oracle
+/// mode reads `true_params_file` (default: true_params.csv beside the rawlog).
+nlohmann::json localize(const RawlogRun& in, Mode mode, const std::string& true_params_file, io::OutputDir& out);
 
 /// Reads true_params.csv as amm-simulate writes it (one row per step); the
 /// simulated drift becomes the biases b_V, b_W at each step's control.
