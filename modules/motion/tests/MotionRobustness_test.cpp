@@ -1,21 +1,23 @@
 // Numerical robustness of the velocity model (issue 6 "Numerics"): extreme
 // controls, durations and variances give finite values or −inf, never NaN, and
-// TransitionDensity agrees with VelocityModel::logDensity wherever both are finite.
+// VelocityModel::Density agrees with VelocityModel::logDensity wherever both are finite.
 #include <gtest/gtest.h>
-#include <mrpt/random/RandomGenerators.h>
 
 #include <cmath>
 #include <string>
 
+#include "amm/core/Random.h"
+#include "amm/motion/OdometryModel.h"
 #include "amm/motion/VelocityModel.h"
 
 using namespace amm::motion;
+using Control = VelocityControl;
 
 namespace
 {
-MotionParams constantNoise(double s)
+VelocityNoise constantNoise(double s)
 {
-    MotionParams p;
+    VelocityNoise p;
     p.a = {{{0, 0, s}, {0, 0, s}, {0, 0, s}}};
     return p;
 }
@@ -25,12 +27,12 @@ bool finiteOrMinusInf(double x) { return std::isfinite(x) || x == -std::numeric_
 /// Samples x' ~ p(·|x, u), runs the inverse and both densities on it, on x' = x
 /// and on a far pose; everything must be finite or −inf, and the two density
 /// implementations agree where finite.
-void expectSane(const Control& u, const MotionParams& p, const std::string& what)
+void expectSane(const Control& u, const VelocityNoise& p, const std::string& what)
 {
     SCOPED_TRACE(what);
-    mrpt::random::CRandomGenerator rng(42);
-    const TransitionDensity f(u, p);
-    for (const Pose2 x : {Pose2{0, 0, 0}, Pose2{100, -50, 2.5}, Pose2{1e5, 1e5, -M_PI}})
+    amm::Rng rng = amm::Rng::stream(42, amm::Stream::Test);
+    const VelocityModel::Density f(u, p);
+    for (const Pose2 x : {Pose2{0, 0, 0}, Pose2{100, -50, 2.5}, Pose2{1e5, 1e5, -amm::kPi}})
     {
         std::vector<Pose2> targets{x, Pose2{x.x + 1e3, x.y - 1e3, x.yaw + 1.0}, Pose2{x.x, x.y, x.yaw + 0.3}};
         for (int k = 0; k < 50; ++k)
@@ -66,15 +68,15 @@ void expectSane(const Control& u, const MotionParams& p, const std::string& what
 }
 }  // namespace
 
-TEST(MotionRobustness, ZeroRotationalVelocity) { expectSane({3.0, 0.0, 1.0}, MotionParams{}, "w = 0"); }
+TEST(MotionRobustness, ZeroRotationalVelocity) { expectSane({3.0, 0.0, 1.0}, VelocityNoise{}, "w = 0"); }
 
-TEST(MotionRobustness, ZeroTranslationalVelocity) { expectSane({0.0, 0.1, 1.0}, MotionParams{}, "v = 0"); }
+TEST(MotionRobustness, ZeroTranslationalVelocity) { expectSane({0.0, 0.1, 1.0}, VelocityNoise{}, "v = 0"); }
 
-TEST(MotionRobustness, ZeroControls) { expectSane({0.0, 0.0, 1.0}, MotionParams{}, "v = w = 0"); }
+TEST(MotionRobustness, ZeroControls) { expectSane({0.0, 0.0, 1.0}, VelocityNoise{}, "v = w = 0"); }
 
-TEST(MotionRobustness, TinyDuration) { expectSane({3.0, 0.1, 1e-9}, MotionParams{}, "dt = 1e-9"); }
+TEST(MotionRobustness, TinyDuration) { expectSane({3.0, 0.1, 1e-9}, VelocityNoise{}, "dt = 1e-9"); }
 
-TEST(MotionRobustness, LargeDuration) { expectSane({3.0, 0.1, 1e4}, MotionParams{}, "dt = 1e4"); }
+TEST(MotionRobustness, LargeDuration) { expectSane({3.0, 0.1, 1e4}, VelocityNoise{}, "dt = 1e4"); }
 
 TEST(MotionRobustness, HugeVariances) { expectSane({3.0, 0.1, 1.0}, constantNoise(1e6), "variances 1e6"); }
 
@@ -90,10 +92,39 @@ TEST(MotionRobustness, SamePositionHasNoSpuriousBackwardBranch)
     // x' at x's position (chord 0): only the forward branch has density (the
     // backward one is a half turn); both implementations must agree.
     const Control u{0.0, 0.0, 1.0};
-    const MotionParams p;
+    const VelocityNoise p;
     const Pose2 x{1, 2, 0.3};
     const Pose2 xn{1, 2, 0.31};
     const double ld = VelocityModel::logDensity(x, xn, u, p);
     ASSERT_TRUE(std::isfinite(ld));
-    EXPECT_NEAR(TransitionDensity(u, p)(x, xn), ld, 1e-9);
+    EXPECT_NEAR(VelocityModel::Density(u, p)(x, xn), ld, 1e-9);
+}
+
+TEST(MotionRobustness, OdometryModelAtExtremeIncrementsAndVariances)
+{
+    // The odometry model's inverse is exact and its density a product of three
+    // Gaussians: finite everywhere for variances > 0, and the prepared Density
+    // agrees with logDensity, also across the ±π seam and for huge increments.
+    amm::Rng rng = amm::Rng::stream(43, amm::Stream::Test);
+    for (const OdometryControl u : {OdometryControl{0, 0, 0}, OdometryControl{1e5, -1e5, 3.1},
+                                    OdometryControl{1e-9, 0, -amm::kPi}, OdometryControl{0.3, 0.01, amm::kPi}})
+        for (const double s : {1e-12, 1e-4, 1e6})
+        {
+            OdometryNoise p;
+            p.a = {{{s, s, s}, {s, s, s}, {s, s, s}}};
+            const OdometryModel::Density f(u, p);
+            for (const Pose2 x : {Pose2{0, 0, 0}, Pose2{1e5, 1e5, -amm::kPi}})
+                for (int k = 0; k < 20; ++k)
+                {
+                    const Pose2 xn = k % 2 ? OdometryModel::sample(x, u, p, rng)
+                                           : Pose2{x.x + 1e3 * k, x.y - 1e3, wrapToPi(x.yaw + k)};
+                    ASSERT_TRUE(std::isfinite(xn.x) && std::isfinite(xn.y) && std::isfinite(xn.yaw));
+                    const double ld = OdometryModel::logDensity(x, xn, u, p);
+                    ASSERT_TRUE(finiteOrMinusInf(ld)) << ld;
+                    if (std::isfinite(ld))
+                        EXPECT_NEAR(f(x, xn), ld, 1e-9 * std::max(1.0, std::abs(ld)));
+                    else
+                        EXPECT_EQ(f(x, xn), ld);
+                }
+        }
 }

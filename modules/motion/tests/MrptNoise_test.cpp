@@ -10,6 +10,7 @@
 
 using namespace amm::motion;
 using Mrpt = mrpt::obs::CActionRobotMovement2D;
+using Control = OdometryControl;
 
 namespace
 {
@@ -19,7 +20,7 @@ std::vector<Control> increments()
     for (int i = 0; i < 200; ++i)
     {
         const double d = 0.02 + 0.002 * (i % 50), r = 0.01 * ((i % 7) - 3);
-        us.push_back(OdometryModel::control(d * std::cos(r / 2), d * std::sin(r / 2), r));
+        us.push_back({d * std::cos(r / 2), d * std::sin(r / 2), r});
     }
     return us;
 }
@@ -33,9 +34,10 @@ TEST(MrptNoise, ThrunAxisStdMatchesMrptsOwnSampler)
     o.thrunModel.alfa2_rot_trans = 0.01f;
     o.thrunModel.alfa3_trans_trans = 0.03f;
     o.thrunModel.alfa4_trans_rot = 0.002f;
-    const Control u = OdometryModel::control(0.3, 0.1, 0.2);
+    const Control u{0.3, 0.1, 0.2};
     Mrpt act;
-    act.computeFromOdometry(mrpt::poses::CPose2D(u.odo_x, u.odo_y, u.odo_yaw), o);
+    act.computeFromOdometry(mrpt::poses::CPose2D(u.dx, u.dy, u.dyaw), o);
+    // MRPT's own sampler draws from MRPT's global generator: seeded for a fixed sample.
     mrpt::random::getRandomGenerator().randomize(42);
     const int n = 100000;
     double m[3] = {0, 0, 0}, q[3] = {0, 0, 0};
@@ -57,8 +59,8 @@ TEST(MrptNoise, ThrunAxisStdMatchesMrptsOwnSampler)
 
 TEST(MrptNoise, ConstantNoiseFitsGaussianMinStdExactly)
 {
-    MotionParams p = MotionParams::odometryDefaults();
-    constexpr double kDeg = M_PI / 180.0;
+    OdometryNoise p;
+    constexpr double kDeg = amm::kDegToRad;
     p.a = {{{1e-12, 1e-12, 0.02 * 0.02}, {1e-12, 1e-12, 0.02 * 0.02}, {1e-12, 1e-12, (1.5 * kDeg) * (1.5 * kDeg)}}};
     const MrptFit fit = fitMrpt(p, increments(), Mrpt::mmGaussian);
     EXPECT_EQ(fit.options.modelSelection, Mrpt::mmGaussian);
@@ -74,7 +76,7 @@ TEST(MrptNoise, ThrunFitReproducesAThrunLikeModel)
 {
     // Our model with variances of Thrun's form (cross terms aside): the fit
     // must find a close Thrun model, and report its error honestly.
-    MotionParams p = MotionParams::odometryDefaults();
+    OdometryNoise p;
     p.a = {{{0.05 * 0.05, 1e-12, 1e-6}, {1e-12, 1e-12, 1e-6}, {0.03 * 0.03, 0.1 * 0.1, 1e-6}}};
     const MrptFit fit = fitMrpt(p, increments(), Mrpt::mmThrun);
     EXPECT_LT(fit.rms_rel_error, 0.25);
@@ -87,4 +89,16 @@ TEST(MrptNoise, ThrunFitReproducesAThrunLikeModel)
     EXPECT_EQ(dummy.options.gaussianModel.a1, def.gaussianModel.a1);
     EXPECT_EQ(dummy.options.gaussianModel.a4, def.gaussianModel.a4);
     EXPECT_NE(dummy.options.gaussianModel.minStdXY, def.gaussianModel.minStdXY);
+}
+
+TEST(MrptNoise, OurAxisStdIsTheSquareRootOfTheChannelVariances)
+{
+    OdometryNoise p;
+    p.a = {{{0.004, 0.0009, 1e-4}, {0.0004, 0.0025, 4e-4}, {0.0016, 0.01, 2.5e-5}}};
+    const Control u{0.3, -0.4, -0.2};  // d = 0.5, |Δφ| = 0.2
+    const AxisStd a = axisStd(p, u);
+    EXPECT_NEAR(a.x, std::sqrt(0.25 * 0.004 + 0.04 * 0.0009 + 1e-4), 1e-15);
+    EXPECT_NEAR(a.y, std::sqrt(0.25 * 0.0004 + 0.04 * 0.0025 + 4e-4), 1e-15);
+    EXPECT_NEAR(a.yaw, std::sqrt(0.25 * 0.0016 + 0.04 * 0.01 + 2.5e-5), 1e-15);
+    EXPECT_THROW(fitMrpt(p, {}, Mrpt::mmGaussian), std::invalid_argument);
 }

@@ -1,17 +1,23 @@
 #include "amm/motion/VelocityModel.h"
 
 #include <gtest/gtest.h>
-#include <mrpt/random/RandomGenerators.h>
 
 #include <Eigen/Dense>
 
+#include "amm/core/Random.h"
+
 using namespace amm::motion;
+using amm::Rng;
+using amm::Stream;
+using Control = VelocityControl;
 
 namespace
 {
-MotionParams noise(double sV, double sW, double sG)
+constexpr double kPi = amm::kPi;
+
+VelocityNoise noise(double sV, double sW, double sG)
 {
-    MotionParams p;
+    VelocityNoise p;
     p.a = {{{0, 0, sV}, {0, 0, sW}, {0, 0, sG}}};
     return p;
 }
@@ -33,26 +39,26 @@ Pose2 eulerIntegrate(Pose2 x, const Velocities& vel, double dt, int steps = 2000
 
 /// ∫ p(x'|x,u) dx' on a polar grid around x: (a, b) = c·(cos α, sin α), dA = c dc dα,
 /// θ' over one full period. Midpoint rule (spectrally accurate in the periodic α, θ').
-double integrateDensity(const Control& u, const MotionParams& p, bool forward_only = false)
+double integrateDensity(const Control& u, const VelocityNoise& p, bool forward_only = false)
 {
     const Pose2 x{0.0, 0.0, 0.0};
-    const double sV = p.variance(Channel::V, u.v, u.w);
+    const double sV = p.variance(VelocityModel::V, VelocityModel::regressor(u));
     const double cmax = (std::abs(u.v) + 7.0 * std::sqrt(sV)) * u.dt;
     // Midpoint rule: spacing in θ' below σ_Γ keeps the periodic error ~exp(−2π²σ²/h²).
     const int nc = 300, na = 360, nt = 72;
-    const double hc = cmax / nc, ha = 2 * M_PI / na, ht = 2 * M_PI / nt;
+    const double hc = cmax / nc, ha = 2 * kPi / na, ht = 2 * kPi / nt;
     double sum = 0;
     for (int i = 0; i < nc; ++i)
     {
         const double c = (i + 0.5) * hc;
         for (int j = 0; j < na; ++j)
         {
-            const double al = -M_PI + (j + 0.5) * ha;
+            const double al = -kPi + (j + 0.5) * ha;
             const Pose2 base{c * std::cos(al), c * std::sin(al), 0.0};
             for (int k = 0; k < nt; ++k)
             {
                 Pose2 xn = base;
-                xn.yaw = -M_PI + (k + 0.5) * ht;
+                xn.yaw = -kPi + (k + 0.5) * ht;
                 double ld;
                 if (forward_only)
                     ld = VelocityModel::branchLogDensity(VelocityModel::inverse(x, xn, u.dt).forward, u, p);
@@ -84,10 +90,10 @@ TEST(VelocityModel, QuarterCircleByHand)
 {
     // v = 1, w = π/2 for 1 s from the origin, heading +x: a left quarter circle of
     // radius 2/π ending at (2/π, 2/π) heading +y.
-    const Pose2 r = VelocityModel::propagate({0, 0, 0}, {1.0, M_PI / 2, 0.0}, 1.0);
-    EXPECT_NEAR(r.x, 2 / M_PI, 1e-12);
-    EXPECT_NEAR(r.y, 2 / M_PI, 1e-12);
-    EXPECT_NEAR(r.yaw, M_PI / 2, 1e-12);
+    const Pose2 r = VelocityModel::propagate({0, 0, 0}, {1.0, kPi / 2, 0.0}, 1.0);
+    EXPECT_NEAR(r.x, 2 / kPi, 1e-12);
+    EXPECT_NEAR(r.y, 2 / kPi, 1e-12);
+    EXPECT_NEAR(r.yaw, kPi / 2, 1e-12);
 }
 
 TEST(VelocityModel, ContinuousAcrossZeroTurnRate)
@@ -108,7 +114,7 @@ TEST(VelocityModel, ContinuousAcrossZeroTurnRate)
     EXPECT_NEAR(s.y, x.y + 6.0 * std::sin(x.yaw), 1e-12);
     // The density is continuous too (series branch of the inverse at b → 0).
     const Control u{3.0, 0.0, dt};
-    const MotionParams p = noise(0.5, 0.05, 0.01);
+    const VelocityNoise p = noise(0.5, 0.05, 0.01);
     const double l0 = VelocityModel::logDensity(x, s, u, p);
     Pose2 s2 = s;
     s2.x += 1e-9;
@@ -118,12 +124,12 @@ TEST(VelocityModel, ContinuousAcrossZeroTurnRate)
 
 TEST(VelocityModel, InverseOfSampleReturnsTheSampledNoise)
 {
-    mrpt::random::CRandomGenerator rng(42);
+    Rng rng = Rng::stream(42, Stream::Test);
     const Pose2 x{10.0, -3.0, 2.5};
     int backward = 0;
     for (const Control u : {Control{3, 0.1, 1}, Control{0.2, 0.0, 1}, Control{0.0, 0.3, 0.5}, Control{1, -0.5, 2}})
     {
-        const MotionParams p = noise(0.05, 0.02, 0.01);
+        const VelocityNoise p = noise(0.05, 0.02, 0.01);
         for (int i = 0; i < 2000; ++i)
         {
             const Velocities vel = VelocityModel::sampleVelocities(u, p, rng);
@@ -141,10 +147,10 @@ TEST(VelocityModel, InverseOfSampleReturnsTheSampledNoise)
 
 TEST(VelocityModel, MonteCarloMomentsMatchLinearisedModel)
 {
-    mrpt::random::CRandomGenerator rng(7);
+    Rng rng = Rng::stream(7, Stream::Test);
     const Pose2 x{1.0, 2.0, 0.3};
     const Control u{3.0, 0.1, 1.0};
-    const MotionParams p = noise(0.01, 1e-4, 1e-4);
+    const VelocityNoise p = noise(0.01, 1e-4, 1e-4);
     const int n = 200000;
     Eigen::Vector3d mean = Eigen::Vector3d::Zero();
     Eigen::Matrix3d m2 = Eigen::Matrix3d::Zero();
@@ -238,34 +244,34 @@ TEST(VelocityModel, ForwardBranchAloneLosesMassWhenTheVehicleCanMoveBackwards)
 {
     // docs/motion-models.md: at v = 0.2, s_V = 0.05 the backward branch holds ~18 % of the mass.
     const Control u{0.2, 0.0, 1};
-    const MotionParams p = noise(0.05, 0.02, 0.01);
+    const VelocityNoise p = noise(0.05, 0.02, 0.01);
     const double fwd = integrateDensity(u, p, true);
     EXPECT_NEAR(1.0 - fwd, 0.186, 0.01);  // P(V < 0) = Φ(−0.2/√0.05)
 }
 
 TEST(VelocityModel, WrapToPi)
 {
-    EXPECT_DOUBLE_EQ(wrapToPi(M_PI), M_PI);
-    EXPECT_NEAR(wrapToPi(-M_PI), M_PI, 1e-15);
-    EXPECT_NEAR(wrapToPi(3 * M_PI / 2), -M_PI / 2, 1e-15);
-    EXPECT_NEAR(wrapToPi(-7.0), -7.0 + 2 * M_PI, 1e-15);
+    EXPECT_DOUBLE_EQ(wrapToPi(kPi), kPi);
+    EXPECT_NEAR(wrapToPi(-kPi), kPi, 1e-15);
+    EXPECT_NEAR(wrapToPi(3 * kPi / 2), -kPi / 2, 1e-15);
+    EXPECT_NEAR(wrapToPi(-7.0), -7.0 + 2 * kPi, 1e-15);
 }
 
 TEST(VelocityModel, PreparedTransitionDensityEqualsLogDensity)
 {
-    mrpt::random::CRandomGenerator rng(3);
+    Rng rng = Rng::stream(3, Stream::Test);
     for (const Control u : {Control{3, 0.1, 1}, Control{0.2, 0.0, 1}, Control{0.0, 0.3, 0.5}, Control{1, -0.5, 2}})
     {
-        MotionParams p = noise(0.05, 0.02, 0.01);
+        VelocityNoise p = noise(0.05, 0.02, 0.01);
         p.b = {0.1, -0.02, 0.003};
-        const TransitionDensity f(u, p);
+        const VelocityModel::Density f(u, p);
         for (int i = 0; i < 3000; ++i)
         {
-            const Pose2 x{rng.drawUniform(-5, 5), rng.drawUniform(-5, 5), rng.drawUniform(-M_PI, M_PI)};
+            const Pose2 x{rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(-kPi, kPi)};
             // near the model's mass and far from it (including backward moves)
             const Pose2 xn = i % 2 ? VelocityModel::sample(x, u, p, rng)
-                                   : Pose2{x.x + rng.drawUniform(-3, 3), x.y + rng.drawUniform(-3, 3),
-                                           rng.drawUniform(-M_PI, M_PI)};
+                                   : Pose2{x.x + rng.uniform(-3, 3), x.y + rng.uniform(-3, 3),
+                                           rng.uniform(-kPi, kPi)};
             const double ref = VelocityModel::logDensity(x, xn, u, p);
             const double got = f(x, xn);
             if (std::isinf(ref))
@@ -274,4 +280,97 @@ TEST(VelocityModel, PreparedTransitionDensityEqualsLogDensity)
                 ASSERT_NEAR(got, ref, 1e-9 * std::max(1.0, std::abs(ref))) << i;
         }
     }
+}
+
+TEST(VelocityModel, ThesisDefaultsAndTheGammaChannel)
+{
+    const VelocityNoise n;
+    for (int c : {VelocityModel::V, VelocityModel::W})
+        for (int k = 0; k < 3; ++k) EXPECT_EQ(n.a[c][k], 0.05) << c << k;
+    EXPECT_EQ(n.a[VelocityModel::G][0], 0.0);
+    EXPECT_EQ(n.a[VelocityModel::G][1], 0.0);
+    EXPECT_EQ(n.a[VelocityModel::G][2], 1e-4);
+    for (double b : n.b) EXPECT_EQ(b, 0.0);
+    EXPECT_FALSE(n.learnGamma());
+    EXPECT_TRUE(n.learn[VelocityModel::V] && n.learn[VelocityModel::W]);
+    EXPECT_FALSE(n.learn_bias);
+    VelocityNoise g = n;
+    g.setLearnGamma(true);
+    EXPECT_TRUE(g.learn[VelocityModel::G]);
+    // Channels are plain ints indexing the table; the regressor is (v, w).
+    const Regressor r = VelocityModel::regressor({3.0, -0.1, 2.0});
+    EXPECT_EQ(r.r1, 3.0);
+    EXPECT_EQ(r.r2, -0.1);
+    EXPECT_DOUBLE_EQ(n.variance(VelocityModel::W, r), 9 * 0.05 + 0.01 * 0.05 + 0.05);
+    const auto k = VelocityModel::proposalInflation(9.0, 25.0);
+    EXPECT_EQ(k[VelocityModel::V], 9.0);
+    EXPECT_EQ(k[VelocityModel::W], 9.0);
+    EXPECT_EQ(k[VelocityModel::G], 25.0);
+}
+
+TEST(VelocityModel, DeadReckoningIntegratesTheControlsWithoutNoise)
+{
+    const Pose2 x0{200, 170, 0};
+    const std::vector<Control> us{{3, 0.1, 1}, {2, -0.2, 0.5}, {0, 0.3, 2}, {-1, 0, 1}};
+    const auto xs = VelocityModel::deadReckoning(x0, us);
+    ASSERT_EQ(xs.size(), us.size() + 1);
+    EXPECT_EQ(xs[0].x, x0.x);
+    for (size_t k = 0; k < us.size(); ++k)
+    {
+        const Pose2 e = VelocityModel::propagate(xs[k], {us[k].v, us[k].w, 0.0}, us[k].dt);
+        EXPECT_EQ(xs[k + 1].x, e.x);
+        EXPECT_EQ(xs[k + 1].y, e.y);
+        EXPECT_EQ(xs[k + 1].yaw, e.yaw);
+    }
+    EXPECT_NEAR(xs[4].x, xs[3].x - std::cos(xs[3].yaw), 1e-12);  // 1 m backwards
+}
+
+TEST(VelocityModel, KernelOverParticlesEqualsLogDensity)
+{
+    Rng rng = Rng::stream(4, Stream::Test);
+    const Control u{2.0, 0.2, 1.0};
+    VelocityNoise p = noise(0.05, 0.02, 0.01);
+    p.b = {0.05, -0.01, 0.002};
+    PoseArray ps;
+    ps.resize(200);
+    for (size_t i = 0; i < ps.size(); ++i)
+        ps.set(i, {rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(-kPi, kPi)});
+    const VelocityModel::Kernel kernel(ps, u, p);
+    for (size_t i = 0; i < ps.size(); ++i)
+    {
+        const Pose2 x = VelocityModel::state(ps, i);
+        EXPECT_EQ(x.x, ps.x[i]);
+        const Pose2 xn = i % 2 ? VelocityModel::sample(x, u, p, rng) : Pose2{x.x + 1, x.y - 0.5, x.yaw + 0.2};
+        const double ref = VelocityModel::logDensity(x, xn, u, p);
+        ASSERT_NEAR(kernel(i, xn), ref, 1e-9 * std::max(1.0, std::abs(ref))) << i;
+    }
+}
+
+TEST(VelocityModel, BranchMomentsForTheMStep)
+{
+    // A move that both branches explain (wide V and W noise, so that the
+    // backward branch's near-full circle is plausible too): the moments are the
+    // branch-weighted deviations from the command; the Γ deviation is Γ.
+    const Control u{0.2, 0.05, 1.0};
+    const VelocityNoise p = noise(10.0, 10.0, 0.01);
+    const Pose2 x{1, 2, 0.3};
+    const Pose2 xn = VelocityModel::propagate(x, {0.05, 0.1, 0.02}, u.dt);
+    const auto t = VelocityModel::transition(x, xn, u);
+    ASSERT_TRUE(VelocityModel::finite(t));
+    const double pf = VelocityModel::forwardBranchProbability(t, u, p);
+    EXPECT_GT(pf, 0.01);
+    EXPECT_LT(pf, 0.99);
+    const auto m = VelocityModel::moments(t, u, p);
+    const double df[3] = {t.forward.vel.V - u.v, t.forward.vel.W - u.w, t.forward.vel.G};
+    const double db[3] = {t.backward.vel.V - u.v, t.backward.vel.W - u.w, t.backward.vel.G};
+    for (int c = 0; c < 3; ++c)
+    {
+        EXPECT_NEAR(m[c].m1, pf * df[c] + (1 - pf) * db[c], 1e-12) << c;
+        EXPECT_NEAR(m[c].m2, pf * df[c] * df[c] + (1 - pf) * db[c] * db[c], 1e-12) << c;
+    }
+    EXPECT_NEAR(t.forward.vel.V, 0.05, 1e-9);
+    EXPECT_NEAR(t.forward.vel.G, 0.02, 1e-9);
+    // The forward branch's posterior is its share of the two-branch density.
+    const double lf = VelocityModel::branchLogDensity(t.forward, u, p);
+    EXPECT_NEAR(std::log(pf), lf - VelocityModel::logDensity(x, xn, u, p), 1e-9);
 }
