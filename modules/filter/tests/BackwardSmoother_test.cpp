@@ -2,10 +2,9 @@
 // check_kalman.py): on a 1-D linear-Gaussian model the smoothed moments must match
 // the Kalman + RTS smoother within the Monte Carlo spread of the estimator itself.
 //
-// Model (x in ParticleSet::x, y = yaw = 0):
+// Model LinearGaussian1D, a smoother model of its own (BackwardSmoother.h):
 //   x_0 ~ N(0, P0),  x_t = ρ x_{t−1} + N(0, q),  y_t = x_t + N(0, r),  t = 1..T
 // (no observation at t = 0, as in the filter: record 0 is the initial set).
-#include "ThesisWorld.h"
 #include "amm/filter/BackwardSmoother.h"
 
 #include <gtest/gtest.h>
@@ -15,33 +14,61 @@
 #include <cstdio>
 #include <numeric>
 
-#include "amm/filter/Resampling.h"
+#include "TestWorld.h"
 #include "amm/config/IniReader.h"
+#include "amm/core/Math.h"
+#include "amm/core/Random.h"
+#include "amm/filter/Resampling.h"
 
 using namespace amm;
-using filter::StepRecord;
 
 namespace
 {
 constexpr double kRho = 0.9, kQ = 1.0, kR = 0.5, kP0 = 4.0;
 
-struct LinearGaussian
+/// The 1-D linear-Gaussian transition x' = ρ x + N(0, q) as a smoother model:
+/// the state is a double, a step's particles a vector of them.
+struct LinearGaussian1D
 {
-    double operator()(const motion::Pose2& x, const motion::Pose2& xn, const motion::Control&) const
+    using State = double;
+    using Particles = std::vector<double>;
+    /// The step index t of u_t (only to check which control a result reports).
+    struct Control
     {
-        return motion::logNormal(xn.x - kRho * x.x, kQ);
-    }
+        size_t step = 0;
+    };
+    struct Noise
+    {
+        double rho = kRho, q = kQ;
+    };
+    static double state(const Particles& ps, size_t i) { return ps[i]; }
+    /// log f(x' | x_t^i) = log N(x' − ρ·x_t^i; q) over one step's particles.
+    class Kernel
+    {
+       public:
+        Kernel(const Particles& ps, const Control&, const Noise& n) : ps_(&ps), n_(n) {}
+        double operator()(size_t i, double xn) const { return logNormal(xn - n_.rho * (*ps_)[i], n_.q); }
+
+       private:
+        const Particles* ps_;
+        Noise n_;
+    };
 };
+using Model = LinearGaussian1D;
+using Record = filter::StepRecord<std::vector<double>, Model::Control>;
+using Result = filter::SmootherResultOf<Model>;
+using Window = filter::HistoryWindow<Record>;
+const Model::Noise kTheta{};
 
 std::vector<double> simulateObservations(size_t T, uint32_t seed)
 {
-    mrpt::random::CRandomGenerator rng(seed);
-    double x = std::sqrt(kP0) * rng.drawGaussian1D_normalized();
+    Rng rng = Rng::stream(seed, Stream::Test);
+    double x = std::sqrt(kP0) * rng.gaussian();
     std::vector<double> y(T + 1, 0.0);  // y[0] unused
     for (size_t t = 1; t <= T; ++t)
     {
-        x = kRho * x + std::sqrt(kQ) * rng.drawGaussian1D_normalized();
-        y[t] = x + std::sqrt(kR) * rng.drawGaussian1D_normalized();
+        x = kRho * x + std::sqrt(kQ) * rng.gaussian();
+        y[t] = x + std::sqrt(kR) * rng.gaussian();
     }
     return y;
 }
@@ -77,23 +104,23 @@ void rtsSmoother(const std::vector<double>& y, std::vector<double>& ms, std::vec
 /// particles after propagation, the normalised log-weights after the observation
 /// and before resampling, and the ancestors a_t^i into record t−1 (identity when
 /// step t−1 did not resample, weights then carried over).
-std::vector<StepRecord> bootstrapFilter(const std::vector<double>& y, size_t N, double beta,
-                                        filter::Resampling scheme, uint32_t seed)
+std::vector<Record> bootstrapFilter(const std::vector<double>& y, size_t N, double beta, filter::Resampling scheme,
+                                    uint32_t seed)
 {
-    mrpt::random::CRandomGenerator rng(seed);
+    Rng rng = Rng::stream(seed, Stream::Test, 1);
     const size_t T = y.size() - 1;
-    std::vector<StepRecord> h;
-    StepRecord r0;
+    std::vector<Record> h;
+    Record r0;
     r0.particles.resize(N);
-    for (size_t i = 0; i < N; ++i) r0.particles.x[i] = std::sqrt(kP0) * rng.drawGaussian1D_normalized();
+    for (size_t i = 0; i < N; ++i) r0.particles[i] = std::sqrt(kP0) * rng.gaussian();
     r0.logw.assign(N, -std::log(double(N)));
     h.push_back(r0);
     std::vector<double> w;
     for (size_t t = 1; t <= T; ++t)
     {
-        const StepRecord& prev = h.back();
-        StepRecord r;
-        r.u = {0.0, 0.0, 1.0};
+        const Record& prev = h.back();
+        Record r;
+        r.u = {t};
         r.particles.resize(N);
         filter::normaliseLogWeights(prev.logw, w);
         std::vector<uint32_t> a(N);
@@ -110,8 +137,8 @@ std::vector<StepRecord> bootstrapFilter(const std::vector<double>& y, size_t N, 
         }
         for (size_t i = 0; i < N; ++i)
         {
-            r.particles.x[i] = kRho * prev.particles.x[a[i]] + std::sqrt(kQ) * rng.drawGaussian1D_normalized();
-            logw[i] += motion::logNormal(y[t] - r.particles.x[i], kR);
+            r.particles[i] = kRho * prev.particles[a[i]] + std::sqrt(kQ) * rng.gaussian();
+            logw[i] += logNormal(y[t] - r.particles[i], kR);
         }
         const double lse = filter::normaliseLogWeights(logw, w);
         for (auto& l : logw) l -= lse;
@@ -123,7 +150,7 @@ std::vector<StepRecord> bootstrapFilter(const std::vector<double>& y, size_t N, 
 }
 
 /// Per-step sample mean and variance (divisor M−1) of the trajectories' x.
-void trajectoryMoments(const filter::SmootherResult& res, std::vector<double>& mean, std::vector<double>& var)
+void trajectoryMoments(const Result& res, std::vector<double>& mean, std::vector<double>& var)
 {
     const size_t L = res.t1 - res.t0 + 1, M = res.trajectories.size();
     mean.assign(L, 0.0);
@@ -131,9 +158,9 @@ void trajectoryMoments(const filter::SmootherResult& res, std::vector<double>& m
     for (size_t k = 0; k < L; ++k)
     {
         double s = 0, s2 = 0;
-        for (const auto& tr : res.trajectories) s += tr.pose[k].x;
+        for (const auto& tr : res.trajectories) s += tr.pose[k];
         const double m = s / double(M);
-        for (const auto& tr : res.trajectories) s2 += (tr.pose[k].x - m) * (tr.pose[k].x - m);
+        for (const auto& tr : res.trajectories) s2 += (tr.pose[k] - m) * (tr.pose[k] - m);
         mean[k] = m;
         var[k] = s2 / double(M - 1);
     }
@@ -161,8 +188,8 @@ Agreement compareWithRts(const std::vector<double>& y, size_t N, double beta, fi
     for (size_t r = 0; r < R; ++r)
     {
         const auto h = bootstrapFilter(y, N, beta, scheme, 1000 + uint32_t(r));
-        mrpt::random::CRandomGenerator rng(5000 + uint32_t(r));
-        const filter::SmootherResult res = smooth(filter::HistoryWindow(h, 0, 0, L - 1), rng);
+        Rng rng = Rng::stream(5000 + r, Stream::Smoother);
+        const Result res = smooth(Window(h, 0, 0, L - 1), rng);
         trajectoryMoments(res, em[r], ev[r]);
         acc += res.acceptanceRate() / double(R);
     }
@@ -217,8 +244,8 @@ TEST(BackwardSmoother, FfbsiMatchesRtsOnLinearGaussian)
     const auto y = simulateObservations(kT, 7);
     const Agreement a = compareWithRts(
         y, kN, 0.5, filter::Resampling::Systematic, kRuns,
-        [](const filter::HistoryWindow& w, mrpt::random::CRandomGenerator& rng)
-        { return filter::ffbsi(w, kM, LinearGaussian{}, rng); },
+        [](const Window& w, Rng& rng)
+        { return filter::ffbsi<Model>(w, kM, kTheta, rng); },
         "FFBSi (ESS 0.5, systematic)");
     expectAgrees(a);
 }
@@ -231,8 +258,8 @@ TEST(BackwardSmoother, ImhMatchesRtsWithMultinomialResamplingEveryStep)
     {
         const Agreement a = compareWithRts(
             y, kN, 1.0, filter::Resampling::Multinomial, kRuns,
-            [K](const filter::HistoryWindow& w, mrpt::random::CRandomGenerator& rng)
-            { return filter::imhBackward(w, kM, K, LinearGaussian{}, rng); },
+            [K](const Window& w, Rng& rng)
+            { return filter::imhBackward<Model>(w, kM, K, kTheta, rng); },
             K == 1 ? "IMH K=1 (multinomial every step)" : "IMH K=3 (multinomial every step)");
         expectAgrees(a);
     }
@@ -245,8 +272,8 @@ TEST(BackwardSmoother, ImhMatchesRtsWithTheFiltersDefaultResampling)
     const auto y = simulateObservations(kT, 7);
     const Agreement a = compareWithRts(
         y, kN, 0.5, filter::Resampling::Systematic, kRuns,
-        [](const filter::HistoryWindow& w, mrpt::random::CRandomGenerator& rng)
-        { return filter::imhBackward(w, kM, 2, LinearGaussian{}, rng); },
+        [](const Window& w, Rng& rng)
+        { return filter::imhBackward<Model>(w, kM, 2, kTheta, rng); },
         "IMH K=2 (ESS 0.5, systematic)");
     expectAgrees(a);
 }
@@ -257,11 +284,11 @@ TEST(BackwardSmoother, IgnoringTheWeightsGivesTheWrongAnswer)
     const auto y = simulateObservations(kT, 7);
     const Agreement a = compareWithRts(
         y, kN, 1.0, filter::Resampling::Multinomial, kRuns,
-        [](const filter::HistoryWindow& w, mrpt::random::CRandomGenerator& rng)
+        [](const Window& w, Rng& rng)
         {
-            std::vector<StepRecord> flat = *w.history;
+            std::vector<Record> flat = *w.history;
             for (auto& r : flat) r.logw.assign(r.logw.size(), -std::log(double(r.logw.size())));
-            return filter::ffbsi(filter::HistoryWindow(flat, 0, w.t0, w.t1), kM, LinearGaussian{}, rng);
+            return filter::ffbsi<Model>(Window(flat, 0, w.t0, w.t1), kM, kTheta, rng);
         },
         "FFBSi with uniform weights");
     EXPECT_GT(a.max_abs_z_mean, 20.0);
@@ -272,7 +299,7 @@ namespace
 {
 /// Exact marginals of FFBSi given one particle system (forward filtering–backward
 /// smoothing, O(N²·T)): ω_{t|T}^i = w_t^i Σ_j ω_{t+1|T}^j f(x_{t+1}^j|x_t^i) / Σ_k w_t^k f(x_{t+1}^j|x_t^k).
-std::vector<std::vector<double>> ffbsmMarginals(const std::vector<StepRecord>& h)
+std::vector<std::vector<double>> ffbsmMarginals(const std::vector<Record>& h, const Model::Noise& theta = kTheta)
 {
     const size_t L = h.size(), N = h[0].particles.size();
     std::vector<std::vector<double>> om(L, std::vector<double>(N));
@@ -284,14 +311,14 @@ std::vector<std::vector<double>> ffbsmMarginals(const std::vector<StepRecord>& h
         {
             double den = 0;
             for (size_t k = 0; k < N; ++k)
-                den += std::exp(h[t].logw[k]) * std::exp(LinearGaussian{}(h[t].particles.pose(k), h[t + 1].particles.pose(j), {}));
+                den += std::exp(h[t].logw[k]) * std::exp(logNormal(h[t + 1].particles[j] - theta.rho * h[t].particles[k], theta.q));
             f[j] = om[t + 1][j] / den;
         }
         for (size_t i = 0; i < N; ++i)
         {
             double s = 0;
             for (size_t j = 0; j < N; ++j)
-                s += f[j] * std::exp(LinearGaussian{}(h[t].particles.pose(i), h[t + 1].particles.pose(j), {}));
+                s += f[j] * std::exp(logNormal(h[t + 1].particles[j] - theta.rho * h[t].particles[i], theta.q));
             om[t][i] = std::exp(h[t].logw[i]) * s;
         }
     }
@@ -299,7 +326,7 @@ std::vector<std::vector<double>> ffbsmMarginals(const std::vector<StepRecord>& h
 }
 
 /// max over steps of |trajectory mean − exact marginal mean| / (sd_ω/√M).
-double maxZAgainstMarginals(const filter::SmootherResult& res, const std::vector<StepRecord>& h,
+double maxZAgainstMarginals(const Result& res, const std::vector<Record>& h,
                             const std::vector<std::vector<double>>& om)
 {
     std::vector<double> m, v;
@@ -308,8 +335,8 @@ double maxZAgainstMarginals(const filter::SmootherResult& res, const std::vector
     for (size_t k = 0; k < m.size(); ++k)
     {
         double mu = 0, s2 = 0;
-        for (size_t i = 0; i < om[k].size(); ++i) mu += om[k][i] * h[k].particles.x[i];
-        for (size_t i = 0; i < om[k].size(); ++i) s2 += om[k][i] * std::pow(h[k].particles.x[i] - mu, 2);
+        for (size_t i = 0; i < om[k].size(); ++i) mu += om[k][i] * h[k].particles[i];
+        for (size_t i = 0; i < om[k].size(); ++i) s2 += om[k][i] * std::pow(h[k].particles[i] - mu, 2);
         worst = std::max(worst, std::abs(m[k] - mu) / std::sqrt(s2 / double(res.trajectories.size())));
     }
     return worst;
@@ -325,17 +352,38 @@ TEST(BackwardSmoother, ImhWithManyStepsApproachesFfbsiMarginalsOnOneParticleSyst
     const auto y = simulateObservations(T, 11);
     const auto h = bootstrapFilter(y, N, 0.5, filter::Resampling::Systematic, 3);
     const auto om = ffbsmMarginals(h);
-    const filter::HistoryWindow w(h, 0, 0, T);
-    mrpt::random::CRandomGenerator rng(17);
-    const double zf = maxZAgainstMarginals(filter::ffbsi(w, M, LinearGaussian{}, rng), h, om);
-    const auto imh50 = filter::imhBackward(w, M, 50, LinearGaussian{}, rng);
+    const Window w(h, 0, 0, T);
+    Rng rng = Rng::stream(17, Stream::Smoother);
+    const double zf = maxZAgainstMarginals(filter::ffbsi<Model>(w, M, kTheta, rng), h, om);
+    const auto imh50 = filter::imhBackward<Model>(w, M, 50, kTheta, rng);
     const double z50 = maxZAgainstMarginals(imh50, h, om);
-    const double z1 = maxZAgainstMarginals(filter::imhBackward(w, M, 1, LinearGaussian{}, rng), h, om);
+    const double z1 = maxZAgainstMarginals(filter::imhBackward<Model>(w, M, 1, kTheta, rng), h, om);
     std::printf("max z vs FFBSm marginals over %zu steps: FFBSi %.2f, IMH K=50 %.2f (acceptance %.3f), IMH K=1 %.2f\n",
                 T + 1, zf, z50, imh50.acceptanceRate(), z1);
     // 21 steps, z ~ N(0, 1) (M = 4000 i.i.d. draws): P(max |z| > 4) ≈ 1.3e-3.
     EXPECT_LT(zf, 4.0);
     EXPECT_LT(z50, 4.0);
+}
+
+TEST(BackwardSmoother, TheKernelIsBuiltFromTheGivenNoise)
+{
+    // θ reaches the model's Kernel: with θ' = (ρ = −0.9, q = 0.5) instead of
+    // the filter's (0.9, 1), FFBSi reproduces the FFBSm marginals under θ' and
+    // not those under θ (on the same particle system).
+    const size_t T = 10, N = 150, M = 4000;
+    const auto y = simulateObservations(T, 12);
+    const auto h = bootstrapFilter(y, N, 0.5, filter::Resampling::Systematic, 4);
+    const Model::Noise other{-0.9, 0.5};
+    const Window w(h, 0, 0, T);
+    Rng rng = Rng::stream(18, Stream::Smoother);
+    const auto r = filter::ffbsi<Model>(w, M, other, rng);
+    EXPECT_EQ(r.density_evaluations, M * N * T);
+    const double z_other = maxZAgainstMarginals(r, h, ffbsmMarginals(h, other));
+    const double z_theta = maxZAgainstMarginals(r, h, ffbsmMarginals(h, kTheta));
+    std::printf("max z of FFBSi(θ') vs FFBSm(θ'): %.2f, vs FFBSm(θ): %.2f\n", z_other, z_theta);
+    // 11 steps, z ~ N(0, 1): P(max |z| > 4) ≈ 7e-4.
+    EXPECT_LT(z_other, 4.0);
+    EXPECT_GT(z_theta, 10.0);
 }
 
 TEST(BackwardSmoother, AliasTableDrawsWithTheRightFrequencies)
@@ -345,7 +393,7 @@ TEST(BackwardSmoother, AliasTableDrawsWithTheRightFrequencies)
     for (double x : w) lw.push_back(std::log(x) + 3.0);  // unnormalised, one −inf
     filter::AliasTable a;
     ASSERT_TRUE(a.build(lw));
-    mrpt::random::CRandomGenerator rng(1);
+    Rng rng = Rng::stream(1, Stream::Test);
     const size_t n = 200000;
     std::vector<size_t> c(w.size(), 0);
     for (size_t k = 0; k < n; ++k) ++c[a.draw(rng)];
@@ -357,7 +405,7 @@ TEST(BackwardSmoother, AliasTableDrawsWithTheRightFrequencies)
 
 TEST(BackwardSmoother, DrawFromLogWeightsNeverPicksAZeroWeight)
 {
-    mrpt::random::CRandomGenerator rng(2);
+    Rng rng = Rng::stream(2, Stream::Test);
     std::vector<double> scratch;
     uint32_t j = 99;
     const std::vector<double> lw{-INFINITY, 0.0, -INFINITY};
@@ -373,32 +421,35 @@ TEST(BackwardSmoother, WindowsAreCheckedAndControlsReturned)
 {
     const auto y = simulateObservations(10, 1);
     auto h = bootstrapFilter(y, 50, 0.5, filter::Resampling::Systematic, 1);
-    for (size_t t = 0; t < h.size(); ++t) h[t].u = {double(t), 0.0, 1.0};
-    EXPECT_THROW(filter::HistoryWindow(h, 0, 3, 11), std::out_of_range);
-    EXPECT_THROW(filter::HistoryWindow(h, 5, 3, 8), std::out_of_range);
-    EXPECT_THROW(filter::HistoryWindow(h, 0, 6, 5), std::out_of_range);
+    for (size_t t = 0; t < h.size(); ++t) ASSERT_EQ(h[t].u.step, t);
+    EXPECT_THROW(Window(h, 0, 3, 11), std::out_of_range);
+    EXPECT_THROW(Window(h, 5, 3, 8), std::out_of_range);
+    EXPECT_THROW(Window(h, 0, 6, 5), std::out_of_range);
+    EXPECT_THROW(Window(std::vector<Record>{}, 0, 0, 0), std::out_of_range);
     // A trimmed history: records 0..6 are steps 4..10.
-    std::vector<StepRecord> tail(h.begin() + 4, h.end());
-    const filter::HistoryWindow w(tail, 4, 6, 10);
-    mrpt::random::CRandomGenerator rng(3);
+    std::vector<Record> tail(h.begin() + 4, h.end());
+    const Window w(tail, 4, 6, 10);
+    EXPECT_EQ(&w.at(6), &tail[2]);
+    EXPECT_EQ(w.length(), 5u);
+    Rng rng = Rng::stream(3, Stream::Smoother);
     for (int method = 0; method < 2; ++method)
     {
-        const auto r = method == 0 ? filter::ffbsi(w, 5, LinearGaussian{}, rng)
-                                   : filter::imhBackward(w, 5, 2, LinearGaussian{}, rng);
+        const auto r = method == 0 ? filter::ffbsi<Model>(w, 5, kTheta, rng)
+                                   : filter::imhBackward<Model>(w, 5, 2, kTheta, rng);
         ASSERT_EQ(r.t0, 6u);
         ASSERT_EQ(r.t1, 10u);
         ASSERT_EQ(r.controls.size(), 5u);
-        EXPECT_EQ(r.controls[0].v, 6.0);
-        EXPECT_EQ(r.controls[4].v, 10.0);
+        EXPECT_EQ(r.controls[0].step, 6u);
+        EXPECT_EQ(r.controls[4].step, 10u);
         ASSERT_EQ(r.trajectories.size(), 5u);
         for (const auto& tr : r.trajectories)
-            for (size_t k = 0; k < 5; ++k) EXPECT_EQ(tr.pose[k].x, h[6 + k].particles.x[tr.index[k]]);
+            for (size_t k = 0; k < 5; ++k) EXPECT_EQ(tr.pose[k], h[6 + k].particles[tr.index[k]]);
     }
     // All weights zero at a step: a clear error naming the step.
     tail[2].logw.assign(tail[2].logw.size(), -INFINITY);
     try
     {
-        filter::imhBackward(w, 5, 2, LinearGaussian{}, rng);
+        filter::imhBackward<Model>(w, 5, 2, kTheta, rng);
         ADD_FAILURE() << "no throw";
     }
     catch (const std::runtime_error& e)
@@ -444,16 +495,52 @@ TEST(BackwardSmootherConfig, IniRoundTripAndStrictErrors)
     auto junk = config::IniReader::fromText("[smoother]\ntrajectories = 3x\n", "ini/x.ini");
     EXPECT_THROW(d.fromIni(junk), InputError);
     auto typo = config::IniReader::fromText("[smoother]\nmh_step = 2\n", "ini/x.ini");
-    d.fromIni(typo);
+    filter::BackwardSmootherConfig e;  // fresh: see FailedFromIniLeavesTheConfigUnchanged
+    e.fromIni(typo);
     EXPECT_THROW(typo.checkUnknown(), InputError);
+    // validate() for values set in code.
+    filter::BackwardSmootherConfig f;
+    f.trajectories = 0;
+    try
+    {
+        f.validate("smooth");
+        ADD_FAILURE() << "no throw";
+    }
+    catch (const InputError& e)
+    {
+        EXPECT_STREQ(e.what(), "smooth: [smoother] trajectories = 0: must be >= 1 and <= 1000000");
+    }
+}
+
+TEST(BackwardSmootherConfig, FailedFromIniLeavesTheConfigUnchanged)
+{
+    // LIBRARY BUG: BackwardSmootherConfig::fromIni (modules/filter/src/BackwardSmoother.cpp:23-27)
+    // now assigns each key's value first and validates afterwards, so a
+    // rejected value stays in the struct: the next fromIni of a file that does
+    // not even contain the key fails with "[smoother] mh_steps = 0". Before the
+    // rewrite, getInt's bounds threw before the assignment.
+    filter::BackwardSmootherConfig d;
+    auto zero = config::IniReader::fromText("[smoother]\nmh_steps = 0\n", "ini/x.ini");
+    EXPECT_THROW(d.fromIni(zero), InputError);
+    EXPECT_EQ(d.mh_steps, filter::BackwardSmootherConfig{}.mh_steps);
+    auto other = config::IniReader::fromText("[smoother]\ntrajectories = 5\n", "ini/y.ini");
+    EXPECT_NO_THROW(d.fromIni(other));
 }
 
 // ---------------------------------------------------------------------------
 // The real motion model on the thesis world.
 namespace
 {
-using test::World;
 using test::thesisWorld;
+using test::World;
+using VelocityFilter = filter::ParticleFilter<motion::VelocityModel>;
+
+/// Runs `pf` over the world's T steps with the test-local range sensor.
+void runFilter(VelocityFilter& pf, const World& w)
+{
+    test::RangeSensor sensor(w.beacons, 2.0);
+    test::runOnWorld(pf, w, sensor, [](size_t, const filter::StepStats&) {});
+}
 }  // namespace
 
 TEST(BackwardSmoother, SmoothedTrajectoriesAreCloserToTheTruthOnTheThesisWorld)
@@ -464,19 +551,19 @@ TEST(BackwardSmoother, SmoothedTrajectoriesAreCloserToTheTruthOnTheThesisWorld)
     const uint32_t seeds = 4;
     for (uint32_t seed = 1; seed <= seeds; ++seed)
     {
-        World w = thesisWorld(T, 2.0, seed);
+        const World w = thesisWorld(T, 2.0, seed);
         filter::FilterConfig cfg;
         cfg.init = filter::FilterConfig::Init::Gaussian;  // start at the truth (200, 170, 0)
-        filter::ParticleFilter pf(cfg, w.map, motion::MotionParams{}, 40 + seed);
+        VelocityFilter pf(cfg, motion::VelocityNoise{}, 40 + seed);
         pf.initialize();
-        for (const auto& s : w.ds.steps) pf.step(s);
-        const auto win = filter::HistoryWindow::of(pf, 0, T);
+        runFilter(pf, w);
+        const auto win = filter::windowOf(pf, 0, T);
         filter::BackwardSmootherConfig sc;
         sc.trajectories = M;
-        mrpt::random::CRandomGenerator rng(seed);
-        const auto rf = filter::backwardSmooth(win, sc, motion::MotionParams{}, rng);
+        Rng rng = Rng::stream(seed, Stream::Smoother);
+        const auto rf = filter::backwardSmooth<motion::VelocityModel>(win, sc, motion::VelocityNoise{}, rng);
         sc.method = filter::SmootherMethod::Imh;
-        const auto ri = filter::backwardSmooth(win, sc, motion::MotionParams{}, rng);
+        const auto ri = filter::smoothWindow(pf, 0, T, sc, motion::VelocityNoise{}, rng);
         acc += ri.acceptanceRate() / seeds;
         // Diversity at the window's start: distinct particles among the M trajectories.
         for (const auto* r : {&rf, &ri})
@@ -490,7 +577,7 @@ TEST(BackwardSmoother, SmoothedTrajectoriesAreCloserToTheTruthOnTheThesisWorld)
         // Steps 5 .. T−5: away from the start (known) and the end (smoother = filter).
         for (size_t t = 5; t + 5 <= T; ++t)
         {
-            const StepRecord& rec = win.at(t);
+            const auto& rec = win.at(t);
             std::vector<double> wt;
             filter::normaliseLogWeights(rec.logw, wt);
             double fx = 0, fy = 0;
@@ -526,20 +613,21 @@ TEST(BackwardSmoother, GenealogyFollowsTheFiltersAncestorsExactly)
     // (index[k] = a_{k+1}[index[k+1]]), whatever the transition density says;
     // the density is never evaluated.
     const size_t T = 40;
-    World w = thesisWorld(T, 2.0, 3);
+    const World w = thesisWorld(T, 2.0, 3);
     filter::FilterConfig cfg;
     cfg.init = filter::FilterConfig::Init::Gaussian;
-    filter::ParticleFilter pf(cfg, w.map, motion::MotionParams{}, 17);
+    VelocityFilter pf(cfg, motion::VelocityNoise{}, 17);
     pf.initialize();
     size_t resampled = 0;
-    for (const auto& s : w.ds.steps) resampled += pf.step(s).resampled;
+    test::RangeSensor sensor(w.beacons, 2.0);
+    test::runOnWorld(pf, w, sensor, [&](size_t, const filter::StepStats& st) { resampled += st.resampled; });
     ASSERT_GT(resampled, 5u);  // otherwise the ancestors are the identity and the test says little
-    const auto win = filter::HistoryWindow::of(pf, 0, T);
+    const auto win = filter::windowOf(pf, 0, T);
     filter::BackwardSmootherConfig sc;
     sc.trajectories = 20;
     sc.method = filter::SmootherMethod::Genealogy;
-    mrpt::random::CRandomGenerator rng(5);
-    const auto r = filter::backwardSmooth(win, sc, motion::MotionParams{}, rng);
+    Rng rng = Rng::stream(5, Stream::Smoother);
+    const auto r = filter::backwardSmooth<motion::VelocityModel>(win, sc, motion::VelocityNoise{}, rng);
     EXPECT_EQ(r.density_evaluations, 0u);
     ASSERT_EQ(r.trajectories.size(), 20u);
     for (const auto& tr : r.trajectories)
@@ -552,34 +640,35 @@ TEST(BackwardSmoother, GenealogyFollowsTheFiltersAncestorsExactly)
     // FFBSi, which re-selects ancestors by the transition density, leaves the
     // genealogy at some step.
     sc.method = filter::SmootherMethod::Ffbsi;
-    const auto f = filter::backwardSmooth(win, sc, motion::MotionParams{}, rng);
+    const auto f = filter::backwardSmooth<motion::VelocityModel>(win, sc, motion::VelocityNoise{}, rng);
     size_t off = 0;
     for (const auto& tr : f.trajectories)
         for (size_t t = 0; t < T; ++t) off += tr.index[t] != win.at(t + 1).ancestors[tr.index[t + 1]];
     EXPECT_GT(off, 0u);
+    EXPECT_EQ(f.density_evaluations, 20u * cfg.particles * T);  // M·N·T
 }
 
 TEST(BackwardSmoother, WindowOfATrimmedFilterHistory)
 {
-    World w = thesisWorld(30, 2.0, 9);
+    const World w = thesisWorld(30, 2.0, 9);
     filter::FilterConfig cfg;
     cfg.particles = 200;
     cfg.init = filter::FilterConfig::Init::Gaussian;
-    filter::ParticleFilter pf(cfg, w.map, motion::MotionParams{}, 5);
+    VelocityFilter pf(cfg, motion::VelocityNoise{}, 5);
     pf.initialize();
-    for (const auto& s : w.ds.steps) pf.step(s);
+    runFilter(pf, w);
     pf.trimHistory(12);  // records are steps 19..30
     ASSERT_EQ(pf.firstHistoryStep(), 19u);
-    const auto win = filter::HistoryWindow::last(pf, 8);
+    const auto win = filter::lastWindow(pf, 8);
     EXPECT_EQ(win.t0, 22u);
     EXPECT_EQ(win.t1, 30u);
-    const auto all = filter::HistoryWindow::last(pf, 100);  // clamped to the history
+    const auto all = filter::lastWindow(pf, 100);  // clamped to the history
     EXPECT_EQ(all.t0, 19u);
-    EXPECT_THROW(filter::HistoryWindow::of(pf, 18, 30), std::out_of_range);
+    EXPECT_THROW(filter::windowOf(pf, 18, 30), std::out_of_range);
     filter::BackwardSmootherConfig sc;
     sc.method = filter::SmootherMethod::Imh;
-    mrpt::random::CRandomGenerator rng(4);
-    const auto r = filter::backwardSmooth(win, sc, motion::MotionParams{}, rng);
+    Rng rng = Rng::stream(4, Stream::Smoother);
+    const auto r = filter::backwardSmooth<motion::VelocityModel>(win, sc, motion::VelocityNoise{}, rng);
     ASSERT_EQ(r.trajectories.size(), 3u);
     for (const auto& tr : r.trajectories)
         for (size_t k = 0; k < win.length(); ++k)
@@ -587,4 +676,12 @@ TEST(BackwardSmoother, WindowOfATrimmedFilterHistory)
             EXPECT_EQ(tr.pose[k].x, pf.history()[win.t0 - 19 + k].particles.x[tr.index[k]]);
             EXPECT_LT(std::hypot(tr.pose[k].x - w.truth[win.t0 + k].x, tr.pose[k].y - w.truth[win.t0 + k].y), 15.0);
         }
+    // smoothWindow on the same window and stream gives the same trajectories.
+    Rng a = Rng::stream(6, Stream::Smoother), b = Rng::stream(6, Stream::Smoother);
+    const auto r1 = filter::smoothWindow(pf, win.t0, win.t1, sc, motion::VelocityNoise{}, a);
+    const auto r2 = filter::backwardSmooth<motion::VelocityModel>(win, sc, motion::VelocityNoise{}, b);
+    ASSERT_EQ(r1.trajectories.size(), r2.trajectories.size());
+    for (size_t m = 0; m < r1.trajectories.size(); ++m) EXPECT_EQ(r1.trajectories[m].index, r2.trajectories[m].index);
+    EXPECT_EQ(r1.controls.size(), win.length());
+    EXPECT_EQ(r1.controls.back().v, 3.0);
 }

@@ -2,7 +2,11 @@
 // (issue 6 "Numerics"): observations no particle can explain are counted and
 // skipped, estimates and weights never become NaN, and the filter recovers when
 // good data return; a smoother window without weight throws naming the step.
-#include "ThesisWorld.h"
+//
+// The per-measurement outlier gate and unknown-ID counts belong to the sensor
+// model (modules/sensors tests its own); here the test-local RangeSensor
+// (TestWorld.h) gates like it, and with its gate off the non-finite terms
+// reach the filter, which turns NaN into −∞ and rejects an all-zero step.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -11,6 +15,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "TestWorld.h"
+#include "amm/core/Log.h"
 #include "amm/filter/BackwardSmoother.h"
 #include "amm/filter/ParticleFilter.h"
 
@@ -19,7 +25,8 @@ using namespace amm;
 namespace
 {
 using test::World;
-/// The thesis world with range σ 2 m (ThesisWorld.h).
+using VelocityFilter = filter::ParticleFilter<motion::VelocityModel>;
+/// The thesis world with range σ 2 m (TestWorld.h).
 World thesisWorld(size_t steps, uint32_t seed) { return test::thesisWorld(steps, 2.0, seed); }
 
 constexpr size_t kSteps = 140, kBadFrom = 60, kBadTo = 70;  // bad data on steps [60, 70)
@@ -28,22 +35,28 @@ struct RunResult
 {
     std::vector<double> err;  ///< position error per step
     bool nan = false;
-    size_t rejected = 0, unknown = 0, rejected_flags = 0;
+    size_t rejected = 0, rejected_flags = 0;  ///< the filter's: steps no particle explains
+    size_t gated = 0, unknown = 0;            ///< the sensor's: ranges skipped
+    std::vector<std::string> warnings;
 };
 
-/// Runs the filter on the thesis world with `corrupt` applied to the steps in
-/// [kBadFrom, kBadTo); checks weights and estimates for NaN at every step.
-RunResult run(const std::function<void(data::Step&)>& corrupt, uint32_t seed = 3)
+/// Runs the filter on the thesis world with `corrupt` applied to the ranges of
+/// the steps in [kBadFrom, kBadTo); checks weights and estimates for NaN at
+/// every step.
+RunResult run(const std::function<void(std::vector<test::RangeMeasurement>&)>& corrupt, bool gate = true,
+              uint32_t seed = 3)
 {
     World w = thesisWorld(kSteps, seed);
-    for (size_t k = kBadFrom; k < kBadTo; ++k) corrupt(w.ds.steps[k]);
-    filter::FilterConfig cfg;
-    filter::ParticleFilter pf(cfg, w.map, motion::MotionParams{}, 100 + seed);
-    pf.initialize();
+    for (size_t k = kBadFrom; k < kBadTo; ++k) corrupt(w.ranges[k]);
     RunResult r;
-    for (size_t k = 0; k < w.ds.steps.size(); ++k)
-    {
-        const auto& st = pf.step(w.ds.steps[k]);
+    log::ScopedSink capture([&](log::Level level, const std::string& m) {
+        if (level == log::Level::Warning) r.warnings.push_back(m);
+    });
+    filter::FilterConfig cfg;
+    VelocityFilter pf(cfg, motion::VelocityNoise{}, 100 + seed);
+    pf.initialize();
+    test::RangeSensor sensor(w.beacons, 2.0, gate);
+    test::runOnWorld(pf, w, sensor, [&](size_t k, const filter::StepStats& st) {
         if (st.observation_rejected) ++r.rejected_flags;
         if (std::isnan(st.estimate.x) || std::isnan(st.estimate.y) || std::isnan(st.estimate.yaw) ||
             std::isnan(st.ess))
@@ -53,9 +66,10 @@ RunResult run(const std::function<void(data::Step&)>& corrupt, uint32_t seed = 3
         for (size_t i = 0; i < pf.particles().size(); ++i)
             if (!std::isfinite(pf.particles().x[i]) || !std::isfinite(pf.particles().y[i])) r.nan = true;
         r.err.push_back(std::hypot(st.estimate.x - w.truth[k + 1].x, st.estimate.y - w.truth[k + 1].y));
-    }
+    });
     r.rejected = pf.rejectedObservations();
-    r.unknown = pf.unknownBeaconMeasurements();
+    r.gated = sensor.gated;
+    r.unknown = sensor.unknown;
     return r;
 }
 
@@ -75,27 +89,32 @@ void expectRecovers(const RunResult& r)
 
 TEST(FilterRobustness, CleanRunIsTheReference)
 {
-    const RunResult r = run([](data::Step&) {});
+    const RunResult r = run([](std::vector<test::RangeMeasurement>&) {});
     expectRecovers(r);
     EXPECT_EQ(r.rejected, 0u);
+    EXPECT_EQ(r.gated, 0u);
     EXPECT_EQ(r.unknown, 0u);
+    EXPECT_TRUE(r.warnings.empty());
 }
 
 TEST(FilterRobustness, OutlierRangeOfAMillionMetresIsRejectedAndCounted)
 {
-    // Every range of the step is 1e6 m: no particle can explain it.
-    const RunResult r = run([](data::Step& s) {
-        for (auto& m : s.ranges) m.range_m = 1e6;
+    // Every range of the step is 1e6 m: no particle can explain it. The
+    // sensor's gate skips each measurement; the steps become prediction-only.
+    const RunResult r = run([](std::vector<test::RangeMeasurement>& s) {
+        for (auto& m : s) m.range_m = 1e6;
     });
-    EXPECT_EQ(r.rejected, 4 * (kBadTo - kBadFrom));  // each measurement counts
-    EXPECT_EQ(r.rejected_flags, kBadTo - kBadFrom);
+    EXPECT_EQ(r.gated, 4 * (kBadTo - kBadFrom));  // each measurement counts
+    EXPECT_EQ(r.rejected, 0u);                     // nothing reached the filter
+    EXPECT_EQ(r.rejected_flags, 0u);
     expectRecovers(r);
 }
 
 TEST(FilterRobustness, OneOutlierAmongGoodRangesIsRejected)
 {
-    const RunResult r = run([](data::Step& s) { s.ranges[1].range_m = 1e6; });
-    EXPECT_EQ(r.rejected, kBadTo - kBadFrom);
+    const RunResult r = run([](std::vector<test::RangeMeasurement>& s) { s[1].range_m = 1e6; });
+    EXPECT_EQ(r.gated, kBadTo - kBadFrom);
+    EXPECT_EQ(r.rejected, 0u);
     expectRecovers(r);
     // The three good ranges kept the estimate: no jump during the bad steps.
     for (size_t k = kBadFrom; k < kBadTo; ++k) EXPECT_LT(r.err[k], 5.0) << k;
@@ -103,20 +122,34 @@ TEST(FilterRobustness, OneOutlierAmongGoodRangesIsRejected)
 
 TEST(FilterRobustness, NonFiniteRangesAreRejected)
 {
-    const RunResult r = run([](data::Step& s) {
-        s.ranges[0].range_m = std::numeric_limits<double>::quiet_NaN();
-        s.ranges[1].range_m = std::numeric_limits<double>::infinity();
-        s.ranges[2].range_m = 1e300;
-        s.ranges[3].range_m = -1e300;
-    });
-    EXPECT_EQ(r.rejected, 4 * (kBadTo - kBadFrom));
+    auto corrupt = [](std::vector<test::RangeMeasurement>& s) {
+        s[0].range_m = std::numeric_limits<double>::quiet_NaN();
+        s[1].range_m = std::numeric_limits<double>::infinity();
+        s[2].range_m = 1e300;
+        s[3].range_m = -1e300;
+    };
+    // Gated by the sensor: each measurement counted.
+    const RunResult g = run(corrupt);
+    EXPECT_EQ(g.gated, 4 * (kBadTo - kBadFrom));
+    EXPECT_EQ(g.rejected, 0u);
+    expectRecovers(g);
+    // Ungated: NaN and −∞ log-likelihoods reach the filter, which finds no
+    // particle explaining the step, skips it, counts it and warns.
+    const RunResult r = run(corrupt, /*gate=*/false);
+    EXPECT_EQ(r.gated, 0u);
+    EXPECT_EQ(r.rejected, kBadTo - kBadFrom);
+    EXPECT_EQ(r.rejected_flags, kBadTo - kBadFrom);
+    ASSERT_EQ(r.warnings.size(), kBadTo - kBadFrom);  // the first 10 are reported
+    EXPECT_NE(r.warnings[0].find("step " + std::to_string(kBadFrom + 1) + ":"), std::string::npos) << r.warnings[0];
     expectRecovers(r);
+    // A rejected step is a prediction-only step: the same run as with the gate.
+    EXPECT_EQ(r.err, g.err);
 }
 
 TEST(FilterRobustness, BeaconAbsentFromTheMapIsCounted)
 {
-    const RunResult r = run([](data::Step& s) {
-        for (auto& m : s.ranges) m.beacon_id += 1000;
+    const RunResult r = run([](std::vector<test::RangeMeasurement>& s) {
+        for (auto& m : s) m.beacon_id += 1000;
     });
     EXPECT_EQ(r.unknown, 4 * (kBadTo - kBadFrom));
     EXPECT_EQ(r.rejected, 0u);  // no observation applied: a prediction-only step
@@ -125,49 +158,83 @@ TEST(FilterRobustness, BeaconAbsentFromTheMapIsCounted)
 
 TEST(FilterRobustness, LandmarksOutOfRangeForTenStepsDeadReckons)
 {
-    const RunResult r = run([](data::Step& s) { s.ranges.clear(); });
+    const RunResult r = run([](std::vector<test::RangeMeasurement>& s) { s.clear(); });
     EXPECT_EQ(r.rejected, 0u);
     expectRecovers(r);
 }
 
+namespace
+{
+/// A second sensor model: NaN at every particle on the bad steps.
+class NanOnBadSteps : public filter::SensorModel
+{
+   public:
+    bool addLogLikelihood(const filter::ParticleView& view, double* loglik) override
+    {
+        if (view.step < kBadFrom + 1 || view.step >= kBadTo + 1) return false;
+        for (size_t i = 0; i < view.particles.size(); ++i) loglik[i] = std::numeric_limits<double>::quiet_NaN();
+        return true;  // NaN counts as −inf
+    }
+};
+}  // namespace
+
 TEST(FilterRobustness, ExtraLikelihoodOfMinusInfEverywhereIsRejected)
 {
-    World w = thesisWorld(kSteps, 5);
-    filter::ParticleFilter pf(filter::FilterConfig{}, w.map, motion::MotionParams{}, 7);
-    pf.setExtraLikelihood([](const data::Step& s, const filter::ParticleSet&, std::vector<double>& ll) {
-        if (s.t < kBadFrom + 1 || s.t >= kBadTo + 1) return false;
-        for (double& l : ll) l = std::numeric_limits<double>::quiet_NaN();  // NaN counts as −inf
-        return true;
-    });
+    const World w = thesisWorld(kSteps, 5);
+    VelocityFilter pf(filter::FilterConfig{}, motion::VelocityNoise{}, 7);
     pf.initialize();
+    test::RangeSensor ranges(w.beacons, 2.0);
+    NanOnBadSteps extra;
+    size_t warnings = 0;
+    log::ScopedSink capture([&](log::Level, const std::string&) { ++warnings; });
     double late = 0;
-    for (size_t k = 0; k < w.ds.steps.size(); ++k)
+    for (size_t k = 0; k < w.steps(); ++k)
     {
-        const auto& st = pf.step(w.ds.steps[k]);
+        ranges.setObservation(w.ranges[k]);
+        const auto& st = pf.step(w.controls[k], {&ranges, &extra});
         ASSERT_FALSE(std::isnan(st.estimate.x) || std::isnan(st.estimate.y)) << k;
         if (k >= kBadTo + 30) late = std::max(late, std::hypot(st.estimate.x - w.truth[k + 1].x,
                                                                st.estimate.y - w.truth[k + 1].y));
     }
     EXPECT_EQ(pf.rejectedObservations(), kBadTo - kBadFrom);
+    EXPECT_EQ(warnings, kBadTo - kBadFrom);
     EXPECT_LT(late, 5.0);
+}
+
+TEST(FilterRobustness, AtMostTenRejectionWarnings)
+{
+    std::vector<std::string> warnings;
+    log::ScopedSink capture([&](log::Level, const std::string& m) { warnings.push_back(m); });
+    filter::FilterConfig cfg;
+    cfg.particles = 50;
+    VelocityFilter pf(cfg, motion::VelocityNoise{}, 8);
+    struct Impossible : filter::SensorModel
+    {
+        bool addLogLikelihood(const filter::ParticleView& v, double* ll) override
+        {
+            for (size_t i = 0; i < v.particles.size(); ++i) ll[i] = -std::numeric_limits<double>::infinity();
+            return true;
+        }
+    } impossible;
+    for (int t = 0; t < 25; ++t) pf.step({3.0, 0.1, 1.0}, {&impossible});
+    EXPECT_EQ(pf.rejectedObservations(), 25u);
+    EXPECT_EQ(warnings.size(), 10u);
+    EXPECT_EQ(warnings.back(), "step 10: every particle has zero likelihood; observation skipped");
 }
 
 namespace
 {
-std::vector<filter::StepRecord> history(size_t T, size_t N)
+using Record = filter::StepRecord<filter::ParticleSet, motion::VelocityControl>;
+
+std::vector<Record> history(size_t T, size_t N)
 {
-    std::vector<filter::StepRecord> h(T + 1);
-    mrpt::random::CRandomGenerator rng(1);
+    std::vector<Record> h(T + 1);
+    Rng rng = Rng::stream(1, Stream::Test);
     for (size_t t = 0; t <= T; ++t)
     {
         auto& r = h[t];
         r.particles.resize(N);
-        for (size_t i = 0; i < N; ++i)
-        {
-            r.particles.x[i] = 3.0 * t + rng.drawGaussian1D_normalized();
-            r.particles.y[i] = rng.drawGaussian1D_normalized();
-            r.particles.yaw[i] = 0.0;
-        }
+        for (size_t i = 0; i < N; ++i) r.particles.set(i, {3.0 * t + rng.gaussian(), rng.gaussian(), 0.0});
         r.logw.assign(N, -std::log(static_cast<double>(N)));
         if (t > 0)
         {
@@ -179,15 +246,15 @@ std::vector<filter::StepRecord> history(size_t T, size_t N)
     return h;
 }
 
-void expectThrowsNamingStep(const std::vector<filter::StepRecord>& h, size_t T, filter::SmootherMethod m,
-                            size_t step)
+void expectThrowsNamingStep(const std::vector<Record>& h, size_t T, filter::SmootherMethod m, size_t step)
 {
     filter::BackwardSmootherConfig cfg;
     cfg.method = m;
-    mrpt::random::CRandomGenerator rng(2);
+    Rng rng = Rng::stream(2, Stream::Test);
     try
     {
-        filter::backwardSmooth(filter::HistoryWindow(h, 0, 0, T), cfg, motion::MotionParams{}, rng);
+        filter::backwardSmooth<motion::VelocityModel>(filter::HistoryWindow(h, 0, 0, T), cfg, motion::VelocityNoise{},
+                                                      rng);
         ADD_FAILURE() << "no exception";
     }
     catch (const std::runtime_error& e)
@@ -214,7 +281,8 @@ TEST(FilterRobustness, SmootherStepWithoutWeightThrowsNamingThatStep)
     expectThrowsNamingStep(h, T, filter::SmootherMethod::Ffbsi, 3);
     expectThrowsNamingStep(h, T, filter::SmootherMethod::Imh, 3);
     // The clean history smooths.
-    mrpt::random::CRandomGenerator rng(2);
-    EXPECT_NO_THROW(filter::backwardSmooth(filter::HistoryWindow(history(T, N), 0, 0, T), {},
-                                           motion::MotionParams{}, rng));
+    Rng rng = Rng::stream(2, Stream::Test);
+    const auto clean = history(T, N);
+    EXPECT_NO_THROW(filter::backwardSmooth<motion::VelocityModel>(filter::HistoryWindow(clean, 0, 0, T), {},
+                                                                  motion::VelocityNoise{}, rng));
 }

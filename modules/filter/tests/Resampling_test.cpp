@@ -1,19 +1,20 @@
 #include "amm/filter/Resampling.h"
 
 #include <gtest/gtest.h>
-#include <mrpt/random/RandomGenerators.h>
 
 #include <cmath>
 #include <numeric>
 
 using namespace amm::filter;
+using amm::Rng;
+using amm::Stream;
 
 namespace
 {
-std::vector<double> someWeights(size_t n, mrpt::random::CRandomGenerator& rng)
+std::vector<double> someWeights(size_t n, Rng& rng)
 {
     std::vector<double> w(n);
-    for (auto& x : w) x = std::pow(rng.drawUniform(0.0, 1.0), 3);  // uneven, some tiny
+    for (auto& x : w) x = std::pow(rng.uniform(), 3);  // uneven, some tiny
     w[3] = 0.0;                                                      // a dead particle
     const double s = std::accumulate(w.begin(), w.end(), 0.0);
     for (auto& x : w) x /= s;
@@ -27,7 +28,7 @@ class ResamplingScheme : public ::testing::TestWithParam<Resampling>
 
 TEST_P(ResamplingScheme, CountsSumToMAndAreUnbiased)
 {
-    mrpt::random::CRandomGenerator rng(123);
+    Rng rng = Rng::stream(123, Stream::Test);
     const size_t n = 12;
     const auto w = someWeights(n, rng);
     const int R = 40000;
@@ -61,7 +62,7 @@ TEST_P(ResamplingScheme, CountsSumToMAndAreUnbiased)
 
 TEST_P(ResamplingScheme, DifferentOutputSize)
 {
-    mrpt::random::CRandomGenerator rng(5);
+    Rng rng = Rng::stream(5, Stream::Test);
     const auto w = someWeights(50, rng);
     EXPECT_EQ(resample(GetParam(), w, 7, rng).size(), 7u);
     EXPECT_EQ(resample(GetParam(), w, 500, rng).size(), 500u);
@@ -75,7 +76,7 @@ INSTANTIATE_TEST_SUITE_P(All, ResamplingScheme,
 TEST(Resampling, LowVarianceSchemesBeatMultinomial)
 {
     // Systematic/stratified/residual have a smaller count variance than multinomial.
-    mrpt::random::CRandomGenerator rng(9);
+    Rng rng = Rng::stream(9, Stream::Test);
     const auto w = someWeights(20, rng);
     auto countVar = [&](Resampling s) {
         double v = 0;
@@ -104,4 +105,27 @@ TEST(Resampling, NormaliseAndEss)
     const double all = normaliseLogWeights({-INFINITY, -INFINITY}, w);
     EXPECT_EQ(all, -INFINITY);
     EXPECT_EQ(w[0], 0.5);
+}
+
+TEST(Resampling, DegenerateWeightsNamesAndBadArguments)
+{
+    Rng rng = Rng::stream(10, Stream::Test);
+    const std::vector<double> w{0.0, 0.0, 1.0, 0.0};
+    for (const Resampling s :
+         {Resampling::Multinomial, Resampling::Residual, Resampling::Stratified, Resampling::Systematic})
+    {
+        const auto a = resample(s, w, 6, rng);
+        ASSERT_EQ(a.size(), 6u);
+        for (auto i : a) EXPECT_EQ(i, 2u) << resamplingName(s);
+        EXPECT_THROW(resample(s, {}, 3, rng), std::invalid_argument);
+        EXPECT_THROW(resample(s, w, 0, rng), std::invalid_argument);
+    }
+    EXPECT_STREQ(resamplingName(Resampling::Multinomial), "multinomial");
+    EXPECT_STREQ(resamplingName(Resampling::Residual), "residual");
+    EXPECT_STREQ(resamplingName(Resampling::Stratified), "stratified");
+    EXPECT_STREQ(resamplingName(Resampling::Systematic), "systematic");
+    // The same generator state gives the same ancestors.
+    const auto u = someWeights(30, rng);
+    Rng a = Rng::stream(11, Stream::Test), b = Rng::stream(11, Stream::Test);
+    EXPECT_EQ(resample(Resampling::Multinomial, u, 30, a), resample(Resampling::Multinomial, u, 30, b));
 }
