@@ -404,9 +404,11 @@ TEST(ParticleFilter, SensorsSeeTheStepAncestorsAndNormalisedPredictionWeights)
         EXPECT_EQ(s.view_ancestors, a1);
         EXPECT_EQ(s.view_x, pf.history()[2].particles.x);
         // LIBRARY BUG: with a proposal other than the bootstrap, the view's logw
-        // are w_{t−1}·p/q, not normalised (ParticleFilter.h step() adds log p/q in
-        // place and weigh() builds the view before normalising), contrary to
-        // ParticleView::logw's contract in SensorModel.h. Fails for mixture 0.5.
+        // are log(w_{t−1}·p/q), not normalised: ParticleFilter::step
+        // (include/amm/filter/ParticleFilter.h:125) adds log p/q to logw_ in place
+        // and FilterCore::weigh (src/ParticleFilter.cpp:61) builds the view before
+        // the normalisation at :88, contrary to ParticleView::logw's contract
+        // (include/amm/filter/SensorModel.h:22). Fails for mixture 0.5 (Σw ≈ 1.07).
         EXPECT_NEAR(logSumExp(s.view_logw), 0.0, 1e-9);
     }
 }
