@@ -92,7 +92,11 @@ void FilterCore::weigh(const std::vector<SensorModel*>& sensors)
     // likelihood of this observation (relative to the normalised prediction).
     const double lse = normaliseLogWeights(logw_, w_);
     for (auto& l : logw_) l -= lse;
-    if (!zero_likelihood && std::isfinite(lse) && std::isfinite(lsePred)) log_evidence_ += lsePred + lse;
+    if (!zero_likelihood && std::isfinite(lse) && std::isfinite(lsePred))
+    {
+        stats_.log_predictive = lsePred + lse;
+        log_evidence_ += stats_.log_predictive;
+    }
 }
 
 void FilterCore::summariseAndResample()

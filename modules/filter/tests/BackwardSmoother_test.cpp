@@ -514,11 +514,9 @@ TEST(BackwardSmootherConfig, IniRoundTripAndStrictErrors)
 
 TEST(BackwardSmootherConfig, FailedFromIniLeavesTheConfigUnchanged)
 {
-    // LIBRARY BUG: BackwardSmootherConfig::fromIni (modules/filter/src/BackwardSmoother.cpp:23-27)
-    // now assigns each key's value first and validates afterwards, so a
-    // rejected value stays in the struct: the next fromIni of a file that does
-    // not even contain the key fails with "[smoother] mh_steps = 0". Before the
-    // rewrite, getInt's bounds threw before the assignment.
+    // A rejected value must not stay in the struct: the next fromIni of a
+    // file that does not even contain the key would fail with
+    // "[smoother] mh_steps = 0" (found while porting the tests).
     filter::BackwardSmootherConfig d;
     auto zero = config::IniReader::fromText("[smoother]\nmh_steps = 0\n", "ini/x.ini");
     EXPECT_THROW(d.fromIni(zero), InputError);

@@ -139,11 +139,9 @@ TEST(FilterConfig, StrictReadingQuotesTheFile)
 
 TEST(FilterConfig, FailedFromIniLeavesTheConfigUnchanged)
 {
-    // LIBRARY BUG: FilterConfig::fromIni (modules/filter/src/FilterConfig.cpp:10-31)
-    // assigns every key first and validates at the end, so a rejected value
-    // stays in the struct: the next fromIni of a valid file that does not set
-    // the key fails with "[filter] particles = 0". Before the rewrite, the
-    // bounded getInt/getDouble threw before the assignment.
+    // A rejected value must not stay in the struct: the next fromIni of a
+    // valid file that does not set the key would fail with
+    // "[filter] particles = 0" (found while porting the tests).
     FilterConfig c;
     auto zero = config::IniReader::fromText("[filter]\nparticles = 0\n", "ini/x.ini");
     EXPECT_THROW(c.fromIni(zero), InputError);

@@ -403,12 +403,9 @@ TEST(ParticleFilter, SensorsSeeTheStepAncestorsAndNormalisedPredictionWeights)
         EXPECT_EQ(s.steps, (std::vector<size_t>{1, 2}));
         EXPECT_EQ(s.view_ancestors, a1);
         EXPECT_EQ(s.view_x, pf.history()[2].particles.x);
-        // LIBRARY BUG: with a proposal other than the bootstrap, the view's logw
-        // are log(w_{t−1}·p/q), not normalised: ParticleFilter::step
-        // (include/amm/filter/ParticleFilter.h:125) adds log p/q to logw_ in place
-        // and FilterCore::weigh (src/ParticleFilter.cpp:61) builds the view before
-        // the normalisation at :88, contrary to ParticleView::logw's contract
-        // (include/amm/filter/SensorModel.h:22). Fails for mixture 0.5 (Σw ≈ 1.07).
+        // With any proposal the view's logw are the normalised predictive
+        // weights (w_{t−1}·p/q normalised; under the mixture they used to sum
+        // to ≈ 1.07, found while porting the tests).
         EXPECT_NEAR(logSumExp(s.view_logw), 0.0, 1e-9);
     }
 }
@@ -460,9 +457,11 @@ TEST(ParticleFilter, HistoryIsTrimmedAndRestartedByInitialize)
 
 TEST(ParticleFilter, EvidenceIsTheSumOfTheStepsPredictiveLikelihoods)
 {
-    // log p̂(y_1:t) = Σ_t log Σ_i w̃_t^i g_t(x_t^i), w̃ the weights the sensor
-    // sees (normalised previous weights times p/q), for the bootstrap and the
-    // default mixture proposal, with resampling on some steps.
+    // log p̂(y_1:t) = Σ_t log Σ_i w_{t−1}^i (p/q)_i g_t(x_t^i), the sum of the
+    // steps' log_predictive. The sensor sees the predictive weights w·p/q
+    // normalised: with the bootstrap proposal (p/q = 1) the term is exactly
+    // log Σ w̃ g over what the sensor saw; with the defensive mixture it adds
+    // the normaliser log Σ w·p/q, which the mixture bounds by log 1/(1 − α).
     for (const double mixture : {0.0, 0.5})
     {
         SCOPED_TRACE("proposal_mixture " + std::to_string(mixture));
@@ -481,7 +480,12 @@ TEST(ParticleFilter, EvidenceIsTheSumOfTheStepsPredictiveLikelihoods)
             std::vector<double> l = s.view_logw;
             const auto& rec = pf.history().back();
             for (size_t i = 0; i < l.size(); ++i) l[i] += g(rec.particles.pose(i), t);
-            expect += logSumExp(l);
+            const double normaliser = st.log_predictive - logSumExp(l);
+            if (mixture == 0.0)
+                EXPECT_NEAR(normaliser, 0.0, 1e-12);
+            else
+                EXPECT_LE(normaliser, std::log(1.0 / (1.0 - mixture)) + 1e-12);
+            expect += st.log_predictive;
             // and the step's ESS and max weight from the recorded weights
             std::vector<double> w;
             filter::normaliseLogWeights(rec.logw, w);

@@ -47,6 +47,9 @@ struct StepStats
     bool resampled = false;
     /// Every particle had zero likelihood: the observation was skipped.
     bool observation_rejected = false;
+    /// log p̂(y_t | y_1:t−1) = log Σ_i w_{t−1}^i (p/q)(x_t^i) g(y_t | x_t^i), this
+    /// step's term of logEvidence() (0 when the observation was skipped).
+    double log_predictive = 0;
 };
 
 /// The part of the filter that does not depend on the motion model: the
