@@ -6,28 +6,33 @@
 #include "Synthetic.h"
 
 using namespace amm;
-using amm::motion::Channel;
 
 namespace
 {
-/// Data with varying controls, non-trivial branch weights and non-zero biases.
-em::MStepData mixedData()
+constexpr int V = motion::VelocityModel::V, W = motion::VelocityModel::W;
+
+/// Rows with varying controls, non-trivial branch weights and non-zero biases:
+/// two independent draws per transition (forward, backward) mixed with a
+/// posterior p ~ U(0, 1), as MStepData::input computes them for two branches.
+em::MStepInput mixedData()
 {
-    motion::MotionParams truth;
+    motion::VelocityNoise truth;
     truth.a[0] = {0.05, 0.2, 0.02};
     truth.a[1] = {0.01, 0.1, 0.005};
     truth.b = {0.3, -0.05, 0.0};
-    mrpt::random::CRandomGenerator rng(11);
-    em::MStepData d;
+    Rng rng = Rng::stream(11, Stream::Test);
+    em::MStepInput in;
     for (int i = 0; i < 500; ++i)
     {
-        const motion::Control u = em::test::regionsDesign(rng);
-        motion::InverseResult inv;
-        inv.forward.vel = motion::VelocityModel::sampleVelocities(u, truth, rng);
-        inv.backward.vel = motion::VelocityModel::sampleVelocities(u, truth, rng);
-        d.add(u, inv, rng.drawUniform(0.0, 1.0));
+        const motion::VelocityControl u = em::test::regionsDesign(rng);
+        const auto f = motion::VelocityModel::sampleVelocities(u, truth, rng);
+        const auto b = motion::VelocityModel::sampleVelocities(u, truth, rng);
+        const double p = rng.uniform(), q = 1 - p;
+        const double df[3] = {f.V - u.v, f.W - u.w, f.G}, db[3] = {b.V - u.v, b.W - u.w, b.G};
+        for (int c = 0; c < 3; ++c)
+            in.rows[c].push_back({u.v * u.v, u.w * u.w, p * df[c] + q * db[c], p * df[c] * df[c] + q * db[c] * db[c]});
     }
-    return d;
+    return in;
 }
 
 /// f(x) for x = (θ1, θ2, θ3, b) in either coordinate system.
@@ -56,11 +61,11 @@ void checkDerivatives(const F& f, const em::ChannelLikelihood::Eval& ev, const E
 
 TEST(ChannelLikelihood, GradientAndHessianMatchFiniteDifferences)
 {
-    const em::MStepData d = mixedData();
-    for (Channel c : {Channel::V, Channel::W})
+    const em::MStepInput d = mixedData();
+    for (int c : {V, W})
     {
-        SCOPED_TRACE(motion::channelName(c));
-        const em::ChannelLikelihood L(d, c);
+        SCOPED_TRACE(motion::VelocityNoise::names().channel[c]);
+        const em::ChannelLikelihood L(d.rows[c]);
         // Away from the optimum, with a bias, in (a, b) and in (log a, b).
         const Eigen::Vector3d a(0.07, 0.15, 0.03);
         const double b = 0.1;
@@ -77,8 +82,8 @@ TEST(ChannelLikelihood, GradientAndHessianMatchFiniteDifferences)
 
 TEST(ChannelLikelihood, ClosedFormBiasMaximisesOverB)
 {
-    const em::MStepData d = mixedData();
-    const em::ChannelLikelihood L(d, Channel::V);
+    const em::MStepInput d = mixedData();
+    const em::ChannelLikelihood L(d.rows[V]);
     const Eigen::Vector3d a(0.05, 0.2, 0.02);
     const double bs = L.optimalBias(a);
     EXPECT_NEAR(L.evaluate(a, bs).grad(3), 0.0, 1e-9 * d.size());
@@ -88,7 +93,7 @@ TEST(ChannelLikelihood, ClosedFormBiasMaximisesOverB)
 
 TEST(ChannelLikelihood, OutsideTheDomainIsMinusInfinity)
 {
-    const em::MStepData d = mixedData();
-    const em::ChannelLikelihood L(d, Channel::V);
+    const em::MStepInput d = mixedData();
+    const em::ChannelLikelihood L(d.rows[V]);
     EXPECT_EQ(L.value(Eigen::Vector3d(0, 0, -1), 0), -std::numeric_limits<double>::infinity());
 }

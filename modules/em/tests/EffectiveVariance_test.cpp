@@ -8,20 +8,34 @@
 #include <sstream>
 
 #include "amm/em/MStep.h"
+#include "amm/motion/OdometryModel.h"
+#include "amm/motion/VelocityModel.h"
 
 using namespace amm;
-using amm::motion::Channel;
+using motion::VelocityModel;
+constexpr int V = VelocityModel::V, W = VelocityModel::W;
 
 TEST(EffectiveVariance, IsTheModelVarianceAtTheOperatingPoint)
 {
-    motion::MotionParams p;
+    motion::VelocityNoise p;
     p.a[0] = {0.5, 0.05, 0.05};
-    EXPECT_DOUBLE_EQ(em::EffectiveVariance::of(p, Channel::V, 3.0, 0.1), 4.5505);
-    const auto s = em::EffectiveVariance::all(p, 3.0, 0.1);
+    const auto s = em::EffectiveVariance::all(p, {3.0, 0.1});
+    EXPECT_DOUBLE_EQ(s[V], 4.5505);
+    EXPECT_DOUBLE_EQ(s[V], p.variance(V, {3.0, 0.1}));
     EXPECT_DOUBLE_EQ(s[1], 9 * 0.05 + 0.01 * 0.05 + 0.05);
     EXPECT_DOUBLE_EQ(s[2], 1e-4);
-    EXPECT_NE(em::EffectiveVariance::describe(p, 3.0, 0.1).find("s_V(v=3, w=0.1) = 4.55"),
-              std::string::npos);
+    const std::string d = em::EffectiveVariance::describe(p, motion::VelocityNoise::names(), {3.0, 0.1});
+    EXPECT_NE(d.find("s_V(v=3, w=0.1) = 4.55"), std::string::npos) << d;
+    EXPECT_NE(d.find("s_G(v=3, w=0.1) = 1e-04"), std::string::npos) << d;
+
+    // The odometry model's names and regressors (d, |Δφ|).
+    const motion::OdometryNoise o;
+    const std::string od = em::EffectiveVariance::describe(o, motion::OdometryNoise::names(), {0.2, 0.25});
+    const auto so = em::EffectiveVariance::all(o, {0.2, 0.25});
+    for (int c = 0; c < 3; ++c) EXPECT_DOUBLE_EQ(so[c], 0.04 * o.a[c][0] + 0.0625 * o.a[c][1] + o.a[c][2]);
+    EXPECT_NE(od.find("s_X(d=0.2, dphi=0.25) = "), std::string::npos) << od;
+    EXPECT_NE(od.find("s_P(d=0.2, dphi=0.25) = "), std::string::npos) << od;
+    EXPECT_EQ(od.find("s_V"), std::string::npos) << od;
 }
 
 namespace
@@ -69,17 +83,20 @@ TEST(EffectiveVariance, MatchesNumpyPrototypeAndConstantControlOptimum)
     const Golden g = readGolden(std::string(AMM_SOURCE_DIR) +
                                 "/modules/em/tests/data/prototype_crosscheck.txt");
     ASSERT_EQ(g.trajs.size(), 3u);
-    motion::MotionParams start;  // the prototype's start: all a = 0.05, s_Γ = 1e-4
-    em::MStepData d;
+    const motion::VelocityNoise start;  // the prototype's start: all a = 0.05, s_Γ = 1e-4
+    em::MStepData<VelocityModel> d;
     for (const auto& tr : g.trajs)
     {
         ASSERT_EQ(tr.size(), 401u);
-        d.addTrajectory(tr, std::vector<motion::Control>(400, {3.0, 0.1, 1.0}), start);
+        d.addTrajectory(tr, std::vector<motion::VelocityControl>(400, {3.0, 0.1, 1.0}));
     }
     // The prototype's log|det J| is a forward difference: agreement to ~1e-7, not 1e-15.
-    EXPECT_NEAR(1.0 - d.meanForwardProbability(), g.backward, 1e-6);
-    const double sV = em::EffectiveVariance::empirical(d, Channel::V);
-    const double sW = em::EffectiveVariance::empirical(d, Channel::W);
+    double p_forward = 0;
+    for (const auto& s : d.samples()) p_forward += VelocityModel::forwardBranchProbability(s.transition, s.u, start);
+    EXPECT_NEAR(1.0 - p_forward / d.size(), g.backward, 1e-6);
+    const em::MStepInput in = d.input(start);
+    const double sV = em::EffectiveVariance::empirical(in.rows[V]);
+    const double sW = em::EffectiveVariance::empirical(in.rows[W]);
     EXPECT_NEAR(sV, g.sV, 1e-6 * g.sV);
     EXPECT_NEAR(sW, g.sW, 1e-6 * g.sW);
 
@@ -88,12 +105,15 @@ TEST(EffectiveVariance, MatchesNumpyPrototypeAndConstantControlOptimum)
     em::MStepOptions pure;
     pure.prior_weight = 0.0;
     const auto r0 = em::MStep(pure).run(d, start);
-    EXPECT_NEAR(r0.params.variance(Channel::V, 3.0, 0.1), sV, 1e-8 * sV);
-    EXPECT_NEAR(r0.params.variance(Channel::W, 3.0, 0.1), sW, 1e-8 * sW);
+    EXPECT_NEAR(r0.params.variance(V, {3.0, 0.1}), sV, 1e-8 * sV);
+    EXPECT_NEAR(r0.params.variance(W, {3.0, 0.1}), sW, 1e-8 * sW);
     const auto r1 = em::MStep().run(d, start);
     const double mc_se = std::sqrt(2.0 / d.size());
-    EXPECT_NEAR(r1.params.variance(Channel::V, 3.0, 0.1), sV, 0.1 * mc_se * sV);
-    EXPECT_NEAR(r1.params.variance(Channel::W, 3.0, 0.1), sW, 0.1 * mc_se * sW);
-    EXPECT_NEAR(r1.channels[0].identifiability.op_variance, r1.params.variance(Channel::V, 3, 0.1),
-                1e-12);
+    EXPECT_NEAR(r1.params.variance(V, {3.0, 0.1}), sV, 0.1 * mc_se * sV);
+    EXPECT_NEAR(r1.params.variance(W, {3.0, 0.1}), sW, 0.1 * mc_se * sW);
+    EXPECT_NEAR(r1.channels[0].identifiability.op_variance, r1.params.variance(V, {3, 0.1}), 1e-12);
+    // The empirical variance about a bias b is the mean of m2 − 2 b m1 + b².
+    double m = 0;
+    for (const auto& row : in.rows[V]) m += row.m2 - 2 * 0.5 * row.m1 + 0.25;
+    EXPECT_NEAR(em::EffectiveVariance::empirical(in.rows[V], 0.5), m / in.size(), 1e-12 * m / in.size());
 }

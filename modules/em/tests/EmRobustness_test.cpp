@@ -1,29 +1,38 @@
 // Numerical robustness of EM (issue 6 "Numerics"): an update whose smoother
 // finds no trajectory is skipped and counted with θ kept, and the M-step stays
 // finite with constant controls and with data that drive variances to a_min.
-#include "../../filter/tests/ThesisWorld.h"
 #include <gtest/gtest.h>
 
 #include <cmath>
 
+#include "FilterRun.h"
 #include "Synthetic.h"
+#include "amm/core/Log.h"
 #include "amm/em/Em.h"
 #include "amm/em/MStep.h"
+#include "amm/sim/Simulator.h"
 
 using namespace amm;
-using motion::Channel;
-using motion::Control;
-using motion::MotionParams;
+using motion::VelocityControl;
+using motion::VelocityModel;
+using MotionParams = motion::VelocityNoise;
 
 namespace
 {
-using test::World;
-/// The thesis world with range σ 2 m (ThesisWorld.h).
-World thesisWorld(size_t steps, uint32_t seed) { return test::thesisWorld(steps, 2.0, seed); }
+constexpr int V = VelocityModel::V;
 
-void expectFinite(const MotionParams& p, double a_min)
+/// The thesis world (sim::SimConfig's defaults: v = 3, w = 0.1, 4 beacons,
+/// range σ 2 m, true noise 0.05 everywhere) over `steps` steps.
+sim::SimResult thesisWorld(int steps, uint64_t seed)
 {
-    for (int c = 0; c < motion::kNumChannels; ++c)
+    sim::SimConfig c;
+    c.steps = steps;
+    return sim::simulate(c, seed);
+}
+
+void expectFinite(const motion::NoiseTable& p, double a_min)
+{
+    for (int c = 0; c < motion::kChannels; ++c)
     {
         for (int k = 0; k < 3; ++k)
         {
@@ -51,48 +60,53 @@ void expectFinite(const em::MStepResult& r, double a_min)
 
 TEST(EmRobustness, UpdateWithoutSmoothedTrajectoryIsCountedAndKeepsTheta)
 {
-    World w = thesisWorld(130, 4);
-    filter::ParticleFilter pf(filter::FilterConfig{}, w.map, MotionParams{}, 11);
+    const sim::SimResult w = thesisWorld(130, 4);
+    filter::ParticleFilter<VelocityModel> pf(filter::FilterConfig{}, MotionParams{}, 11);
     pf.initialize();
+    sensors::BeaconRangeSensor ranges(w.map, sensors::RangeSensorConfig{});
+    std::vector<std::string> warnings;
+    const log::ScopedSink capture([&](log::Level l, const std::string& m) {
+        if (l == log::Level::Warning) warnings.push_back(m);
+    });
     filter::BackwardSmootherConfig sc;
     sc.method = filter::SmootherMethod::Ffbsi;  // needs the backward weights (IMH does not: see below)
-    em::OnlineEm online(em::EmConfig{}, sc, {}, 5);
+    em::OnlineEm<VelocityModel> online(em::EmConfig{}, sc, {}, 5);
     // θ whose transition density is zero for every particle pair: the variances
     // are below any floor (denormal), 0.5/s overflows.
     MotionParams degenerate;
     degenerate.a = {{{0, 0, 1e-320}, {0, 0, 1e-320}, {0, 0, 1e-320}}};
     size_t k = 0;
-    for (; k < 60; ++k)
-    {
-        pf.step(w.ds.steps[k]);
-        online.afterStep(pf);
-    }
+    test::stepThrough(w.dataset, ranges, pf, 0, 60, [&](size_t, const filter::StepStats&) { online.afterStep(pf); });
+    k = 60;
     ASSERT_GT(online.updates(), 0u);
     ASSERT_EQ(online.failedUpdates(), 0u);
+    ASSERT_TRUE(warnings.empty());
     const size_t updates_before = online.updates();
     for (; k < 66; ++k)
     {
-        pf.setParams(degenerate);
-        pf.step(w.ds.steps[k]);
+        pf.setNoise(degenerate);
+        test::stepThrough(w.dataset, ranges, pf, k, k + 1);
         EXPECT_FALSE(online.afterStep(pf)) << k;
-        EXPECT_EQ(pf.params().a, degenerate.a);  // θ kept
+        EXPECT_EQ(pf.noise(), degenerate);  // θ kept, learn flags and all
         EXPECT_FALSE(std::isnan(pf.lastStats().estimate.x) || std::isnan(pf.lastStats().estimate.y));
     }
     EXPECT_EQ(online.failedUpdates(), 6u);
     EXPECT_EQ(online.updates(), updates_before);
+    // Each failure is a warning naming the step.
+    ASSERT_EQ(warnings.size(), 6u);
+    for (size_t i = 0; i < 6; ++i)
+        EXPECT_EQ(warnings[i].find("step " + std::to_string(61 + i) + ": EM update skipped: "), 0u) << warnings[i];
     // Good θ again: updates resume, estimates and θ finite, filter on track.
-    pf.setParams(MotionParams{});
+    pf.setNoise(MotionParams{});
     double late = 0;
-    for (; k < w.ds.steps.size(); ++k)
-    {
-        const auto& st = pf.step(w.ds.steps[k]);
+    test::stepThrough(w.dataset, ranges, pf, k, 0, [&](size_t j, const filter::StepStats& st) {
         online.afterStep(pf);
-        ASSERT_FALSE(std::isnan(st.estimate.x) || std::isnan(st.estimate.y)) << k;
-        if (k >= 100) late = std::max(late, std::hypot(st.estimate.x - w.truth[k + 1].x, st.estimate.y - w.truth[k + 1].y));
-    }
+        ASSERT_FALSE(std::isnan(st.estimate.x) || std::isnan(st.estimate.y)) << j;
+        if (j >= 100) late = std::max(late, std::hypot(st.estimate.x - w.truth[j + 1].x, st.estimate.y - w.truth[j + 1].y));
+    });
     EXPECT_GT(online.updates(), updates_before + 10);
     EXPECT_EQ(online.failedUpdates(), 6u);
-    expectFinite(pf.params(), em::MStepOptions{}.a_min);
+    expectFinite(pf.noise(), em::MStepOptions{}.a_min);
     EXPECT_LT(late, 5.0);
 }
 
@@ -101,17 +115,17 @@ TEST(EmRobustness, ConstantZeroControlsStayFinite)
     // v = w = 0 throughout: the regressor is (0, 0, 1), only a_c1 is seen.
     MotionParams truth;
     truth.a[0] = {0.5, 0.05, 0.05};
-    auto still = [](mrpt::random::CRandomGenerator&) { return Control{0.0, 0.0, 1.0}; };
+    auto still = [](Rng&) { return VelocityControl{0.0, 0.0, 1.0}; };
     for (const bool prior : {true, false})
     {
         SCOPED_TRACE(prior ? "prior 1" : "no prior");
         em::MStepOptions opt;
         if (!prior) opt.prior_weight = 0.0;
-        const em::MStepData d = em::test::directData(1200, truth, still, 21);
+        const auto d = em::test::directData(1200, truth, still, 21);
         const auto r = em::MStep(opt).run(d, MotionParams{});
         expectFinite(r, opt.a_min);
         // The total variance at the operating point (a_c1) is what the data say.
-        EXPECT_NEAR(r.params.variance(Channel::V, 0, 0), 0.05, 4 * 0.05 * std::sqrt(2.0 / 1200));
+        EXPECT_NEAR(r.params.variance(V, {0, 0}), 0.05, 4 * 0.05 * std::sqrt(2.0 / 1200));
     }
 }
 
@@ -119,10 +133,10 @@ TEST(EmRobustness, ConstantControlsThroughTheFullChainStayFinite)
 {
     MotionParams truth;
     truth.a[1] = {0.02, 0.5, 0.01};
-    auto constant = [](mrpt::random::CRandomGenerator&) { return Control{3.0, 0.1, 1.0}; };
+    auto constant = [](Rng&) { return VelocityControl{3.0, 0.1, 1.0}; };
     MotionParams start;
     start.learn_bias = true;
-    const em::MStepData d = em::test::chainData(1200, truth, start, constant, 22);
+    const auto d = em::test::chainData(1200, truth, constant, 22);  // branch posteriors under start
     const em::MStepOptions opt;
     const auto r = em::MStep(opt).run(d, start);
     expectFinite(r, opt.a_min);
@@ -132,15 +146,15 @@ TEST(EmRobustness, EveryVarianceDrivenToTheFloorStaysFinite)
 {
     // Zero errors in V and W with constant controls: both channels' coefficients
     // go to a_min; the likelihood there is large but finite.
-    auto constant = [](mrpt::random::CRandomGenerator&) { return Control{3.0, 0.1, 1.0}; };
-    const em::MStepData d0 = em::test::directData(600, MotionParams{}, constant, 23);
-    em::MStepData d;
+    auto constant = [](Rng&) { return VelocityControl{3.0, 0.1, 1.0}; };
+    const auto d0 = em::test::directData(600, MotionParams{}, constant, 23);
+    em::test::VelocityData d;
     for (const auto& s : d0.samples())
     {
-        motion::InverseResult inv = s.inv;
+        motion::InverseResult inv = s.transition;
         inv.forward.vel.V = inv.backward.vel.V = s.u.v;
         inv.forward.vel.W = inv.backward.vel.W = s.u.w;
-        d.add(s.u, inv, 1.0);
+        d.add({s.u, inv});
     }
     for (const double a_min : {1e-6, 1e-12})
     for (const double prior : {0.0, 1.0})
@@ -160,10 +174,10 @@ TEST(EmRobustness, EveryVarianceDrivenToTheFloorStaysFinite)
             {
                 for (int k = 0; k < 3; ++k) EXPECT_EQ(r.params.a[c][k], a_min) << c << k;
             }
-            EXPECT_LT(r.params.variance(static_cast<Channel>(c), 3.0, 0.1), 1e-4) << c;
+            EXPECT_LT(r.params.variance(c, {3.0, 0.1}), 1e-4) << c;
         }
         // And from a previous estimate already at the floor (the next EM iteration).
-        const auto r2 = em::MStep(opt).run(d, r.params);
+        const auto r2 = em::MStep(opt).run(d, r.as(MotionParams{}));
         expectFinite(r2, opt.a_min);
     }
 }
@@ -174,15 +188,15 @@ TEST(EmRobustness, FloorThenGoodDataStaysFinite)
     // and move every variance up.
     MotionParams floor;
     for (int c = 0; c < 2; ++c) floor.a[c] = {1e-6, 1e-6, 1e-6};
-    const em::MStepData d = em::test::directData(20000, MotionParams{}, em::test::regionsDesign, 24);
+    const auto d = em::test::directData(20000, MotionParams{}, em::test::regionsDesign, 24);
     const em::MStepOptions opt;
     MotionParams theta = floor;
     for (int it = 0; it < 6; ++it)
     {
         const auto r = em::MStep(opt).run(d, theta);
         expectFinite(r, opt.a_min);
-        for (int c = 0; c < 2; ++c) EXPECT_GT(r.params.variance(static_cast<Channel>(c), 3.0, 0.1), 0.1);
-        theta = r.params;
+        for (int c = 0; c < 2; ++c) EXPECT_GT(r.params.variance(c, {3.0, 0.1}), 0.1);
+        theta = r.as(theta);
     }
 }
 
@@ -199,22 +213,21 @@ TEST(EmRobustness, FloorThenGoodDataRecovers)
     MotionParams floor;
     for (int c = 0; c < 2; ++c) floor.a[c] = {1e-6, 1e-6, 1e-6};
     const MotionParams truth;
-    const em::MStepData d = em::test::directData(20000, truth, em::test::regionsDesign, 24);
+    const auto d = em::test::directData(20000, truth, em::test::regionsDesign, 24);
     const em::MStepOptions opt;
     MotionParams theta = floor;
     for (int it = 0; it < 6; ++it)
     {
         const auto r = em::MStep(opt).run(d, theta);
         expectFinite(r, opt.a_min);
-        theta = r.params;
+        theta = r.as(theta);
         std::printf("from the floor, M-step %d (converged %d, iterations %d/%d): V %.4g %.4g %.4g, W %.4g %.4g %.4g\n", it,
                     r.converged(), r.channels[0].iterations, r.channels[1].iterations, theta.a[0][0], theta.a[0][1],
                     theta.a[0][2], theta.a[1][0], theta.a[1][1], theta.a[1][2]);
     }
     for (int c = 0; c < 2; ++c)
     {
-        EXPECT_NEAR(theta.variance(static_cast<Channel>(c), 3.0, 0.1), truth.variance(static_cast<Channel>(c), 3.0, 0.1),
-                    0.2 * truth.variance(static_cast<Channel>(c), 3.0, 0.1));
+        EXPECT_NEAR(theta.variance(c, {3.0, 0.1}), truth.variance(c, {3.0, 0.1}), 0.2 * truth.variance(c, {3.0, 0.1}));
         // Every coefficient off the floor and near the truth (0.05).
         for (int k = 0; k < 3; ++k) EXPECT_NEAR(theta.a[c][k], 0.05, 0.015) << "channel " << c << " coefficient " << k;
     }

@@ -1,20 +1,28 @@
 // The EM loop end to end on the thesis world (sim → filter → smoother → M-step).
-// Fixed seeds; tolerances from the spread seen over seeds (README "Measured
-// figures"), wide enough for Monte Carlo noise, narrow enough to catch a
-// pipeline that does not learn (e.g. a wrong sign in the E-step) or diverges.
+// Fixed seeds. The simulator draws from its own stream (Stream::Simulation),
+// independent of the filter's and EM's streams of the same seed, so one seed
+// per run is used for all of them. Tolerances: see each test.
 #include "amm/em/Em.h"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdio>
 
+#include "FilterRun.h"
+#include "amm/config/IniReader.h"
+#include "amm/config/InputError.h"
 #include "amm/em/EffectiveVariance.h"
 #include "amm/sim/Simulator.h"
 
 using namespace amm;
+using motion::VelocityModel;
+using motion::VelocityNoise;
 
 namespace
 {
+const motion::Regressor kOp{3.0, 0.1};  // the thesis's operating point
+
 sim::SimConfig thesisWorld(double a_Vv_after_60)
 {
     sim::SimConfig c;  // the thesis world: v = 3, w = 0.1, 4 beacons, 400 steps
@@ -35,38 +43,50 @@ sim::SimConfig thesisWorld(double a_Vv_after_60)
 struct OnlineRun
 {
     double sV = 0, sW = 0;
-    size_t max_history = 0, updates = 0;
+    size_t max_history = 0, updates = 0, failed = 0;
 };
 
-OnlineRun runOnline(const sim::SimConfig& sc, uint64_t seed, const motion::MotionParams& start)
+OnlineRun runOnline(const sim::SimConfig& sc, uint64_t seed, const VelocityNoise& start)
 {
     const sim::SimResult s = sim::simulate(sc, seed);
     filter::FilterConfig fc;
     em::EmConfig ec;
-    filter::ParticleFilter pf(fc, s.map, start, seed);
+    filter::ParticleFilter<VelocityModel> pf(fc, start, seed);
     pf.initialize();
-    em::OnlineEm online(ec, {}, {}, seed);
+    em::OnlineEm<VelocityModel> online(ec, {}, {}, seed);
+    sensors::BeaconRangeSensor ranges(s.map, sensors::RangeSensorConfig{});
     OnlineRun r;
-    for (const auto& st : s.dataset.steps)
-    {
-        pf.step(st);
+    test::stepThrough(s.dataset, ranges, pf, 0, 0, [&](size_t, const filter::StepStats&) {
         online.afterStep(pf);
         r.max_history = std::max(r.max_history, pf.history().size());
-    }
-    r.sV = em::EffectiveVariance::of(pf.params(), motion::Channel::V, 3.0, 0.1);
-    r.sW = em::EffectiveVariance::of(pf.params(), motion::Channel::W, 3.0, 0.1);
+    });
+    r.sV = pf.noise().variance(VelocityModel::V, kOp);
+    r.sW = pf.noise().variance(VelocityModel::W, kOp);
     r.updates = online.updates();
+    r.failed = online.failedUpdates();
     return r;
 }
 
 double median3(double a, double b, double c) { return std::max(std::min(a, b), std::min(std::max(a, b), c)); }
+
+std::vector<filter::StepStats> runAll(const sim::SimResult& s, filter::ParticleFilter<VelocityModel>& pf)
+{
+    sensors::BeaconRangeSensor ranges(s.map, sensors::RangeSensorConfig{});
+    return test::stepThrough(s.dataset, ranges, pf);
+}
 }  // namespace
 
+// Bounds (medians of 3 seeds): s_V ∈ (0.5, 1.5)·4.55, s_W ∈ (0.5, 2)·0.50, as
+// before the simulator had a stream of its own. Checked against the spread of
+// the estimator with the new streams: DISABLED_SpreadOverSeeds (seeds 1–20) gave
+// learned/true s_V median 0.87, range 0.62–1.13, and s_W median 0.93, range
+// 0.60–1.40; the median of 3 seeds lies well inside both bounds, while a
+// pipeline that does not learn stays at s_V/true = 0.11 (the start).
 TEST(OnlineEm, LearnsTheLargerNoiseAfterAChange)
 {
     // Thesis Table 4.2 case 1: s_V 0.50 → 4.55 at step 60; the filter starts at 0.05 everywhere.
     std::vector<OnlineRun> runs;
-    for (uint64_t seed : {11, 12, 13}) runs.push_back(runOnline(thesisWorld(0.5), seed, motion::MotionParams{}));
+    for (uint64_t seed : {11, 12, 13}) runs.push_back(runOnline(thesisWorld(0.5), seed, VelocityNoise{}));
     const double sV = median3(runs[0].sV, runs[1].sV, runs[2].sV);
     const double sW = median3(runs[0].sW, runs[1].sW, runs[2].sW);
     std::printf("learned s_V %.2f %.2f %.2f (true 4.55), s_W %.2f %.2f %.2f (true 0.50)\n", runs[0].sV, runs[1].sV,
@@ -76,12 +96,16 @@ TEST(OnlineEm, LearnsTheLargerNoiseAfterAChange)
     EXPECT_GT(sW, 0.5 * 0.50);
     EXPECT_LT(sW, 2.0 * 0.50);
     for (const auto& r : runs) EXPECT_GT(r.updates, 300u);
+    for (const auto& r : runs) EXPECT_EQ(r.failed, 0u);
 }
 
+// Bound ±50 % of the truth (median of 3 seeds), as before; the spread with
+// the new streams (DISABLED_SpreadOverSeeds, seeds 1–20): s_V/true median
+// 0.98, range 0.74–1.27; s_W/true median 0.97, range 0.72–1.30.
 TEST(OnlineEm, StaysNearTheTruthWithoutAChange)
 {
     std::vector<OnlineRun> runs;
-    for (uint64_t seed : {21, 22, 23}) runs.push_back(runOnline(thesisWorld(0.05), seed, motion::MotionParams{}));
+    for (uint64_t seed : {21, 22, 23}) runs.push_back(runOnline(thesisWorld(0.05), seed, VelocityNoise{}));
     const double sV = median3(runs[0].sV, runs[1].sV, runs[2].sV);
     const double sW = median3(runs[0].sW, runs[1].sW, runs[2].sW);
     std::printf("learned s_V %.2f %.2f %.2f (true 0.50), s_W %.2f %.2f %.2f (true 0.50)\n", runs[0].sV, runs[1].sV,
@@ -92,30 +116,289 @@ TEST(OnlineEm, StaysNearTheTruthWithoutAChange)
 
 TEST(OnlineEm, HistoryAndWindowStayBounded)
 {
-    const OnlineRun r = runOnline(thesisWorld(0.05), 5, motion::MotionParams{});
+    const OnlineRun r = runOnline(thesisWorld(0.05), 5, VelocityNoise{});
     em::EmConfig ec;
     EXPECT_LE(r.max_history, std::max(ec.window, ec.lag) + 1);  // cost per step independent of T
 }
 
+TEST(OnlineEm, ConstructorValidatesItsConfig)
+{
+    em::EmConfig ec;
+    ec.window = 5;  // < min_steps = 10
+    EXPECT_THROW((em::OnlineEm<VelocityModel>(ec, {}, {}, 1)), InputError);
+    ec = em::EmConfig{};
+    ec.every = 0;
+    EXPECT_THROW((em::OnlineEm<VelocityModel>(ec, {}, {}, 1)), InputError);
+}
+
+// Bounds as before (last log-evidence > first + 20; s_V > 1.0, from 0.50
+// toward 4.55). Spread with the new streams (DISABLED_SpreadOverSeeds, seeds
+// 1–20, 6 iterations): log-evidence gain median 88, range 47–133; s_V median
+// 2.9, range 2.2–3.6. A pipeline that does not learn gains nothing.
 TEST(BatchEm, RaisesTheLogEvidence)
 {
     const sim::SimResult s = sim::simulate(thesisWorld(0.5), 31);
     em::EmConfig ec;
     ec.batch_iterations = 6;
     ec.batch_burn_in = 60;
-    const em::BatchResult br = em::batchEm(s.dataset, s.map, filter::FilterConfig{}, motion::MotionParams{}, ec, {}, {}, 31);
+    const auto br = em::batchEm<VelocityModel>(
+        [&](filter::ParticleFilter<VelocityModel>& pf) { return runAll(s, pf); }, filter::FilterConfig{},
+        VelocityNoise{}, ec, {}, {}, 31);
     ASSERT_GE(br.trace.size(), 2u);
+    const double sV = br.params.variance(VelocityModel::V, kOp);
     std::printf("log-evidence first %.1f last %.1f; s_V %.2f\n", br.trace.front().log_evidence,
-                br.trace.back().log_evidence, em::EffectiveVariance::of(br.params, motion::Channel::V, 3, 0.1));
+                br.trace.back().log_evidence, sV);
     EXPECT_GT(br.trace.back().log_evidence, br.trace.front().log_evidence + 20.0);
-    EXPECT_GT(em::EffectiveVariance::of(br.params, motion::Channel::V, 3, 0.1), 1.0);  // from 0.50 toward 4.55
+    EXPECT_GT(sV, 1.0);  // from 0.50 toward 4.55
+    EXPECT_EQ(br.trace.front().params, VelocityNoise{});
+    EXPECT_EQ(br.last_mstep.names.model, std::string("velocity"));
+}
+
+TEST(BatchEm, DrivesTheFilterThroughTheCallback)
+{
+    // batchEm knows no dataset: each iteration it hands the callback a fresh,
+    // initialised filter with that iteration's θ and the same seed, and records
+    // what the callback's run gives (log-evidence, rmseOfRun of its stats).
+    sim::SimConfig sc = thesisWorld(0.05);
+    sc.steps = 60;
+    const sim::SimResult s = sim::simulate(sc, 41);
+    em::EmConfig ec;
+    ec.batch_iterations = 3;
+    ec.batch_burn_in = 10;
+    ec.batch_tolerance = 1e-300;  // run all three
+    filter::FilterConfig fc;
+    fc.particles = 200;
+    fc.keep_history = false;  // batchEm turns it on
+    std::vector<VelocityNoise> seen;
+    std::vector<double> first_x, evidence;
+    std::vector<size_t> steps_at_entry;
+    auto run = [&](filter::ParticleFilter<VelocityModel>& pf) {
+        seen.push_back(pf.noise());
+        steps_at_entry.push_back(pf.stepCount());
+        first_x.push_back(pf.particles().x.at(0));
+        EXPECT_TRUE(pf.config().keep_history);
+        EXPECT_EQ(pf.config().particles, 200u);
+        auto stats = runAll(s, pf);
+        evidence.push_back(pf.logEvidence());
+        return stats;
+    };
+    size_t rmse_calls = 0;
+    auto rmse = [&](const std::vector<filter::StepStats>& st) {
+        EXPECT_EQ(st.size(), 60u);
+        return static_cast<double>(++rmse_calls);
+    };
+    const auto br = em::batchEm<VelocityModel>(run, fc, VelocityNoise{}, ec, {}, {}, 7, rmse);
+    ASSERT_EQ(br.trace.size(), 3u);
+    ASSERT_EQ(seen.size(), 3u);
+    EXPECT_FALSE(br.converged);
+    EXPECT_EQ(rmse_calls, 3u);
+    for (size_t i = 0; i < 3; ++i)
+    {
+        EXPECT_EQ(steps_at_entry[i], 0u);
+        EXPECT_EQ(first_x[i], first_x[0]);  // same seed: the same initial draw every iteration
+        EXPECT_EQ(br.trace[i].params, seen[i]);
+        EXPECT_EQ(br.trace[i].log_evidence, evidence[i]);
+        EXPECT_EQ(br.trace[i].rmse_xy, static_cast<double>(i + 1));
+        EXPECT_TRUE(std::isfinite(br.trace[i].mstep_objective));
+    }
+    EXPECT_EQ(seen[0], VelocityNoise{});
+    EXPECT_NE(seen[1], seen[0]);  // the M-step's θ is what the next iteration filters with
+    EXPECT_NE(br.params, seen[2]);  // the final estimate is the last M-step's
+
+    // Without rmseOfRun the trace says -1; a large tolerance stops after the second iteration.
+    ec.batch_tolerance = 1e9;
+    seen.clear();
+    const auto br2 = em::batchEm<VelocityModel>(run, fc, VelocityNoise{}, ec, {}, {}, 7);
+    EXPECT_TRUE(br2.converged);
+    ASSERT_EQ(br2.trace.size(), 2u);
+    EXPECT_EQ(br2.trace[0].rmse_xy, -1.0);
+    // Same seed, same callback: the first iteration is reproduced exactly.
+    EXPECT_EQ(br2.trace[0].log_evidence, br.trace[0].log_evidence);
+    EXPECT_EQ(br2.trace[1].params, br.trace[1].params);
+
+    // An invalid config is refused before any filtering.
+    ec.batch_iterations = 0;
+    seen.clear();
+    EXPECT_THROW(em::batchEm<VelocityModel>(run, fc, VelocityNoise{}, ec, {}, {}, 7), InputError);
+    EXPECT_TRUE(seen.empty());
 }
 
 TEST(OverRelax, ExtrapolatesInLogSpace)
 {
-    motion::MotionParams a, b;
+    VelocityNoise a, b;
     b.a[0][0] = 0.1;  // from 0.05
+    b.b[1] = 0.1;     // from 0
     const auto r = em::overRelax(a, b, 2.0, 1e-6);
     EXPECT_NEAR(r.a[0][0], 0.2, 1e-12);
     EXPECT_EQ(r.a[1][1], a.a[1][1]);
+    EXPECT_NEAR(r.b[1], 0.2, 1e-15);
+    EXPECT_EQ(r.learn, b.learn);
+    // ω = 1 is plain EM; an extrapolation below the floor stops at a_min.
+    EXPECT_EQ(em::overRelax(a, b, 1.0, 1e-6), b);
+    VelocityNoise c = a;
+    c.a[0][1] = 1e-4;  // 0.05 → 1e-4: ω = 2 would give 2e-7
+    EXPECT_EQ(em::overRelax(a, c, 2.0, 1e-6).a[0][1], 1e-6);
+    // A zero coefficient (a_Gv) stays as the M-step left it.
+    EXPECT_EQ(em::overRelax(a, b, 2.0, 1e-6).a[2][0], 0.0);
+}
+
+namespace
+{
+std::string validateError(const em::EmConfig& c, const std::string& where = "EmConfig",
+                          const std::string& section = "em")
+{
+    try
+    {
+        c.validate(where, section);
+    }
+    catch (const InputError& e)
+    {
+        return e.what();
+    }
+    return "";
+}
+
+std::string iniError(const std::string& text)
+{
+    auto ini = config::IniReader::fromText(text, "ini/em.ini");
+    em::EmConfig c;
+    try
+    {
+        c.fromIni(ini);
+    }
+    catch (const InputError& e)
+    {
+        return e.what();
+    }
+    return "";
+}
+}  // namespace
+
+TEST(EmConfig, ValidateNamesWhereSectionKeyValueAndBound)
+{
+    EXPECT_EQ(validateError(em::EmConfig{}), "");
+    em::EmConfig c;
+    c.every = 0;
+    EXPECT_EQ(validateError(c), "EmConfig: [em] every = 0: must be >= 1 and <= 1000000");
+    c = {};
+    c.lag = 0;
+    EXPECT_EQ(validateError(c, "online.ini", "em_online"), "online.ini: [em_online] lag = 0: must be >= 1 and <= 1000000");
+    c = {};
+    c.iterations = 1001;
+    EXPECT_EQ(validateError(c), "EmConfig: [em] iterations = 1001: must be >= 1 and <= 1000");
+    c = {};
+    c.overrelax = 0.5;
+    EXPECT_EQ(validateError(c), "EmConfig: [em] overrelax = 0.5: must be in [1, 10]");
+    c.overrelax = std::nan("");
+    EXPECT_EQ(validateError(c), "EmConfig: [em] overrelax = nan: expected a finite number");
+    c = {};
+    c.min_steps = 61;
+    EXPECT_EQ(validateError(c), "EmConfig: [em] min_steps = 61: must be <= window (60)");
+    c = {};
+    c.start_step = 0;
+    EXPECT_EQ(validateError(c), "EmConfig: [em] start_step = 0: must be >= 1 and <= 100000000");
+    c = {};
+    c.batch_iterations = 0;
+    EXPECT_EQ(validateError(c), "EmConfig: [em] batch_iterations = 0: must be >= 1 and <= 10000");
+    c = {};
+    c.batch_tolerance = 0;
+    EXPECT_EQ(validateError(c), "EmConfig: [em] batch_tolerance = 0: must be > 0");
+    c = {};
+    c.resmooth_every = 0;  // 0 = never: allowed
+    c.batch_burn_in = 0;
+    EXPECT_EQ(validateError(c), "");
+
+    // From an INI, the value is quoted as written there.
+    EXPECT_EQ(iniError("[em]\nwindow = 0x10\n").find("ini/em.ini: [em] window = 0x10"), 0u) << iniError("[em]\nwindow = 0x10\n");
+    EXPECT_EQ(iniError("[em]\noverrelax = 20\n"), "ini/em.ini: [em] overrelax = 20: must be in [1, 10]");
+    EXPECT_EQ(iniError("[em]\nmin_steps = 80\n"), "ini/em.ini: [em] min_steps = 80: must be <= window (60)");
+    EXPECT_EQ(iniError("[em]\nbatch_tolerance = 0e0\n"), "ini/em.ini: [em] batch_tolerance = 0e0: must be > 0");
+}
+
+TEST(EmConfig, IniRoundTrip)
+{
+    em::EmConfig a;
+    a.every = 2;
+    a.window = 80;
+    a.lag = 7;
+    a.iterations = 3;
+    a.resmooth_every = 0;
+    a.overrelax = 1.5;
+    a.start_step = 5;
+    a.min_steps = 4;
+    a.batch_iterations = 9;
+    a.batch_tolerance = 2.5e-4;
+    a.batch_burn_in = 11;
+    config::IniWriter w;
+    a.toIni(w);
+    auto ini = config::IniReader::fromText(w.str(), "mem.ini");
+    em::EmConfig b;
+    b.fromIni(ini);
+    ini.checkUnknown();
+    EXPECT_EQ(b.every, 2u);
+    EXPECT_EQ(b.window, 80u);
+    EXPECT_EQ(b.lag, 7u);
+    EXPECT_EQ(b.iterations, 3u);
+    EXPECT_EQ(b.resmooth_every, 0u);
+    EXPECT_EQ(b.overrelax, 1.5);
+    EXPECT_EQ(b.start_step, 5u);
+    EXPECT_EQ(b.min_steps, 4u);
+    EXPECT_EQ(b.batch_iterations, 9u);
+    EXPECT_EQ(b.batch_tolerance, 2.5e-4);
+    EXPECT_EQ(b.batch_burn_in, 11u);
+}
+
+// LIBRARY BUG: modules/em/src/Em.cpp:17-28 (EmConfig::fromIni) assigns every
+// key and only then validates, so a fromIni that throws leaves the config
+// holding the rejected value (here overrelax = 20): it is invalid afterwards,
+// and the next fromIni of a valid INI fails with the old error. Before the
+// generic-core refactor each key was range-checked by getInt/getDouble before
+// it was assigned.
+TEST(EmConfig, FailedFromIniLeavesTheConfigAsItWas)
+{
+    em::EmConfig c;
+    auto bad = config::IniReader::fromText("[em]\noverrelax = 20\n", "ini/bad.ini");
+    EXPECT_THROW(c.fromIni(bad), InputError);
+    EXPECT_EQ(c.overrelax, em::EmConfig{}.overrelax);
+    EXPECT_NO_THROW(c.validate());
+    auto ok = config::IniReader::fromText("[em]\nwindow = 40\n", "ini/ok.ini");
+    EXPECT_NO_THROW(c.fromIni(ok));
+}
+
+// How the bounds above were set: the same runs over seeds 1–20, printed (run
+// with --gtest_also_run_disabled_tests --gtest_filter=*Spread*).
+TEST(OnlineEm, DISABLED_SpreadOverSeeds)
+{
+    for (const double a_Vv : {0.5, 0.05})
+    {
+        const double sV_true = thesisWorld(a_Vv).true_motion.variance(0, kOp) + 9 * (a_Vv - 0.05);
+        std::vector<double> v, w;
+        for (uint64_t seed = 1; seed <= 20; ++seed)
+        {
+            const OnlineRun r = runOnline(thesisWorld(a_Vv), seed, VelocityNoise{});
+            v.push_back(r.sV / sV_true);
+            w.push_back(r.sW / 0.5005);
+        }
+        std::sort(v.begin(), v.end());
+        std::sort(w.begin(), w.end());
+        std::printf("online a_Vv %.2f: s_V/true median %.2f range %.2f-%.2f; s_W/true median %.2f range %.2f-%.2f\n",
+                    a_Vv, 0.5 * (v[9] + v[10]), v.front(), v.back(), 0.5 * (w[9] + w[10]), w.front(), w.back());
+    }
+    std::vector<double> gain, sv;
+    for (uint64_t seed = 1; seed <= 20; ++seed)
+    {
+        const sim::SimResult s = sim::simulate(thesisWorld(0.5), seed);
+        em::EmConfig ec;
+        ec.batch_iterations = 6;
+        ec.batch_burn_in = 60;
+        const auto br = em::batchEm<VelocityModel>(
+            [&](filter::ParticleFilter<VelocityModel>& pf) { return runAll(s, pf); }, filter::FilterConfig{},
+            VelocityNoise{}, ec, {}, {}, seed);
+        gain.push_back(br.trace.back().log_evidence - br.trace.front().log_evidence);
+        sv.push_back(br.params.variance(VelocityModel::V, kOp));
+    }
+    std::sort(gain.begin(), gain.end());
+    std::sort(sv.begin(), sv.end());
+    std::printf("batch: log-evidence gain median %.1f range %.1f-%.1f; s_V median %.2f range %.2f-%.2f\n",
+                0.5 * (gain[9] + gain[10]), gain.front(), gain.back(), 0.5 * (sv[9] + sv[10]), sv.front(), sv.back());
 }

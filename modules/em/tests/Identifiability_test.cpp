@@ -4,30 +4,41 @@
 
 #include <Eigen/LU>
 
+#include "amm/motion/OdometryModel.h"
+#include "amm/motion/VelocityModel.h"
+
 using namespace amm;
 
 TEST(Identifiability, RankOneInformationDeterminesOnlyTheTotal)
 {
     const Eigen::Vector3d r(9.0, 0.01, 1.0);
     const Eigen::MatrixXd I = 100.0 * r * r.transpose();
-    const auto id = em::Identifiability::analyse(motion::Channel::V, I, {0.5, 0.05, 0.05}, 0, false,
-                                                 1200, 3.0, 0.1, 0.3);
+    const auto id = em::Identifiability::analyse(motion::VelocityModel::V, motion::VelocityNoise::names(), I,
+                                                 {0.5, 0.05, 0.05}, 0, false, 1200, {3.0, 0.1}, 0.3);
     EXPECT_EQ(id.rank, 1);
     for (int k = 0; k < 3; ++k) EXPECT_FALSE(id.a_determined[k]);
     EXPECT_TRUE(id.op_variance_determined);
     // se(rᵀa)² = rᵀ I⁺ r = 1/100 for I = 100 r rᵀ
     EXPECT_NEAR(id.op_variance_std_error, 0.1, 1e-9);
     // Another operating point is not determined.
-    EXPECT_TRUE(std::isinf(id.varianceStdError(1.0, 0.1)));
-    EXPECT_FALSE(id.varianceDetermined(1.0, 0.1));
+    EXPECT_TRUE(std::isinf(id.varianceStdError({1.0, 0.1})));
+    EXPECT_FALSE(id.varianceDetermined({1.0, 0.1}));
+    // At the operating point itself it is, and variance(r) is rᵀa.
+    EXPECT_TRUE(id.varianceDetermined({3.0, 0.1}));
+    EXPECT_NEAR(id.variance({3.0, 0.1}), 9 * 0.5 + 0.01 * 0.05 + 0.05, 1e-12);
+    EXPECT_NEAR(id.variance({1.0, 0.0}), 0.55, 1e-12);
+    const std::string s = id.summary();
+    EXPECT_NE(s.find("only the total variance"), std::string::npos) << s;
+    EXPECT_NE(s.find("a_Vv = 0.5 +- inf"), std::string::npos) << s;
+    EXPECT_NE(s.find("effective variance s_V(v=3, w=0.1)"), std::string::npos) << s;
 }
 
 TEST(Identifiability, FullRankGivesInverseFisherErrors)
 {
     Eigen::MatrixXd I(4, 4);
     I << 4, 1, 0, 0, 1, 9, 0, 0, 0, 0, 16, 0, 0, 0, 0, 25;
-    const auto id = em::Identifiability::analyse(motion::Channel::W, I, {5.0, 5.0, 0.01}, 0.2, true,
-                                                 100, 0.0, 0.0, 0.3);
+    const auto id = em::Identifiability::analyse(motion::VelocityModel::W, motion::VelocityNoise::names(), I,
+                                                 {5.0, 5.0, 0.01}, 0.2, true, 100, {0.0, 0.0}, 0.3);
     const Eigen::MatrixXd C = I.inverse();
     EXPECT_EQ(id.rank, 4);
     EXPECT_NEAR(id.a_std_error[0], std::sqrt(C(0, 0)), 1e-12);
@@ -37,4 +48,19 @@ TEST(Identifiability, FullRankGivesInverseFisherErrors)
     EXPECT_FALSE(id.a_determined[2]);  // se 0.25 vs value 0.01
     EXPECT_NEAR(id.condition_number, 25.0 / id.eigenvalues(0), 1e-9);
     EXPECT_NEAR(id.smallest_eigenvalue, id.eigenvalues(0), 0);
+}
+
+TEST(Identifiability, SummaryUsesTheModelsNames)
+{
+    Eigen::MatrixXd I(4, 4);
+    I << 4, 1, 0, 0, 1, 9, 0, 0, 0, 0, 16, 0, 0, 0, 0, 25;
+    const auto id = em::Identifiability::analyse(motion::OdometryModel::Y, motion::OdometryNoise::names(), I,
+                                                 {5.0, 5.0, 0.01}, 0.2, true, 100, {0.2, 0.25}, 0.3,
+                                                 {false, false, true});
+    const std::string s = id.summary();
+    for (const char* want : {"Y: 100 samples, Fisher information rank 4/4", "a_Yt = 5 +- ", "a_Yr = 5 +- ",
+                             "a_Y1 = 0.01 +- ", "at floor a_min", "b_Y = 0.2 +- 0.2", "s_Y(d=0.2, dphi=0.25)"})
+        EXPECT_NE(s.find(want), std::string::npos) << want << " in\n" << s;
+    EXPECT_EQ(s.find("a_W"), std::string::npos) << s;
+    EXPECT_TRUE(id.a_at_floor[2]);
 }

@@ -15,12 +15,15 @@
 #include "amm/config/IniReader.h"
 
 using namespace amm;
-using amm::motion::Channel;
-using amm::motion::Control;
-using amm::motion::MotionParams;
+using amm::motion::Regressor;
+using amm::motion::VelocityControl;
+using MotionParams = amm::motion::VelocityNoise;
 
 namespace
 {
+constexpr int V = motion::VelocityModel::V, W = motion::VelocityModel::W;
+const motion::NoiseNames& kNames = MotionParams::names();
+
 MotionParams varyingTruth()
 {
     MotionParams p;
@@ -30,7 +33,7 @@ MotionParams varyingTruth()
     return p;
 }
 
-void expectFinitePositive(const MotionParams& p, double a_min)
+void expectFinitePositive(const motion::NoiseTable& p, double a_min)
 {
     for (int c = 0; c < 3; ++c)
         for (int k = 0; k < 3; ++k)
@@ -54,7 +57,7 @@ void expectWithinSe(const em::MStepResult& r, const MotionParams& truth, double 
         }
 }
 
-double maxRelError(const MotionParams& est, const MotionParams& truth)
+double maxRelError(const motion::NoiseTable& est, const motion::NoiseTable& truth)
 {
     double m = 0;
     for (int c = 0; c < 2; ++c)
@@ -68,7 +71,7 @@ TEST(MStep, RecoversCoefficientsWithVaryingControlsDirect)
     const MotionParams truth = varyingTruth();
     // 1e5 samples: each coefficient's relative s.e. is ≈ 0.8 % (three regions): check 4 s.e.
     {
-        const em::MStepData d = em::test::directData(100000, truth, em::test::regionsDesign, 1);
+        const auto d = em::test::directData(100000, truth, em::test::regionsDesign, 1);
         const auto r = em::MStep().run(d, MotionParams{});
         ASSERT_TRUE(r.converged());
         expectWithinSe(r, truth, 4.0, 0.01);
@@ -78,7 +81,7 @@ TEST(MStep, RecoversCoefficientsWithVaryingControlsDirect)
     }
     // 3e5 samples (1e5 per region): s.e. ≈ 0.47 %, so 2 % is > 4 s.e.
     {
-        const em::MStepData d = em::test::directData(300000, truth, em::test::regionsDesign, 2);
+        const auto d = em::test::directData(300000, truth, em::test::regionsDesign, 2);
         const auto r = em::MStep().run(d, MotionParams{});
         ASSERT_TRUE(r.converged());
         EXPECT_LT(maxRelError(r.params, truth), 0.02);
@@ -90,12 +93,12 @@ TEST(MStep, RecoversCoefficientsThroughTheFullChain)
 {
     const MotionParams truth = varyingTruth();
     // Poses sampled by VelocityModel, inverse + branch posteriors under the truth.
-    const em::MStepData d = em::test::chainData(100000, truth, truth, em::test::regionsDesign, 3);
-    const auto r = em::MStep().run(d, MotionParams{});
+    const auto d = em::test::chainData(100000, truth, em::test::regionsDesign, 3);
+    const auto r = em::MStep().run(d.input(truth), MotionParams{}, kNames);
     ASSERT_TRUE(r.converged());
     expectWithinSe(r, truth, 4.0, 0.01);
     std::printf("chain 1e5: max rel error %.4f, backward mass %.4f\n", maxRelError(r.params, truth),
-                1 - d.meanForwardProbability());
+                1 - em::test::meanForwardProbability(d, truth));
 }
 
 TEST(MStep, SlowSpeedRegimeNeedsTheBackwardBranch)
@@ -105,16 +108,10 @@ TEST(MStep, SlowSpeedRegimeNeedsTheBackwardBranch)
     truth.a[0] = {0.3, 0.1, 0.03};
     truth.a[1] = {0.01, 0.05, 0.005};
     truth.a[2] = {0.0, 0.0, 1e-4};
-    auto slow = [](mrpt::random::CRandomGenerator& rng) {
-        return Control{rng.drawUniform(0.05, 0.6), rng.drawUniform(-1.0, 1.0), 1.0};
-    };
+    auto slow = [](Rng& rng) { return VelocityControl{rng.uniform(0.05, 0.6), rng.uniform(-1.0, 1.0), 1.0}; };
     // EM on fixed trajectories: branch weights from the current estimate, M-step, repeat.
-    em::MStepData d = em::test::chainData(100000, truth, MotionParams{}, slow, 4);
-    const double backward = 1 - [&] {
-        em::MStepData t = d;
-        t.reweight(truth);
-        return t.meanForwardProbability();
-    }();
+    const auto d = em::test::chainData(100000, truth, slow, 4);
+    const double backward = 1 - em::test::meanForwardProbability(d, truth);
     EXPECT_GT(backward, 0.05);
     MotionParams cur;  // thesis start: all 0.05
     em::MStepResult r;
@@ -122,10 +119,9 @@ TEST(MStep, SlowSpeedRegimeNeedsTheBackwardBranch)
     double change = 1;
     for (; it < 30 && change > 1e-6; ++it)
     {
-        d.reweight(cur);
-        r = em::MStep().run(d, cur);
+        r = em::MStep().run(d, cur);  // branch posteriors under cur
         change = maxRelError(r.params, cur);
-        cur = r.params;
+        cur = r.as(cur);
     }
     EXPECT_LT(change, 1e-6) << "EM on fixed trajectories did not converge";
     expectWithinSe(r, truth, 4.0, 0.15);
@@ -133,13 +129,13 @@ TEST(MStep, SlowSpeedRegimeNeedsTheBackwardBranch)
                 maxRelError(r.params, truth));
 
     // Forward branch alone (p_forward = 1): s_V is badly wrong.
-    em::MStepData fwd;
-    for (const auto& s : d.samples()) fwd.add(s.u, s.inv, 1.0);
+    const auto fwd = em::test::forwardOnly(d);
     const auto rf = em::MStep().run(fwd, truth);
-    const double s_true = truth.variance(Channel::V, 0.2, 0.0);
-    const double s_fwd = rf.params.variance(Channel::V, 0.2, 0.0);
-    const double s_two = r.params.variance(Channel::V, 0.2, 0.0);
-    EXPECT_NEAR(s_two, s_true, 4 * r.channels[0].identifiability.varianceStdError(0.2, 0.0));
+    const Regressor op{0.2, 0.0};
+    const double s_true = truth.variance(V, op);
+    const double s_fwd = rf.params.variance(V, op);
+    const double s_two = r.params.variance(V, op);
+    EXPECT_NEAR(s_two, s_true, 4 * r.channels[0].identifiability.varianceStdError(op));
     EXPECT_GT(std::abs(s_fwd / s_true - 1), 0.5);
     std::printf("slow regime s_V(0.2, 0): true %.4f, two branches %.4f, forward only %.4f\n", s_true,
                 s_two, s_fwd);
@@ -151,15 +147,15 @@ TEST(MStep, ConstantControlsLearnOnlyTheTotalVariance)
     MotionParams truth;
     truth.a[0] = {0.5, 0.05, 0.05};
     const MotionParams start;  // all 0.05
-    auto constant = [](mrpt::random::CRandomGenerator&) { return Control{3.0, 0.1, 1.0}; };
-    const em::MStepData d = em::test::chainData(1200, truth, start, constant, 5);
+    auto constant = [](Rng&) { return VelocityControl{3.0, 0.1, 1.0}; };
+    const auto d = em::test::chainData(1200, truth, constant, 5);  // branch posteriors under start
     const em::MStepOptions opt;
     const auto r = em::MStep(opt).run(d, start);
     ASSERT_TRUE(r.converged());
     expectFinitePositive(r.params, opt.a_min);
 
-    const double s_true = truth.variance(Channel::V, 3.0, 0.1);
-    const double s_hat = r.params.variance(Channel::V, 3.0, 0.1);
+    const double s_true = truth.variance(V, {3.0, 0.1});
+    const double s_hat = r.params.variance(V, {3.0, 0.1});
     EXPECT_NEAR(s_hat, s_true, 4 * s_true * std::sqrt(2.0 / d.size()));
 
     for (int c = 0; c < 2; ++c)
@@ -174,7 +170,8 @@ TEST(MStep, ConstantControlsLearnOnlyTheTotalVariance)
             EXPECT_TRUE(std::isinf(id.a_std_error[k]));
         }
         EXPECT_TRUE(id.op_variance_determined);
-        EXPECT_NEAR(id.op_v, 3.0, 1e-12);
+        EXPECT_NEAR(id.op.r1, 3.0, 1e-12);
+        EXPECT_NEAR(id.op.r2, 0.1, 1e-12);
         EXPECT_NEAR(id.op_variance_std_error / id.op_variance, std::sqrt(2.0 / d.size()), 0.01);
         EXPECT_NE(id.summary().find("only the total variance"), std::string::npos);
         // Stays in the prior's direction: the optimum of data + prior on the ridge
@@ -195,21 +192,21 @@ TEST(MStep, ConstantControlsWithoutPriorStayFinite)
 {
     MotionParams truth;
     truth.a[0] = {0.5, 0.05, 0.05};
-    auto constant = [](mrpt::random::CRandomGenerator&) { return Control{3.0, 0.1, 1.0}; };
-    const em::MStepData d = em::test::directData(1200, truth, constant, 6);
+    auto constant = [](Rng&) { return VelocityControl{3.0, 0.1, 1.0}; };
+    const auto d = em::test::directData(1200, truth, constant, 6);
     em::MStepOptions opt;
     opt.prior_weight = 0.0;
     const auto r = em::MStep(opt).run(d, MotionParams{});
     expectFinitePositive(r.params, opt.a_min);
-    EXPECT_NEAR(r.params.variance(Channel::V, 3, 0.1), em::ChannelLikelihood(d, Channel::V).meanSquaredError(0),
-                1e-8);
+    EXPECT_NEAR(r.params.variance(V, {3, 0.1}),
+                em::ChannelLikelihood(d.input(MotionParams{}).rows[V]).meanSquaredError(0), 1e-8);
 }
 
 TEST(MStep, RecoversBiasesAtTheJointOptimum)
 {
     MotionParams truth = varyingTruth();
     truth.b = {0.3, -0.05, 0.0};
-    const em::MStepData d = em::test::directData(100000, truth, em::test::regionsDesign, 8);
+    const auto d = em::test::directData(100000, truth, em::test::regionsDesign, 8);
     MotionParams start;
     start.learn_bias = true;
     const em::MStep mstep;
@@ -231,10 +228,11 @@ TEST(MStep, RecoversBiasesAtTheJointOptimum)
 
     // Joint optimum: b is the closed-form WLS optimum given â, and the exact
     // coordinate-ascent alternation (a | b, then b | a) converges to the same point.
-    for (Channel c : {Channel::V, Channel::W})
+    const em::MStepInput in = d.input(start);
+    for (int c : {V, W})
     {
-        const int ci = static_cast<int>(c);
-        const em::ChannelLikelihood L(d, c);
+        const int ci = c;
+        const em::ChannelLikelihood L(in.rows[c]);
         const Eigen::Vector3d a(r.params.a[ci][0], r.params.a[ci][1], r.params.a[ci][2]);
         EXPECT_NEAR(r.params.b[ci], L.optimalBias(a), 1e-10);
 
@@ -245,7 +243,7 @@ TEST(MStep, RecoversBiasesAtTheJointOptimum)
         for (int k = 0; k < 25; ++k)
         {
             alt.b[ci] = b;
-            rep = mstep.runChannel(d, c, alt, false, 1, 0);  // prior centre stays `start`
+            rep = mstep.runChannel(in.rows[c], c, alt, false, {1, 0}, kNames);  // prior centre stays `start`
             b = L.optimalBias(Eigen::Vector3d(rep.a[0], rep.a[1], rep.a[2]));
         }
         for (int k = 0; k < 3; ++k) EXPECT_NEAR(rep.a[k], r.params.a[ci][k], 1e-6 * r.params.a[ci][k]);
@@ -258,13 +256,13 @@ TEST(MStep, VarianceDrivenToTheFloorStaysThereFinite)
 {
     // Perfect W channel (zero errors): all of W's coefficients go to a_min.
     const MotionParams truth = varyingTruth();
-    em::MStepData d0 = em::test::directData(5000, truth, em::test::regionsDesign, 9);
-    em::MStepData d;
+    const auto d0 = em::test::directData(5000, truth, em::test::regionsDesign, 9);
+    em::test::VelocityData d;
     for (const auto& s : d0.samples())
     {
-        motion::InverseResult inv = s.inv;
+        motion::InverseResult inv = s.transition;
         inv.forward.vel.W = inv.backward.vel.W = s.u.w;
-        d.add(s.u, inv, 1.0);
+        d.add({s.u, inv});
     }
     em::MStepOptions opt;
     const auto r = em::MStep(opt).run(d, MotionParams{});
@@ -282,11 +280,11 @@ TEST(MStep, VarianceDrivenToTheFloorStaysThereFinite)
     // or above the floor, the others are recovered; no NaN anywhere.
     MotionParams t2 = truth;
     t2.a[0][1] = 0.0;
-    const em::MStepData d2 = em::test::directData(100000, t2, em::test::regionsDesign, 10);
+    const auto d2 = em::test::directData(100000, t2, em::test::regionsDesign, 10);
     const auto r2 = em::MStep(opt).run(d2, MotionParams{});
     ASSERT_TRUE(r2.converged());
     expectFinitePositive(r2.params, opt.a_min);
-    const em::ChannelLikelihood L(d2, Channel::V);
+    const em::ChannelLikelihood L(d2.input(MotionParams{}).rows[V]);
     const Eigen::Vector3d a_true(t2.a[0][0], opt.a_min, t2.a[0][2]);
     const Eigen::Matrix3d cov = L.expectedFisher(a_true).topLeftCorner<3, 3>().inverse();
     EXPECT_LT(r2.params.a[0][1], opt.a_min + 4 * std::sqrt(cov(1, 1)));
@@ -297,7 +295,7 @@ TEST(MStep, VarianceDrivenToTheFloorStaysThereFinite)
 
     // Γ learned from a previous estimate below the floor (a_Gv = a_Gw = 0).
     MotionParams g;
-    g.learn_gamma = true;
+    g.setLearnGamma(true);
     const auto r3 = em::MStep(opt).run(d, g);
     expectFinitePositive(r3.params, opt.a_min);
     for (int k = 0; k < 3; ++k) EXPECT_GE(r3.params.a[2][k], opt.a_min);
@@ -309,8 +307,8 @@ TEST(MStep, ThesisSizedStepIsFast)
     // 3 trajectories × 400 steps, constant controls, two channels.
     MotionParams truth;
     truth.a[0] = {0.5, 0.05, 0.05};
-    auto constant = [](mrpt::random::CRandomGenerator&) { return Control{3.0, 0.1, 1.0}; };
-    const em::MStepData d = em::test::chainData(1200, truth, MotionParams{}, constant, 12);
+    auto constant = [](Rng&) { return VelocityControl{3.0, 0.1, 1.0}; };
+    const auto d = em::test::chainData(1200, truth, constant, 12);
     const em::MStep mstep;
     const int reps = 50;
     em::MStepResult r;
@@ -351,8 +349,11 @@ TEST(MStepOptions, IniRoundTripAndStrictErrors)
     {
         EXPECT_STREQ(e.what(), "ini/em.ini: [em_mstep] a_min = -1: must be > 0");
     }
+    // (A fresh object: a failed fromIni leaves q holding a_min = -1, see
+    // FailedFromIniLeavesTheOptionsAsTheyWere.)
     auto typo = config::IniReader::fromText("[em_mstep]\nprior_wieght = 1\n", "ini/em.ini");
-    q.fromIni(typo);
+    em::MStepOptions t;
+    t.fromIni(typo);
     EXPECT_THROW(typo.checkUnknown(), InputError);
 
     em::MStepOptions v;
@@ -361,7 +362,99 @@ TEST(MStepOptions, IniRoundTripAndStrictErrors)
     EXPECT_THROW(em::MStep{v}, InputError);
 }
 
+// LIBRARY BUG: modules/em/src/MStep.cpp:165-170 (MStepOptions::fromIni) assigns
+// every key and only then validates, so a fromIni that throws leaves the
+// options holding the rejected value (a_min = -1): the object is invalid
+// afterwards, and the next fromIni of a valid INI that does not mention a_min
+// fails with the old error. Before the generic-core refactor the bounds were
+// checked by getDouble before assigning (the options stayed as they were).
+TEST(MStepOptions, FailedFromIniLeavesTheOptionsAsTheyWere)
+{
+    em::MStepOptions q;
+    auto bad = config::IniReader::fromText("[em_mstep]\na_min = -1\n", "ini/em.ini");
+    EXPECT_THROW(q.fromIni(bad), InputError);
+    EXPECT_EQ(q.a_min, em::MStepOptions{}.a_min);
+    EXPECT_NO_THROW(q.validate("after a failed fromIni"));
+    auto ok = config::IniReader::fromText("[em_mstep]\nprior_weight = 2\n", "ini/ok.ini");
+    EXPECT_NO_THROW(q.fromIni(ok));
+}
+
 TEST(MStep, EmptyDataIsAProgrammingError)
 {
-    EXPECT_THROW(em::MStep().run(em::MStepData{}, MotionParams{}), std::invalid_argument);
+    EXPECT_THROW(em::MStep().run(em::test::VelocityData{}, MotionParams{}), std::invalid_argument);
+    EXPECT_THROW(em::MStep().run(em::test::OdometryData{}, motion::OdometryNoise{}), std::invalid_argument);
+    EXPECT_THROW(em::MStep().run(em::MStepInput{}, motion::OdometryNoise{}, motion::OdometryNoise::names()),
+                 std::invalid_argument);
+}
+
+// The M-step is written once over the three-channel NoiseTable: the odometry
+// model's data go through the same code, and every report speaks the model's names.
+TEST(MStep, RecoversOdometryCoefficientsAndSpeaksTheirNames)
+{
+    motion::OdometryNoise truth;
+    truth.a = {{{0.01, 1e-3, 1e-4}, {0.0025, 1e-3, 1e-4}, {3e-4, 0.01, 7.6e-5}}};
+    // 1e5 samples in three regions (Synthetic.h): check 4 s.e. of the report, as for the velocity model.
+    const auto d = em::test::odometryDirectData(100000, truth, 31);
+    const auto r = em::MStep().run(d, motion::OdometryNoise{});
+    ASSERT_TRUE(r.converged());
+    for (int c = 0; c < 3; ++c)
+    {
+        EXPECT_TRUE(r.channels[c].learned) << c;  // every odometry channel is learned
+        for (int k = 0; k < 3; ++k)
+        {
+            const double se = r.channels[c].identifiability.a_std_error[k];
+            ASSERT_TRUE(std::isfinite(se)) << c << k;
+            EXPECT_LT(se, 0.05 * truth.a[c][k]) << c << k;
+            EXPECT_NEAR(r.params.a[c][k], truth.a[c][k], 4 * se) << "channel " << c << " coefficient " << k;
+        }
+    }
+    EXPECT_EQ(r.params.learn, truth.learn);
+    const motion::OdometryNoise learned = r.as(motion::OdometryNoise{});
+    EXPECT_EQ(learned.a, r.params.a);
+
+    EXPECT_STREQ(r.names.model, "odometry");
+    const std::string s = r.summary();
+    for (const char* want : {"channel X:", "channel Y:", "channel P:", "a_Xt = ", "a_Xr = ", "a_X1 = ", "a_Pt = ",
+                             "a_Pr = ", "a_P1 = ", "s_X(d=", ", dphi="})
+        EXPECT_NE(s.find(want), std::string::npos) << want << " in\n" << s;
+    for (const char* not_there : {"a_Vv", "a_Ww", "channel V", "channel G", "s_V("})
+        EXPECT_EQ(s.find(not_there), std::string::npos) << not_there << " in\n" << s;
+    EXPECT_EQ(r.channels[2].identifiability.names.channel[2], std::string("P"));
+}
+
+TEST(MStep, VelocitySummarySpeaksVelocityNames)
+{
+    const auto d = em::test::directData(2000, varyingTruth(), em::test::regionsDesign, 32);
+    const auto r = em::MStep().run(d, MotionParams{});
+    EXPECT_STREQ(r.names.model, "velocity");
+    const std::string s = r.summary();
+    for (const char* want : {"channel V:", "channel W:", "a_Vv = ", "a_Vw = ", "a_V1 = ", "a_Wv = ", "s_V(v=", ", w="})
+        EXPECT_NE(s.find(want), std::string::npos) << want << " in\n" << s;
+    // Γ is not learned by default: not reported; no odometry names.
+    for (const char* not_there : {"channel G", "a_G1", "a_Xt", "channel X", "dphi"})
+        EXPECT_EQ(s.find(not_there), std::string::npos) << not_there << " in\n" << s;
+    EXPECT_FALSE(r.channels[2].learned);
+    EXPECT_EQ(r.params.a[2], MotionParams{}.a[2]);  // copied
+    // With learn_bias the biases are named too.
+    MotionParams b;
+    b.learn_bias = true;
+    EXPECT_NE(em::MStep().run(d, b).summary().find("b_V = "), std::string::npos);
+}
+
+TEST(MStep, GenericRunEqualsTheInputRun)
+{
+    // run(data, prev) is run(data.input(prev), prev, prev.names()).
+    const auto d = em::test::chainData(3000, varyingTruth(), em::test::regionsDesign, 33);
+    const MotionParams start;
+    const auto a = em::MStep().run(d, start);
+    const auto b = em::MStep().run(d.input(start), start, kNames);
+    EXPECT_EQ(a.params, b.params);
+    EXPECT_EQ(a.objective(), b.objective());
+    // The operating point of the report: the mean regressor unless given.
+    const auto in = d.input(start);
+    EXPECT_EQ(a.channels[0].identifiability.op.r1, in.mean_regressor.r1);
+    const auto c = em::MStep().run(d, start, Regressor{1.0, 0.5});
+    EXPECT_EQ(c.channels[0].identifiability.op.r1, 1.0);
+    EXPECT_EQ(c.channels[0].identifiability.op.r2, 0.5);
+    EXPECT_NEAR(c.channels[0].identifiability.op_variance, c.params.variance(V, {1.0, 0.5}), 1e-12);
 }

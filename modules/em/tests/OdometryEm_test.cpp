@@ -6,17 +6,23 @@
 #include <cmath>
 #include <iostream>
 
+#include "FilterRun.h"
 #include "OdometryWorld.h"
+#include "amm/core/Log.h"
 #include "amm/em/Em.h"
 
 using namespace amm;
+using motion::OdometryModel;
+using motion::OdometryNoise;
 
 namespace
 {
-motion::MotionParams truthParams()
+constexpr double kRangeStd = 0.02;
+
+OdometryNoise truthParams()
 {
-    motion::MotionParams p = motion::MotionParams::odometryDefaults();
-    constexpr double kDeg = M_PI / 180.0;
+    OdometryNoise p;
+    constexpr double kDeg = kDegToRad;
     p.a = {{{0.1 * 0.1, 1e-6, 0.01 * 0.01},                                     // X: 10 % of d, 1 cm
             {0.05 * 0.05, 1e-6, 0.01 * 0.01},                                   // Y: 5 % of d, 1 cm
             {0.1 * kDeg * kDeg, 0.1 * 0.1, (0.5 * kDeg) * (0.5 * kDeg)}}};  // P: 0.3°/√m, 10 %, 0.5°
@@ -33,20 +39,26 @@ filter::FilterConfig filterConfig()
     fc.init_yaw_deg = 0.0;
     fc.init_std_xy_m = 0.1;
     fc.init_std_yaw_deg = 2.0;
-    fc.range_std_m = 0.02;
     return fc;
+}
+
+std::vector<filter::StepStats> run(const test::OdometryWorld& w, filter::ParticleFilter<OdometryModel>& pf)
+{
+    return test::stepThrough(w.ds, w.map, kRangeStd, pf);
 }
 }  // namespace
 
 TEST(OdometryEm, BatchEmLearnsKnownOdometryNoise)
 {
-    const motion::MotionParams truth = truthParams();
-    const auto w = test::odometryWorld(400, truth, 0.02, 11);
+    const OdometryNoise truth = truthParams();
+    const auto w = test::odometryWorld(400, truth, kRangeStd, 11);
     em::EmConfig ec;
     ec.batch_iterations = 15;
-    const motion::MotionParams start = motion::MotionParams::odometryDefaults();
-    const em::BatchResult br = em::batchEm(w.ds, w.map, filterConfig(), start, ec, {}, {}, 5, {});
+    const OdometryNoise start;  // MRPT's defaults
+    const auto br = em::batchEm<OdometryModel>([&](filter::ParticleFilter<OdometryModel>& pf) { return run(w, pf); },
+                                               filterConfig(), start, ec, {}, {}, 5);
     ASSERT_FALSE(br.trace.empty());
+    EXPECT_STREQ(br.last_mstep.names.model, "odometry");
     struct Op
     {
         const char* name;
@@ -61,13 +73,13 @@ TEST(OdometryEm, BatchEmLearnsKnownOdometryNoise)
     for (const Op op : {Op{"straight", 0.2, 0.0}, Op{"turn", 0.05, 0.25}})
         for (int c = 0; c < 3; ++c)
         {
-            const auto ch = static_cast<motion::Channel>(c);
-            const double s_true = truth.variance(ch, op.d, op.r), s_learned = br.params.variance(ch, op.d, op.r),
-                         s_start = start.variance(ch, op.d, op.r);
-            const char* name = motion::channelName(motion::MotionModel::Odometry, ch);
+            const motion::Regressor r{op.d, op.r};
+            const double s_true = truth.variance(c, r), s_learned = br.params.variance(c, r),
+                         s_start = start.variance(c, r);
+            const char* name = OdometryNoise::names().channel[c];
             std::cout << op.name << " s_" << name << ": start/true " << s_start / s_true << ", learned/true "
                       << s_learned / s_true << "\n";
-            if (ch == motion::Channel::G) continue;
+            if (c == OdometryModel::P) continue;
             EXPECT_GT(s_learned / s_true, 1 / 1.6) << op.name << " channel " << name;
             EXPECT_LT(s_learned / s_true, 1.6) << op.name << " channel " << name;
             EXPECT_LT(std::abs(std::log(s_learned / s_true)), std::abs(std::log(s_start / s_true)))
@@ -77,24 +89,25 @@ TEST(OdometryEm, BatchEmLearnsKnownOdometryNoise)
 
 TEST(OdometryEm, OnlineEmRunsOnOdometryAndMovesTowardTheTruth)
 {
-    const motion::MotionParams truth = truthParams();
-    const auto w = test::odometryWorld(1200, truth, 0.02, 12);
-    const motion::MotionParams start = motion::MotionParams::odometryDefaults();
-    filter::ParticleFilter pf(filterConfig(), w.map, start, 3);
+    const OdometryNoise truth = truthParams();
+    const auto w = test::odometryWorld(1200, truth, kRangeStd, 12);
+    const OdometryNoise start;
+    filter::ParticleFilter<OdometryModel> pf(filterConfig(), start, 3);
     pf.initialize();
-    em::OnlineEm online({}, {}, {}, 3);
-    for (const auto& s : w.ds.steps)
-    {
-        pf.step(s);
-        online.afterStep(pf);
-    }
+    em::OnlineEm<OdometryModel> online({}, {}, {}, 3);
+    sensors::RangeSensorConfig rc;
+    rc.range_std_m = kRangeStd;
+    sensors::BeaconRangeSensor ranges(w.map, rc);
+    test::stepThrough(w.ds, ranges, pf, 0, 0, [&](size_t, const filter::StepStats&) { online.afterStep(pf); });
     EXPECT_GT(online.updates(), 200u);
+    EXPECT_EQ(online.failedUpdates(), 0u);
     for (auto [d, r] : {std::pair{0.2, 0.0}, {0.05, 0.25}})
         for (int c = 0; c < 3; ++c)
             std::cout << "online d=" << d << " ch " << c << " learned/true "
-                      << pf.params().variance(static_cast<motion::Channel>(c), d, r) / truth.variance(static_cast<motion::Channel>(c), d, r) << "\n";
+                      << pf.noise().variance(c, {d, r}) / truth.variance(c, {d, r}) << "\n";
     // X on the straight legs: the default starts 4× too low in variance.
-    const double ratio = pf.params().variance(motion::Channel::V, 0.2, 0.0) / truth.variance(motion::Channel::V, 0.2, 0.0);
+    const double ratio = pf.noise().variance(OdometryModel::X, {0.2, 0.0}) / truth.variance(OdometryModel::X, {0.2, 0.0});
+    EXPECT_LT(start.variance(OdometryModel::X, {0.2, 0.0}) / truth.variance(OdometryModel::X, {0.2, 0.0}), 0.3);
     std::cout << "online: s_X(straight) learned/true " << ratio << "\n";
     EXPECT_NEAR(ratio, 1.0, 0.35);
 }
@@ -104,20 +117,19 @@ TEST(OdometryEm, StandingRobotAndHugeIncrementsStayFinite)
     // Zero odometry increments (a robot standing still: d = Δφ = 0, only the
     // constant terms act) and a 1 km jump in the odometry: EM keeps running,
     // never produces NaN and keeps every coefficient at or above its floor.
-    motion::MotionParams truth = truthParams();
-    auto w = test::odometryWorld(120, truth, 0.02, 21);
-    for (size_t k = 0; k < 60; ++k)
-    {
-        auto& s = w.ds.steps[k];
-        s.u = motion::OdometryModel::control(0, 0, 0);
-        s.odo = {0, 0, 0};
-    }
-    w.ds.steps[90].u = motion::OdometryModel::control(1000.0, 0, 0);
+    const OdometryNoise truth = truthParams();
+    auto w = test::odometryWorld(120, truth, kRangeStd, 21);
+    for (size_t k = 0; k < 60; ++k) w.ds.steps[k].u = motion::OdometryControl{0, 0, 0, 1.0};
+    w.ds.steps[90].u = motion::OdometryControl{1000.0, 0, 0, 1.0};
     em::EmConfig ec;
     ec.batch_iterations = 3;
     const em::MStepOptions mo;
-    const em::BatchResult br =
-        em::batchEm(w.ds, w.map, filterConfig(), motion::MotionParams::odometryDefaults(), ec, {}, mo, 5, {});
+    // After the jump the ranges are far from every particle: the sensor model
+    // skips them with a warning (captured here, counted below).
+    size_t warnings = 0;
+    const log::ScopedSink quiet([&](log::Level l, const std::string&) { warnings += l == log::Level::Warning; });
+    const auto br = em::batchEm<OdometryModel>([&](filter::ParticleFilter<OdometryModel>& pf) { return run(w, pf); },
+                                               filterConfig(), OdometryNoise{}, ec, {}, mo, 5);
     for (int c = 0; c < 3; ++c)
         for (int k = 0; k < 3; ++k)
         {
@@ -125,4 +137,5 @@ TEST(OdometryEm, StandingRobotAndHugeIncrementsStayFinite)
             EXPECT_GE(br.params.a[c][k], mo.a_min);
         }
     for (const auto& it : br.trace) EXPECT_TRUE(std::isfinite(it.log_evidence));
+    EXPECT_GT(warnings, 0u);
 }
