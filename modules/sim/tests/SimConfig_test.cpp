@@ -1,16 +1,24 @@
 #include "amm/sim/SimConfig.h"
+#include "amm/sim/Simulator.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 #include "amm/config/IniReader.h"
 #include "amm/config/InputError.h"
+#include "amm/motion/MotionConfig.h"
 
 using namespace amm;
 
 namespace
 {
+double trueParam(const sim::SimConfig& c, const std::string& name)
+{
+    return motion::parameter(c.true_motion, motion::VelocityNoise::names(), name);
+}
+
 sim::SimConfig parse(const std::string& text)
 {
     auto ini = config::IniReader::fromText(text, "test.ini");
@@ -49,8 +57,10 @@ TEST(SimConfig, DefaultsAreTheThesisWorld)
     EXPECT_EQ(c.initial_y, 170.0);
     EXPECT_EQ(c.seed, 1u);
     for (const char* n : {"a_Vv", "a_Vw", "a_V1", "a_Wv", "a_Ww", "a_W1"})
-        EXPECT_EQ(c.true_motion.get(n), 0.05) << n;
-    EXPECT_EQ(c.true_motion.get("a_G1"), 1e-4);
+        EXPECT_EQ(trueParam(c, n), 0.05) << n;
+    EXPECT_EQ(trueParam(c, "a_G1"), 1e-4);
+    for (const char* n : {"a_Gv", "a_Gw", "b_V", "b_W", "b_G"}) EXPECT_EQ(trueParam(c, n), 0.0) << n;
+    EXPECT_EQ(c.true_motion.a, sim::SimConfig::defaultTrueMotion().a);
     EXPECT_TRUE(c.changes.empty());
 }
 
@@ -173,8 +183,9 @@ TEST(SimConfig, ToIniRoundTrips)
         EXPECT_EQ(a.initial_yaw_deg, b.initial_yaw_deg);
         EXPECT_EQ(a.changes.size(), b.changes.size());
         EXPECT_EQ(a.controls.segments.size(), b.controls.segments.size());
-        for (size_t i = 0; i < motion::MotionParams::names().size(); ++i)
+        for (size_t i = 0; i < motion::VelocityNoise::names().all().size(); ++i)
             EXPECT_EQ(a.true_motion.value(i), b.true_motion.value(i));
+        EXPECT_EQ(a.true_motion, b.true_motion);
     }
 }
 
@@ -208,6 +219,120 @@ TEST(SimConfig, ValidateChecksConfigsBuiltInCode)
         EXPECT_NE(std::string(e.what()).find("[changes] change_1 = 500 range_std 3"), std::string::npos) << e.what();
     }
     c = sim::SimConfig{};
-    c.true_motion.set("a_V1", 0);
+    c.true_motion.setValue(*motion::VelocityNoise::names().indexOf("a_V1"), 0);
     EXPECT_THROW(c.validate(), InputError);
+    c = sim::SimConfig{};
+    c.true_motion.a[1][0] = -0.1;  // a_Wv
+    try
+    {
+        c.validate();
+        FAIL();
+    }
+    catch (const InputError& e)
+    {
+        EXPECT_NE(std::string(e.what()).find("[true_motion] a_Wv = -0.1: must be >= 0"), std::string::npos) << e.what();
+    }
+}
+
+TEST(SimConfig, TrueMotionIsAVelocityNoise)
+{
+    const auto c = parse("[true_motion]\na_Vv = 0.2\nb_W = -0.01\na_G1 = 2e-4\n");
+    EXPECT_EQ(c.true_motion.a[motion::VelocityModel::V][0], 0.2);
+    EXPECT_EQ(c.true_motion.b[motion::VelocityModel::W], -0.01);
+    EXPECT_EQ(c.true_motion.variance(motion::VelocityModel::G, {3.0, 0.1}), 2e-4);
+    EXPECT_EQ(trueParam(c, "a_Vw"), 0.05);  // the rest stays at the defaults
+    // The velocity model's names only; the odometry model's are unknown keys.
+    EXPECT_NE(errorOf("[true_motion]\na_Xt = 0.1\n").find("[true_motion] a_Xt = 0.1: unknown key"), std::string::npos)
+        << errorOf("[true_motion]\na_Xt = 0.1\n");
+    EXPECT_NE(errorOf("[true_motion]\na_W1 = 0\n").find("[true_motion] a_W1 = 0: must be > 0"), std::string::npos);
+    EXPECT_NE(errorOf("[changes]\nchange_1 = 5 set a_Xt 0.1\n").find("unknown parameter 'a_Xt' (one of: a_Vv, a_Vw"),
+              std::string::npos);
+}
+
+TEST(SimConfig, SectionsReadOnTheirOwn)
+{
+    // fromIni = readSimulation, [true_motion], readChanges, readControls; the
+    // later parts check steps against what [simulation] said.
+    auto ini = config::IniReader::fromText(
+        "[simulation]\nsteps = 30\n[changes]\nchange_1 = 20 range_std 3\n"
+        "[controls]\nprofile = piecewise\nsegments = 1 1 0  25 2 0.1\n", "parts.ini");
+    sim::SimConfig c;
+    c.readSimulation(ini);
+    EXPECT_EQ(c.steps, 30);
+    EXPECT_TRUE(c.changes.empty());
+    EXPECT_EQ(c.controls.profile, sim::ControlProfile::Constant);
+    c.readChanges(ini);
+    ASSERT_EQ(c.changes.size(), 1u);
+    EXPECT_EQ(c.changes[0].text(), "20 range_std 3");
+    c.readControls(ini);
+    EXPECT_EQ(c.controls.profile, sim::ControlProfile::Piecewise);
+    ASSERT_EQ(c.controls.segments.size(), 2u);
+    EXPECT_EQ(c.controls.at(25, 1.0).v, 2.0);
+    EXPECT_EQ(c.controls.at(24, 0.5).w, 0.0);
+    EXPECT_EQ(c.controls.at(24, 0.5).dt, 0.5);
+    EXPECT_NO_THROW(ini.checkUnknown());
+    EXPECT_NO_THROW(c.validate());
+
+    // readChanges and readControls on their own use the steps already in the config.
+    sim::SimConfig d;
+    d.steps = 10;
+    auto late = config::IniReader::fromText("[changes]\nchange_1 = 20 range_std 3\n", "late.ini");
+    try
+    {
+        d.readChanges(late);
+        FAIL() << "no error";
+    }
+    catch (const InputError& e)
+    {
+        EXPECT_NE(std::string(e.what()).find("late.ini: [changes] change_1 = 20 range_std 3"), std::string::npos)
+            << e.what();
+        EXPECT_NE(std::string(e.what()).find("must be in [1, 10]"), std::string::npos) << e.what();
+    }
+    auto seg = config::IniReader::fromText("[controls]\nprofile = piecewise\nsegments = 1 1 0  12 2 0\n", "seg.ini");
+    EXPECT_THROW(d.readControls(seg), InputError);
+    // readChanges replaces the schedule (it does not append).
+    d.steps = 400;
+    auto two = config::IniReader::fromText("[changes]\nchange_2 = 9 range_std 3\nchange_1 = 9 set a_Vv 1\n", "two.ini");
+    d.readChanges(two);
+    d.readChanges(two);
+    ASSERT_EQ(d.changes.size(), 2u);
+    EXPECT_EQ(d.changes[0].key, "change_1");  // same step: by N
+}
+
+// LIBRARY BUG: modules/sim/src/SimConfig.cpp:45-49 and 293-308 (SimConfig::validate)
+// check the true motion noise and the changes with paramBounds(), whose upper
+// end is +inf (closed), and drift values not at all: an infinite coefficient or
+// bias set in code, a `set` or `range_std` change to +inf, or a NaN drift
+// passes validate(), and simulate() then produces non-finite poses and ranges
+// instead of throwing InputError. (fromIni cannot produce them: its number
+// parser refuses non-finite values; motion::validateNoiseTable does check
+// finiteness.)
+TEST(SimConfig, ValidateRejectsNonFiniteValuesBuiltInCode)
+{
+    const double inf = std::numeric_limits<double>::infinity();
+    sim::SimConfig c;
+    c.true_motion.a[0][0] = inf;  // a_Vv
+    EXPECT_THROW(c.validate(), InputError) << "a_Vv = inf";
+    // ... and simulate(), which validates, runs with it and moves to a non-finite pose.
+    c.steps = 3;
+    try
+    {
+        const auto r = sim::simulate(c, 1);
+        EXPECT_TRUE(std::isfinite(r.truth.back().x)) << "simulate accepted a_Vv = inf: x_3 = " << r.truth.back().x;
+    }
+    catch (const InputError&)
+    {
+    }
+    c = sim::SimConfig{};
+    c.true_motion.b[1] = -inf;  // b_W
+    EXPECT_THROW(c.validate(), InputError) << "b_W = -inf";
+    c = sim::SimConfig{};
+    c.changes.push_back({"change_1", 1, 5, sim::Change::Kind::Set, "a_Ww", inf, 0});
+    EXPECT_THROW(c.validate(), InputError) << "change_1 = 5 set a_Ww inf";
+    c = sim::SimConfig{};
+    c.changes.push_back({"change_1", 1, 5, sim::Change::Kind::RangeStd, "", inf, 0});
+    EXPECT_THROW(c.validate(), InputError) << "change_1 = 5 range_std inf";
+    c = sim::SimConfig{};
+    c.changes.push_back({"change_1", 1, 5, sim::Change::Kind::DriftAdditive, "", std::nan(""), 0});
+    EXPECT_THROW(c.validate(), InputError) << "change_1 = 5 drift_additive nan 0";
 }

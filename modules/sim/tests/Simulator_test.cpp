@@ -16,14 +16,24 @@
 #include "amm/io/OutputDir.h"
 #include "amm/io/Rawlog.h"
 #include "amm/io/Tum.h"
+#include "amm/core/Random.h"
 #include "amm/motion/CActionVelocity.h"
+#include "amm/motion/MotionConfig.h"
 #include "amm/motion/registerClasses.h"
 
 namespace fs = std::filesystem;
 using namespace amm;
+using motion::VelocityControl;
 
 namespace
 {
+const VelocityControl& velocityOf(const data::Step& s) { return std::get<VelocityControl>(s.u); }
+
+double param(const motion::VelocityNoise& p, const std::string& name)
+{
+    return motion::parameter(p, motion::VelocityNoise::names(), name);
+}
+
 sim::SimConfig simConfig(const std::string& text)
 {
     auto ini = config::IniReader::fromText(text, "test.ini");
@@ -61,7 +71,7 @@ Moments errors(const sim::SimResult& r, int k0, int k1, bool rotation, bool cent
     double s = 0, s2 = 0;
     for (int k = k0; k <= k1; ++k)
     {
-        const auto& u = r.dataset.steps[k - 1].u;
+        const auto& u = velocityOf(r.dataset.steps[k - 1]);
         const auto& d = r.true_drift[k - 1];
         const auto& p = r.true_params[k - 1];
         const double e = rotation ? r.true_velocities[k - 1].W - (u.w * d.mul_W - d.add_W + p.b[1])
@@ -88,13 +98,18 @@ TEST(Simulator, SameSeedSameDatasetAndBytes)
     ASSERT_EQ(a.truth.size(), 121u);
     for (size_t k = 0; k < a.dataset.steps.size(); ++k)
     {
-        EXPECT_EQ(a.dataset.steps[k].u.v, b.dataset.steps[k].u.v);
+        EXPECT_EQ(velocityOf(a.dataset.steps[k]).v, velocityOf(b.dataset.steps[k]).v);
         ASSERT_EQ(a.dataset.steps[k].ranges.size(), 4u);
         for (size_t j = 0; j < 4; ++j) EXPECT_EQ(a.dataset.steps[k].ranges[j].range_m, b.dataset.steps[k].ranges[j].range_m);
         EXPECT_EQ(a.truth[k + 1].x, b.truth[k + 1].x);
         EXPECT_EQ(a.truth[k + 1].yaw, b.truth[k + 1].yaw);
     }
     EXPECT_NE(a.truth.back().x, c.truth.back().x);
+    // Another seed changes every random part: motion and ranges.
+    EXPECT_NE(a.true_velocities[0].V, c.true_velocities[0].V);
+    EXPECT_NE(a.dataset.steps[0].ranges[0].range_m, c.dataset.steps[0].ranges[0].range_m);
+    EXPECT_EQ(a.seed, 42u);
+    EXPECT_EQ(c.seed, 43u);
 
     motion::registerClasses();
     const fs::path d1 = tempDir("det1"), d2 = tempDir("det2");
@@ -119,8 +134,8 @@ TEST(Simulator, ScheduleIsInEffectFromItsStep)
     const auto cfg = simConfig("[simulation]\nsteps = 100\n[changes]\nchange_1 = 60 set a_Vv 0.5\nchange_2 = 70 range_std 5\n"
                             "change_3 = 80 drift_additive 0.5 0.02\nchange_4 = 90 drift_multiplicative 1.2 0.9\n");
     const auto r = sim::simulate(cfg, 1);
-    EXPECT_EQ(r.true_params[58].get("a_Vv"), 0.05);  // step 59
-    EXPECT_EQ(r.true_params[59].get("a_Vv"), 0.5);   // step 60
+    EXPECT_EQ(param(r.true_params[58], "a_Vv"), 0.05);  // step 59
+    EXPECT_EQ(param(r.true_params[59], "a_Vv"), 0.5);   // step 60
     EXPECT_EQ(r.true_range_std[68], 2.0);
     EXPECT_EQ(r.true_range_std[69], 5.0);
     EXPECT_EQ(r.dataset.steps[69].range_std_m, 5.0);
@@ -242,8 +257,8 @@ TEST(Simulator, RawlogReadsBackAsTheDataset)
         auto vel = std::dynamic_pointer_cast<CActionVelocity>(acts->get(0));
         ASSERT_TRUE(vel);
         const auto& s = r.dataset.steps[i / 2];
-        EXPECT_EQ(vel->v, s.u.v);
-        EXPECT_EQ(vel->w, s.u.w);
+        EXPECT_EQ(vel->v, velocityOf(s).v);
+        EXPECT_EQ(vel->w, velocityOf(s).w);
         EXPECT_EQ(vel->dt, 1.0);
         EXPECT_EQ(mrpt::Clock::toDouble(vel->timestamp), s.t);
         ASSERT_EQ(sf->size(), 1u);
@@ -261,10 +276,10 @@ TEST(Simulator, RawlogReadsBackAsTheDataset)
     for (size_t k = 0; k < loaded.steps.size(); ++k)
     {
         const auto &x = loaded.steps[k], &y = r.dataset.steps[k];
-        EXPECT_EQ(x.motion_kind, data::Step::Motion::Velocity);
-        EXPECT_EQ(x.u.v, y.u.v);
-        EXPECT_EQ(x.u.w, y.u.w);
-        EXPECT_EQ(x.u.dt, y.u.dt);
+        ASSERT_TRUE(std::holds_alternative<VelocityControl>(x.u)) << data::motionInputName(x.u);
+        EXPECT_EQ(velocityOf(x).v, velocityOf(y).v);
+        EXPECT_EQ(velocityOf(x).w, velocityOf(y).w);
+        EXPECT_EQ(velocityOf(x).dt, velocityOf(y).dt);
         EXPECT_NEAR(x.t, y.t, 1e-6);
         EXPECT_EQ(x.range_std_m, y.range_std_m);
         ASSERT_EQ(x.ranges.size(), y.ranges.size());
@@ -289,4 +304,72 @@ TEST(Simulator, RawlogReadsBackAsTheDataset)
     EXPECT_EQ(map.beacons[3].id, 4);
     EXPECT_EQ(map.beacons[3].x, 300.0);
     fs::remove_all(d);
+}
+
+// The issue "data and estimator are not independent": the simulator used to
+// draw from the same generator and seed as the filter, so the filter's motion
+// noise replayed the noise that made the data. Now it draws from its own stream.
+TEST(Simulator, DrawsFromItsOwnStreamNotTheFilters)
+{
+    for (uint64_t seed : {1ull, 42ull, 12345ull})
+    {
+        SCOPED_TRACE(seed);
+        // The streams of one seed differ from their first draw on.
+        std::vector<uint64_t> first;
+        for (Stream s : {Stream::Simulation, Stream::FilterInit, Stream::FilterMotion, Stream::FilterResampling,
+                         Stream::Smoother, Stream::OnlineEm, Stream::BatchEm})
+        {
+            Rng r = Rng::stream(seed, s);
+            first.push_back(r.next());
+        }
+        for (size_t i = 0; i < first.size(); ++i)
+            for (size_t j = 0; j < i; ++j) EXPECT_NE(first[i], first[j]) << i << " " << j;
+        Rng sim = Rng::stream(seed, Stream::Simulation), motion = Rng::stream(seed, Stream::FilterMotion);
+        const double g1 = sim.gaussian(), g2 = motion.gaussian();
+        EXPECT_NE(g1, g2);
+
+        // The simulator's first move is the Simulation stream's first draws:
+        // (V, W, Γ) ~ the true model at u_1, from Rng::stream(seed, Simulation).
+        const auto cfg = simConfig("[simulation]\nsteps = 3\n");
+        const auto r = sim::simulate(cfg, seed);
+        Rng mine = Rng::stream(seed, Stream::Simulation);
+        const auto u = cfg.controls.at(1, cfg.dt);
+        const auto vel = motion::VelocityModel::sampleVelocities(u, cfg.true_motion, mine);
+        EXPECT_EQ(r.true_velocities[0].V, vel.V);
+        EXPECT_EQ(r.true_velocities[0].W, vel.W);
+        EXPECT_EQ(r.true_velocities[0].G, vel.G);
+        // ... and not what the filter's motion stream of the same seed would draw.
+        Rng filter = Rng::stream(seed, Stream::FilterMotion);
+        const auto fvel = motion::VelocityModel::sampleVelocities(u, cfg.true_motion, filter);
+        EXPECT_NE(r.true_velocities[0].V, fvel.V);
+        EXPECT_NE(r.true_velocities[0].W, fvel.W);
+    }
+}
+
+TEST(Simulator, StandardisedMotionErrorsAreUncorrelatedWithTheFiltersStream)
+{
+    // Each step the simulator draws 3 normals (V, W, Γ) and one per beacon
+    // (4 ranges). Replaying that pattern on a stream gives, at each step, the
+    // normal the simulator would have used for V had it drawn from that stream.
+    // On the Simulation stream this reproduces z_t = (V_t − v)/√s_V exactly
+    // (correlation 1); on the filter's motion stream of the same seed the
+    // correlation is within 4.5/√n of 0 (they are independent).
+    const int T = 20000;
+    const auto cfg = simConfig("[simulation]\nsteps = 20000\n");
+    const auto r = sim::simulate(cfg, 9);
+    const double sV = cfg.true_motion.variance(motion::VelocityModel::V, {3.0, 0.1});
+    auto correlation = [&](Rng rng) {
+        double sxy = 0, sxx = 0, syy = 0;
+        for (int k = 0; k < T; ++k)
+        {
+            const double z = (r.true_velocities[k].V - 3.0) / std::sqrt(sV);
+            const double y = rng.gaussian();
+            for (int j = 0; j < 6; ++j) rng.gaussian();
+            sxy += z * y, sxx += z * z, syy += y * y;
+        }
+        return sxy / std::sqrt(sxx * syy);
+    };
+    EXPECT_NEAR(correlation(Rng::stream(9, Stream::Simulation)), 1.0, 1e-9);
+    for (Stream s : {Stream::FilterMotion, Stream::FilterInit, Stream::FilterResampling, Stream::Smoother})
+        EXPECT_NEAR(correlation(Rng::stream(9, s)), 0.0, 4.5 / std::sqrt(T)) << static_cast<int>(s);
 }
