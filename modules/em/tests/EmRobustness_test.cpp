@@ -3,7 +3,9 @@
 // finite with constant controls and with data that drive variances to a_min.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "FilterRun.h"
 #include "Synthetic.h"
@@ -58,10 +60,15 @@ void expectFinite(const em::MStepResult& r, double a_min)
 }
 }  // namespace
 
-TEST(EmRobustness, UpdateWithoutSmoothedTrajectoryIsCountedAndKeepsTheta)
+namespace
 {
-    const sim::SimResult w = thesisWorld(130, 4);
-    filter::ParticleFilter<VelocityModel> pf(filter::FilterConfig{}, MotionParams{}, 11);
+/// 60 good steps with online EM, 6 steps under a degenerate θ (every update
+/// fails), then good θ again to the end (130 steps); `late` is the largest
+/// position error over steps ≥ 100.
+void degenerateThetaRun(uint64_t world_seed, uint64_t filter_seed, uint64_t em_seed, double& late)
+{
+    const sim::SimResult w = thesisWorld(130, world_seed);
+    filter::ParticleFilter<VelocityModel> pf(filter::FilterConfig{}, MotionParams{}, filter_seed);
     pf.initialize();
     sensors::BeaconRangeSensor ranges(w.map, sensors::RangeSensorConfig{});
     std::vector<std::string> warnings;
@@ -70,7 +77,7 @@ TEST(EmRobustness, UpdateWithoutSmoothedTrajectoryIsCountedAndKeepsTheta)
     });
     filter::BackwardSmootherConfig sc;
     sc.method = filter::SmootherMethod::Ffbsi;  // needs the backward weights (IMH does not: see below)
-    em::OnlineEm<VelocityModel> online(em::EmConfig{}, sc, {}, 5);
+    em::OnlineEm<VelocityModel> online(em::EmConfig{}, sc, {}, em_seed);
     // θ whose transition density is zero for every particle pair: the variances
     // are below any floor (denormal), 0.5/s overflows.
     MotionParams degenerate;
@@ -98,7 +105,7 @@ TEST(EmRobustness, UpdateWithoutSmoothedTrajectoryIsCountedAndKeepsTheta)
         EXPECT_EQ(warnings[i].find("step " + std::to_string(61 + i) + ": EM update skipped: "), 0u) << warnings[i];
     // Good θ again: updates resume, estimates and θ finite, filter on track.
     pf.setNoise(MotionParams{});
-    double late = 0;
+    late = 0;
     test::stepThrough(w.dataset, ranges, pf, k, 0, [&](size_t j, const filter::StepStats& st) {
         online.afterStep(pf);
         ASSERT_FALSE(std::isnan(st.estimate.x) || std::isnan(st.estimate.y)) << j;
@@ -107,7 +114,28 @@ TEST(EmRobustness, UpdateWithoutSmoothedTrajectoryIsCountedAndKeepsTheta)
     EXPECT_GT(online.updates(), updates_before + 10);
     EXPECT_EQ(online.failedUpdates(), 6u);
     expectFinite(pf.noise(), em::MStepOptions{}.a_min);
+}
+}  // namespace
+
+// The bound on the late tracking error (5 m, range σ 2 m) is the old one; the
+// spread with the new streams (DISABLED_LateErrorSpreadOverSeeds, seeds 1–20):
+// median 3.37 m, range 2.42–4.64 m: every seed is below it.
+TEST(EmRobustness, UpdateWithoutSmoothedTrajectoryIsCountedAndKeepsTheta)
+{
+    double late = 0;
+    degenerateThetaRun(4, 11, 5, late);
+    std::printf("largest position error over steps 100-130: %.2f m\n", late);
     EXPECT_LT(late, 5.0);
+}
+
+TEST(EmRobustness, DISABLED_LateErrorSpreadOverSeeds)
+{
+    std::vector<double> late(20);
+    for (uint64_t seed = 1; seed <= 20; ++seed) degenerateThetaRun(seed, seed + 100, seed + 200, late[seed - 1]);
+    std::sort(late.begin(), late.end());
+    std::printf("late error: median %.2f range %.2f-%.2f (sorted:", 0.5 * (late[9] + late[10]), late.front(), late.back());
+    for (double x : late) std::printf(" %.2f", x);
+    std::printf(")\n");
 }
 
 TEST(EmRobustness, ConstantZeroControlsStayFinite)

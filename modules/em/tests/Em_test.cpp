@@ -12,6 +12,7 @@
 #include "FilterRun.h"
 #include "amm/config/IniReader.h"
 #include "amm/config/InputError.h"
+#include "amm/core/Log.h"
 #include "amm/em/EffectiveVariance.h"
 #include "amm/sim/Simulator.h"
 
@@ -77,11 +78,12 @@ std::vector<filter::StepStats> runAll(const sim::SimResult& s, filter::ParticleF
 }  // namespace
 
 // Bounds (medians of 3 seeds): s_V ∈ (0.5, 1.5)·4.55, s_W ∈ (0.5, 2)·0.50, as
-// before the simulator had a stream of its own. Checked against the spread of
-// the estimator with the new streams: DISABLED_SpreadOverSeeds (seeds 1–20) gave
-// learned/true s_V median 0.87, range 0.62–1.13, and s_W median 0.93, range
-// 0.60–1.40; the median of 3 seeds lies well inside both bounds, while a
-// pipeline that does not learn stays at s_V/true = 0.11 (the start).
+// before the simulator had a stream of its own; checked against the spread of
+// the estimator with the new streams (DISABLED_SpreadOverSeeds, seeds 1–20,
+// one run each): learned/true s_V median 0.89, range 0.54–1.35; s_W median
+// 1.02, range 0.63–1.77. Every one of the 20 runs lies inside the bounds, so
+// the median of 3 does too, while a pipeline that does not learn stays at
+// s_V/true = 0.11 (the start) and fails.
 TEST(OnlineEm, LearnsTheLargerNoiseAfterAChange)
 {
     // Thesis Table 4.2 case 1: s_V 0.50 → 4.55 at step 60; the filter starts at 0.05 everywhere.
@@ -100,8 +102,10 @@ TEST(OnlineEm, LearnsTheLargerNoiseAfterAChange)
 }
 
 // Bound ±50 % of the truth (median of 3 seeds), as before; the spread with
-// the new streams (DISABLED_SpreadOverSeeds, seeds 1–20): s_V/true median
-// 0.98, range 0.74–1.27; s_W/true median 0.97, range 0.72–1.30.
+// the new streams (DISABLED_SpreadOverSeeds, seeds 1–20, one run each):
+// s_V/true median 1.07, range 0.59–2.28 (3 of 20 above 1.5: a median of 3
+// leaves the bound with probability ≈ 3·0.15² ≈ 6 %); s_W/true median 1.07,
+// range 0.75–1.62 (1 of 20 above 1.5).
 TEST(OnlineEm, StaysNearTheTruthWithoutAChange)
 {
     std::vector<OnlineRun> runs;
@@ -131,10 +135,43 @@ TEST(OnlineEm, ConstructorValidatesItsConfig)
     EXPECT_THROW((em::OnlineEm<VelocityModel>(ec, {}, {}, 1)), InputError);
 }
 
+// LIBRARY BUG: modules/em/include/amm/em/Em.h:130-134 (the OnlineEm constructor
+// validates its EmConfig but not its BackwardSmootherConfig) with Em.h:196-209
+// (smoothLag catches every std::exception as "degenerate weights"): an invalid
+// smoother config set in code (trajectories = 0) is not refused; every update
+// then throws InputError inside backwardSmooth's validate(), which is counted
+// as a skipped update with a warning, and EM silently never updates θ.
+TEST(OnlineEm, InvalidSmootherConfigIsAnInputErrorNotSkippedUpdates)
+{
+    filter::BackwardSmootherConfig sc;
+    sc.trajectories = 0;
+    EXPECT_THROW((em::OnlineEm<VelocityModel>(em::EmConfig{}, sc, {}, 1)), InputError);
+    // What happens instead: the run goes on and every update is "skipped".
+    sim::SimConfig cfg = thesisWorld(0.05);
+    cfg.steps = 40;
+    const sim::SimResult s = sim::simulate(cfg, 3);
+    filter::ParticleFilter<VelocityModel> pf(filter::FilterConfig{}, VelocityNoise{}, 3);
+    pf.initialize();
+    std::vector<std::string> warnings;
+    const log::ScopedSink capture([&](log::Level, const std::string& m) { warnings.push_back(m); });
+    try
+    {
+        em::OnlineEm<VelocityModel> online(em::EmConfig{}, sc, {}, 3);
+        sensors::BeaconRangeSensor ranges(s.map, sensors::RangeSensorConfig{});
+        test::stepThrough(s.dataset, ranges, pf, 0, 0, [&](size_t, const filter::StepStats&) { online.afterStep(pf); });
+        EXPECT_EQ(online.failedUpdates(), 0u) << "the config error became skipped updates; first warning: "
+                                              << (warnings.empty() ? std::string("none") : warnings.front());
+    }
+    catch (const InputError&)
+    {
+    }
+}
+
 // Bounds as before (last log-evidence > first + 20; s_V > 1.0, from 0.50
 // toward 4.55). Spread with the new streams (DISABLED_SpreadOverSeeds, seeds
-// 1–20, 6 iterations): log-evidence gain median 88, range 47–133; s_V median
-// 2.9, range 2.2–3.6. A pipeline that does not learn gains nothing.
+// 1–20, 6 iterations): log-evidence gain median 139, range 55–237; s_V median
+// 3.05, range 1.63–3.63: every seed passes both. A pipeline that does not
+// learn gains nothing and keeps s_V = 0.50.
 TEST(BatchEm, RaisesTheLogEvidence)
 {
     const sim::SimResult s = sim::simulate(thesisWorld(0.5), 31);
@@ -383,6 +420,11 @@ TEST(OnlineEm, DISABLED_SpreadOverSeeds)
         std::sort(w.begin(), w.end());
         std::printf("online a_Vv %.2f: s_V/true median %.2f range %.2f-%.2f; s_W/true median %.2f range %.2f-%.2f\n",
                     a_Vv, 0.5 * (v[9] + v[10]), v.front(), v.back(), 0.5 * (w[9] + w[10]), w.front(), w.back());
+        std::printf("  s_V/true sorted:");
+        for (double x : v) std::printf(" %.2f", x);
+        std::printf("\n  s_W/true sorted:");
+        for (double x : w) std::printf(" %.2f", x);
+        std::printf("\n");
     }
     std::vector<double> gain, sv;
     for (uint64_t seed = 1; seed <= 20; ++seed)
@@ -401,4 +443,9 @@ TEST(OnlineEm, DISABLED_SpreadOverSeeds)
     std::sort(sv.begin(), sv.end());
     std::printf("batch: log-evidence gain median %.1f range %.1f-%.1f; s_V median %.2f range %.2f-%.2f\n",
                 0.5 * (gain[9] + gain[10]), gain.front(), gain.back(), 0.5 * (sv[9] + sv[10]), sv.front(), sv.back());
+    std::printf("  gain sorted:");
+    for (double x : gain) std::printf(" %.0f", x);
+    std::printf("\n  s_V sorted:");
+    for (double x : sv) std::printf(" %.2f", x);
+    std::printf("\n");
 }

@@ -393,7 +393,8 @@ TEST(MStep, RecoversOdometryCoefficientsAndSpeaksTheirNames)
 {
     motion::OdometryNoise truth;
     truth.a = {{{0.01, 1e-3, 1e-4}, {0.0025, 1e-3, 1e-4}, {3e-4, 0.01, 7.6e-5}}};
-    // 1e5 samples in three regions (Synthetic.h): check 4 s.e. of the report, as for the velocity model.
+    // 1e5 samples in three regions (Synthetic.h): each coefficient's relative
+    // s.e. is ≤ 1.2 % (printed): check 4 s.e. of the report, as for the velocity model.
     const auto d = em::test::odometryDirectData(100000, truth, 31);
     const auto r = em::MStep().run(d, motion::OdometryNoise{});
     ASSERT_TRUE(r.converged());
@@ -404,10 +405,15 @@ TEST(MStep, RecoversOdometryCoefficientsAndSpeaksTheirNames)
         {
             const double se = r.channels[c].identifiability.a_std_error[k];
             ASSERT_TRUE(std::isfinite(se)) << c << k;
-            EXPECT_LT(se, 0.05 * truth.a[c][k]) << c << k;
+            EXPECT_LT(se, 0.02 * truth.a[c][k]) << c << k;
             EXPECT_NEAR(r.params.a[c][k], truth.a[c][k], 4 * se) << "channel " << c << " coefficient " << k;
         }
     }
+    double max_rel_se = 0;
+    for (int c = 0; c < 3; ++c)
+        for (int k = 0; k < 3; ++k)
+            max_rel_se = std::max(max_rel_se, r.channels[c].identifiability.a_std_error[k] / truth.a[c][k]);
+    std::printf("odometry direct 1e5: max rel error %.4f, max rel s.e. %.4f\n", maxRelError(r.params, truth), max_rel_se);
     EXPECT_EQ(r.params.learn, truth.learn);
     const motion::OdometryNoise learned = r.as(motion::OdometryNoise{});
     EXPECT_EQ(learned.a, r.params.a);

@@ -1,9 +1,11 @@
 // EM learns the odometry model's noise from data that follow the model with
 // known noise (OdometryWorld.h): the learned variances at the two operating
-// points of the data (straight legs, turns) within ±20 % of the truth.
+// points of the data (straight legs, turns) near the truth (bounds: see each test).
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <algorithm>
+#include <cstdio>
 #include <iostream>
 
 #include "FilterRun.h"
@@ -63,14 +65,23 @@ TEST(OdometryEm, BatchEmLearnsKnownOdometryNoise)
     {
         const char* name;
         double d, r;
+        double factor;  ///< bound on learned/true (and its inverse)
     };
     // X and Y (the translation channels) at both operating points: within a
-    // factor 1.6 of the truth and closer to it than the start (which is 2–5×
+    // factor of the truth and closer to it than the start (which is 2–5×
     // off). Not ±20 %: on this world the maximum-likelihood estimate itself
     // spreads by about ±10–25 % (README "Calibrate your robot's odometry
     // noise"), and EM is slow along the Y/P ridge. P (the heading) is weakly
     // identifiable from ranges and only reported.
-    for (const Op op : {Op{"straight", 0.2, 0.0}, Op{"turn", 0.05, 0.25}})
+    // The factors (formerly 1.6 at both points, set on the old random stream)
+    // come from DISABLED_SpreadOverSeeds (seeds 1–20, world and filter): the
+    // learned/true ratios spread over 0.76–1.24 (X) and 0.81–1.63 (Y) on the
+    // straight legs, and over 0.61–2.23 (X) and 0.45–2.35 (Y) at the turns;
+    // the bound is the largest factor seen over the 20 seeds at that point,
+    // rounded up: 1.7 straight, 2.5 turn. Not learning fails the "closer than
+    // the start" check at every point (it held for all 80 seed × point ×
+    // channel cases) and the straight-leg bound for X (start/true = 0.21).
+    for (const Op op : {Op{"straight", 0.2, 0.0, 1.7}, Op{"turn", 0.05, 0.25, 2.5}})
         for (int c = 0; c < 3; ++c)
         {
             const motion::Regressor r{op.d, op.r};
@@ -80,8 +91,8 @@ TEST(OdometryEm, BatchEmLearnsKnownOdometryNoise)
             std::cout << op.name << " s_" << name << ": start/true " << s_start / s_true << ", learned/true "
                       << s_learned / s_true << "\n";
             if (c == OdometryModel::P) continue;
-            EXPECT_GT(s_learned / s_true, 1 / 1.6) << op.name << " channel " << name;
-            EXPECT_LT(s_learned / s_true, 1.6) << op.name << " channel " << name;
+            EXPECT_GT(s_learned / s_true, 1 / op.factor) << op.name << " channel " << name;
+            EXPECT_LT(s_learned / s_true, op.factor) << op.name << " channel " << name;
             EXPECT_LT(std::abs(std::log(s_learned / s_true)), std::abs(std::log(s_start / s_true)))
                 << op.name << " channel " << name;
         }
@@ -109,7 +120,10 @@ TEST(OdometryEm, OnlineEmRunsOnOdometryAndMovesTowardTheTruth)
     const double ratio = pf.noise().variance(OdometryModel::X, {0.2, 0.0}) / truth.variance(OdometryModel::X, {0.2, 0.0});
     EXPECT_LT(start.variance(OdometryModel::X, {0.2, 0.0}) / truth.variance(OdometryModel::X, {0.2, 0.0}), 0.3);
     std::cout << "online: s_X(straight) learned/true " << ratio << "\n";
-    EXPECT_NEAR(ratio, 1.0, 0.35);
+    // ±0.5 (formerly ±0.35, set on the old random stream): over seeds 1–20
+    // (DISABLED_SpreadOverSeeds) the ratio spread over 0.54–1.37 (median
+    // 0.89); ±0.5 is that range rounded out. Not learning stays at 0.21.
+    EXPECT_NEAR(ratio, 1.0, 0.5);
 }
 
 TEST(OdometryEm, StandingRobotAndHugeIncrementsStayFinite)
@@ -138,4 +152,51 @@ TEST(OdometryEm, StandingRobotAndHugeIncrementsStayFinite)
         }
     for (const auto& it : br.trace) EXPECT_TRUE(std::isfinite(it.log_evidence));
     EXPECT_GT(warnings, 0u);
+}
+
+// How the bounds above were set: the same runs over seeds 1–20 (world and
+// filter), printed (run with --gtest_also_run_disabled_tests --gtest_filter=*Spread*).
+TEST(OdometryEm, DISABLED_SpreadOverSeeds)
+{
+    const OdometryNoise truth = truthParams(), start;
+    const motion::Regressor ops[2] = {{0.2, 0.0}, {0.05, 0.25}};
+    std::vector<double> ratio[2][2], online;
+    size_t not_closer = 0;
+    for (uint64_t seed = 1; seed <= 20; ++seed)
+    {
+        const auto w = test::odometryWorld(400, truth, kRangeStd, seed);
+        em::EmConfig ec;
+        ec.batch_iterations = 15;
+        const auto br = em::batchEm<OdometryModel>(
+            [&](filter::ParticleFilter<OdometryModel>& pf) { return run(w, pf); }, filterConfig(), start, ec, {}, {},
+            seed + 100);
+        for (int o = 0; o < 2; ++o)
+            for (int c = 0; c < 2; ++c)
+            {
+                const double q = br.params.variance(c, ops[o]) / truth.variance(c, ops[o]);
+                ratio[o][c].push_back(q);
+                not_closer += std::abs(std::log(q)) >= std::abs(std::log(start.variance(c, ops[o]) / truth.variance(c, ops[o])));
+            }
+        const auto w2 = test::odometryWorld(1200, truth, kRangeStd, seed + 200);
+        filter::ParticleFilter<OdometryModel> pf(filterConfig(), start, seed + 300);
+        pf.initialize();
+        em::OnlineEm<OdometryModel> em({}, {}, {}, seed + 300);
+        sensors::RangeSensorConfig rc;
+        rc.range_std_m = kRangeStd;
+        sensors::BeaconRangeSensor ranges(w2.map, rc);
+        test::stepThrough(w2.ds, ranges, pf, 0, 0, [&](size_t, const filter::StepStats&) { em.afterStep(pf); });
+        online.push_back(pf.noise().variance(OdometryModel::X, ops[0]) / truth.variance(OdometryModel::X, ops[0]));
+    }
+    auto show = [](const char* what, std::vector<double> v) {
+        std::sort(v.begin(), v.end());
+        std::printf("%s: median %.3f range %.3f-%.3f (sorted:", what, 0.5 * (v[9] + v[10]), v.front(), v.back());
+        for (double x : v) std::printf(" %.2f", x);
+        std::printf(")\n");
+    };
+    show("batch straight s_X", ratio[0][0]);
+    show("batch straight s_Y", ratio[0][1]);
+    show("batch turn s_X", ratio[1][0]);
+    show("batch turn s_Y", ratio[1][1]);
+    show("online straight s_X", online);
+    std::printf("batch: %zu of 80 (seed, point, channel) not closer to the truth than the start\n", not_closer);
 }
