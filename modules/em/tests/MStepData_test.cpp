@@ -60,7 +60,7 @@ TEST(MStepData, MomentsWeightBothBranches)
     EXPECT_NEAR(mV.m2 - 2 * b * mV.m1 + b * b, 0.75 * 0.04 + 0.25 * 4.3 * 4.3, 1e-12);
 }
 
-TEST(MStepData, TrajectoryUsesBothBranchesAndInputReweights)
+TEST(MStepData, TrajectoryUsesBothBranchesAndReweights)
 {
     motion::VelocityNoise truth;
     truth.a[0] = {0.0, 0.0, 0.05};  // V ~ N(0.2, 0.05): 18 % backward (docs/motion-models.md)
