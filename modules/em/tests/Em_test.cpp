@@ -135,12 +135,8 @@ TEST(OnlineEm, ConstructorValidatesItsConfig)
     EXPECT_THROW((em::OnlineEm<VelocityModel>(ec, {}, {}, 1)), InputError);
 }
 
-// LIBRARY BUG: modules/em/include/amm/em/Em.h:130-134 (the OnlineEm constructor
-// validates its EmConfig but not its BackwardSmootherConfig) with Em.h:196-209
-// (smoothLag catches every std::exception as "degenerate weights"): an invalid
-// smoother config set in code (trajectories = 0) is not refused; every update
-// then throws InputError inside backwardSmooth's validate(), which is counted
-// as a skipped update with a warning, and EM silently never updates θ.
+// An invalid smoother config set in code is an InputError at construction,
+// not a silent series of skipped updates (found while porting the tests).
 TEST(OnlineEm, InvalidSmootherConfigIsAnInputErrorNotSkippedUpdates)
 {
     filter::BackwardSmootherConfig sc;
@@ -385,12 +381,8 @@ TEST(EmConfig, IniRoundTrip)
     EXPECT_EQ(b.batch_burn_in, 11u);
 }
 
-// LIBRARY BUG: modules/em/src/Em.cpp:17-28 (EmConfig::fromIni) assigns every
-// key and only then validates, so a fromIni that throws leaves the config
-// holding the rejected value (here overrelax = 20): it is invalid afterwards,
-// and the next fromIni of a valid INI fails with the old error. Before the
-// generic-core refactor each key was range-checked by getInt/getDouble before
-// it was assigned.
+// A fromIni that throws leaves the config as it was (found while porting the
+// tests: it used to keep the rejected overrelax = 20).
 TEST(EmConfig, FailedFromIniLeavesTheConfigAsItWas)
 {
     em::EmConfig c;

@@ -362,12 +362,8 @@ TEST(MStepOptions, IniRoundTripAndStrictErrors)
     EXPECT_THROW(em::MStep{v}, InputError);
 }
 
-// LIBRARY BUG: modules/em/src/MStep.cpp:165-170 (MStepOptions::fromIni) assigns
-// every key and only then validates, so a fromIni that throws leaves the
-// options holding the rejected value (a_min = -1): the object is invalid
-// afterwards, and the next fromIni of a valid INI that does not mention a_min
-// fails with the old error. Before the generic-core refactor the bounds were
-// checked by getDouble before assigning (the options stayed as they were).
+// A fromIni that throws leaves the options as they were (found while porting
+// the tests: it used to keep the rejected a_min = -1).
 TEST(MStepOptions, FailedFromIniLeavesTheOptionsAsTheyWere)
 {
     em::MStepOptions q;

@@ -294,13 +294,14 @@ void SimConfig::validate() const
     for (size_t i = 0; i < names.size(); ++i)
     {
         const double x = true_motion.value(i);
-        if (!paramBounds(names[i]).contains(x))
+        if (!std::isfinite(x) || !paramBounds(names[i]).contains(x))
             bad("[true_motion] " + names[i] + " = " + config::formatDouble(x) + ": " + paramBounds(names[i]).describe());
     }
     for (const auto& c : changes)
     {
         const std::string what = "[changes] " + c.key + " = " + c.text() + ": ";
         if (c.step < 1 || c.step > steps) bad(what + "STEP must be in [1, " + std::to_string(steps) + "]");
+        if (!std::isfinite(c.a) || !std::isfinite(c.b)) bad(what + "values must be finite numbers");
         if (c.kind == Change::Kind::Set &&
             (std::find(names.begin(), names.end(), c.param) == names.end() || !paramBounds(c.param).contains(c.a)))
             bad(what + "unknown parameter or value out of bounds");

@@ -299,14 +299,10 @@ TEST(SimConfig, SectionsReadOnTheirOwn)
     EXPECT_EQ(d.changes[0].key, "change_1");  // same step: by N
 }
 
-// LIBRARY BUG: modules/sim/src/SimConfig.cpp:45-49 and 293-308 (SimConfig::validate)
-// check the true motion noise and the changes with paramBounds(), whose upper
-// end is +inf (closed), and drift values not at all: an infinite coefficient or
-// bias set in code, a `set` or `range_std` change to +inf, or a NaN drift
-// passes validate(), and simulate() then produces non-finite poses and ranges
-// instead of throwing InputError. (fromIni cannot produce them: its number
-// parser refuses non-finite values; motion::validateNoiseTable does check
-// finiteness.)
+// validate() refuses non-finite values built in code (an infinite coefficient
+// or bias, a `set` or `range_std` change to +inf, a NaN drift), which simulate()
+// would otherwise turn into non-finite poses (found while porting the tests;
+// fromIni cannot produce them: its number parser refuses non-finite values).
 TEST(SimConfig, ValidateRejectsNonFiniteValuesBuiltInCode)
 {
     const double inf = std::numeric_limits<double>::infinity();

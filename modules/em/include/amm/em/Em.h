@@ -131,6 +131,7 @@ class OnlineEm
         : cfg_(cfg), smoother_(smoother), mstep_(mstep), rng_(Rng::stream(seed, Stream::OnlineEm))
     {
         cfg_.validate();
+        smoother_.validate();  // a bad smoother config is an InputError here, not skipped updates later
     }
 
     /// Call after every ParticleFilter::step; may change pf's noise.
