@@ -5,31 +5,49 @@
 
 #include "amm/config/IniReader.h"
 #include "amm/config/InputError.h"
-#include "amm/motion/OdometryModel.h"
 #include "amm/sonar/CObservationSideScan.h"
 #include "amm/sonar/SonarSimulator.h"
 
 namespace amm::sonar
 {
-void RevisitConfig::fromIni(config::IniReader& ini)
+void RevisitConfig::fromIni(config::IniReader& ini, const std::string& s)
 {
-    const std::string s = kSection;
-    ini.claimSection(s);
-    window_blocks = static_cast<int>(ini.getInt(s, "window_blocks", window_blocks, 1, 1000));
-    window_stride_blocks = static_cast<int>(ini.getInt(s, "window_stride_blocks", window_stride_blocks, 1, 1000));
-    max_keypoints_per_window =
-        static_cast<int>(ini.getInt(s, "max_keypoints_per_window", max_keypoints_per_window, 1, 100000));
-    max_distance_m = ini.getDouble(s, "max_distance_m", max_distance_m, config::Bounds::gt(0));
-    max_heading_difference_deg =
-        ini.getDouble(s, "max_heading_difference_deg", max_heading_difference_deg, config::Bounds::closed(0, 90));
-    opposite_headings = ini.getBool(s, "opposite_headings", opposite_headings);
-    min_time_gap_s = ini.getDouble(s, "min_time_gap_s", min_time_gap_s, config::Bounds::ge(0));
-    match.fromIni(ini, s);
+    // Assigned key by key, then validated: a rejected file leaves *this as it was.
+    const RevisitConfig before = *this;
+    try
+    {
+        ini.claimSection(s);
+        window_blocks = static_cast<int>(ini.getInt(s, "window_blocks", window_blocks));
+        window_stride_blocks = static_cast<int>(ini.getInt(s, "window_stride_blocks", window_stride_blocks));
+        max_keypoints_per_window = static_cast<int>(ini.getInt(s, "max_keypoints_per_window", max_keypoints_per_window));
+        max_distance_m = ini.getDouble(s, "max_distance_m", max_distance_m);
+        max_heading_difference_deg = ini.getDouble(s, "max_heading_difference_deg", max_heading_difference_deg);
+        opposite_headings = ini.getBool(s, "opposite_headings", opposite_headings);
+        min_time_gap_s = ini.getDouble(s, "min_time_gap_s", min_time_gap_s);
+        match.fromIni(ini, s);
+        validate(ini.name(), s, &ini);
+    }
+    catch (...)
+    {
+        *this = before;
+        throw;
+    }
 }
 
-void RevisitConfig::toIni(config::IniWriter& out) const
+void RevisitConfig::validate(const std::string& where, const std::string& s, const config::IniReader* ini) const
 {
-    const std::string s = kSection;
+    const config::FieldCheck check(where, s, ini);
+    check.range("window_blocks", window_blocks, 1, 1000);
+    check.range("window_stride_blocks", window_stride_blocks, 1, 1000);
+    check.range("max_keypoints_per_window", max_keypoints_per_window, 1, 100000);
+    check.range("max_distance_m", max_distance_m, config::Bounds::gt(0));
+    check.range("max_heading_difference_deg", max_heading_difference_deg, config::Bounds::closed(0, 90));
+    check.range("min_time_gap_s", min_time_gap_s, config::Bounds::ge(0));
+    match.validate(where, s, ini);
+}
+
+void RevisitConfig::toIni(config::IniWriter& out, const std::string& s) const
+{
     out.set(s, "window_blocks", window_blocks);
     out.set(s, "window_stride_blocks", window_stride_blocks);
     out.set(s, "max_keypoints_per_window", max_keypoints_per_window);
@@ -95,11 +113,7 @@ void composePoint(const motion::Pose2& x, double px, double py, double& wx, doub
     wy = x.y + s * px + c * py;
 }
 
-motion::Pose2 relativePose(const motion::Pose2& a, const motion::Pose2& b)
-{
-    const auto d = motion::OdometryModel::inverse(a, b);
-    return {d.x, d.y, d.yaw};
-}
+motion::Pose2 relativePose(const motion::Pose2& a, const motion::Pose2& b) { return motion::between(a, b); }
 
 motion::Pose2 dvlPoseAt(const std::vector<data::Step>& steps, const std::vector<motion::Pose2>& dr, double t)
 {
@@ -109,9 +123,10 @@ motion::Pose2 dvlPoseAt(const std::vector<data::Step>& steps, const std::vector<
                                [](const data::Step& s, double tt) { return s.t < tt; });
     if (it == steps.end()) return dr.back();
     const size_t k = static_cast<size_t>(it - steps.begin()) + 1;
-    const double start = it->t - it->u.dt;
-    const double tau = std::clamp(t - start, 0.0, it->u.dt);
-    return motion::VelocityModel::propagate(dr[k - 1], motion::Velocities{it->u.v, it->u.w, 0}, tau);
+    const auto& u = std::get<motion::VelocityControl>(it->u);  // checkSteps: every step has one
+    const double start = it->t - u.dt;
+    const double tau = std::clamp(t - start, 0.0, u.dt);
+    return motion::VelocityModel::propagate(dr[k - 1], motion::Velocities{u.v, u.w, 0}, tau);
 }
 
 void placeKeypoint(const std::vector<data::Step>& steps, const std::vector<motion::Pose2>& dr,
@@ -131,7 +146,7 @@ void checkSteps(const data::Dataset& ds)
     size_t withBlock = 0;
     for (size_t k = 0; k < steps.size(); ++k)
     {
-        if (steps[k].motion_kind != data::Step::Motion::Velocity)
+        if (!std::holds_alternative<motion::VelocityControl>(steps[k].u))
             throw InputError(ds.source + ": step " + std::to_string(k + 1) +
                                  " has no velocity action (amm::CActionVelocity, the DVL reading): the revisit "
                                  "mode integrates the DVL (use --mode overlap for a plain side-scan rawlog)");
@@ -166,7 +181,7 @@ std::vector<RevisitWindow> makeWindows(const std::vector<data::Step>& steps, con
         RevisitWindow w;
         w.first_step = s;
         w.ref_step = s - 1 + W / 2;
-        w.t_ref = w.ref_step == 0 ? steps[0].t - steps[0].u.dt : steps[w.ref_step - 1].t;
+        w.t_ref = w.ref_step == 0 ? steps[0].t - std::get<motion::VelocityControl>(steps[0].u).dt : steps[w.ref_step - 1].t;
         w.dvl_ref = dr[w.ref_step];
         windows.push_back(std::move(w));
     }
@@ -296,9 +311,7 @@ RevisitResult estimateRevisits(const data::Dataset& ds, const std::vector<io::Ti
     const auto& steps = ds.steps;
     checkSteps(ds);
     if (!truth.empty()) checkTruth(truth, steps);
-    std::vector<motion::Control> u;
-    for (const auto& s : steps) u.push_back(s.u);
-    const auto dr = deadReckoning(motion::Pose2{0, 0, 0}, u);
+    const auto dr = motion::VelocityModel::deadReckoning(motion::Pose2{0, 0, 0}, data::velocityControls(ds));
 
     RevisitResult R;
     R.windows = makeWindows(steps, dr, cfg);
