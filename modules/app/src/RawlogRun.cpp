@@ -5,6 +5,7 @@
 
 #include "amm/app/Localize.h"
 #include "amm/io/MrptText.h"
+#include "amm/core/Math.h"
 
 namespace amm::app
 {
@@ -42,13 +43,13 @@ RawlogRun loadRawlogRun(const Cli& cli)
                 if (p.t != std::floor(p.t)) r.truth_by_frame = false;
         }
         const auto& L = r.cfg.localize;
-        const double c = std::cos(L.truth_origin_yaw_deg * M_PI / 180), s = std::sin(L.truth_origin_yaw_deg * M_PI / 180);
+        const double c = std::cos(L.truth_origin_yaw_deg * kDegToRad), s = std::sin(L.truth_origin_yaw_deg * kDegToRad);
         for (auto& p : r.truth_poses)
         {
             const double x = p.x, y = p.y;
             p.x = L.truth_origin_x_m + c * x - s * y;
             p.y = L.truth_origin_y_m + s * x + c * y;
-            p.yaw = motion::wrapToPi(p.yaw + L.truth_origin_yaw_deg * M_PI / 180);
+            p.yaw = motion::wrapToPi(p.yaw + L.truth_origin_yaw_deg * kDegToRad);
         }
     }
     r.ds = data::loadRawlog(r.rawlog);

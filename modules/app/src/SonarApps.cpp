@@ -23,6 +23,7 @@
 #include "amm/sim/Summary.h"
 #include "amm/sonar/SideScanIo.h"
 #include "amm/sonar/XtfReader.h"
+#include "amm/core/Math.h"
 
 namespace fs = std::filesystem;
 
@@ -209,7 +210,7 @@ std::string pingsCsv(const std::vector<SideScanPing>& pings)
         csv << i << "," << fmt("%.3f", mrpt::Clock::toDouble(p.timestamp)) << ",";
         if (p.has_nav)
             csv << fmt("%.8f", p.lat_deg) << "," << fmt("%.8f", p.lon_deg) << ","
-                << fmt("%.3f", p.heading_rad * 180.0 / M_PI) << "," << fmt("%.4f", p.speed_mps) << ",";
+                << fmt("%.3f", p.heading_rad / kDegToRad) << "," << fmt("%.4f", p.speed_mps) << ",";
         else
             csv << ",,,,";  // no navigation: empty fields
         csv << fmt("%.3f", p.altitude_m) << "," << (p.has_nav ? fmt("%.3f", p.depth_m) : std::string()) << ","

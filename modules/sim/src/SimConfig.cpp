@@ -9,6 +9,7 @@
 
 #include "amm/config/IniReader.h"
 #include "amm/config/InputError.h"
+#include "amm/core/Math.h"
 
 namespace amm::sim
 {
@@ -18,7 +19,6 @@ constexpr const char* kSimulation = "simulation";
 constexpr const char* kTrueMotion = "true_motion";
 constexpr const char* kChanges = "changes";
 constexpr const char* kControls = "controls";
-constexpr double kPi = 3.14159265358979323846;
 constexpr long long kMaxSteps = 100000000;
 
 std::vector<std::string> tokens(const std::string& s)

@@ -7,6 +7,7 @@
 #include "amm/config/InputError.h"
 #include "amm/sonar/CObservationSideScan.h"
 #include "amm/sonar/SonarSimulator.h"
+#include "amm/core/Math.h"
 
 namespace amm::sonar
 {
@@ -192,7 +193,7 @@ std::vector<RevisitWindow> makeWindows(const std::vector<data::Step>& steps, con
 /// window, whether it is in some pair.
 std::vector<char> candidatePairs(const RevisitConfig& cfg, RevisitResult& R)
 {
-    const double maxTurn = cfg.max_heading_difference_deg * M_PI / 180.0;
+    const double maxTurn = cfg.max_heading_difference_deg * kDegToRad;
     std::vector<char> used(R.windows.size(), 0);
     for (size_t a = 0; a < R.windows.size(); ++a)
         for (size_t b = a + 1; b < R.windows.size(); ++b)

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "amm/config/InputError.h"
+#include "amm/core/Math.h"
 
 namespace amm::sonar
 {
@@ -22,7 +23,6 @@ constexpr uint8_t kFileFormat = 0x7B;
 constexpr int kHeaderSonar = 0;
 constexpr int kChannelPort = 1, kChannelStbd = 2;
 constexpr double kKnotToMps = 1852.0 / 3600.0;
-constexpr double kDegToRad = M_PI / 180.0;
 
 /// Bounds-checked little-endian reads from the file image.
 class Bytes
