@@ -58,10 +58,11 @@ endfunction()
 # inputs early: -malloc_limit_mb=8 at the deque's map (1/64 of the elements'
 # size, one allocation), -rss_limit_mb=1024 what grows in small pieces. After
 # the run every input set aside is replayed, and one that is not inside MRPT
-# fails the test. Crashes and sanitizer reports fail it at once.
+# fails the test: a crash or sanitizer report in our code fails it, one whose
+# stack starts in MRPT's libraries is reported and tolerated (fuzz/README.md).
 amm_add_fuzzer(rawlog fuzz_rawlog.cpp DEPS amm_app amm_data amm_io
                LIMITS -rss_limit_mb=1024 -malloc_limit_mb=8
-               FUZZ_ARGS -fork=1 -ignore_timeouts=1 -ignore_ooms=1
+               FUZZ_ARGS -fork=1 -ignore_timeouts=1 -ignore_ooms=1 -ignore_crashes=1
                TOLERATE_MRPT)
 amm_add_fuzzer(xtf fuzz_xtf.cpp DEPS amm_sonar amm_io)
 amm_add_fuzzer(ini fuzz_ini.cpp DEPS amm_app amm_io)

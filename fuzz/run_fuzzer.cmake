@@ -4,8 +4,8 @@
 #      within the limits, passing or stopped by them inside MRPT's code;
 #   3. fuzz for SECONDS (the environment's FUZZ_SECONDS overrides it) from a
 #      scratch copy of the seed corpus;
-#   4. with TOLERATE_MRPT, replay each input the fuzzer set aside as
-#      out-of-memory or timeout: it must be inside MRPT, else it is our bug.
+#   4. with TOLERATE_MRPT, replay each input the fuzzer set aside (out of
+#      memory, timeout, or a crash): it must be inside MRPT, else it is our bug.
 # Every fuzzer process runs under coreutils timeout, which kills its whole
 # process group (fork-mode children included), so no run can hang: libFuzzer's
 # timeout handler allocates, and an alarm landing inside malloc can deadlock it.
@@ -88,14 +88,12 @@ execute_process(COMMAND timeout -k 10 ${fuzz_bound} ${FUZZER} ${LIMITS} ${FUZZ_A
                         -print_final_stats=1 -artifact_prefix=${WORK}/artifacts/ ${WORK}/corpus
                 RESULT_VARIABLE rc)
 file(GLOB found ${WORK}/artifacts/*)
-set(set_aside ${found})
-list(FILTER set_aside INCLUDE REGEX "/(oom|timeout)-[^/]*$")
 if(rc EQUAL 124 OR rc EQUAL 137)
   message(FATAL_ERROR "${FUZZER}: still running ${fuzz_bound} s after a ${SECONDS} s run: killed (hang); "
                       "inputs set aside: ${found}")
-elseif(TOLERATE_MRPT AND (rc EQUAL 70 OR rc EQUAL 71) AND found STREQUAL set_aside)
+elseif(TOLERATE_MRPT AND found)
   # Fork mode exits with its last job's code even when it ignored it
-  # (70 timeout, 71 out-of-memory); the inputs are judged below.
+  # (70 timeout, 71 out-of-memory, a crash's); every input is judged below.
 elseif(NOT rc EQUAL 0)
   message(FATAL_ERROR "${FUZZER}: failed (exit ${rc}); crashing input(s): ${found}")
 endif()
@@ -105,7 +103,7 @@ if(TOLERATE_MRPT)
   foreach(input IN LISTS found)
     replay(${input})
     blame(who "${log}")
-    if(kind MATCHES "^(oom|timeout)$" AND who STREQUAL "mrpt")
+    if(kind MATCHES "^(oom|timeout|crash)$" AND who STREQUAL "mrpt")
       message(STATUS "${input}: ${kind} inside MRPT (known, fuzz/README.md)")
     elseif(kind STREQUAL "pass")
       message(STATUS "${input}: passes when replayed alone (was near a limit)")

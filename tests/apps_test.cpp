@@ -240,6 +240,25 @@ TEST(BadInput, RawlogWithoutObservations)
     expectCleanFailure(run(localizeCmd(p.string(), out)), out, {"noobs.rawlog", "no usable observations"});
 }
 
+TEST(BadInput, CorruptCountsInMrptRecordsAreRefusedAtOnce)
+{
+    // MRPT sizes containers from counts in the file before reading them: these
+    // fuzzer inputs made amm-localize take 5 GB for 48 s, 15.7 GB for 157 s
+    // (CActionCollection, CSensoryFrame) and GBs for the beacon ranges of a
+    // CObservationBeaconRanges before its error. The reader checks the two
+    // containers' counts against the bytes left and caps the address space
+    // while MRPT reads (io/Rawlog.cpp), so each is now a one-line error.
+    const std::string dir = std::string(AMM_SOURCE_DIR) + "/fuzz/regressions/rawlog/";
+    for (const auto& [file, message] :
+         {std::pair{"mrpt-actioncollection-huge-count.rawlog", "corrupt count"},
+          {"mrpt-sensoryframe-huge-count.rawlog", "corrupt count"},
+          {"mrpt-beaconranges-huge-count.mrpt-oom", "asks for more memory"}})
+    {
+        const fs::path out = freshDir(std::string("corrupt_count_") + file);
+        expectCleanFailure(run(localizeCmd(dir + file, out)), out, {file, message});
+    }
+}
+
 TEST(BadInput, NanAndInfInData)
 {
     const fs::path p = scratch("nan.rawlog");

@@ -5,12 +5,91 @@
 #include <mrpt/io/CMemoryStream.h>
 #include <mrpt/serialization/CArchive.h>
 
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <new>
 
 #include "amm/config/InputError.h"
 
 namespace amm::io
 {
+namespace
+{
+/// MRPT 2.5's deserialisers of these classes read a uint32 count and size a
+/// std::deque from it before reading one element (fuzz/README.md): a corrupt
+/// count makes MRPT allocate up to 64 GiB. An object in MRPT's archive
+/// format is (0x80 | name length), the class name, a version byte, its data;
+/// the count follows the version. Every element takes at least two bytes (a
+/// header byte and one name byte), so a count above half the bytes left is
+/// corrupt. Checked wherever the class header appears, so nested ones too.
+void checkContainerCounts(const uint8_t* buf, size_t total, const std::string& path)
+{
+    for (const std::string cls : {"mrpt::obs::CActionCollection", "mrpt::obs::CSensoryFrame"})
+    {
+        const std::string header = std::string(1, static_cast<char>(0x80 | cls.size())) + cls;
+        const uint8_t* end = buf + total;
+        for (const uint8_t* p = buf; p < end;)
+        {
+            const auto* hit = static_cast<const uint8_t*>(memmem(p, static_cast<size_t>(end - p), header.data(), header.size()));
+            if (!hit) break;
+            const uint8_t* count_at = hit + header.size() + 1;  // after the version byte
+            if (count_at + 4 <= end)
+            {
+                const uint32_t n = static_cast<uint32_t>(count_at[0]) | (static_cast<uint32_t>(count_at[1]) << 8) |
+                                   (static_cast<uint32_t>(count_at[2]) << 16) | (static_cast<uint32_t>(count_at[3]) << 24);
+                const size_t left = static_cast<size_t>(end - (count_at + 4));
+                if (n > left / 2)
+                    throw InputError(path + ": byte " + std::to_string(hit - buf) + ": " + cls + " claims " +
+                                     std::to_string(n) + " elements but only " + std::to_string(left) +
+                                     " bytes follow (corrupt count)");
+            }
+            p = hit + 1;
+        }
+    }
+}
+
+/// Caps the process's address space at its current size plus `budget` bytes
+/// while alive (RLIMIT_AS), so that any count-sized allocation MRPT's
+/// deserialisers make from a corrupt file fails at once with bad_alloc
+/// instead of taking GBs for minutes. A no-op in sanitizer builds, whose
+/// shadow memory needs the whole address space (the fuzzers bound memory
+/// with their own limits there).
+class AddressSpaceBudget
+{
+   public:
+    explicit AddressSpaceBudget(uint64_t budget)
+    {
+#ifndef AMM_SANITIZE_BUILD
+        if (getrlimit(RLIMIT_AS, &old_) != 0) return;
+        uint64_t pages = 0;
+        std::ifstream("/proc/self/statm") >> pages;  // total program size, pages
+        if (pages == 0) return;
+        const uint64_t cap = pages * static_cast<uint64_t>(sysconf(_SC_PAGESIZE)) + budget;
+        if (old_.rlim_cur != RLIM_INFINITY && cap >= old_.rlim_cur) return;
+        rlimit r = old_;
+        r.rlim_cur = cap;
+        active_ = setrlimit(RLIMIT_AS, &r) == 0;
+#else
+        (void)budget;
+#endif
+    }
+    ~AddressSpaceBudget()
+    {
+        if (active_) setrlimit(RLIMIT_AS, &old_);
+    }
+    AddressSpaceBudget(const AddressSpaceBudget&) = delete;
+    AddressSpaceBudget& operator=(const AddressSpaceBudget&) = delete;
+
+   private:
+    rlimit old_{};
+    bool active_ = false;
+};
+}  // namespace
+
 std::vector<mrpt::serialization::CSerializable::Ptr> readRawlog(const std::string& path)
 {
     if (!std::filesystem::is_regular_file(path)) throw InputError(path + ": rawlog file not found");
@@ -41,7 +120,10 @@ std::vector<mrpt::serialization::CSerializable::Ptr> readRawlog(const std::strin
     }
     const uint64_t total = mem.getTotalBytesCount();
     if (total == 0) throw InputError(path + ": empty rawlog (no objects)");
+    checkContainerCounts(static_cast<const uint8_t*>(mem.getRawBufferData()), total, path);
     mem.Seek(0);
+    // What the objects may take beyond their bytes: 256 MB plus 32 × the file.
+    const AddressSpaceBudget budget((uint64_t{256} << 20) + 32 * total);
     auto ar = mrpt::serialization::archiveFrom(mem);
     std::vector<mrpt::serialization::CSerializable::Ptr> objs;
     while (mem.getPosition() < total)
@@ -61,6 +143,11 @@ std::vector<mrpt::serialization::CSerializable::Ptr> readRawlog(const std::strin
         catch (const mrpt::serialization::CExceptionEOF&)
         {
             throw InputError(where + ": truncated record (file ends inside it)");
+        }
+        catch (const std::bad_alloc&)
+        {
+            throw InputError(where + ": corrupt record (it asks for more memory than a rawlog of " +
+                             std::to_string(total) + " bytes can hold)");
         }
         catch (const std::exception& e)
         {

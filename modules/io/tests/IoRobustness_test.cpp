@@ -68,3 +68,24 @@ TEST(IoRobustness, NulByteInIniIsAnInputError)
     const char text[] = "[a]\nb = 1\0\nc = 2\n";
     EXPECT_THROW(config::IniReader::fromText(std::string(text, sizeof text - 1), "text"), InputError);
 }
+
+TEST(IoRobustness, HugeContainerCountsAreAnInputErrorBeforeMrptAllocates)
+{
+    // MRPT sizes the deque of a CActionCollection / CSensoryFrame from the
+    // count in the file before reading an element: these two fuzzer inputs made
+    // it allocate 5 GB and 15.7 GB before failing. The reader now checks the
+    // count against the bytes left first; this test would take minutes (or
+    // exhaust memory) without the check.
+    for (const char* f : {"mrpt-actioncollection-huge-count.rawlog", "mrpt-sensoryframe-huge-count.rawlog"})
+    {
+        try
+        {
+            io::readRawlog(regression("rawlog", f));
+            ADD_FAILURE() << f << ": expected InputError";
+        }
+        catch (const InputError& e)
+        {
+            EXPECT_NE(std::string(e.what()).find("corrupt count"), std::string::npos) << f << ": " << e.what();
+        }
+    }
+}
