@@ -171,21 +171,21 @@ TEST(BadInput, UnknownKey)
 {
     const fs::path out = freshDir("bad_key");
     expectCleanFailure(run(localizeCmd((simDir() / "simulation.rawlog").string(), out, "--set filter.particels=10")),
-                       out, {"thesis.ini", "[filter] particels", "unknown key"});
+                       out, {"--set filter.particels=10", "unknown key in section [filter]"});
 }
 
 TEST(BadInput, NonNumericValue)
 {
     const fs::path out = freshDir("bad_num");
     expectCleanFailure(run(localizeCmd((simDir() / "simulation.rawlog").string(), out, "--set motion.a_Vv=abc")), out,
-                       {"[motion] a_Vv = abc", "expected a finite number"});
+                       {"--set motion.a_Vv=abc", "expected a finite number"});
 }
 
 TEST(BadInput, OutOfRangeValues)
 {
     const std::string rawlog = (simDir() / "simulation.rawlog").string();
-    const std::array<std::array<std::string, 2>, 4> cases{{{"motion.a_Vv=-0.5", "[motion] a_Vv = -0.5: must be >= 0"},
-                                                           {"filter.particles=0", "[filter] particles = 0: must be >= 1"},
+    const std::array<std::array<std::string, 2>, 4> cases{{{"motion.a_Vv=-0.5", "--set motion.a_Vv=-0.5: must be >= 0"},
+                                                           {"filter.particles=0", "--set filter.particles=0: must be >= 1"},
                                                            {"filter.resample_beta=1.5", "must be in (0, 1]"},
                                                            {"filter.resample_beta=0", "must be in (0, 1]"}}};
     for (const auto& [set, msg] : cases)
@@ -195,7 +195,7 @@ TEST(BadInput, OutOfRangeValues)
     }
     const fs::path out = freshDir("bad_range_sim");
     expectCleanFailure(run(kBin + "amm-simulate " + kIni + " --out " + out.string() + " --set simulation.steps=0"),
-                       out, {"[simulation] steps = 0"});
+                       out, {"--set simulation.steps=0"});
 }
 
 TEST(BadInput, TruncatedRawlog)

@@ -7,6 +7,7 @@
 #include <iostream>
 
 #include "amm/app/Cli.h"
+#include "amm/app/ProjectConfig.h"
 #include "amm/app/SonarApps.h"
 #include "amm/config/IniReader.h"
 #include "amm/config/InputError.h"
@@ -34,16 +35,11 @@ int main(int argc, char** argv)
         const std::string input = cli.positional(0, "IN");
         std::string truth = cli.get("ground-truth").value_or("");
         const auto mode = amm::app::selectSonarMotionMode(cli.get("mode").value_or("auto"), input, truth);
-        auto ini = cli.get("ini") ? amm::config::IniReader(*cli.get("ini"))
-                                  : amm::config::IniReader::fromText("", "(defaults)");
-        for (const auto& s : cli.all("set")) ini.applyOverride(s);
-        amm::sonar::ProcessingParams processing;
-        amm::sonar::MatchParams matching;
-        amm::sonar::RevisitConfig revisit;
-        processing.fromIni(ini);
-        matching.fromIni(ini);
-        revisit.fromIni(ini);
-        ini.checkUnknown();
+        // The whole project configuration: any of the project's INI files will do.
+        const auto cfg = amm::app::loadProjectConfig(cli.get("ini").value_or(""), cli.all("set"));
+        const amm::sonar::ProcessingParams& processing = cfg.sonar_processing;
+        const amm::sonar::MatchParams& matching = cfg.sonar_motion;
+        const amm::sonar::RevisitConfig& revisit = cfg.sonar_revisit;
         if (mode == amm::app::SonarMotionMode::Revisit)
         {
             if (cli.has("pings-per-block") || cli.has("step"))

@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "amm/app/Cli.h"
+#include "amm/app/ProjectConfig.h"
 #include "amm/app/SonarApps.h"
 #include "amm/sonar/BlockMotion.h"
 #include "amm/config/IniReader.h"
@@ -27,14 +28,8 @@ int main(int argc, char** argv)
         o.out_dir = cli.require("out");
         o.pings_per_block = static_cast<size_t>(
             cli.getInt("pings-per-block", static_cast<long long>(o.pings_per_block), 1, 1000000));
-        auto ini = cli.get("ini") ? amm::config::IniReader(*cli.get("ini"))
-                                  : amm::config::IniReader::fromText("", "(defaults)");
-        for (const auto& s : cli.all("set")) ini.applyOverride(s);
-        o.processing.fromIni(ini);
-        // ini/sonar.ini also holds amm-sonar-motion's sections: validate them too.
-        amm::sonar::MatchParams{}.fromIni(ini);
-        amm::sonar::RevisitConfig{}.fromIni(ini);
-        ini.checkUnknown();
+        // The whole project configuration: any of the project's INI files will do.
+        o.processing = amm::app::loadProjectConfig(cli.get("ini").value_or(""), cli.all("set")).sonar_processing;
         amm::config::IniWriter w;
         o.processing.toIni(w);
         o.effective_ini = w.str();

@@ -50,7 +50,7 @@ void LocalizeConfig::validate(const std::string& where, const std::string& s, co
 
 ProjectConfig loadProjectConfig(const std::string& path, const std::vector<std::string>& overrides)
 {
-    config::IniReader ini(path);
+    config::IniReader ini = path.empty() ? config::IniReader::fromText("", "(defaults)") : config::IniReader(path);
     for (const auto& o : overrides) ini.applyOverride(o);
     ProjectConfig c;
     c.path = path;
@@ -79,6 +79,8 @@ ProjectConfig loadProjectConfig(const std::string& path, const std::vector<std::
         c.sonar_landmarks = lc;
     }
     c.sonar_processing.fromIni(ini);
+    c.sonar_motion.fromIni(ini);
+    c.sonar_revisit.fromIni(ini);
     if (ini.hasSection(io::BeaconMap::kSection))
     {
         io::BeaconMap m;

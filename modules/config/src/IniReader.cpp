@@ -86,11 +86,46 @@ namespace
 /// MRPT's parser (it expands @define, ${var}, $env{...}, $eval{...}) throws
 /// std::runtime_error on malformed text; that is bad user input, not an
 /// internal error (found by fuzz/fuzz_ini.cpp).
+/// MRPT's parser keeps the last of two equal sections or keys without a word;
+/// a repeated one is almost always a mistake (two edits of the same setting).
+void checkDuplicates(const std::string& text, const std::string& name)
+{
+    std::map<std::string, int> sections;                   // section → first line
+    std::map<std::pair<std::string, std::string>, int> keys;  // (section, key) → first line
+    std::string section;
+    std::istringstream in(text);
+    std::string line;
+    for (int n = 1; std::getline(in, line); ++n)
+    {
+        const std::string t = trim(line);
+        if (t.empty() || t[0] == '#' || t[0] == ';' || t[0] == '@' || t.rfind("//", 0) == 0) continue;
+        if (t[0] == '[')
+        {
+            const auto close = t.find(']');
+            if (close == std::string::npos) continue;  // MRPT's parser reports it
+            section = trim(t.substr(1, close - 1));
+            const auto [it, fresh] = sections.emplace(section, n);
+            if (!fresh)
+                throw InputError(name + ": line " + std::to_string(n) + ": section [" + section +
+                                 "] appears twice (first at line " + std::to_string(it->second) + ")");
+            continue;
+        }
+        const auto eq = t.find('=');
+        if (eq == std::string::npos) continue;
+        const std::string key = trim(t.substr(0, eq));
+        const auto [it, fresh] = keys.emplace(std::make_pair(section, key), n);
+        if (!fresh)
+            throw InputError(name + ": line " + std::to_string(n) + ": [" + section + "] " + key +
+                             " appears twice (first at line " + std::to_string(it->second) + ")");
+    }
+}
+
 std::unique_ptr<mrpt::config::CConfigFileMemory> parseIni(const std::string& text, const std::string& name)
 {
     // MRPT stops reading at a NUL byte and silently ignores the rest.
     if (const auto nul = text.find('\0'); nul != std::string::npos)
         throw InputError(name + ": byte " + std::to_string(nul) + ": NUL byte (expected a text file)");
+    checkDuplicates(text, name);
     try
     {
         return std::make_unique<mrpt::config::CConfigFileMemory>(text);
@@ -134,6 +169,14 @@ void IniReader::applyOverride(const std::string& assignment)
     const std::string key = trim(assignment.substr(dot + 1, eq - dot - 1));
     const std::string value = trim(assignment.substr(eq + 1));
     cfg_->write(section, key, value);
+    overrides_[{section, key}] = section + "." + key + "=" + value;
+}
+
+std::string IniReader::origin(const std::string& section, const std::string& key, const std::string& value) const
+{
+    const auto it = overrides_.find({section, key});
+    if (it != overrides_.end()) return "--set " + it->second;
+    return name_ + ": [" + section + "] " + key + " = " + value;
 }
 
 bool IniReader::hasSection(const std::string& section) const { return cfg_->sectionExists(section); }
@@ -158,7 +201,7 @@ void IniReader::markUsed(const std::string& section, const std::string& key)
 void IniReader::fail(const std::string& section, const std::string& key, const std::string& value,
                      const std::string& expectation) const
 {
-    throw InputError(name_ + ": [" + section + "] " + key + " = " + value + ": " + expectation);
+    throw InputError(origin(section, key, value) + ": " + expectation);
 }
 
 double IniReader::getDouble(const std::string& section, const std::string& key, double def,
@@ -218,6 +261,7 @@ void FieldCheck::range(const std::string& key, long long v, long long lo, long l
 void FieldCheck::fail(const std::string& key, const std::string& value, const std::string& expectation) const
 {
     const std::string written = ini_ ? ini_->raw(section_, key) : std::string();
+    if (ini_ && !written.empty()) throw InputError(ini_->origin(section_, key, written) + ": " + expectation);
     throw InputError(where_ + ": [" + section_ + "] " + key + " = " + (written.empty() ? value : written) + ": " +
                      expectation);
 }
@@ -282,8 +326,8 @@ void IniReader::checkUnknown() const
             throw InputError(name_ + ": [" + s + "]: unknown section");
         for (const auto& k : keys(s))
             if (!used_.count({s, k}))
-                throw InputError(name_ + ": [" + s + "] " + k + " = " + raw(s, k) +
-                                 ": unknown key in this section");
+                throw InputError(origin(s, k, raw(s, k)) + ": unknown key in " +
+                                 (overrides_.count({s, k}) ? "section [" + s + "]" : std::string("this section")));
     }
 }
 

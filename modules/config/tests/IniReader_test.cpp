@@ -66,7 +66,7 @@ TEST(IniReader, OverridesAndEnums)
     EXPECT_THROW(ini.applyOverride("novalue"), InputError);
     ini.applyOverride("pf.resampling=bogus");
     EXPECT_EQ(errorOf([&] { ini.getEnum("pf", "resampling", R::systematic, {{"systematic", R::systematic}}); }),
-              "t.ini: [pf] resampling = bogus: must be one of: systematic");
+              "--set pf.resampling=bogus: must be one of: systematic");
 }
 
 TEST(IniReader, MissingFile)
@@ -86,4 +86,29 @@ TEST(IniReader, ListsAndWriterRoundTrip)
     EXPECT_EQ(ini.getInt("s", "n", 0), 3);
     EXPECT_TRUE(ini.getBool("s", "b", false));
     EXPECT_EQ(ini.getDoubleList("s", "l", {}), (std::vector<double>{1, 2, 3}));
+}
+
+TEST(IniReader, DuplicateSectionsAndKeysAreRefusedWithTheirLines)
+{
+    // MRPT's parser keeps the last of two without a word.
+    EXPECT_EQ(errorOf([] { IniReader::fromText("[filter]\nparticles = 5\n\n[em]\nwindow = 3\n[filter]\nx = 1\n", "d.ini"); }),
+              "d.ini: line 6: section [filter] appears twice (first at line 1)");
+    EXPECT_EQ(errorOf([] { IniReader::fromText("[filter]\nparticles = 5\n# particles = 7\nparticles=9\n", "k.ini"); }),
+              "k.ini: line 4: [filter] particles appears twice (first at line 2)");
+    // The same key in two sections, and comments, are fine.
+    EXPECT_NO_THROW(IniReader::fromText("[a]\nx = 1\n; x = 2\n[b]\nx = 2\n", "ok.ini"));
+}
+
+TEST(IniReader, ValuesSetOnTheCommandLineAreNamedAsSuch)
+{
+    auto ini = IniReader::fromText("[filter]\nparticles = 5\n", "t.ini");
+    ini.applyOverride("filter.particles=abc");
+    EXPECT_EQ(errorOf([&] { ini.getInt("filter", "particles", 1); }), "--set filter.particles=abc: expected an integer");
+    ini.applyOverride("filter.particles=7");
+    EXPECT_EQ(ini.getInt("filter", "particles", 1), 7);
+    ini.applyOverride("filter.particels=10");
+    EXPECT_EQ(errorOf([&] { ini.checkUnknown(); }), "--set filter.particels=10: unknown key in section [filter]");
+    // A value from the file is still named by file, section and key.
+    auto file = IniReader::fromText("[filter]\nparticles = x\n", "f.ini");
+    EXPECT_EQ(errorOf([&] { file.getInt("filter", "particles", 1); }), "f.ini: [filter] particles = x: expected an integer");
 }

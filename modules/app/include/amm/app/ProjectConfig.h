@@ -17,7 +17,9 @@
 #include "amm/motion/MotionConfig.h"
 #include "amm/sensors/RangeSensors.h"
 #include "amm/sim/SimConfig.h"
+#include "amm/sonar/BlockMotion.h"
 #include "amm/sonar/DynamicLandmarkMap.h"
+#include "amm/sonar/RevisitMotion.h"
 #include "amm/sonar/SonarProcessing.h"
 #include "amm/sonar/SonarSimulator.h"
 
@@ -69,6 +71,9 @@ struct ProjectConfig
     std::optional<sonar::LandmarkConfig> sonar_landmarks;
     /// [sonar_processing]: pre-processing and SIFT of the side-scan blocks.
     sonar::ProcessingParams sonar_processing;
+    /// [sonar_motion], [sonar_revisit]: amm-sonar-motion's block matching and revisit windows.
+    sonar::MatchParams sonar_motion;
+    sonar::RevisitConfig sonar_revisit;
 
     /// Effective configuration as INI text, with `seed` as [simulation] seed.
     std::string effectiveIni(uint64_t seed) const;
@@ -76,6 +81,8 @@ struct ProjectConfig
 
 /// Loads `path`, applies `overrides` ("SECTION.KEY=VALUE"), reads every section.
 /// Throws InputError naming file, section, key, value and expectation.
+/// An empty `path` gives the defaults ("(defaults)" in messages) with the overrides.
+/// Every app reads the whole configuration, so one INI file drives them all.
 ProjectConfig loadProjectConfig(const std::string& path, const std::vector<std::string>& overrides);
 
 /// Loads the beacon map of a run: `explicit_file` if given, else

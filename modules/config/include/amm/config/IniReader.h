@@ -110,6 +110,9 @@ class IniReader
 
     /// Raw value (as written, trimmed); empty if absent.
     std::string raw(const std::string& section, const std::string& key) const;
+    /// Where a value came from, for messages: "--set SECTION.KEY=VALUE" when
+    /// the command line set it, else "FILE: [section] key = value".
+    std::string origin(const std::string& section, const std::string& key, const std::string& value) const;
 
    private:
     IniReader() = default;
@@ -120,6 +123,7 @@ class IniReader
     std::set<std::string> claimed_;
     std::vector<std::string> claimedPrefixes_;
     std::set<std::pair<std::string, std::string>> used_;
+    std::map<std::pair<std::string, std::string>, std::string> overrides_;  ///< (section, key) → "section.key=value"
 };
 
 /// Range checks of a configuration struct's fields, for its validate():
