@@ -46,8 +46,21 @@ int main(int argc, char** argv)
         if (cli.has("seed"))
             cfg.seed = static_cast<uint64_t>(cli.getInt("seed", 0, 0, std::numeric_limits<long long>::max()));
 
-        std::cerr << "amm-simulate: " << cfg.steps << " steps, " << cfg.numLandmarks() << " beacons, "
-                  << cfg.changes.size() << " changes, seed " << cfg.seed << std::endl;
+        // What the filter will see and what changes, as it is simulated.
+        std::string changes;
+        for (const auto& c : cfg.changes) changes += (changes.empty() ? "" : "; ") + c.text();
+        if (project.sonar)
+        {
+            const auto& d = project.sonar->dvl_changes;  // STEP STD_V STD_W triples
+            for (size_t i = 0; i + 2 < d.size(); i += 3)
+                changes += (changes.empty() ? "" : "; ") + std::to_string(static_cast<int>(d[i])) + " DVL std " +
+                           config::formatDouble(d[i + 1]) + " m/s, " + config::formatDouble(d[i + 2]) + " rad/s";
+        }
+        std::cerr << "amm-simulate: " << cfg.steps << " steps, sensor: "
+                  << (project.sonar ? std::string("side-scan sonar (no beacon ranges)")
+                                    : std::to_string(cfg.numLandmarks()) + " beacons (ranges)")
+                  << ", changes: " << (changes.empty() ? std::string("none") : changes) << ", seed " << cfg.seed
+                  << std::endl;
         sim::SimResult result = sim::simulate(cfg, cfg.seed);
         std::optional<sonar::SonarSimStats> sonarStats;
         if (project.sonar)
