@@ -6,8 +6,8 @@ mrpt-apps if missing). For each dataset and seed s = 1..S this runs
 
   * amm-calibrate with the shipped config (ini/mrpt_*.ini, --seed s,
     --calibrated-rawlog), which reports three filter runs: the learned noise,
-    MRPT's default noise (summary.json "baseline") and the noise recorded in
-    the rawlog ("baseline_rawlog"), and writes calibrated.rawlog (the rawlog
+    MRPT's default noise (summary.json "noise"."mrpt_default") and the noise recorded in
+    the rawlog ("noise"."mrpt_recorded"), and writes calibrated.rawlog (the rawlog
     with every action's noise recomputed with the mmGaussian fit of the
     learned noise);
   * MRPT's own app with its shipped config, adapted only to run headless with
@@ -363,8 +363,8 @@ def med_range(vals, digits=4):
 
 METHOD_TEXT = {
     "amm_learned": "ours, learned noise (amm-calibrate `rmse_*`)",
-    "amm_mrpt_default": "ours, MRPT's default noise (`baseline`: mmGaussian defaults, sampled by MRPT)",
-    "amm_rawlog_noise": "ours, the rawlog's recorded noise (`baseline_rawlog`)",
+    "amm_mrpt_default": "ours, MRPT's default noise (`noise.mrpt_default`: mmGaussian defaults, sampled by MRPT)",
+    "amm_rawlog_noise": "ours, the rawlog's recorded noise (`noise.mrpt_recorded`)",
     "mrpt_ro-localization": "MRPT ro-localization, UWB_localization_demo.ini",
     "mrpt_pf-localization_as_shipped": "MRPT pf-localization, ro-localization-demo.ini as shipped (init box excludes the start)",
     "mrpt_pf-localization_init_near_start": "MRPT pf-localization, same config, init box x,y ∈ [−1, 1] around the start",
@@ -457,8 +457,8 @@ def main():
             print(f"compare-mrpt: {n} seed {s}: amm-calibrate", flush=True)
             wall, cpu = run(argv, root, os.path.join(od, "run_"), a.timeout)
             sj = json.load(open(need_file(os.path.join(od, "summary.json"), "amm-calibrate summary")))
-            if "baseline_rawlog" not in sj or sj.get("model") != "odometry":
-                raise Failure(f"{od}/summary.json has no baseline_rawlog / odometry model: {calib} predates "
+            if "mrpt_recorded" not in sj.get("noise", {}) or sj.get("model") != "odometry":
+                raise Failure(f"{od}/summary.json has no noise.mrpt_recorded / odometry model: {calib} predates "
                               f"commit d61704e (issue 5); rebuild it")
             if sj["steps_with_truth"] != len(sfs):
                 raise Failure(f"{od}: scored {sj['steps_with_truth']} frames, expected {len(sfs)}")
@@ -473,10 +473,10 @@ def main():
                              filter_pass_wall_s=sj["wall_seconds"], frames=len(sfs)))
             rows.append(dict(dataset=n, method="amm_learned", seed=s, rmse_xy=sj["rmse_xy"], rmse_yaw=sj["rmse_yaw"],
                              wall_s=wall))
-            rows.append(dict(dataset=n, method="amm_mrpt_default", seed=s, rmse_xy=sj["baseline"]["rmse_xy"],
-                             rmse_yaw=sj["baseline"]["rmse_yaw"], wall_s=None))
-            rows.append(dict(dataset=n, method="amm_rawlog_noise", seed=s, rmse_xy=sj["baseline_rawlog"]["rmse_xy"],
-                             rmse_yaw=sj["baseline_rawlog"]["rmse_yaw"], wall_s=None))
+            rows.append(dict(dataset=n, method="amm_mrpt_default", seed=s, rmse_xy=sj["noise"]["mrpt_default"]["rmse_xy"],
+                             rmse_yaw=sj["noise"]["mrpt_default"]["rmse_yaw"], wall_s=None))
+            rows.append(dict(dataset=n, method="amm_rawlog_noise", seed=s, rmse_xy=sj["noise"]["mrpt_recorded"]["rmse_xy"],
+                             rmse_yaw=sj["noise"]["mrpt_recorded"]["rmse_yaw"], wall_s=None))
             for c in "XYP":
                 noise[n][c].append(sj["effective_variance"][c]["learned_mean_over_moving_steps"])
             # MRPT's
@@ -687,7 +687,7 @@ Notes:
   deterministic: on the dataset's rawlog the repeated runs only measure time; on calibrated.rawlog
   they differ through each seed's learned noise. robot_pose_k is the pose at SF k+1.
 - The MRPT apps use the noise recorded in the actions of the rawlog they are given (as does our
-  `baseline_rawlog` run with the dataset's rawlog), not MRPT's default noise and no INI key; the
+  `noise.mrpt_recorded` run with the dataset's rawlog), not MRPT's default noise and no INI key; the
   `_calibrated` runs are therefore MRPT's apps with the learned noise.
 """)
     return o.getvalue()

@@ -140,6 +140,47 @@ TEST(Apps, SimulateThenLocalizeWritesEveryOutput)
               0);
 }
 
+TEST(Apps, CalibrateSaysWhetherItHelpedAndWhenItDidNotConverge)
+{
+    // Batch EM on the simulated thesis world, stopped after 2 iterations: it
+    // says it did not converge (a warning, exit 0, a key in the summary), keeps
+    // the iterate with the highest log-evidence, and compares the noises by
+    // name: the starting noise, the learned one, each with its log-evidence and
+    // RMSE against the truth.
+    const fs::path out = freshDir("calibrate_report");
+    const std::string rawlog = (simDir() / "simulation.rawlog").string();
+    const Result r = run(kBin + "amm-calibrate " + kIni + " --rawlog " + rawlog + " --map " +
+                         (simDir() / "map.ini").string() + " --ground-truth " + (simDir() / "ground_truth.tum").string() +
+                         " --out " + out.string() + " --set em.batch_iterations=2 --set em.batch_tolerance=1e-12");
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.err.find("EM iteration 1/2: log-evidence"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("warning: batch EM did not converge after 2 iterations"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("the log-evidence over the starting noise"), std::string::npos) << r.err;
+    const auto j = nlohmann::json::parse(read(out / "summary.json"));
+    EXPECT_FALSE(j["converged"].get<bool>());
+    EXPECT_TRUE(j["warnings"].contains("not_converged"));
+    for (const char* k : {"initial", "learned"})
+    {
+        ASSERT_TRUE(j["noise"].contains(k)) << k;
+        EXPECT_TRUE(j["noise"][k]["log_evidence"].is_number()) << k;
+        EXPECT_TRUE(j["noise"][k]["rmse_xy"].is_number()) << k;
+    }
+    EXPECT_EQ(j["helped"]["log_evidence"].get<bool>(),
+              j["noise"]["learned"]["log_evidence"].get<double>() > j["noise"]["initial"]["log_evidence"].get<double>());
+    // The learned noise is the trace's row with the highest log-evidence.
+    std::istringstream trace(read(out / "em_trace.csv"));
+    std::string line;
+    std::getline(trace, line);
+    double best = -1e300;
+    int bestRow = -1;
+    for (int row = 0; std::getline(trace, line); ++row)
+    {
+        const double ev = std::stod(line.substr(line.find(',') + 1));
+        if (ev > best) best = ev, bestRow = row;
+    }
+    EXPECT_EQ(j["best_iteration"].get<int>(), bestRow);
+}
+
 TEST(Apps, SameSeedGivesByteIdenticalOutputs)
 {
     const fs::path a = freshDir("det_a"), b = freshDir("det_b");

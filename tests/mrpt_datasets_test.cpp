@@ -70,8 +70,8 @@ TEST(MrptDatasets, KfSlamDemoLearnsTheSimulatorsOdometryNoise)
         EXPECT_LT(j["effective_variance"][c]["initial_mean_over_moving_steps"].get<double>() / 0.0016, 0.5) << c;
     }
     // The learned noise localises better than MRPT's default in the same filter.
-    EXPECT_LT(j["rmse_xy"].get<double>(), 0.5 * j["baseline"]["rmse_xy"].get<double>());
-    EXPECT_LT(j["rmse_yaw"].get<double>(), j["baseline"]["rmse_yaw"].get<double>());
+    EXPECT_LT(j["rmse_xy"].get<double>(), 0.5 * j["noise"]["mrpt_default"]["rmse_xy"].get<double>());
+    EXPECT_LT(j["rmse_yaw"].get<double>(), j["noise"]["mrpt_default"]["rmse_yaw"].get<double>());
     // MRPT's parameterisations are written and the file can be pasted whole.
     const std::string learned = read(out / "learned_motion.ini");
     for (const char* s : {"[motion]", "model = odometry", "[DummyOdometryParams]", "[mrpt_mmGaussian]", "[mrpt_mmThrun]"})
@@ -105,8 +105,8 @@ TEST(MrptDatasets, UwbRealRobotLearnedNoiseBeatsMrptsDefault)
                                     j["mrpt"]["mmGaussian"]["minStdXY"].get<double>(), 1.0, 1e-6);  // stored as float
                 }
     EXPECT_LT(j["rmse_xy"].get<double>(), 0.5);  // ro-localization: 0.32–0.96 m when it converges
-    EXPECT_LT(j["rmse_xy"].get<double>(), j["baseline"]["rmse_xy"].get<double>());
-    EXPECT_LT(j["rmse_xy"].get<double>(), j["baseline_rawlog"]["rmse_xy"].get<double>());
+    EXPECT_LT(j["rmse_xy"].get<double>(), j["noise"]["mrpt_default"]["rmse_xy"].get<double>());
+    EXPECT_LT(j["rmse_xy"].get<double>(), j["noise"]["mrpt_recorded"]["rmse_xy"].get<double>());
 
     // amm-localize runs unchanged with the learned file as its configuration.
     const fs::path loc = outDir("uwb_localize");
@@ -201,7 +201,7 @@ TEST(MrptDatasets, ObservationsOnlyFormGivesTheSameRun)
     EXPECT_EQ(ja["steps"].get<int>(), jb["steps"].get<int>() + 1);
     // Same increments up to the rounding of composing and differencing poses.
     EXPECT_NEAR(ja["rmse_xy"].get<double>(), jb["rmse_xy"].get<double>(), 0.02);
-    EXPECT_FALSE(jb.contains("baseline_rawlog"));  // no recorded noise in that form
+    EXPECT_FALSE(jb["noise"].contains("mrpt_recorded"));  // no recorded noise in that form
 }
 
 TEST(MrptDatasets, FreshSimulLandmarksDataWithKnownNoise)
@@ -238,5 +238,5 @@ TEST(MrptDatasets, FreshSimulLandmarksDataWithKnownNoise)
     const auto j = summary(out);
     for (const char* c : {"X", "Y"})
         EXPECT_NEAR(j["effective_variance"][c]["learned_mean_over_moving_steps"].get<double>() / (0.02 * 0.02), 1.0, 0.2) << c;
-    EXPECT_LT(j["rmse_xy"].get<double>(), j["baseline"]["rmse_xy"].get<double>());
+    EXPECT_LT(j["rmse_xy"].get<double>(), j["noise"]["mrpt_default"]["rmse_xy"].get<double>());
 }

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "amm/app/Localize.h"
 #include "amm/app/OdometryBaseline.h"
@@ -165,12 +166,139 @@ nlohmann::json effectiveVarianceJson(const std::vector<typename Motion::Control>
     return ev;
 }
 
-/// The odometry model's extras: MRPT's baselines and hand-off.
-struct OdometryExtras
+/// learned_motion.ini, em_trace.csv, mstep_report.txt, steps.csv, trajectory.tum.
+template <class Motion>
+void writeCalibrationFilesImpl(const em::BatchResult<typename Motion::Noise>& br, const std::vector<std::string>& names,
+                               const std::string& mrpt_sections, const RunTrace& learned,
+                               const std::vector<std::optional<motion::Pose2>>& truth, const std::string& rawlog,
+                               io::OutputDir& out)
 {
-    std::optional<RunTrace> recorded;  ///< MRPT's sampler with the rawlog's recorded noise
-    MrptHandOff handoff;
+    config::IniWriter pasted;
+    pasted.set("motion", "model", Motion::kName);
+    br.params.toIni(pasted, "motion");
+    const std::string how = "batch EM, " + std::to_string(br.trace.size()) + " filter passes, " +
+                            (br.converged ? "converged" : "NOT converged") + ", iterate " +
+                            std::to_string(br.best_iteration) + " kept (highest log-evidence)";
+    out.write("learned_motion.ini", "# Motion noise learned by amm-calibrate from " + rawlog + " (" + how +
+                                        ").\n# Paste this section into your configuration.\n" + pasted.str() +
+                                        mrpt_sections);
+    out.write("em_trace.csv", traceCsv(br, names));
+    out.write("mstep_report.txt", br.last_mstep.summary() + "\n");
+    out.write("steps.csv", formatStepsCsv(learned, truth));
+    out.write("trajectory.tum", formatTrajectory(learned));
+}
+
+/// summary.json's run description, parameters, effective variances and errors.
+template <class Motion>
+nlohmann::json calibrationSummary(const RawlogRun& in, const em::BatchResult<typename Motion::Noise>& br,
+                                  const typename Motion::Noise& initial, const RunTrace& learned,
+                                  const std::vector<std::optional<motion::Pose2>>& truth)
+{
+    const auto& ds = in.ds;
+    const auto& names = Motion::Noise::names();
+    nlohmann::json j;
+    j["app"] = "amm-calibrate";
+    j["config"] = in.ini;
+    j["rawlog"] = in.rawlog;
+    j["seed"] = in.seed;
+    j["steps"] = ds.steps.size();
+    j["particles"] = in.cfg.filter.particles;
+    j["model"] = Motion::kName;
+    j["iterations"] = br.trace.size();
+    j["converged"] = br.converged;
+    j["best_iteration"] = br.best_iteration;
+    if (!br.converged)
+        j["warnings"]["not_converged"] = "batch EM did not converge after " + std::to_string(in.cfg.em.batch_iterations) +
+                                         " iterations ([em] batch_iterations, batch_tolerance)";
+    for (const auto& n : motion::namesInUse(initial, names))
+    {
+        j["params"][n] = motion::parameter(br.params, names, n);
+        j["params_initial"][n] = motion::parameter(initial, names, n);
+    }
+    std::vector<typename Motion::Control> us;
+    for (size_t k = 0; k < ds.steps.size(); ++k) us.push_back(data::controlOf<typename Motion::Control>(ds.steps[k], k, ds.source));
+    j["effective_variance"] = effectiveVarianceJson<Motion>(us, br.params, initial, names);
+    const auto eL = errorFigures(learned, truth);
+    j["rmse_xy"] = numOrNull(eL.steps_with_truth > 0, eL.rmse_xy);
+    j["rmse_yaw"] = numOrNull(eL.steps_with_truth > 0, eL.rmse_yaw);
+    j["steps_with_truth"] = eL.steps_with_truth;
+    j["wall_seconds"] = learned.wall_seconds;
+    j["versions"] = versionsJson();
+    std::string line = std::to_string(br.trace.size()) + " iterations; learned:";
+    for (const auto& n : motion::namesInUse(initial, names))
+        line += " " + n + "=" + config::formatDouble(motion::parameter(br.params, names, n));
+    log::info(line);
+    return j;
+}
+
+/// One filter run with a named noise, for the comparison in summary.json.
+struct NoiseRun
+{
+    std::string key;          ///< summary.json key: initial, learned, mrpt_default, mrpt_recorded
+    std::string noise_short;  ///< a few words for messages
+    std::string what;         ///< what the noise is, in full
+    RunTrace run;
 };
+
+nlohmann::json comparisonJson(const std::vector<NoiseRun>& runs, const std::vector<std::optional<motion::Pose2>>& truth)
+{
+    nlohmann::json j = nlohmann::json::object();
+    for (const auto& r : runs)
+    {
+        const auto e = errorFigures(r.run, truth);
+        j[r.key] = {{"noise", r.what},
+                    {"log_evidence", r.run.log_evidence},
+                    {"rmse_xy", numOrNull(e.steps_with_truth > 0, e.rmse_xy)},
+                    {"rmse_yaw", numOrNull(e.steps_with_truth > 0, e.rmse_yaw)}};
+    }
+    return j;
+}
+
+/// Did calibration help: the learned noise's log-evidence against the starting
+/// noise's (what EM maximises; no truth needed) and the RMSE when truth is
+/// known; every run's figures as a table on stderr, and a warning when another
+/// noise explains the data better than the learned one.
+nlohmann::json helpedJson(const std::vector<NoiseRun>& runs, const std::vector<std::optional<motion::Pose2>>& truth)
+{
+    const RunTrace& initial = runs[0].run;
+    const RunTrace& learned = runs[1].run;
+    const auto eI = errorFigures(initial, truth), eL = errorFigures(learned, truth);
+    char row[160];
+    log::info("noise            log-evidence     rmse_xy [m]  rmse_yaw [rad]");
+    for (const auto& r : runs)
+    {
+        const auto e = errorFigures(r.run, truth);
+        if (e.steps_with_truth)
+            std::snprintf(row, sizeof row, "%-15s  %12.2f  %12.4f  %12.4f", r.key.c_str(), r.run.log_evidence, e.rmse_xy,
+                          e.rmse_yaw);
+        else
+            std::snprintf(row, sizeof row, "%-15s  %12.2f  %12s  %12s", r.key.c_str(), r.run.log_evidence, "-", "-");
+        log::info(row);
+    }
+    const bool evidence = learned.log_evidence > initial.log_evidence;
+    nlohmann::json j{{"log_evidence", evidence}, {"log_evidence_gain", learned.log_evidence - initial.log_evidence}};
+    std::string line = std::string("calibration ") + (evidence ? "raised" : "did NOT raise") +
+                       " the log-evidence over the starting noise (" + config::formatDouble(initial.log_evidence) +
+                       " -> " + config::formatDouble(learned.log_evidence) + ")";
+    if (eL.steps_with_truth > 0)
+    {
+        j["rmse_xy"] = eL.rmse_xy < eI.rmse_xy;
+        line += std::string("; the RMSE against the ground truth got ") + (eL.rmse_xy < eI.rmse_xy ? "smaller" : "larger") +
+                " (" + config::formatDouble(eI.rmse_xy) + " -> " + config::formatDouble(eL.rmse_xy) + " m)";
+    }
+    (evidence ? log::info : log::warn)(line);
+    j["message"] = line;
+    for (size_t i = 2; i < runs.size(); ++i)
+        if (runs[i].run.log_evidence > learned.log_evidence)
+        {
+            const std::string better = runs[i].key + " (" + runs[i].noise_short + ") explains the rawlog better than the learned noise (log-evidence " +
+                                       config::formatDouble(runs[i].run.log_evidence) + " vs " +
+                                       config::formatDouble(learned.log_evidence) + "): EM stopped short of the best noise";
+            log::warn(better);
+            j["better_than_learned"].push_back(runs[i].key);
+        }
+    return j;
+}
 }  // namespace
 
 template <class Motion>
@@ -191,84 +319,46 @@ nlohmann::json Calibrate::runModel(const typename Motion::Noise& initial, io::Ou
     };
     const auto br = em::batchEm<Motion>([&](filter::ParticleFilter<Motion>& pf) { return stepThrough(in_, pf); },
                                         cfg.filter, initial, cfg.em, cfg.smoother, cfg.mstep, in_.seed, rmseOf);
-    // The filter with the learned noise and, as the baseline, with the initial
-    // one — for the odometry model MRPT's default noise sampled by MRPT itself
-    // (and the noise recorded in the rawlog, when every step has it).
-    const RunTrace learned = runFilter<Motion>(cfg, ds, in_.map, in_.seed, Mode::Static, br.params);
-    RunTrace baseline;
-    OdometryExtras extras;
+    // The noises compared with one estimator: our filter with a bootstrap
+    // proposal (as MRPT's sampler is), the same particles and seed, with the
+    // starting and the learned noise; for the odometry model also MRPT's own
+    // sampler with MRPT's default noise and (when every step has one) the
+    // noise recorded in the rawlog's actions. (The defensive mixture proposal
+    // adds variance to the log-evidence estimate, which biases it down.)
+    ProjectConfig bootstrap = cfg;
+    bootstrap.filter.proposal_mixture = 0.0;
+    std::vector<NoiseRun> runs{
+        {"initial", "starting noise", "the starting [motion] noise of the configuration",
+         runFilter<Motion>(bootstrap, ds, in_.map, in_.seed, Mode::Static, initial)},
+        {"learned", "learned noise", "the learned noise (batch EM, the iterate with the highest log-evidence)",
+         runFilter<Motion>(bootstrap, ds, in_.map, in_.seed, Mode::Static, br.params)}};
+    MrptHandOff handoff;
     if constexpr (odometry)
     {
         MrptOdometryModel::seed(in_.seed);
-        baseline = runFilter<MrptOdometryModel>(cfg, ds, in_.map, in_.seed, Mode::Static, MrptOdometryNoise::mrptDefault());
+        runs.push_back({"mrpt_default", "MRPT's default noise", "MRPT's default odometry noise (TMotionModelOptions{}: mmGaussian), sampled by MRPT",
+                        runFilter<MrptOdometryModel>(bootstrap, ds, in_.map, in_.seed, Mode::Static, MrptOdometryNoise::mrptDefault())});
         if (!ds.steps.empty() && std::all_of(ds.steps.begin() + 1, ds.steps.end(),
                                              [](const data::Step& s) { return s.odometry_action != nullptr; }))
-            extras.recorded =
-                runFilter<MrptOdometryModel>(cfg, ds, in_.map, in_.seed, Mode::Static, MrptOdometryNoise::recordedInRawlog());
-        extras.handoff = mrptHandOff(br.params, data::odometryControls(ds));
+            runs.push_back({"mrpt_recorded", "the rawlog's recorded noise", "the noise recorded in each CActionRobotMovement2D (what MRPT's pf-localization "
+                                             "uses), sampled by MRPT",
+                            runFilter<MrptOdometryModel>(bootstrap, ds, in_.map, in_.seed, Mode::Static,
+                                                         MrptOdometryNoise::recordedInRawlog())});
+        handoff = mrptHandOff(br.params, data::odometryControls(ds));
         if (opt_.calibrated_rawlog)
-            extras.handoff.fits["calibrated_rawlog_actions"] =
-                writeCalibratedRawlog(in_.rawlog, extras.handoff.gaussian, out.stage("calibrated.rawlog"));
+            handoff.fits["calibrated_rawlog_actions"] =
+                writeCalibratedRawlog(in_.rawlog, handoff.gaussian, out.stage("calibrated.rawlog"));
     }
-    else
-        baseline = runFilter<Motion>(cfg, ds, in_.map, in_.seed, Mode::Static, initial);
+    // The filter as configured with the learned noise: steps.csv, trajectory.tum, rmse_*.
+    const RunTrace learned = runFilter<Motion>(cfg, ds, in_.map, in_.seed, Mode::Static, br.params);
     const auto names = motion::namesInUse(initial, Motion::Noise::names());
-    config::IniWriter pasted;
-    pasted.set("motion", "model", Motion::kName);
-    br.params.toIni(pasted, "motion");
-    out.write("learned_motion.ini", "# Motion noise learned by amm-calibrate from " + in_.rawlog + " (batch EM, " +
-                                        std::to_string(br.trace.size()) + " iterations" +
-                                        (br.converged ? ", converged" : "") +
-                                        ").\n# Paste this section into your configuration.\n" + pasted.str() +
-                                        extras.handoff.sections);
-    out.write("em_trace.csv", traceCsv(br, names));
-    out.write("mstep_report.txt", br.last_mstep.summary() + "\n");
-    out.write("steps.csv", formatStepsCsv(learned, truth));
-    out.write("trajectory.tum", formatTrajectory(learned));
+    writeCalibrationFilesImpl<Motion>(br, names, handoff.sections, learned, truth, in_.rawlog, out);
     out.write("config.ini", cfg.effectiveIni(in_.seed));
-
-    const auto eL = errorFigures(learned, truth), eB = errorFigures(baseline, truth);
-    nlohmann::json j;
-    j["app"] = "amm-calibrate";
-    j["config"] = in_.ini;
-    j["rawlog"] = in_.rawlog;
-    j["seed"] = in_.seed;
-    j["steps"] = ds.steps.size();
-    j["particles"] = cfg.filter.particles;
-    j["iterations"] = br.trace.size();
-    j["converged"] = br.converged;
-    j["model"] = Motion::kName;
-    for (const auto& n : names)
-    {
-        j["params"][n] = motion::parameter(br.params, Motion::Noise::names(), n);
-        j["params_initial"][n] = motion::parameter(initial, Motion::Noise::names(), n);
-    }
-    std::vector<typename Motion::Control> us;
-    for (size_t k = 0; k < ds.steps.size(); ++k) us.push_back(data::controlOf<typename Motion::Control>(ds.steps[k], k, ds.source));
-    j["effective_variance"] = effectiveVarianceJson<Motion>(us, br.params, initial, Motion::Noise::names());
-    j["rmse_xy"] = numOrNull(eL.steps_with_truth > 0, eL.rmse_xy);
-    j["rmse_yaw"] = numOrNull(eL.steps_with_truth > 0, eL.rmse_yaw);
-    j["baseline"] = {{"params", odometry ? "MRPT's default odometry noise (TMotionModelOptions{}: mmGaussian, "
-                                           "sampled by CActionRobotMovement2D)"
-                                         : "initial [motion] section"},
-                     {"rmse_xy", numOrNull(eB.steps_with_truth > 0, eB.rmse_xy)},
-                     {"rmse_yaw", numOrNull(eB.steps_with_truth > 0, eB.rmse_yaw)}};
-    if (odometry) j["mrpt"] = extras.handoff.fits;
-    if (extras.recorded)
-    {
-        const auto eR = errorFigures(*extras.recorded, truth);
-        j["baseline_rawlog"] = {{"params", "the noise recorded in each CActionRobotMovement2D of the rawlog "
-                                           "(what MRPT's pf-localization uses)"},
-                                {"rmse_xy", numOrNull(eR.steps_with_truth > 0, eR.rmse_xy)},
-                                {"rmse_yaw", numOrNull(eR.steps_with_truth > 0, eR.rmse_yaw)}};
-    }
-    j["steps_with_truth"] = eL.steps_with_truth;
-    j["log_evidence"] = {{"learned", learned.log_evidence}, {"baseline", baseline.log_evidence}};
-    j["wall_seconds"] = learned.wall_seconds;
-    j["versions"] = versionsJson();
-    std::string line = std::to_string(br.trace.size()) + " iterations; learned:";
-    for (const auto& n : names) line += " " + n + "=" + config::formatDouble(motion::parameter(br.params, Motion::Noise::names(), n));
-    log::info(line);
+    nlohmann::json j = calibrationSummary<Motion>(in_, br, initial, learned, truth);
+    j["noise"] = comparisonJson(runs, truth);
+    j["noise_comparison_filter"] = "bootstrap proposal ([filter] proposal_mixture = 0), same particles and seed";
+    j["helped"] = helpedJson(runs, truth);
+    if (odometry) j["mrpt"] = handoff.fits;
     return j;
 }
 

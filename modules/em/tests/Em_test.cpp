@@ -192,6 +192,9 @@ TEST(BatchEm, DrivesTheFilterThroughTheCallback)
     // batchEm knows no dataset: each iteration it hands the callback a fresh,
     // initialised filter with that iteration's θ and the same seed, and records
     // what the callback's run gives (log-evidence, rmseOfRun of its stats).
+    // Stopped by batch_iterations, it also runs the last M-step's θ through
+    // the filter (a fourth, evaluation-only record), and returns the iterate
+    // with the highest log-evidence.
     sim::SimConfig sc = thesisWorld(0.05);
     sc.steps = 60;
     const sim::SimResult s = sim::simulate(sc, 41);
@@ -221,26 +224,29 @@ TEST(BatchEm, DrivesTheFilterThroughTheCallback)
         return static_cast<double>(++rmse_calls);
     };
     const auto br = em::batchEm<VelocityModel>(run, fc, VelocityNoise{}, ec, {}, {}, 7, rmse);
-    ASSERT_EQ(br.trace.size(), 3u);
-    ASSERT_EQ(seen.size(), 3u);
+    ASSERT_EQ(br.trace.size(), 4u);
+    ASSERT_EQ(seen.size(), 4u);
     EXPECT_FALSE(br.converged);
-    EXPECT_EQ(rmse_calls, 3u);
-    for (size_t i = 0; i < 3; ++i)
+    EXPECT_EQ(rmse_calls, 4u);
+    for (size_t i = 0; i < 4; ++i)
     {
         EXPECT_EQ(steps_at_entry[i], 0u);
         EXPECT_EQ(first_x[i], first_x[0]);  // same seed: the same initial draw every iteration
         EXPECT_EQ(br.trace[i].params, seen[i]);
         EXPECT_EQ(br.trace[i].log_evidence, evidence[i]);
         EXPECT_EQ(br.trace[i].rmse_xy, static_cast<double>(i + 1));
-        EXPECT_TRUE(std::isfinite(br.trace[i].mstep_objective));
+        EXPECT_EQ(std::isfinite(br.trace[i].mstep_objective), i < 3) << i;  // the 4th only evaluates
     }
     EXPECT_EQ(seen[0], VelocityNoise{});
     EXPECT_NE(seen[1], seen[0]);  // the M-step's θ is what the next iteration filters with
-    EXPECT_NE(br.params, seen[2]);  // the final estimate is the last M-step's
+    const size_t best = static_cast<size_t>(std::max_element(evidence.begin(), evidence.end()) - evidence.begin());
+    EXPECT_EQ(br.best_iteration, best);
+    EXPECT_EQ(br.params, seen[best]);  // the estimate is the iterate with the highest log-evidence
 
     // Without rmseOfRun the trace says -1; a large tolerance stops after the second iteration.
     ec.batch_tolerance = 1e9;
     seen.clear();
+    evidence.clear();
     const auto br2 = em::batchEm<VelocityModel>(run, fc, VelocityNoise{}, ec, {}, {}, 7);
     EXPECT_TRUE(br2.converged);
     ASSERT_EQ(br2.trace.size(), 2u);

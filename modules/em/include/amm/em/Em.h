@@ -32,9 +32,11 @@
 #include <cstdint>
 #include <deque>
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
+#include "amm/config/IniReader.h"
 #include "amm/core/Log.h"
 #include "amm/em/MStep.h"
 #include "amm/filter/BackwardSmoother.h"
@@ -262,16 +264,23 @@ struct BatchIteration
 {
     Noise params;                ///< θ used in this iteration's E-step
     double log_evidence = 0;     ///< filter's log p̂(y_1:T | θ)
-    double mstep_objective = 0;  ///< complete-data log-likelihood at the new θ
+    /// Complete-data log-likelihood at the M-step's new θ (NaN for the last,
+    /// evaluation-only record of a run that hit batch_iterations).
+    double mstep_objective = 0;
     double rmse_xy = -1;         ///< of the filter with θ, when truth is known
 };
 
 template <class Noise>
 struct BatchResult
 {
-    Noise params;  ///< final estimate
+    /// The estimate: of the iterates the filter ran with, the one with the
+    /// highest log-evidence (EM's Monte Carlo E-step does not raise it
+    /// monotonically; the last M-step's θ was never run through the filter).
+    Noise params;
+    size_t best_iteration = 0;  ///< index into trace of `params`
     MStepResult last_mstep;
     std::vector<BatchIteration<Noise>> trace;
+    /// The per-step log-evidence change fell below batch_tolerance.
     bool converged = false;
 };
 
@@ -296,13 +305,19 @@ BatchResult<typename Motion::Noise> batchEm(
     fc.keep_history = true;
     const MStep mstep(mopt);
     Rng rng = Rng::stream(seed, Stream::BatchEm);
+    // One filter pass with θ (the same seed every time: log-evidence
+    // differences then reflect θ); its record joins the trace.
+    auto evaluate = [&](const Noise& th, filter::ParticleFilter<Motion>& pf) {
+        pf.initialize();
+        const std::vector<filter::StepStats> stats = runFilter(pf);
+        res.trace.push_back({th, pf.logEvidence(), std::numeric_limits<double>::quiet_NaN(),
+                             rmseOfRun ? rmseOfRun(stats) : -1.0});
+        return pf.stepCount();
+    };
     for (size_t it = 0; it < cfg.batch_iterations; ++it)
     {
         filter::ParticleFilter<Motion> pf(fc, theta, seed);
-        pf.initialize();
-        const std::vector<filter::StepStats> stats = runFilter(pf);
-        const size_t T = pf.stepCount();
-        BatchIteration<Noise> rec{theta, pf.logEvidence(), 0.0, rmseOfRun ? rmseOfRun(stats) : -1.0};
+        const size_t T = evaluate(theta, pf);
         // More trajectories as the iterations proceed (docs/em.md#why-em-is-slow-here:
         // EM is slow along the V/W ridge and the Monte Carlo E-step is noisy).
         filter::BackwardSmootherConfig sc = smoother;
@@ -311,19 +326,34 @@ BatchResult<typename Motion::Noise> batchEm(
         MStepData<Motion> data;
         addSmoothed<Motion>(sm, std::min(cfg.batch_burn_in, T > 2 ? T - 2 : 0), data);
         res.last_mstep = mstep.run(data, theta);
-        rec.mstep_objective = res.last_mstep.objective();
-        res.trace.push_back(rec);
+        res.trace.back().mstep_objective = res.last_mstep.objective();
         Noise next = theta;
         static_cast<motion::NoiseTable&>(next) = overRelax(theta, res.last_mstep.params, cfg.overrelax, mopt.a_min);
         theta = next;
         const double perStep = static_cast<double>(std::max<size_t>(T, 1));
-        if (it > 0 && std::abs(res.trace[it].log_evidence - res.trace[it - 1].log_evidence) / perStep < cfg.batch_tolerance)
+        const double change = it > 0 ? (res.trace[it].log_evidence - res.trace[it - 1].log_evidence) / perStep : 0.0;
+        log::info("EM iteration " + std::to_string(it + 1) + "/" + std::to_string(cfg.batch_iterations) +
+                  ": log-evidence " + config::formatDouble(res.trace[it].log_evidence) +
+                  (it > 0 ? " (change " + config::formatDouble(change) + " per step)" : std::string()));
+        if (it > 0 && std::abs(change) < cfg.batch_tolerance)
         {
             res.converged = true;
             break;
         }
     }
-    res.params = theta;
+    if (!res.converged)
+    {
+        // The last M-step's θ has not been run through the filter yet.
+        filter::ParticleFilter<Motion> pf(fc, theta, seed);
+        evaluate(theta, pf);
+    }
+    for (size_t i = 0; i < res.trace.size(); ++i)
+        if (res.trace[i].log_evidence > res.trace[res.best_iteration].log_evidence) res.best_iteration = i;
+    res.params = res.trace[res.best_iteration].params;
+    if (!res.converged)
+        log::warn("batch EM did not converge after " + std::to_string(cfg.batch_iterations) +
+                  " iterations (the per-step log-evidence change stayed above [em] batch_tolerance = " +
+                  config::formatDouble(cfg.batch_tolerance) + "); the best iterate is kept");
     return res;
 }
 
