@@ -8,6 +8,7 @@
 #include "amm/app/Cli.h"
 #include "amm/app/Experiment.h"
 #include "amm/app/ProjectConfig.h"
+#include "amm/core/Log.h"
 #include "amm/io/OutputDir.h"
 
 int main(int argc, char** argv)
@@ -37,12 +38,7 @@ int main(int argc, char** argv)
         out.write("config.ini", cfg.effectiveIni(opt.first_seed));
         const auto j = app::runExperiment(cfg, opt, out);
         out.commit();
-        std::cerr << "amm-experiment: " << opt.seeds << " seed(s); median rmse_after_change static "
-                  << j["modes"]["static"]["rmse_after_change"] << ", adaptive "
-                  << j["modes"]["adaptive"]["rmse_after_change"] << ", oracle "
-                  << j["modes"]["oracle"]["rmse_after_change"] << "; effective variance V learned/true "
-                  << j["effective_variance"]["V"]["ratio"]["median"] << ", W "
-                  << j["effective_variance"]["W"]["ratio"]["median"] << "\n";
+        for (const auto& line : app::closingTable(j)) log::info(line);
         return 0;
     });
 }

@@ -162,7 +162,7 @@ void plotSeed(const ProjectConfig& cfg, uint64_t seed, size_t change, size_t T, 
 
 /// Simulates one seed, runs every mode on it, writes the seed's folder; returns its summary.
 nlohmann::json runSeed(const ProjectConfig& cfg, const ExperimentOptions& opt, uint64_t seed, Aggregates& agg,
-                       io::OutputDir& out)
+                       io::OutputDir& out, Progress& progress, const std::string& label)
 {
     const size_t T = static_cast<size_t>(cfg.sim.steps);
     const size_t change = changeStep(cfg);
@@ -181,8 +181,9 @@ nlohmann::json runSeed(const ProjectConfig& cfg, const ExperimentOptions& opt, u
     std::map<Mode, RunTrace> runs;
     for (Mode m : {Mode::Static, Mode::Adaptive, Mode::Oracle})
     {
-        RunTrace r = runFilter<motion::VelocityModel>(cfg, sim.dataset, sim.map, seed, m, start, &oracle, features);
         const std::string mn = modeName(m);
+        progress.setLabel(label + ", " + mn);
+        RunTrace r = runFilter<motion::VelocityModel>(cfg, sim.dataset, sim.map, seed, m, start, &oracle, features, &progress);
         js["modes"][mn] = errorJson(r, truth, afterFrom, T, mn, agg);
         js["modes"][mn]["wall_seconds"] = r.wall_seconds;
         js["modes"][mn]["log_evidence"] = r.log_evidence;
@@ -205,6 +206,7 @@ nlohmann::json runSeed(const ProjectConfig& cfg, const ExperimentOptions& opt, u
     out.write(dir + "true_params.csv", sim::formatTrueParamsCsv(sim));
     out.write(dir + "summary.json", js.dump(2) + "\n");
     if (opt.plots) plotSeed(cfg, seed, change, T, dir, out);
+    out.commitFolder(dir);  // this seed's outputs are final now
     return js;
 }
 
@@ -254,17 +256,50 @@ nlohmann::json runExperiment(const ProjectConfig& cfg, const ExperimentOptions& 
                          ": amm-experiment simulates a robot driven by velocity commands (model = velocity)");
     Aggregates agg;
     nlohmann::json perSeed = nlohmann::json::array();
+    Progress progress(opt.seeds * 3 * static_cast<size_t>(cfg.sim.steps));
     for (size_t i = 0; i < opt.seeds; ++i)
     {
         const uint64_t seed = opt.first_seed + i;
-        log::info("seed " + std::to_string(seed) + " (" + std::to_string(i + 1) + "/" + std::to_string(opt.seeds) + ")");
-        perSeed.push_back(runSeed(cfg, opt, seed, agg, out));
+        const std::string label = "seed " + std::to_string(seed) + " (" + std::to_string(i + 1) + "/" +
+                                  std::to_string(opt.seeds) + ")";
+        perSeed.push_back(runSeed(cfg, opt, seed, agg, out, progress, label));
+        log::info(label + " done in " + config::formatDouble(std::round(progress.elapsedSeconds() * 10) / 10) +
+                  " s (total so far): seed_" + std::to_string(seed) + "/ is final");
     }
     nlohmann::json j = summaryJson(cfg, opt, agg);
     j["per_seed"] = perSeed;
     j["versions"] = versionsJson();
     out.write("summary.json", j.dump(2) + "\n");
     return j;
+}
+
+std::vector<std::string> closingTable(const nlohmann::json& j)
+{
+    std::vector<std::string> lines;
+    char b[160];
+    const std::string after = j["change_step"].is_null() ? std::string("over the second half")
+                                                          : "after the change at step " + j["change_step"].dump();
+    lines.push_back(j["seeds"].dump() + " seed(s), " + j["steps"].dump() + " steps; RMSE " + after +
+                    " [m], median (quartiles):");
+    const double st = j["modes"]["static"]["rmse_after_change"];
+    for (const char* m : {"static", "adaptive", "oracle", "dead_reckoning"})
+    {
+        if (!j["modes"].contains(m)) continue;
+        const auto& q = j["iqr"][m]["rmse_after_change"];
+        const double med = q["median"];
+        std::snprintf(b, sizeof b, "  %-15s %9.3f  (%.3f - %.3f)  %6.3f x static", m, med, q["q25"].get<double>(),
+                      q["q75"].get<double>(), med / st);
+        lines.push_back(b);
+    }
+    std::string ev = "learned / true effective variance, median (quartiles):";
+    for (const auto& [c, v] : j["effective_variance"].items())
+    {
+        std::snprintf(b, sizeof b, " %s %.2f (%.2f - %.2f)", c.c_str(), v["ratio"]["median"].get<double>(),
+                      v["ratio"]["q25"].get<double>(), v["ratio"]["q75"].get<double>());
+        ev += b;
+    }
+    lines.push_back(ev);
+    return lines;
 }
 
 }  // namespace amm::app

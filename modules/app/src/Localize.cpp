@@ -121,7 +121,8 @@ void recordParams(RunTrace& run, const Noise& n)
 template <class Motion>
 RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const io::BeaconMap& map, uint64_t seed,
                    Mode mode, const typename Motion::Noise& noise,
-                   const std::vector<typename Motion::Noise>* true_params, std::shared_ptr<sonar::FeatureCache> features)
+                   const std::vector<typename Motion::Noise>* true_params, std::shared_ptr<sonar::FeatureCache> features,
+                   Progress* progress)
 {
     const auto t0 = std::chrono::steady_clock::now();
     if (mode == Mode::Oracle && (!true_params || true_params->size() < ds.steps.size()))
@@ -142,6 +143,7 @@ RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const io::
         run.t.push_back(s.t);
         recordParams(run, pf.noise());
         adapter.afterStep(pf);
+        if (progress) progress->advance();
     }
     adapter.report(run);
     run.log_evidence = pf.logEvidence();
@@ -160,15 +162,15 @@ RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const io::
 template RunTrace runFilter<motion::VelocityModel>(const ProjectConfig&, const data::Dataset&, const io::BeaconMap&,
                                                    uint64_t, Mode, const motion::VelocityNoise&,
                                                    const std::vector<motion::VelocityNoise>*,
-                                                   std::shared_ptr<sonar::FeatureCache>);
+                                                   std::shared_ptr<sonar::FeatureCache>, Progress*);
 template RunTrace runFilter<motion::OdometryModel>(const ProjectConfig&, const data::Dataset&, const io::BeaconMap&,
                                                    uint64_t, Mode, const motion::OdometryNoise&,
                                                    const std::vector<motion::OdometryNoise>*,
-                                                   std::shared_ptr<sonar::FeatureCache>);
+                                                   std::shared_ptr<sonar::FeatureCache>, Progress*);
 template RunTrace runFilter<MrptOdometryModel>(const ProjectConfig&, const data::Dataset&, const io::BeaconMap&,
                                                uint64_t, Mode, const MrptOdometryNoise&,
                                                const std::vector<MrptOdometryNoise>*,
-                                               std::shared_ptr<sonar::FeatureCache>);
+                                               std::shared_ptr<sonar::FeatureCache>, Progress*);
 
 namespace
 {
@@ -223,7 +225,10 @@ nlohmann::json localize(const RawlogRun& in, Mode mode, const std::string& true_
             else
                 throw InputError("--mode oracle needs the simulator's true_params.csv of a velocity-model run");
         }
-        return runFilter<typename motion::ModelOf<Noise>::type>(cfg, in.ds, in.map, in.seed, mode, noise, &trueParams);
+        Progress progress(in.ds.steps.size());
+        progress.setLabel(modeName(mode));
+        return runFilter<typename motion::ModelOf<Noise>::type>(cfg, in.ds, in.map, in.seed, mode, noise, &trueParams, {},
+                                                                &progress);
     });
     const auto truth = in.truthAtSteps();
     const ErrorFigures err = errorFigures(run, truth);

@@ -140,20 +140,39 @@ void OutputDir::write(const std::string& name, const std::string& content)
     if (!f) throw InputError(tmp + ": cannot write output file");
 }
 
-void OutputDir::commit()
+template <class Pick>
+void OutputDir::commitWhere(Pick pick)
 {
-    // summary.json last: its presence marks a complete run.
+    // summary.json last: its presence marks a complete run (or part).
     std::stable_partition(staged_.begin(), staged_.end(), [](const auto& p) {
         return fs::path(p.second).filename() != "summary.json";
     });
+    std::vector<std::pair<std::string, std::string>> rest;
     for (const auto& [tmp, final] : staged_)
     {
+        if (!pick(final))
+        {
+            rest.emplace_back(tmp, final);
+            continue;
+        }
         std::error_code ec;
         fs::rename(tmp, final, ec);
-        if (!ec) untrack(tmp);
         if (ec) throw InputError(final + ": cannot move output into place (" + ec.message() + ")");
+        untrack(tmp);
     }
+    staged_ = std::move(rest);
+}
+
+void OutputDir::commit()
+{
+    commitWhere([](const std::string&) { return true; });
     committed_ = true;
+}
+
+void OutputDir::commitFolder(const std::string& folder)
+{
+    const std::string prefix = (fs::path(dir_) / folder).string();
+    commitWhere([&](const std::string& final) { return final.rfind(prefix, 0) == 0; });
 }
 
 }  // namespace amm::io

@@ -45,4 +45,9 @@ struct ExperimentOptions
 /// is driven by velocity commands: [motion] model must be velocity.
 nlohmann::json runExperiment(const ProjectConfig& cfg, const ExperimentOptions& opt, io::OutputDir& out);
 
+/// The closing table of an experiment's summary: per mode the median RMSE after
+/// the change with its IQR and the ratio to the static filter, then the learned ÷
+/// true effective variances (one string per line, for stderr).
+std::vector<std::string> closingTable(const nlohmann::json& summary);
+
 }  // namespace amm::app

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "amm/app/Progress.h"
 #include "amm/app/ProjectConfig.h"
 #include "amm/app/RawlogRun.h"
 #include "amm/data/Dataset.h"
@@ -57,11 +58,12 @@ Mode parseMode(const std::string& s);  ///< throws InputError
 /// side-scan landmark map, `features` shared by the runs over one dataset so
 /// SIFT runs once per block). Instantiated for motion::VelocityModel,
 /// motion::OdometryModel and app::MrptOdometryModel (static mode only).
+/// `progress` (optional) advances by one per step.
 template <class Motion>
 RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const io::BeaconMap& map, uint64_t seed,
                    Mode mode, const typename Motion::Noise& noise,
                    const std::vector<typename Motion::Noise>* true_params = nullptr,
-                   std::shared_ptr<sonar::FeatureCache> features = {});
+                   std::shared_ptr<sonar::FeatureCache> features = {}, Progress* progress = nullptr);
 
 /// Calls f(noise) with the configured model's noise ([motion] model): the
 /// one place an app turns the configuration into a motion-model type, via

@@ -32,9 +32,17 @@ class OutputDir
     void write(const std::string& name, const std::string& content);
     /// Renames every staged file into place, `summary.json` last.
     void commit();
+    /// Renames the staged files under `folder` (e.g. "seed_3/") into place now,
+    /// its summary.json last: a part of a long run that is complete (one seed
+    /// of an experiment) is final at once, whatever happens to the rest.
+    void commitFolder(const std::string& folder);
 
    private:
     std::string dir_;
+    /// Renames the staged files for which `pick(final path)` holds, summary.json last.
+    template <class Pick>
+    void commitWhere(Pick pick);
+
     std::vector<std::pair<std::string, std::string>> staged_;  // (tmp, final)
     bool committed_ = false;
 };
