@@ -75,6 +75,12 @@ std::string localizeCmd(const std::string& rawlog, const fs::path& out, const st
            " --out " + out.string() + " " + extra;
 }
 
+/// The same without figures (the tests of other outputs and of bad input).
+std::string localizeCmdNoPlots(const std::string& rawlog, const fs::path& out, const std::string& extra = "")
+{
+    return localizeCmd(rawlog, out, "--no-plots " + extra);
+}
+
 /// Writes a small rawlog: velocity actions and beacon ranges (value `range`).
 void writeRawlog(const fs::path& p, int steps, float range, bool observations = true)
 {
@@ -120,8 +126,12 @@ TEST(Apps, SimulateThenLocalizeWritesEveryOutput)
     const Result r = run(localizeCmd((simDir() / "simulation.rawlog").string(), out,
                                      "--ground-truth " + (simDir() / "ground_truth.tum").string()));
     ASSERT_EQ(r.code, 0) << r.err;
-    for (const char* f : {"trajectory.tum", "steps.csv", "summary.json", "config.ini"})
+    for (const char* f : {"trajectory.tum", "steps.csv", "summary.json", "config.ini", "trajectory.png", "error.png"})
         EXPECT_TRUE(fs::exists(out / f)) << f;
+    for (const char* f : {"trajectory.png", "error.png"})  // real PNGs, not empty files
+        EXPECT_EQ(read(out / f).substr(1, 3), "PNG") << f;
+    for (const auto& e : fs::directory_iterator(out))  // no scratch files left
+        EXPECT_EQ(e.path().filename().string().rfind('.', 0), std::string::npos) << e.path();
     const auto j = nlohmann::json::parse(read(out / "summary.json"));
     for (const char* k : {"seed", "steps", "particles", "wall_seconds", "rmse_xy", "mean_err_xy", "params"})
         EXPECT_TRUE(j.contains(k)) << k;
@@ -179,6 +189,8 @@ TEST(Apps, CalibrateSaysWhetherItHelpedAndWhenItDidNotConverge)
         if (ev > best) best = ev, bestRow = row;
     }
     EXPECT_EQ(j["best_iteration"].get<int>(), bestRow);
+    for (const char* f : {"trajectory.png", "error.png", "em_trace.png"})
+        EXPECT_EQ(read(out / f).substr(1, 3), "PNG") << f;
 }
 
 TEST(Apps, SameSeedGivesByteIdenticalOutputs)

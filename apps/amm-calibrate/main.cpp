@@ -19,6 +19,7 @@ int main(int argc, char** argv)
                            "odometry model: also write calibrated.rawlog, the input with every "
                            "CActionRobotMovement2D's noise recomputed with the fitted mmGaussian "
                            "(for MRPT's pf-localization / ro-localization)"});
+        options.push_back({"no-plots", false, false, "skip trajectory.png, error.png and em_trace.png"});
         const app::Cli cli(argc, argv, options, "amm-calibrate CONFIG.ini --rawlog FILE --out DIR [options]");
         if (cli.helpRequested())
         {
@@ -27,7 +28,7 @@ int main(int argc, char** argv)
         }
         const app::RawlogRun in = app::loadRawlogRun(cli);
         io::OutputDir out(cli.require("out"));
-        app::Calibrate(in, {cli.has("calibrated-rawlog")}).run(out);
+        app::Calibrate(in, {cli.has("calibrated-rawlog"), !cli.has("no-plots")}).run(out);
         out.commit();
         return 0;
     });

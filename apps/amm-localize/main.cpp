@@ -17,6 +17,7 @@ int main(int argc, char** argv)
         auto options = app::rawlogRunOptions();
         options.push_back({"mode", true, false, "static (default), adaptive (online EM) or oracle"});
         options.push_back({"true-params", true, false, "true_params.csv for oracle mode (default: beside the rawlog)"});
+        options.push_back({"no-plots", false, false, "skip trajectory.png and error.png"});
         app::Cli cli(argc, argv, options, "amm-localize CONFIG.ini --rawlog FILE --out DIR [options]");
         if (cli.helpRequested())
         {
@@ -26,7 +27,7 @@ int main(int argc, char** argv)
         const app::Mode mode = app::parseMode(cli.get("mode").value_or("static"));
         const app::RawlogRun in = app::loadRawlogRun(cli);
         io::OutputDir out(cli.require("out"));
-        app::localize(in, mode, cli.get("true-params").value_or(""), out);
+        app::localize(in, mode, cli.get("true-params").value_or(""), out, !cli.has("no-plots"));
         out.commit();
         return 0;
     });

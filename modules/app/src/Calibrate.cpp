@@ -5,10 +5,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <cstdio>
 
 #include "amm/app/Localize.h"
 #include "amm/app/OdometryBaseline.h"
+#include "amm/app/Plots.h"
 #include "amm/app/StepSensors.h"
 #include "amm/config/IniReader.h"
 #include "amm/config/InputError.h"
@@ -354,6 +356,17 @@ nlohmann::json Calibrate::runModel(const typename Motion::Noise& initial, io::Ou
     const auto names = motion::namesInUse(initial, Motion::Noise::names());
     writeCalibrationFilesImpl<Motion>(br, names, handoff.sections, learned, truth, in_.rawlog, out);
     out.write("config.ini", cfg.effectiveIni(in_.seed));
+    if (opt_.plots)
+    {
+        const std::string title = std::filesystem::path(in_.rawlog).filename().string() + " (learned noise)";
+        plotRun(in_, learned, truth, title, out);
+        nlohmann::json spec{{"kind", "em_trace"},
+                            {"trace", out.stagedPath("em_trace.csv")},
+                            {"best_iteration", br.best_iteration},
+                            {"a_min", cfg.mstep.a_min},
+                            {"title", std::filesystem::path(in_.rawlog).filename().string()}};
+        runPlots(spec, {"em_trace.png"}, "", out);
+    }
     nlohmann::json j = calibrationSummary<Motion>(in_, br, initial, learned, truth);
     j["noise"] = comparisonJson(runs, truth);
     j["noise_comparison_filter"] = "bootstrap proposal ([filter] proposal_mixture = 0), same particles and seed";

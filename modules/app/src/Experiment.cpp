@@ -9,6 +9,7 @@
 #include <map>
 #include <optional>
 
+#include "amm/app/Plots.h"
 #include "amm/config/InputError.h"
 #include "amm/core/Log.h"
 #include "amm/config/IniReader.h"
@@ -141,23 +142,24 @@ void paramsJson(const RunTrace& adaptive, const motion::VelocityNoise& truth_fin
     js["operating_point"] = {{"v", op.r1}, {"w", op.r2}};
 }
 
-/// error.png, params_V.png, params_W.png, weights.png of one seed, from the CSVs just staged.
-void plotSeed(const ProjectConfig& cfg, uint64_t seed, size_t change, size_t T, const std::string& dir,
-              io::OutputDir& out)
+/// error.png, params_V.png, params_W.png, weights.png, trajectory.png of one
+/// seed, from the CSVs just staged.
+void plotSeed(const ProjectConfig& cfg, const sim::SimResult& sim, uint64_t seed, size_t change, size_t T,
+              const motion::Regressor& op, const std::string& dir, io::OutputDir& out)
 {
-    const std::string script = std::string(AMM_SOURCE_DIR) + "/modules/app/scripts/plot_experiment.py";
     nlohmann::json spec;
+    spec["kind"] = "experiment";
     for (const char* mn : {"static", "adaptive", "oracle"}) spec["steps"][mn] = out.stagedPath(dir + "steps_" + mn + ".csv");
     spec["dead_reckoning"] = out.stagedPath(dir + "steps_dead_reckoning.csv");
     spec["true_params"] = out.stagedPath(dir + "true_params.csv");
     spec["change_step"] = change <= T ? nlohmann::json(change) : nlohmann::json(nullptr);
+    spec["a_min"] = cfg.mstep.a_min;
+    spec["op"] = {op.r1, op.r2};
+    spec["beacons"] = nlohmann::json::array();
+    if (!cfg.sonar)  // the sonar mission has no beacons in its rawlog
+        for (const auto& b : sim.map.beacons) spec["beacons"].push_back({b.x, b.y});
     spec["title"] = cfg.path + ", seed " + std::to_string(seed);
-    for (const char* p : {"error.png", "params_V.png", "params_W.png", "weights.png"}) spec["out"][p] = out.stage(dir + p);
-    const std::string specPath = out.stage(dir + ".plot_spec.json");
-    std::ofstream(specPath) << spec.dump();
-    const std::string cmd = "/usr/bin/python3 '" + script + "' '" + specPath + "'";
-    if (std::system(cmd.c_str()) != 0) throw std::runtime_error("plotting failed: " + cmd);
-    out.discard(dir + ".plot_spec.json");
+    runPlots(spec, {"error.png", "params_V.png", "params_W.png", "weights.png", "trajectory.png"}, dir, out);
 }
 
 /// Simulates one seed, runs every mode on it, writes the seed's folder; returns its summary.
@@ -205,7 +207,7 @@ nlohmann::json runSeed(const ProjectConfig& cfg, const ExperimentOptions& opt, u
     js["em_updates"] = runs.at(Mode::Adaptive).em_updates;
     out.write(dir + "true_params.csv", sim::formatTrueParamsCsv(sim));
     out.write(dir + "summary.json", js.dump(2) + "\n");
-    if (opt.plots) plotSeed(cfg, seed, change, T, dir, out);
+    if (opt.plots) plotSeed(cfg, sim, seed, change, T, op, dir, out);
     out.commitFolder(dir);  // this seed's outputs are final now
     return js;
 }

@@ -12,6 +12,7 @@
 #include <type_traits>
 
 #include "amm/app/OdometryBaseline.h"
+#include "amm/app/Plots.h"
 #include "amm/app/StepSensors.h"
 #include "amm/config/IniReader.h"
 #include "amm/config/InputError.h"
@@ -207,7 +208,50 @@ nlohmann::json localizeSummary(const RawlogRun& in, Mode mode, const RunTrace& r
 }
 }  // namespace
 
-nlohmann::json localize(const RawlogRun& in, Mode mode, const std::string& true_params_file, io::OutputDir& out)
+RunTrace deadReckoning(const data::Dataset& ds, const motion::Pose2& start)
+{
+    RunTrace r;
+    motion::Pose2 x = start;
+    for (size_t k = 0; k < ds.steps.size(); ++k)
+    {
+        const auto& u = ds.steps[k].u;
+        if (k > 0)
+        {
+            if (const auto* v = std::get_if<motion::VelocityControl>(&u))
+                x = motion::VelocityModel::propagate(x, {v->v, v->w, 0.0}, v->dt);
+            else if (const auto* o = std::get_if<motion::OdometryControl>(&u))
+                x = motion::OdometryModel::compose(x, {o->dx, o->dy, o->dyaw});
+        }
+        filter::StepStats st;
+        st.estimate = x;
+        st.ess = 1;
+        r.stats.push_back(st);
+        r.t.push_back(ds.steps[k].t);
+    }
+    return r;
+}
+
+void plotRun(const RawlogRun& in, const RunTrace& run, const std::vector<std::optional<motion::Pose2>>& truth,
+             const std::string& title, io::OutputDir& out)
+{
+    if (run.stats.empty()) return;
+    const motion::Pose2 start = truth.empty() || !truth[0] ? run.stats[0].estimate : *truth[0];
+    out.write(".dead_reckoning.csv", formatStepsCsv(deadReckoning(in.ds, start), truth));
+    nlohmann::json spec;
+    spec["kind"] = "run";
+    spec["steps"] = out.stagedPath("steps.csv");
+    spec["dead_reckoning"] = out.stagedPath(".dead_reckoning.csv");
+    spec["beacons"] = nlohmann::json::array();
+    for (const auto& b : in.map.beacons) spec["beacons"].push_back({b.x, b.y});
+    spec["title"] = title;
+    const bool withTruth = errorFigures(run, truth).steps_with_truth > 0;
+    runPlots(spec, withTruth ? std::vector<std::string>{"trajectory.png", "error.png"} : std::vector<std::string>{"trajectory.png"},
+             "", out);
+    out.discard(".dead_reckoning.csv");
+}
+
+nlohmann::json localize(const RawlogRun& in, Mode mode, const std::string& true_params_file, io::OutputDir& out,
+                        bool plots)
 {
     const auto& cfg = in.cfg;
     log::info(std::to_string(in.ds.steps.size()) + " steps, " + std::to_string(in.map.beacons.size()) + " beacons, " +
@@ -235,6 +279,7 @@ nlohmann::json localize(const RawlogRun& in, Mode mode, const std::string& true_
     out.write("trajectory.tum", formatTrajectory(run));
     out.write("steps.csv", formatStepsCsv(run, truth));
     out.write("config.ini", cfg.effectiveIni(in.seed));
+    if (plots) plotRun(in, run, truth, std::filesystem::path(in.rawlog).filename().string() + " (" + modeName(mode) + ")", out);
     const nlohmann::json j = localizeSummary(in, mode, run, err);
     out.write("summary.json", j.dump(2) + "\n");
     log::info("done in " + config::formatDouble(run.wall_seconds) + " s" +

@@ -21,6 +21,8 @@ struct CalibrateOptions
     /// Odometry model: also write calibrated.rawlog, the input with every
     /// CActionRobotMovement2D's noise recomputed with the fitted mmGaussian.
     bool calibrated_rawlog = false;
+    /// trajectory.png (and error.png with truth) of the learned noise, em_trace.png.
+    bool plots = true;
 };
 
 class Calibrate

@@ -78,7 +78,20 @@ decltype(auto) withMotionModel(const motion::MotionConfig& m, F&& f)
 /// configured motion model; stages trajectory.tum, steps.csv, config.ini and
 /// summary.json in `out` (the caller commits) and returns the summary. Oracle
 /// mode reads `true_params_file` (default: true_params.csv beside the rawlog).
-nlohmann::json localize(const RawlogRun& in, Mode mode, const std::string& true_params_file, io::OutputDir& out);
+/// With `plots`, also trajectory.png (truth, estimate, dead reckoning, beacons)
+/// and, with ground truth, error.png.
+nlohmann::json localize(const RawlogRun& in, Mode mode, const std::string& true_params_file, io::OutputDir& out,
+                        bool plots = true);
+
+/// The dataset's motion inputs integrated without noise, from `start` at step 0
+/// (velocity commands along their arcs, odometry increments composed; a step
+/// without motion input stays): rows k = 0..T−1, for figures.
+RunTrace deadReckoning(const data::Dataset& ds, const motion::Pose2& start);
+
+/// trajectory.png (and error.png when the run has truth) of a run whose steps.csv
+/// is staged in `out`; `dead_reckoning` from deadReckoning().
+void plotRun(const RawlogRun& in, const RunTrace& run, const std::vector<std::optional<motion::Pose2>>& truth,
+             const std::string& title, io::OutputDir& out);
 
 /// Reads true_params.csv as amm-simulate writes it (one row per step); the
 /// simulated drift becomes the biases b_V, b_W at each step's control.

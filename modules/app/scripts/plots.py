@@ -1,0 +1,237 @@
+#!/usr/bin/python3
+"""The apps' figures (matplotlib, Debian's python3-matplotlib).
+
+Usage: plots.py SPEC.json
+SPEC is a JSON object whose "kind" picks the figure set:
+
+  "experiment"  one seed of amm-experiment: error.png, params_V.png, params_W.png,
+                weights.png, trajectory.png
+      steps: {"static": csv, "adaptive": csv, "oracle": csv}, dead_reckoning: csv,
+      true_params: csv, change_step: int|null, a_min: float, op: [v, w],
+      beacons: [[x, y], ...], title: str, out: {name: path}
+  "run"         amm-localize / amm-calibrate: trajectory.png (and error.png with truth)
+      steps: csv, dead_reckoning: csv|null, beacons, title, out
+  "em_trace"    amm-calibrate: em_trace.png (log-evidence and parameters per filter pass)
+      trace: csv, best_iteration: int, a_min: float, title, out
+
+Every output path is a staged temporary name: the format is given explicitly.
+"""
+import csv
+import json
+import math
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.ticker  # noqa: E402
+
+COLORS = {"static": "tab:red", "adaptive": "tab:blue", "oracle": "tab:green", "estimate": "tab:blue",
+          "dead reckoning": "tab:gray", "truth": "black"}
+
+
+def read(path):
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    cols = {k: [] for k in rows[0].keys()} if rows else {}
+    for r in rows:
+        for k, v in r.items():
+            try:
+                cols[k].append(float(v))
+            except (TypeError, ValueError):
+                cols[k].append(float("nan"))
+    return cols
+
+
+def mark_change(ax, change, label=True):
+    if change:
+        ax.axvline(change, color="gray", linestyle=":", linewidth=1.2)
+        if label:
+            ax.annotate("change at step %d" % change, xy=(change, 1), xycoords=("data", "axes fraction"),
+                        xytext=(3, -12), textcoords="offset points", fontsize=8, color="dimgray")
+
+
+def save(fig, path):
+    fig.tight_layout()
+    fig.savefig(path, dpi=100, format="png")
+    plt.close(fig)
+
+
+def finite(xs):
+    return [x for x in xs if x == x and not math.isinf(x)]
+
+
+def error_figure(runs, dr, change, title, path):
+    """The filters on their own axis; dead reckoning, often 100x larger, below on its own."""
+    rows = 2 if dr else 1
+    fig, axes = plt.subplots(rows, 1, figsize=(9, 5.5 if dr else 4), sharex=True,
+                             gridspec_kw={"height_ratios": [3, 1]} if dr else None, squeeze=False)
+    ax = axes[0][0]
+    for m, r in runs.items():
+        ax.plot(r["step"], r["err_xy"], label=m, color=COLORS.get(m), linewidth=1)
+    mark_change(ax, change)
+    ax.set_ylabel("position error [m]")
+    ax.set_title("Localisation error - " + title)
+    ax.set_ylim(bottom=0)
+    ax.legend(loc="upper right")
+    if dr:
+        ax2 = axes[1][0]
+        ax2.plot(dr["step"], dr["err_xy"], color=COLORS["dead reckoning"], linestyle="--", label="dead reckoning")
+        mark_change(ax2, change, label=False)
+        ax2.set_ylabel("error [m]")
+        ax2.set_ylim(bottom=0)
+        ax2.legend(loc="upper left", fontsize=8)
+    axes[-1][0].set_xlabel("step")
+    save(fig, path)
+
+
+def params_figure(adaptive, truth, channel, change, a_min, op, title, path):
+    """Top: the channel's effective variance at the operating point (what the data
+    determine), learned vs true. Bottom: the coefficients in use, log scale, floor marked."""
+    v, w = op
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    names = [n for n in adaptive if n.startswith("a_" + channel) and len(n) == 4]
+
+    def eff(cols):
+        return [v * v * a + w * w * b + c for a, b, c in zip(cols["a_%sv" % channel], cols["a_%sw" % channel],
+                                                              cols["a_%s1" % channel])]
+
+    if all(("a_%s%s" % (channel, k)) in adaptive for k in "vw1"):
+        ax1.plot(adaptive["step"], eff(adaptive), color="tab:blue", label="learned")
+    if all(("a_%s%s" % (channel, k)) in truth for k in "vw1"):
+        ax1.plot(truth["step"], eff(truth), color="black", linewidth=0.9, label="true")
+        # the band within which the learned variance counts as adapted (±25 %)
+        t = eff(truth)
+        ax1.fill_between(truth["step"], [0.75 * x for x in t], [1.25 * x for x in t], color="black", alpha=0.08,
+                         label="true ±25 %")
+    mark_change(ax1, change)
+    ax1.set_ylabel("s_%s(v=%g, w=%g)" % (channel, v, w))
+    ax1.set_title("Motion noise of %s - %s" % (channel, title))
+    ax1.set_ylim(bottom=0)
+    ax1.legend(fontsize=8, loc="upper left")
+    for n, style in zip(names, ("-", "--", ":")):
+        vals = adaptive[n]
+        if not finite(vals):
+            continue
+        ax2.plot(adaptive["step"], vals, style, color="tab:blue", label=n + " learned")
+        if n in truth and any(x > 0 for x in finite(truth[n])):
+            ax2.plot(truth["step"], truth[n], style, color="black", linewidth=0.8, label=n + " true")
+    shown = [x for n in names for x in finite(adaptive[n])]
+    if a_min and shown and min(shown) < 100 * a_min:  # the floor only where a coefficient comes near it
+        ax2.axhline(a_min, color="tab:red", linestyle="-.", linewidth=0.8, label="floor a_min")
+    elif a_min:
+        ax2.annotate("floor a_min = %g (far below)" % a_min, xy=(0.01, 0.02), xycoords="axes fraction", fontsize=7,
+                     color="tab:red")
+    mark_change(ax2, change, label=False)
+    ax2.set_yscale("log")
+    ax2.set_xlabel("step")
+    ax2.set_ylabel("coefficient (log)")
+    ax2.legend(fontsize=7, ncol=3, loc="lower right")
+    save(fig, path)
+
+
+def rolling_median(xs, half=7):
+    out = []
+    for i in range(len(xs)):
+        w = sorted(x for x in xs[max(0, i - half):i + half + 1] if x == x)
+        out.append(w[len(w) // 2] if w else float("nan"))
+    return out
+
+
+def ess_figure(runs, change, title, path):
+    """ESS per step is noisy (resampling resets it): each mode's rolling median
+    over 15 steps, the raw values faint behind it."""
+    fig, ax = plt.subplots(figsize=(9, 3.5))
+    for m, r in runs.items():
+        ax.plot(r["step"], r["ess"], color=COLORS.get(m), linewidth=0.5, alpha=0.25)
+        ax.plot(r["step"], rolling_median(r["ess"]), label=m + " (median of 15 steps)", color=COLORS.get(m),
+                linewidth=1.6)
+    mark_change(ax, change)
+    ax.set_xlabel("step")
+    ax.set_ylabel("effective sample size (before resampling)")
+    ax.set_ylim(bottom=0)
+    ax.set_title("Particle weights - " + title)
+    ax.legend(loc="lower right")
+    save(fig, path)
+
+
+def trajectory_figure(estimates, dr, beacons, title, path):
+    fig, ax = plt.subplots(figsize=(7, 7))
+    truth_done = False
+    for name, r in estimates.items():
+        if not truth_done and "true_x" in r and finite(r["true_x"]):
+            ax.plot(r["true_x"], r["true_y"], color=COLORS["truth"], linewidth=1.4, label="truth")
+            truth_done = True
+        ax.plot(r["est_x"], r["est_y"], color=COLORS.get(name, "tab:blue"), linewidth=0.9, label=name)
+    if dr:
+        ax.plot(dr["est_x"], dr["est_y"], color=COLORS["dead reckoning"], linestyle="--", linewidth=0.9,
+                label="dead reckoning")
+    if beacons:
+        ax.plot([b[0] for b in beacons], [b[1] for b in beacons], "^", color="tab:orange", markersize=8,
+                label="beacons")
+    first = next(iter(estimates.values()))
+    ax.plot(first["est_x"][:1], first["est_y"][:1], "o", color="black", markersize=4, label="start")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title("Trajectory - " + title)
+    ax.legend(fontsize=8, loc="best")
+    save(fig, path)
+
+
+def em_trace_figure(trace, best, a_min, title, path):
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    it = trace["iteration"]
+    ax1.plot(it, trace["log_evidence"], "o-", color="tab:blue")
+    if best is not None and best < len(it):
+        ax1.plot([it[best]], [trace["log_evidence"][best]], "*", color="tab:red", markersize=14, label="kept")
+        ax1.legend(loc="lower right")
+    ax1.set_ylabel("log-evidence")
+    ax1.set_title("Batch EM - " + title)
+    names = [n for n in trace if n.startswith(("a_", "b_"))]
+    for n in names:
+        vals = trace[n]
+        if n.startswith("a_"):
+            ax2.plot(it, vals, "o-", markersize=3, label=n)
+    shown = [x for n in names if n.startswith("a_") for x in finite(trace[n])]
+    if a_min and shown and min(shown) < 100 * a_min:
+        ax2.axhline(a_min, color="tab:red", linestyle="-.", linewidth=0.8, label="floor a_min")
+    ax2.set_yscale("log")
+    ax2.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
+    ax2.set_xlabel("filter pass")
+    ax2.set_ylabel("variance coefficient (log)")
+    ax2.legend(fontsize=7, ncol=3)
+    save(fig, path)
+
+
+def main():
+    spec = json.load(open(sys.argv[1]))
+    kind = spec["kind"]
+    out = spec["out"]
+    title = spec.get("title", "")
+    if kind == "experiment":
+        runs = {m: read(p) for m, p in spec["steps"].items()}
+        dr = read(spec["dead_reckoning"]) if spec.get("dead_reckoning") else None
+        truth = read(spec["true_params"])
+        change = spec.get("change_step")
+        error_figure(runs, dr, change, title, out["error.png"])
+        for ch in ("V", "W"):
+            params_figure(runs["adaptive"], truth, ch, change, spec.get("a_min"), spec.get("op", [0, 0]), title,
+                          out["params_%s.png" % ch])
+        ess_figure(runs, change, title, out["weights.png"])
+        trajectory_figure(runs, dr, spec.get("beacons"), title, out["trajectory.png"])
+    elif kind == "run":
+        r = read(spec["steps"])
+        dr = read(spec["dead_reckoning"]) if spec.get("dead_reckoning") else None
+        trajectory_figure({"estimate": r}, dr, spec.get("beacons"), title, out["trajectory.png"])
+        if "error.png" in out:
+            error_figure({"estimate": r}, dr, None, title, out["error.png"])
+    elif kind == "em_trace":
+        em_trace_figure(read(spec["trace"]), spec.get("best_iteration"), spec.get("a_min"), title, out["em_trace.png"])
+    else:
+        raise SystemExit("plots.py: unknown kind " + kind)
+
+
+if __name__ == "__main__":
+    main()
