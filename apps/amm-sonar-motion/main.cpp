@@ -38,7 +38,7 @@ int main(int argc, char** argv)
         // The whole project configuration: any of the project's INI files will do.
         const auto cfg = amm::app::loadProjectConfig(cli.get("ini").value_or(""), cli.all("set"));
         const amm::sonar::ProcessingParams& processing = cfg.sonar_processing;
-        const amm::sonar::MatchParams& matching = cfg.sonar_motion;
+        const amm::sonar::OverlapMotionConfig& overlap = cfg.sonar_motion;
         const amm::sonar::RevisitConfig& revisit = cfg.sonar_revisit;
         if (mode == amm::app::SonarMotionMode::Revisit)
         {
@@ -66,10 +66,10 @@ int main(int argc, char** argv)
             cli.getInt("pings-per-block", static_cast<long long>(o.pings_per_block), 1, 1000000));
         o.step_pings = static_cast<size_t>(cli.getInt("step", static_cast<long long>(o.pings_per_block / 2 > 0 ? o.pings_per_block / 2 : 1), 1, 1000000));
         o.processing = processing;
-        o.matching = matching;
+        o.overlap = overlap;
         amm::config::IniWriter w;
         o.processing.toIni(w);
-        o.matching.toIni(w);
+        o.overlap.toIni(w);
         o.effective_ini = w.str();
         std::cout << amm::app::runSonarMotion(o) << std::endl;
         return 0;

@@ -18,6 +18,7 @@
 #include "amm/data/Dataset.h"
 #include "amm/config/IniReader.h"
 #include "amm/config/InputError.h"
+#include "amm/core/Log.h"
 #include "amm/io/OutputDir.h"
 #include "amm/io/Tum.h"
 #include "amm/sim/Summary.h"
@@ -311,7 +312,7 @@ BlockPair fitPair(const Processed& P, const SonarMotionOptions& o, size_t a, siz
     const auto& B = P.blocks[b];
     BlockPair q;
     q.a = a, q.b = b, q.shared = shared;
-    q.m = sonar::estimateBlockMotion(A.landmarks, B.landmarks, o.matching);
+    q.m = sonar::estimateBlockMotion(A.landmarks, B.landmarks, o.overlap.match);
     q.offset_pings = static_cast<long>(B.first_ping) - static_cast<long>(A.first_ping);
     // Navigation distance from A's reference ping to B's, in A's along-track metres.
     q.nav_m = sonar::alongTrackOffsets(P.in.pings, A.first_ping, B.first_ping + 1, o.processing.ping_spacing_m).back();
@@ -420,7 +421,9 @@ nlohmann::json motionSummary(const Processed& P, const SonarMotionOptions& o, Ov
 std::string runSonarMotion(const SonarMotionOptions& o)
 {
     if (o.step_pings == 0 || o.pings_per_block == 0) throw InputError("block length and step must be >= 1");
-    const Processed P = processAll(o.input, o.pings_per_block, o.step_pings, o.processing);
+    sonar::ProcessingParams processing = o.processing;
+    processing.max_keypoints_per_block = o.overlap.max_keypoints_per_block;
+    const Processed P = processAll(o.input, o.pings_per_block, o.step_pings, processing);
     io::OutputDir out(o.out_dir);
     const std::string bcsv = blocksCsv(P);
     out.write("blocks.csv", bcsv);
@@ -438,6 +441,13 @@ std::string runSonarMotion(const SonarMotionOptions& o)
     std::ostringstream s;
     s << o.input << ": " << P.blocks.size() << " blocks, " << t.overlap << " overlapping pairs, " << t.fitted
       << " fitted, " << t.row_exact << " with row shift = block offset → " << o.out_dir;
+    if (t.fitted == 0 && t.overlap > 0)
+        log::warn("no overlapping pair fitted: " + std::to_string(t.overlap - t.matched_overlap) +
+                  " had no match, the others fewer than [sonar_motion] min_inliers = " +
+                  std::to_string(o.overlap.match.min_inliers) + " RANSAC inliers (see pairs[].why in summary.json); "
+                  "more keypoints per block ([sonar_motion] max_keypoints_per_block = " +
+                  std::to_string(o.overlap.max_keypoints_per_block) +
+                  ") or a looser [sonar_motion] ratio give more matches");
     return s.str();
 }
 

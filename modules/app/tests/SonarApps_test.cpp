@@ -178,7 +178,7 @@ TEST(SonarAppsE2E, SonarMotionOnRealXtf)
     const auto d = scratch("motion");
     const auto out = d / "out";
     ASSERT_EQ(run(kBin + "amm-sonar-motion " + kXtf + " --out " + out.string() +
-                      " --set sonar_processing.max_keypoints_per_block=200",
+                      " --set sonar_motion.max_keypoints_per_block=200",
                   d / "err"),
               0)
         << slurp(d / "err");
@@ -191,6 +191,27 @@ TEST(SonarAppsE2E, SonarMotionOnRealXtf)
     EXPECT_LT(std::abs(j["median_dx_minus_nav_offset_m"].get<double>()), 0.01);
     EXPECT_GT(fs::file_size(out / "motion.png"), 1000u);
     EXPECT_EQ(lines(slurp(out / "blocks.csv")), 15u);
+    fs::remove_all(d);
+}
+
+TEST(SonarAppsE2E, SonarMotionShippedSettingsFitTheShippedFileAndAFailureSaysWhy)
+{
+    std::vector<uint8_t> xtf;
+    ASSERT_NO_FATAL_FAILURE(requireXtf(xtf));
+    const auto d = scratch("motion_defaults");
+    // The defaults (and ini/sonar.ini) fit the overlapping pairs of the Iver2 file.
+    ASSERT_EQ(run(kBin + "amm-sonar-motion " + kXtf + " --out " + (d / "out").string(), d / "err"), 0)
+        << slurp(d / "err");
+    EXPECT_GE(nlohmann::json::parse(slurp(d / "out" / "summary.json"))["overlapping_pairs_fitted"].get<int>(), 10);
+    // With the filter's 4 keypoints per block nothing fits, and stderr says why.
+    ASSERT_EQ(run(kBin + "amm-sonar-motion " + kXtf + " --out " + (d / "few").string() +
+                      " --set sonar_motion.max_keypoints_per_block=4",
+                  d / "err4"),
+              0);
+    const std::string err = slurp(d / "err4");
+    EXPECT_NE(err.find("no overlapping pair fitted"), std::string::npos) << err;
+    EXPECT_NE(err.find("min_inliers = 3"), std::string::npos) << err;
+    EXPECT_NE(err.find("max_keypoints_per_block = 4"), std::string::npos) << err;
     fs::remove_all(d);
 }
 

@@ -43,6 +43,36 @@ void MatchParams::toIni(config::IniWriter& out, const std::string& s) const
     out.set(s, "min_inliers", min_inliers);
 }
 
+void OverlapMotionConfig::fromIni(config::IniReader& ini, const std::string& s)
+{
+    const OverlapMotionConfig before = *this;
+    try
+    {
+        ini.claimSection(s);
+        max_keypoints_per_block = static_cast<int>(ini.getInt(s, "max_keypoints_per_block", max_keypoints_per_block));
+        match.fromIni(ini, s);
+        validate(ini.name(), s, &ini);
+    }
+    catch (...)
+    {
+        *this = before;
+        throw;
+    }
+}
+
+void OverlapMotionConfig::toIni(config::IniWriter& out, const std::string& s) const
+{
+    out.set(s, "max_keypoints_per_block", max_keypoints_per_block);
+    match.toIni(out, s);
+}
+
+void OverlapMotionConfig::validate(const std::string& where, const std::string& s, const config::IniReader* ini) const
+{
+    const config::FieldCheck check(where, s, ini);
+    check.range("max_keypoints_per_block", max_keypoints_per_block, 1, 100000);
+    match.validate(where, s, ini);
+}
+
 namespace
 {
 cv::Mat descriptors(const std::vector<SeabedLandmark>& v)

@@ -72,7 +72,7 @@ struct ProjectConfig
     /// [sonar_processing]: pre-processing and SIFT of the side-scan blocks.
     sonar::ProcessingParams sonar_processing;
     /// [sonar_motion], [sonar_revisit]: amm-sonar-motion's block matching and revisit windows.
-    sonar::MatchParams sonar_motion;
+    sonar::OverlapMotionConfig sonar_motion;
     sonar::RevisitConfig sonar_revisit;
 
     /// Effective configuration as INI text, with `seed` as [simulation] seed.

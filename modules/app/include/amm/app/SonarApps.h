@@ -39,8 +39,8 @@ struct SonarMotionOptions
     std::string input, out_dir;
     size_t pings_per_block = kDefaultPingsPerBlock;
     size_t step_pings = kDefaultPingsPerBlock / 2;  ///< block start every step pings
-    sonar::ProcessingParams processing;
-    sonar::MatchParams matching;
+    sonar::ProcessingParams processing;  ///< its max_keypoints_per_block is replaced by overlap's
+    sonar::OverlapMotionConfig overlap;
     std::string effective_ini;
     std::string python = "/usr/bin/python3";  ///< with matplotlib, for the plot
 };

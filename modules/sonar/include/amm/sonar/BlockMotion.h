@@ -41,6 +41,24 @@ struct MatchParams
                   const config::IniReader* ini = nullptr) const;
 };
 
+/// [sonar_motion]: amm-sonar-motion's overlap mode: the matching, and its own
+/// cap on the keypoints per block. The filter's landmarks want few, strong
+/// keypoints ([sonar_processing] max_keypoints_per_block, 4 as in the thesis);
+/// a rigid fit between two blocks needs several matches: with 4 keypoints the
+/// Iver2 file's 13 overlapping pairs fit none (1 match each), with 40 it fits 12.
+struct OverlapMotionConfig
+{
+    static constexpr const char* kSection = "sonar_motion";
+    MatchParams match;
+    int max_keypoints_per_block = 40;
+
+    /// Reads [section] (its own key and MatchParams') and validates it.
+    void fromIni(config::IniReader& ini, const std::string& section = kSection);
+    void toIni(config::IniWriter& out, const std::string& section = kSection) const;
+    void validate(const std::string& where = "OverlapMotionConfig", const std::string& section = kSection,
+                  const config::IniReader* ini = nullptr) const;
+};
+
 struct LandmarkMatch
 {
     int a = -1, b = -1;  ///< indices into the landmark lists
