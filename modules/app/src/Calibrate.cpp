@@ -99,13 +99,17 @@ MrptHandOff mrptHandOff(const motion::OdometryNoise& learned, const std::vector<
     const std::string dummyFit = motion::mrptFitIni(d, "x");
     h.sections =
         "\n# MRPT's parameterisations of the same noise (fits; errors are per-axis std).\n"
-        "# pf-localization / ro-localization, observations-only rawlogs (minStdPHI in degrees,\n"
-        "# a1..a4 at MRPT's defaults):\n" +
+        "# [DummyOdometryParams] is read by pf-localization, and only for observations-only\n"
+        "# rawlogs (CObservationOdometry; minStdPHI in degrees, a1..a4 stay at MRPT's\n"
+        "# defaults). ro-localization reads no odometry noise from its INI, and neither app\n"
+        "# changes the noise stored in the actions of an actions-observations rawlog: for\n"
+        "# those, run amm-calibrate --calibrated-rawlog and give them calibrated.rawlog.\n" +
         dummyFit.substr(0, dummyFit.find('\n') + 1) + dummy.str() +
         "\n# CActionRobotMovement2D::TMotionModelOptions::gaussianModel (modelSelection = mmGaussian;\n"
-        "# radians), for computeFromOdometry():\n" +
+        "# radians), for your own code's computeFromOdometry() (no MRPT app reads this section):\n" +
         motion::mrptFitIni(h.gaussian, "mrpt_mmGaussian") +
-        "\n# CActionRobotMovement2D::TMotionModelOptions::thrunModel (modelSelection = mmThrun; radians):\n" +
+        "\n# CActionRobotMovement2D::TMotionModelOptions::thrunModel (modelSelection = mmThrun; radians;\n"
+        "# for your own code, no MRPT app reads it):\n" +
         motion::mrptFitIni(t, "mrpt_mmThrun");
     h.fits = {{"mmGaussian", fitJson(h.gaussian)}, {"mmThrun", fitJson(t)}, {"DummyOdometryParams", fitJson(d)}};
     return h;
