@@ -139,6 +139,32 @@ TEST(MrptDatasets, RoSlamDemoRunsWithTheDerivedGroundTruth)
               0.3 * j["effective_variance"]["X"]["initial_mean_over_moving_steps"].get<double>());
 }
 
+TEST(MrptDatasets, RawlogsThatGiveTheConfigurationNothingAreRefused)
+{
+    if (!haveDatasets()) GTEST_SKIP() << "mrpt-common datasets not installed";
+    // Laser scans only, with a beacon configuration: nothing to learn from.
+    // (It used to print "225 steps … learned", exit 0, and call a_X1 determined.)
+    for (const std::string& f : {std::string("2006-01ENE-21-SENA_Telecom Faculty_one_loop_only.rawlog"),
+                                 std::string("localization_demo.rawlog")})
+    {
+        const fs::path out = outDir("nothing_" + f.substr(0, 8));
+        const Result r = run(kBin + "amm-calibrate " + kSrc + "/ini/mrpt_uwb.ini --rawlog '" + kData + "/" + f +
+                             "' --out " + out.string());
+        EXPECT_EQ(r.code, 2) << f << ": " << r.err;
+        EXPECT_NE(r.err.find("no observations this configuration can use"), std::string::npos) << r.err;
+        EXPECT_NE(r.err.find("mrpt::obs::CObservation2DRangeScan"), std::string::npos) << r.err;
+        EXPECT_FALSE(fs::exists(out / "summary.json")) << f;
+    }
+    // Range-bearing to 70 landmarks with the uwb map of 3 beacons: almost every
+    // measurement is to an ID the map does not have.
+    const fs::path out = outDir("unknown_ids");
+    const Result r = run(kBin + "amm-localize " + kSrc + "/ini/mrpt_uwb.ini --rawlog " + kData +
+                         "/kf-slam_demo.rawlog --out " + out.string());
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find("are to IDs the map does not have"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out / "summary.json"));
+}
+
 TEST(MrptDatasets, BadInputNamesTheProblem)
 {
     if (!haveDatasets()) GTEST_SKIP() << "mrpt-common datasets not installed";

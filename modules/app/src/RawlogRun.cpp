@@ -4,6 +4,7 @@
 #include <limits>
 
 #include "amm/app/Localize.h"
+#include "amm/app/StepSensors.h"
 #include "amm/io/MrptText.h"
 #include "amm/core/Math.h"
 
@@ -53,6 +54,7 @@ RawlogRun loadRawlogRun(const Cli& cli)
         }
     }
     r.ds = data::loadRawlog(r.rawlog);
+    requireUsableObservations(r.cfg, r.map, r.ds);
     return r;
 }
 

@@ -17,6 +17,12 @@
 
 namespace amm::app
 {
+/// Refuses a dataset that gives the configured sensor models nothing to use
+/// (InputError naming the file, with the counts of what it holds per type and
+/// what each would need), and one where more than 5 % of the range or
+/// range-bearing measurements are to IDs the map does not have.
+void requireUsableObservations(const ProjectConfig& cfg, const io::BeaconMap& map, const data::Dataset& ds);
+
 class StepSensors
 {
    public:
