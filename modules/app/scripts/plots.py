@@ -13,6 +13,9 @@ SPEC is a JSON object whose "kind" picks the figure set:
       steps: csv, dead_reckoning: csv|null, beacons, title, out
   "em_trace"    amm-calibrate: em_trace.png (log-evidence and parameters per filter pass)
       trace: csv, best_iteration: int, a_min: float, title, out
+  "waterfall"   amm-sonar-view: a side-scan waterfall with axes, resampled to screen size
+      image: png (one row per ping, port left), half_width_m: float, x_label: str,
+      pings: int, t0_s, t1_s: float, title, out: {name: path} (one)
 
 Every output path is a staged temporary name: the format is given explicitly.
 """
@@ -205,6 +208,31 @@ def em_trace_figure(trace, best, a_min, title, path):
     save(fig, path)
 
 
+def waterfall_figure(spec, path):
+    """Rows are pings (time runs down), columns across track: port to the left of
+    nadir, starboard to the right; matplotlib resamples the image to the figure."""
+    import matplotlib.image as mpimg
+    img = mpimg.imread(spec["image"])
+    w = spec["half_width_m"]
+    n = spec["pings"]
+    fig, ax = plt.subplots(figsize=(8, 9))
+    ax.imshow(img, cmap="gray" if img.ndim == 2 else None, aspect="auto", extent=(-w, w, n - 0.5, -0.5),
+              interpolation="antialiased")
+    ax.axvline(0, color="yellow", linewidth=0.5, alpha=0.5)
+    ax.set_xlabel(spec.get("x_label", "across track [m]"))
+    ax.set_ylabel("ping")
+    for x, label in ((-w / 2, "port"), (w / 2, "starboard")):
+        ax.text(x, -0.5, label, ha="center", va="bottom", fontsize=10, fontweight="bold",
+                transform=ax.transData, clip_on=False)
+    t0, t1 = spec.get("t0_s"), spec.get("t1_s")
+    if t0 is not None and t1 is not None and n > 1:
+        sec = ax.secondary_yaxis("right", functions=(lambda p: (p / (n - 1)) * (t1 - t0),
+                                                      lambda t: t / (t1 - t0) * (n - 1) if t1 > t0 else t))
+        sec.set_ylabel("time since the first ping [s]")
+    ax.set_title(spec.get("title", ""), pad=18)
+    save(fig, path)
+
+
 def main():
     spec = json.load(open(sys.argv[1]))
     kind = spec["kind"]
@@ -229,6 +257,8 @@ def main():
             error_figure({"estimate": r}, dr, None, title, out["error.png"])
     elif kind == "em_trace":
         em_trace_figure(read(spec["trace"]), spec.get("best_iteration"), spec.get("a_min"), title, out["em_trace.png"])
+    elif kind == "waterfall":
+        waterfall_figure(spec, next(iter(out.values())))
     else:
         raise SystemExit("plots.py: unknown kind " + kind)
 

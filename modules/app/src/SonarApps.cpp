@@ -17,6 +17,7 @@
 
 #include "amm/data/Dataset.h"
 #include "amm/config/IniReader.h"
+#include "amm/app/Plots.h"
 #include "amm/config/InputError.h"
 #include "amm/core/Log.h"
 #include "amm/io/OutputDir.h"
@@ -200,6 +201,27 @@ cv::Mat processedWaterfall(const Processed& P, std::ostringstream& landmarks_csv
     return proc;
 }
 
+/// A waterfall image with axes (pings and time down, metres across, port and
+/// starboard labelled), resampled by plots.py to a size a screen shows.
+void writeWaterfall(const Processed& P, const cv::Mat& image, const std::string& name, const std::string& what,
+                    double half_width_m, const std::string& x_label, io::OutputDir& out)
+{
+    out.write("." + name, png(image, what));
+    nlohmann::json spec{{"kind", "waterfall"},
+                        {"image", out.stagedPath("." + name)},
+                        {"half_width_m", half_width_m},
+                        {"x_label", x_label},
+                        {"pings", P.in.pings.size()},
+                        {"title", fs::path(P.in.path).filename().string() + ": " + what}};
+    if (!P.in.pings.empty())
+    {
+        spec["t0_s"] = 0.0;
+        spec["t1_s"] = mrpt::Clock::toDouble(P.in.pings.back().timestamp) - mrpt::Clock::toDouble(P.in.pings.front().timestamp);
+    }
+    runPlots(spec, {name}, "", out);
+    out.discard("." + name);
+}
+
 /// pings.csv: time, navigation (empty fields without) and sample counts of each ping.
 std::string pingsCsv(const std::vector<SideScanPing>& pings)
 {
@@ -252,9 +274,13 @@ std::string runSonarView(const SonarViewOptions& o)
 {
     const Processed P = processAll(o.input, o.pings_per_block, o.pings_per_block, o.processing);
     io::OutputDir out(o.out_dir);
-    out.write("waterfall_raw.png", png(rawWaterfall(P.in.pings), "raw waterfall"));
     std::ostringstream lm;
-    out.write("waterfall_processed.png", png(processedWaterfall(P, lm), "processed waterfall"));
+    const cv::Mat processed = processedWaterfall(P, lm);
+    writeWaterfall(P, rawWaterfall(P.in.pings), "waterfall_raw.png", "raw waterfall (slant range)",
+                   P.in.pings.empty() ? 0.0 : P.in.pings.front().slant_range_m, "slant range [m]", out);
+    writeWaterfall(P, processed, "waterfall_processed.png",
+                   "processed waterfall (ground range; keypoints circled, block starts green)",
+                   0.5 * processed.cols * o.processing.ground_resolution_m, "ground range [m]", out);
     out.write("landmarks.csv", lm.str());
     out.write("pings.csv", pingsCsv(P.in.pings));
     out.write("config.ini", o.effective_ini);

@@ -120,6 +120,22 @@ TEST(SonarAppsE2E, SonarViewOnRealXtf)
               std::string::npos);
     for (const char* f : {"waterfall_raw.png", "waterfall_processed.png", "landmarks.csv", "config.ini"})
         EXPECT_GT(fs::file_size(out / f), 0u) << f;
+    // Waterfalls with axes at a size a screen shows (PNG width and height in
+    // the IHDR chunk, big-endian at bytes 16 and 20), whatever the ping count.
+    for (const char* f : {"waterfall_raw.png", "waterfall_processed.png"})
+    {
+        const std::string png = slurp(out / f);
+        ASSERT_GT(png.size(), 24u) << f;
+        auto be32 = [&](size_t at) {
+            return (static_cast<uint32_t>(static_cast<uint8_t>(png[at])) << 24) |
+                   (static_cast<uint32_t>(static_cast<uint8_t>(png[at + 1])) << 16) |
+                   (static_cast<uint32_t>(static_cast<uint8_t>(png[at + 2])) << 8) | static_cast<uint8_t>(png[at + 3]);
+        };
+        EXPECT_LE(be32(16), 1600u) << f;
+        EXPECT_LE(be32(20), 1600u) << f;
+    }
+    for (const auto& e : fs::directory_iterator(out))  // no scratch images left
+        EXPECT_NE(e.path().filename().string()[0], '.') << e.path();
     const auto j = nlohmann::json::parse(slurp(out / "summary.json"));
     EXPECT_EQ(j["pings"], 461);
     EXPECT_EQ(j["pings_with_nav"], 460);
