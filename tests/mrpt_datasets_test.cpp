@@ -50,6 +50,51 @@ nlohmann::json summary(const fs::path& d) { return nlohmann::json::parse(read(d 
 bool haveDatasets() { return fs::exists(kData + "/kf-slam_demo.rawlog"); }
 }  // namespace
 
+namespace
+{
+/// The rawlog rewritten in MRPT's observations-only form: absolute
+/// CObservationOdometry readings (the increments of its CActionRobotMovement2D
+/// composed) instead of actions, each reading before its sensory frame's observations.
+void writeObservationsOnly(const std::string& in, const fs::path& out)
+{
+    fs::create_directories(out.parent_path());
+    amm::io::RawlogWriter w(out.string());
+    mrpt::poses::CPose2D odo(0, 0, 0);
+    for (const auto& o : amm::io::readRawlog(in))
+    {
+        if (auto ac = std::dynamic_pointer_cast<mrpt::obs::CActionCollection>(o))
+        {
+            for (const auto& a : *ac)
+                if (auto m = dynamic_cast<const mrpt::obs::CActionRobotMovement2D*>(a.get()))
+                    odo = odo + m->rawOdometryIncrementReading;
+        }
+        else if (auto sf = std::dynamic_pointer_cast<mrpt::obs::CSensoryFrame>(o))
+        {
+            auto reading = mrpt::obs::CObservationOdometry::Create();
+            reading->odometry = odo;
+            reading->sensorLabel = "ODOMETRY";
+            if (sf->size() > 0) reading->timestamp = (*sf->begin())->timestamp;
+            w.write(*reading);
+            for (const auto& ob : *sf) w.write(*ob);
+        }
+    }
+    w.close();
+}
+
+/// Mean of tr(cov) over pf-localization's "PDF estimation: (…), ESS (B.R.)= … tr(cov): T" lines.
+double meanTraceOfCovariance(const std::string& log, size_t& lines)
+{
+    double sum = 0;
+    lines = 0;
+    for (size_t p = log.find("tr(cov): "); p != std::string::npos; p = log.find("tr(cov): ", p + 1))
+    {
+        sum += std::stod(log.substr(p + 9));
+        ++lines;
+    }
+    return lines ? sum / static_cast<double>(lines) : 0.0;
+}
+}  // namespace
+
 TEST(MrptDatasets, KfSlamDemoLearnsTheSimulatorsOdometryNoise)
 {
     if (!haveDatasets()) GTEST_SKIP() << "mrpt-common datasets not installed";
@@ -139,6 +184,63 @@ TEST(MrptDatasets, RoSlamDemoRunsWithTheDerivedGroundTruth)
               0.3 * j["effective_variance"]["X"]["initial_mean_over_moving_steps"].get<double>());
 }
 
+TEST(MrptDatasets, PfLocalizationReadsTheDummyOdometryParamsItIsHanded)
+{
+    // The MRPT hand-off, checked with MRPT's own app: pf-localization reads
+    // [DummyOdometryParams] for observations-only rawlogs. On RO-SLAM_demo in that
+    // form, with the section amm-calibrate wrote (std 2 mm, 0.05 deg per step) and
+    // with a far wider one (1 m, 30 deg), the particle cloud (mean trace of the
+    // covariance pf-localization logs) must follow the section: a change the app
+    // could only make if it read it. Measured: 0.13 vs 1.45 (x11, three runs within
+    // 7 %); the ranges bound the cloud, so the ratio is far below the noise ratio.
+    if (!haveDatasets()) GTEST_SKIP() << "mrpt-common datasets not installed";
+    const std::string shipped = "/usr/share/mrpt/config_files/pf-localization/ro-localization-demo.ini";
+    if (std::system("command -v pf-localization >/dev/null") != 0 || !fs::exists(shipped))
+        GTEST_SKIP() << "pf-localization (mrpt-apps) not installed";
+    amm::app::registerAllClasses();
+    const fs::path dir = outDir("pf_handoff");
+    fs::create_directories(dir);
+    const fs::path obsOnly = dir / "roslam_obsonly.rawlog";
+    writeObservationsOnly(kData + "/RO-SLAM_demo.rawlog", obsOnly);
+    const fs::path cal = dir / "calibrated";
+    const Result c = run(kBin + "amm-calibrate " + kSrc + "/ini/mrpt_ro_slam_demo.ini --rawlog " + obsOnly.string() +
+                         " --out " + cal.string() + " --no-plots --set em.batch_iterations=4");
+    ASSERT_EQ(c.code, 0) << c.err;
+    const std::string learned = read(cal / "learned_motion.ini");
+    const auto at = learned.find("[DummyOdometryParams]");
+    ASSERT_NE(at, std::string::npos) << learned;
+    const std::string section = learned.substr(at, learned.find("\n\n", at) - at) + "\n";
+    auto pfRun = [&](const std::string& name, const std::string& dummy) {
+        std::ifstream in(shipped);
+        std::ofstream o(dir / (name + ".ini"));
+        for (std::string line; std::getline(in, line);)
+        {
+            auto starts = [&](const char* k) { return line.rfind(k, 0) == 0; };
+            if (starts("rawlog_file")) line = "rawlog_file=" + obsOnly.string();
+            else if (starts("logOutput_dir")) line = "logOutput_dir=" + (dir / ("LOG_" + name)).string();
+            else if (starts("SHOW_PROGRESS_3D_REAL_TIME ") || starts("SHOW_PROGRESS_3D_REAL_TIME=")) line = "SHOW_PROGRESS_3D_REAL_TIME=false";
+            else if (starts("init_PDF_min_x")) line = "init_PDF_min_x=-1";  // around the true start (0, 0)
+            else if (starts("init_PDF_max_x")) line = "init_PDF_max_x=1";
+            else if (starts("init_PDF_min_y")) line = "init_PDF_min_y=-1";
+            else if (starts("init_PDF_max_y")) line = "init_PDF_max_y=1";
+            o << line << "\n";
+        }
+        o << "\n" << dummy;
+        o.close();
+        const Result r = run("(cd " + dir.string() + " && pf-localization " + name + ".ini </dev/null >" + name + ".log)");
+        EXPECT_EQ(r.code, 0) << r.err;
+        size_t lines = 0;
+        const double tr = meanTraceOfCovariance(read(dir / (name + ".log")), lines);
+        EXPECT_GT(lines, 50u) << name << ": pf-localization's output format changed?";
+        return tr;
+    };
+    const double trLearned = pfRun("learned", section);
+    std::string wide = "[DummyOdometryParams]\nminStdXY = 1.0\nminStdPHI = 30\n";
+    const double trWide = pfRun("wide", wide);
+    std::printf("pf-localization mean tr(cov): learned section %.3g, wide section %.3g\n", trLearned, trWide);
+    EXPECT_GT(trWide, 4 * trLearned);
+}
+
 TEST(MrptDatasets, RawlogsThatGiveTheConfigurationNothingAreRefused)
 {
     if (!haveDatasets()) GTEST_SKIP() << "mrpt-common datasets not installed";
@@ -193,28 +295,7 @@ TEST(MrptDatasets, ObservationsOnlyFormGivesTheSameRun)
     // CObservationOdometry readings instead of CActionRobotMovement2D increments.
     amm::app::registerAllClasses();
     const fs::path obsOnly = fs::path(AMM_BINARY_DIR) / "test_out" / ("uwb_obsonly_" + std::to_string(::getpid()) + ".rawlog");
-    fs::create_directories(obsOnly.parent_path());
-    {
-        amm::io::RawlogWriter w(obsOnly.string());
-        mrpt::poses::CPose2D odo(0, 0, 0);
-        for (const auto& o : amm::io::readRawlog(kData + "/uwb_ro-localization_demo.rawlog"))
-        {
-            if (auto ac = std::dynamic_pointer_cast<mrpt::obs::CActionCollection>(o))
-            {
-                for (const auto& a : *ac)
-                    if (auto m = dynamic_cast<const mrpt::obs::CActionRobotMovement2D*>(a.get()))
-                        odo = odo + m->rawOdometryIncrementReading;
-            }
-            else if (auto sf = std::dynamic_pointer_cast<mrpt::obs::CSensoryFrame>(o))
-            {
-                auto reading = mrpt::obs::CObservationOdometry::Create();
-                reading->odometry = odo;
-                w.write(*reading);
-                for (const auto& ob : *sf) w.write(*ob);
-            }
-        }
-        w.close();
-    }
+    writeObservationsOnly(kData + "/uwb_ro-localization_demo.rawlog", obsOnly);
     const fs::path a = outDir("uwb_actions"), b = outDir("uwb_obsonly");
     const std::string common = " --ground-truth " + kData + "/uwb_ro-localization_demo_GT.txt --set em.batch_iterations=3";
     ASSERT_EQ(run(kBin + "amm-calibrate " + kSrc + "/ini/mrpt_uwb.ini --rawlog " + kData +
