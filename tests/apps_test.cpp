@@ -75,12 +75,6 @@ std::string localizeCmd(const std::string& rawlog, const fs::path& out, const st
            " --out " + out.string() + " " + extra;
 }
 
-/// The same without figures (the tests of other outputs and of bad input).
-std::string localizeCmdNoPlots(const std::string& rawlog, const fs::path& out, const std::string& extra = "")
-{
-    return localizeCmd(rawlog, out, "--no-plots " + extra);
-}
-
 /// Writes a small rawlog: velocity actions and beacon ranges (value `range`).
 void writeRawlog(const fs::path& p, int steps, float range, bool observations = true)
 {
@@ -163,7 +157,7 @@ TEST(Apps, CalibrateSaysWhetherItHelpedAndWhenItDidNotConverge)
                          (simDir() / "map.ini").string() + " --ground-truth " + (simDir() / "ground_truth.tum").string() +
                          " --out " + out.string() + " --set em.batch_iterations=2 --set em.batch_tolerance=1e-12");
     ASSERT_EQ(r.code, 0) << r.err;
-    EXPECT_NE(r.err.find("EM iteration 1/2: log-evidence"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("EM iterate 1/2: log-evidence"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("warning: batch EM did not converge after 2 iterations"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("the log-evidence over the starting noise"), std::string::npos) << r.err;
     const auto j = nlohmann::json::parse(read(out / "summary.json"));
@@ -189,6 +183,11 @@ TEST(Apps, CalibrateSaysWhetherItHelpedAndWhenItDidNotConverge)
         if (ev > best) best = ev, bestRow = row;
     }
     EXPECT_EQ(j["best_iteration"].get<int>(), bestRow);
+    // The progress lines number the iterates as the trace and the summary do.
+    EXPECT_NE(r.err.find("EM iterate 0/2 (the starting noise): log-evidence"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("EM iterate 2/2 (the last M-step's noise): log-evidence"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("iterate " + std::to_string(bestRow) + " kept"), std::string::npos) << r.err;
+    EXPECT_NE(read(out / "learned_motion.ini").find("iterate " + std::to_string(bestRow) + " kept"), std::string::npos);
     for (const char* f : {"trajectory.png", "error.png", "em_trace.png"})
         EXPECT_EQ(read(out / f).substr(1, 3), "PNG") << f;
 }

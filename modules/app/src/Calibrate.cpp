@@ -230,7 +230,8 @@ nlohmann::json calibrationSummary(const RawlogRun& in, const em::BatchResult<typ
     j["steps_with_truth"] = eL.steps_with_truth;
     j["wall_seconds"] = learned.wall_seconds;
     j["versions"] = versionsJson();
-    std::string line = std::to_string(br.trace.size()) + " iterations; learned:";
+    std::string line = std::to_string(br.trace.size()) + " filter passes; iterate " + std::to_string(br.best_iteration) +
+                       " kept (highest log-evidence):";
     for (const auto& n : motion::namesInUse(initial, names))
         line += " " + n + "=" + config::formatDouble(motion::parameter(br.params, names, n));
     log::info(line);

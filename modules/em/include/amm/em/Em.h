@@ -332,8 +332,10 @@ BatchResult<typename Motion::Noise> batchEm(
         theta = next;
         const double perStep = static_cast<double>(std::max<size_t>(T, 1));
         const double change = it > 0 ? (res.trace[it].log_evidence - res.trace[it - 1].log_evidence) / perStep : 0.0;
-        log::info("EM iteration " + std::to_string(it + 1) + "/" + std::to_string(cfg.batch_iterations) +
-                  ": log-evidence " + config::formatDouble(res.trace[it].log_evidence) +
+        // Numbered by iterate, as em_trace.csv and best_iteration are (0 = the starting noise).
+        log::info("EM iterate " + std::to_string(it) + "/" + std::to_string(cfg.batch_iterations) +
+                  (it == 0 ? " (the starting noise)" : "") + ": log-evidence " +
+                  config::formatDouble(res.trace[it].log_evidence) +
                   (it > 0 ? " (change " + config::formatDouble(change) + " per step)" : std::string()));
         if (it > 0 && std::abs(change) < cfg.batch_tolerance)
         {
@@ -346,6 +348,8 @@ BatchResult<typename Motion::Noise> batchEm(
         // The last M-step's θ has not been run through the filter yet.
         filter::ParticleFilter<Motion> pf(fc, theta, seed);
         evaluate(theta, pf);
+        log::info("EM iterate " + std::to_string(res.trace.size() - 1) + "/" + std::to_string(cfg.batch_iterations) +
+                  " (the last M-step's noise): log-evidence " + config::formatDouble(res.trace.back().log_evidence));
     }
     for (size_t i = 0; i < res.trace.size(); ++i)
         if (res.trace[i].log_evidence > res.trace[res.best_iteration].log_evidence) res.best_iteration = i;
