@@ -93,18 +93,18 @@ TEST_F(AmmSimulate, BadSetExitsTwoAndWritesNothing)
     const fs::path out = root_ / "out";
     const auto r = run(kThesis + " --out " + out.string() + " --set simulation.steps=0", root_ / "err.txt");
     EXPECT_EQ(r.code, 2);
-    EXPECT_NE(r.err.find("[simulation] steps = 0: must be >= 1"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("--set simulation.steps=0: must be >= 1"), std::string::npos) << r.err;
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
     EXPECT_TRUE(!fs::exists(out) || fs::is_empty(out));
 
     const auto r2 = run(kThesis + " --out " + out.string() + " --set changes.change_1=60\\ set\\ a_Vx\\ 1",
                         root_ / "err2.txt");
     EXPECT_EQ(r2.code, 2);
-    EXPECT_NE(r2.err.find("[changes] change_1 = 60 set a_Vx 1"), std::string::npos) << r2.err;
+    EXPECT_NE(r2.err.find("--set changes.change_1=60 set a_Vx 1: unknown parameter 'a_Vx'"), std::string::npos) << r2.err;
     EXPECT_TRUE(!fs::exists(out) || fs::is_empty(out));
 
     const auto r3 = run(kThesis + " --out " + out.string() + " --set simulation.stepz=3", root_ / "err3.txt");
     EXPECT_EQ(r3.code, 2);
-    EXPECT_NE(r3.err.find("[simulation] stepz = 3: unknown key"), std::string::npos) << r3.err;
+    EXPECT_NE(r3.err.find("--set simulation.stepz=3: unknown key in section [simulation]"), std::string::npos) << r3.err;
     EXPECT_TRUE(!fs::exists(out) || fs::is_empty(out));
 }
