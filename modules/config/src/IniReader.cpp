@@ -3,6 +3,7 @@
 #include <mrpt/config/CConfigFileMemory.h>
 
 #include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -261,11 +262,86 @@ std::vector<double> IniReader::getDoubleList(const std::string& section, const s
     return out;
 }
 
+namespace
+{
+std::string lower(std::string s)
+{
+    std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    return s;
+}
+
+/// MRPT's view of a configuration that records every key read through it.
+class RecordingConfig : public mrpt::config::CConfigFileBase
+{
+   public:
+    explicit RecordingConfig(const mrpt::config::CConfigFileBase& base) : base_(base) {}
+    void getAllSections(std::vector<std::string>& sections) const override { base_.getAllSections(sections); }
+    void getAllKeys(const std::string& section, std::vector<std::string>& keys) const override
+    {
+        base_.getAllKeys(section, keys);
+    }
+    void clear() override {}
+    std::set<std::pair<std::string, std::string>> reads;  ///< lower-case (section, key)
+
+   protected:
+    void writeString(const std::string&, const std::string&, const std::string&) override {}
+    std::string readString(const std::string& section, const std::string& name, const std::string& def,
+                           bool failIfNotFound) const override
+    {
+        const_cast<RecordingConfig*>(this)->reads.insert({lower(section), lower(name)});
+        // Untrimmed values are what MRPT's own CConfigFile returns; read_string trims them.
+        return base_.read_string(section, name, def, failIfNotFound);
+    }
+
+   private:
+    const mrpt::config::CConfigFileBase& base_;
+};
+}  // namespace
+
+std::vector<std::pair<std::string, std::string>> IniReader::readWithMrpt(
+    const std::function<void(const mrpt::config::CConfigFileBase&)>& read)
+{
+    RecordingConfig view(*cfg_);
+    try
+    {
+        read(view);
+    }
+    catch (const InputError&)
+    {
+        throw;
+    }
+    catch (const std::exception& e)
+    {
+        std::string what = e.what();
+        // MRPT's messages carry a stack trace after the first line.
+        if (const auto nl = what.find('\n'); nl != std::string::npos) what = what.substr(0, nl);
+        throw InputError(name_ + ": MRPT could not read its sections (" + what + ")");
+    }
+    std::vector<std::pair<std::string, std::string>> found;
+    std::vector<std::string> sections;
+    cfg_->getAllSections(sections);
+    for (const auto& s : sections)
+        for (const auto& k : keys(s))
+            if (view.reads.count({lower(s), lower(k)}))
+            {
+                markUsed(s, k);
+                found.emplace_back(s, k);
+            }
+    return found;
+}
+
 std::vector<std::string> IniReader::keys(const std::string& section) const
 {
     std::vector<std::string> k;
     cfg_->getAllKeys(section, k);
     return k;
+}
+
+std::vector<std::string> IniReader::sections() const
+{
+    std::vector<std::string> s;
+    cfg_->getAllSections(s);
+    return s;
 }
 
 void IniReader::checkUnknown() const

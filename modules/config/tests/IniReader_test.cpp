@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <mrpt/config/CConfigFileBase.h>
+
 using amm::config::Bounds;
 using amm::config::IniReader;
 using amm::InputError;
@@ -86,4 +89,33 @@ TEST(IniReader, ListsAndWriterRoundTrip)
     EXPECT_EQ(ini.getInt("s", "n", 0), 3);
     EXPECT_TRUE(ini.getBool("s", "b", false));
     EXPECT_EQ(ini.getDoubleList("s", "l", {}), (std::vector<double>{1, 2, 3}));
+}
+
+TEST(IniReader, MrptsOwnLoadersMarkWhatTheyReadAndOverridesReachThem)
+{
+    auto ini = IniReader::fromText("[m]\nLF_stdHit = 0.2 // hit std\nlf_decimation = 5\ntypo = 1\n", "f.ini");
+    ini.applyOverride("m.LF_stdHit=0.3");
+    double std = 0;
+    int dec = 0;
+    const auto read = ini.readWithMrpt([&](const mrpt::config::CConfigFileBase& c) {
+        std = c.read_double("m", "LF_stdHit", 0);
+        dec = c.read_int("m", "LF_decimation", 0);  // as MRPT spells it: matched without regard to case
+        (void)c.read_int("m", "absent", 7);
+    });
+    EXPECT_EQ(std, 0.3);
+    EXPECT_EQ(dec, 5);
+    ASSERT_EQ(read.size(), 2u);
+    const std::pair<std::string, std::string> spelled{"m", "lf_decimation"};  // as spelled in the file
+    EXPECT_NE(std::find(read.begin(), read.end(), spelled), read.end());
+    EXPECT_EQ(errorOf([&] { ini.checkUnknown(); }), "f.ini: [m] typo = 1: unknown key in this section");
+    EXPECT_EQ(ini.sections(), std::vector<std::string>{"m"});
+}
+
+TEST(IniReader, AnExceptionInsideMrptsLoaderIsAnInputError)
+{
+    auto ini = IniReader::fromText("[m]\nx = 1\n", "f.ini");
+    const std::string e = errorOf([&] {
+        ini.readWithMrpt([](const mrpt::config::CConfigFileBase& c) { c.read_string("m", "missing", "", true); });
+    });
+    EXPECT_EQ(e.rfind("f.ini: MRPT could not read its sections (", 0), 0u) << e;
 }

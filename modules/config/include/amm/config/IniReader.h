@@ -6,6 +6,7 @@
 //   ini/thesis.ini: [motion] a_Vv = -0.5: must be > 0
 #pragma once
 
+#include <functional>
 #include <limits>
 #include <map>
 #include <memory>
@@ -95,6 +96,8 @@ class IniReader
 
     /// All keys of a section (in file order of MRPT's parser).
     std::vector<std::string> keys(const std::string& section) const;
+    /// All sections of the file.
+    std::vector<std::string> sections() const;
 
     /// Marks a section as known to the program (its keys are then checked).
     void claimSection(const std::string& section) { claimed_.insert(section); }
@@ -110,6 +113,16 @@ class IniReader
 
     /// Raw value (as written, trimmed); empty if absent.
     std::string raw(const std::string& section, const std::string& key) const;
+
+    /// Lets one of MRPT's own loaders read the file (e.g.
+    /// TSetOfMetricMapInitializers::loadFromConfigFile): `read` gets it as
+    /// MRPT's CConfigFileBase, with every override applied. Each key it reads
+    /// is marked as used (matched without regard to case, as MRPT matches) and
+    /// its section claimed, so checkUnknown() reports the keys MRPT never read.
+    /// Returns the (section, key) pairs it read that exist in the file, as
+    /// spelled there. An exception MRPT throws becomes an InputError naming the file.
+    std::vector<std::pair<std::string, std::string>> readWithMrpt(
+        const std::function<void(const mrpt::config::CConfigFileBase&)>& read);
 
    private:
     IniReader() = default;
