@@ -4,6 +4,7 @@
 #include <mrpt/obs/CActionRobotMovement2D.h>
 #include <mrpt/obs/CObservationBeaconRanges.h>
 #include <mrpt/obs/CObservationBearingRange.h>
+#include <mrpt/obs/CObservation2DRangeScan.h>
 #include <mrpt/obs/CObservationOdometry.h>
 
 #include <mrpt/obs/CSensoryFrame.h>
@@ -12,6 +13,7 @@
 #include <cmath>
 #include <optional>
 
+#include "amm/config/IniReader.h"
 #include "amm/config/InputError.h"
 #include "amm/io/Rawlog.h"
 #include "amm/motion/CActionVelocity.h"
@@ -74,6 +76,7 @@ class Builder
             return;
         }
         Step& s = current(stampOf(o->timestamp));
+        s.observations.push_back({o, record});
         if (auto br = std::dynamic_pointer_cast<mrpt::obs::CObservationBeaconRanges>(o))
         {
             for (const auto& m : br->sensedData)
@@ -99,6 +102,8 @@ class Builder
         }
         else
         {
+            if (const auto* scan = dynamic_cast<const mrpt::obs::CObservation2DRangeScan*>(o.get()))
+                checkScan(*scan, record);
             s.other.push_back(o);
             ++usable_;
         }
@@ -111,12 +116,24 @@ class Builder
                                          "mrpt::obs::CActionRobotMovement2D or CObservationOdometry)");
         if (usable_ == 0)
             throw InputError(path_ + ": no usable observations (expected CObservationBeaconRanges, "
-                                         "CObservationBearingRange or side-scan sonar blocks)");
+                                         "CObservationBearingRange, laser scans or side-scan sonar blocks)");
         ds_.source = path_;
         return std::move(ds_);
     }
 
    private:
+    /// A laser scan's ranges must be finite and >= 0 (MRPT's likelihoods and
+    /// ray tracing take them as distances; a NaN would poison every particle).
+    void checkScan(const mrpt::obs::CObservation2DRangeScan& scan, size_t record) const
+    {
+        for (size_t i = 0; i < scan.getScanSize(); ++i)
+        {
+            const float r = scan.getScanRange(i);
+            if (!std::isfinite(r) || r < 0)
+                fail(record, "CObservation2DRangeScan '" + scan.sensorLabel + "' ray " + std::to_string(i) +
+                                 ": range = " + config::formatDouble(r) + ": must be finite and >= 0");
+        }
+    }
     [[noreturn]] void fail(size_t record, const std::string& what) const
     {
         throw InputError(path_ + ": record " + std::to_string(record) + ": " + what);

@@ -5,6 +5,7 @@
 #include <mrpt/io/CMemoryStream.h>
 #include <mrpt/obs/CActionCollection.h>
 #include <mrpt/obs/CActionRobotMovement2D.h>
+#include <mrpt/obs/CObservation2DRangeScan.h>
 #include <mrpt/obs/CObservationOdometry.h>
 #include <mrpt/obs/CObservationBeaconRanges.h>
 #include <mrpt/obs/CSensoryFrame.h>
@@ -335,4 +336,72 @@ TEST(Dataset, ControlOfRefusesTheOtherModelsStepNamingStepAndModel)
     EXPECT_NE(f.find("odometry motion input"), std::string::npos) << f;
     EXPECT_NE(f.find("model = odometry"), std::string::npos) << f;
     EXPECT_NE(f.find("velocity"), std::string::npos) << f;
+}
+
+namespace
+{
+/// Rawlog bytes: `steps` × (odometry action, one 5-ray laser scan); ray 2 of
+/// record `bad_record` has range `bad`.
+std::string laserRawlogBytes(int steps, size_t bad_record = 999, float bad = 0)
+{
+    mrpt::io::CMemoryStream mem;
+    auto ar = mrpt::serialization::archiveFrom(mem);
+    size_t record = 0;
+    for (int k = 1; k <= steps; ++k)
+    {
+        mrpt::obs::CActionCollection acts;
+        mrpt::obs::CActionRobotMovement2D odo;
+        odo.computeFromOdometry(mrpt::poses::CPose2D(0.1, 0, 0.01), {});
+        odo.timestamp = mrpt::Clock::fromDouble(k);
+        acts.insert(odo);
+        ar << acts;
+        ++record;
+        mrpt::obs::CSensoryFrame sf;
+        auto scan = mrpt::obs::CObservation2DRangeScan::Create();
+        scan->sensorLabel = "LASER";
+        scan->timestamp = mrpt::Clock::fromDouble(k);
+        scan->resizeScan(5);
+        for (size_t i = 0; i < 5; ++i) scan->setScanRange(i, record == bad_record && i == 2 ? bad : 1.5f);
+        for (size_t i = 0; i < 5; ++i) scan->setScanRangeValidity(i, true);
+        sf.insert(scan);
+        ar << sf;
+        ++record;
+    }
+    return std::string(static_cast<const char*>(mem.getRawBufferData()), mem.getTotalBytesCount());
+}
+}  // namespace
+
+TEST(Dataset, LaserScansAreKeptAsMrptObjectsWithTheirRecord)
+{
+    const auto ds = amm::data::loadRawlog(writeTemp("laser.rawlog", laserRawlogBytes(3)));
+    ASSERT_EQ(ds.steps.size(), 3u);
+    for (size_t k = 0; k < 3; ++k)
+    {
+        ASSERT_EQ(ds.steps[k].observations.size(), 1u);
+        EXPECT_EQ(ds.steps[k].observations[0].record, 2 * k + 1);
+        const auto* scan = dynamic_cast<const mrpt::obs::CObservation2DRangeScan*>(ds.steps[k].observations[0].obs.get());
+        ASSERT_NE(scan, nullptr);
+        EXPECT_EQ(scan->sensorLabel, "LASER");
+        EXPECT_EQ(scan->getScanSize(), 5u);
+    }
+}
+
+TEST(Dataset, BeaconRangesAreAlsoKeptAsMrptObjects)
+{
+    const auto ds = amm::data::loadRawlog(writeTemp("ranges_obj.rawlog", rawlogBytes(2)));
+    ASSERT_EQ(ds.steps[0].observations.size(), 1u);
+    EXPECT_NE(dynamic_cast<const mrpt::obs::CObservationBeaconRanges*>(ds.steps[0].observations[0].obs.get()), nullptr);
+    EXPECT_EQ(ds.steps[0].ranges.size(), 1u);
+}
+
+TEST(Dataset, NanOrNegativeLaserRangesAreAnInputErrorNamingTheRecordAndRay)
+{
+    EXPECT_NE(errorOf(writeTemp("nanscan.rawlog", laserRawlogBytes(3, 3, NAN)))
+                  .find("record 3: CObservation2DRangeScan 'LASER' ray 2: range = nan: must be finite and >= 0"),
+              std::string::npos);
+    EXPECT_NE(errorOf(writeTemp("negscan.rawlog", laserRawlogBytes(3, 5, -0.5f)))
+                  .find("record 5: CObservation2DRangeScan 'LASER' ray 2: range = -0.5: must be finite and >= 0"),
+              std::string::npos);
+    EXPECT_NE(errorOf(writeTemp("infscan.rawlog", laserRawlogBytes(2, 1, INFINITY))).find("ray 2: range = inf"),
+              std::string::npos);
 }

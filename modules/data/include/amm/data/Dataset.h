@@ -37,6 +37,14 @@ struct BearingRangeMeasurement
     double yaw_rad = 0;  ///< bearing in the sensor frame
 };
 
+/// An observation as an MRPT object, with the rawlog record it came from (for
+/// messages); what sensor models over MRPT's maps score (sensors::MetricMapSensor).
+struct MrptObservation
+{
+    std::shared_ptr<const mrpt::obs::CObservation> obs;
+    size_t record = 0;  ///< index of the rawlog object (sensory frame or observation) that held it
+};
+
 /// The motion input of a step: none (observations before the first action),
 /// a velocity command (amm::CActionVelocity) or an odometry increment
 /// (CActionRobotMovement2D, or successive CObservationOdometry readings).
@@ -56,8 +64,14 @@ struct Step
     std::vector<RangeMeasurement> ranges;
     double range_std_m = 0;  ///< sensor's stated std, 0 if unknown
     std::vector<BearingRangeMeasurement> bearings;
-    /// Other observations (e.g. side-scan sonar blocks), kept as MRPT objects.
+    /// Other observations (e.g. side-scan sonar blocks, laser scans), kept as MRPT objects.
     std::vector<std::shared_ptr<mrpt::obs::CObservation>> other;
+    /// Every observation of the step as an MRPT object (the ranges and
+    /// bearings above included; odometry readings are the motion input),
+    /// in rawlog order. Laser scans are checked on load: every range finite
+    /// and >= 0. Steps built in code fill it where they have MRPT objects
+    /// (the laser world does; the thesis world does not).
+    std::vector<MrptObservation> observations;
 };
 
 struct Dataset
