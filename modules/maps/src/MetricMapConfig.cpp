@@ -137,6 +137,14 @@ void checkGrid(const config::IniReader& ini, const std::string& prefix, const Gr
     lik.that(m >= Grid::lmMeanInformation && m <= Grid::lmConsensusOWA, "likelihoodMethod", std::to_string(m),
              "must be one of 0 … 6 or lmMeanInformation, lmRayTracing, lmConsensus, lmCellsDifference, "
              "lmLikelihoodField_Thrun, lmLikelihoodField_II, lmConsensusOWA");
+    // MRPT 2.5.8's consensus methods are broken: lmConsensus reads cells
+    // outside the grid for scan points outside it (a segfault in our tests),
+    // lmConsensusOWA returns a constant for every laser scan and throws for
+    // anything else.
+    lik.that(m != Grid::lmConsensus && m != Grid::lmConsensusOWA, "likelihoodMethod", ini.raw(prefix + "_likelihoodOpts", "likelihoodMethod"),
+             "the consensus methods are broken in MRPT 2.5.8 (lmConsensus reads outside the grid, lmConsensusOWA "
+             "ignores laser scans): use lmLikelihoodField_Thrun, lmLikelihoodField_II, lmRayTracing, "
+             "lmMeanInformation or lmCellsDifference");
     lik.range("LF_stdHit", static_cast<double>(L.LF_stdHit), Bounds::gt(0));
     lik.range("LF_zHit", static_cast<double>(L.LF_zHit), Bounds::closed(0, 1));
     lik.range("LF_zRandom", static_cast<double>(L.LF_zRandom), Bounds::closed(0, 1));
@@ -150,7 +158,6 @@ void checkGrid(const config::IniReader& ini, const std::string& prefix, const Gr
     lik.range("rayTracing_stdHit", static_cast<double>(L.rayTracing_stdHit), Bounds::gt(0));
     lik.range("consensus_takeEachRange", static_cast<long long>(L.consensus_takeEachRange), 1, 1000000);
     lik.range("consensus_pow", static_cast<double>(L.consensus_pow), Bounds::gt(0));
-    lik.that(m != Grid::lmConsensusOWA || !L.OWA_weights.empty(), "OWA_weights", "", "lmConsensusOWA needs weights");
     const config::FieldCheck ins(ini.name(), prefix + "_insertOpts", &ini);
     ins.range("maxDistanceInsertion", static_cast<double>(d.insertionOpts.maxDistanceInsertion), Bounds::gt(0));
     ins.range("maxOccupancyUpdateCertainty", static_cast<double>(d.insertionOpts.maxOccupancyUpdateCertainty),

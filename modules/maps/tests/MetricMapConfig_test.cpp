@@ -88,6 +88,8 @@ TEST(MetricMapConfig, EveryLikelihoodMethodByNumberOrName)
                                                                           {"1", 1},
                                                                           {"lmRayTracing", 1},
                                                                           {"lmLikelihoodField_II", 5},
+                                                                          {"lmMeanInformation", 0},
+                                                                          {"lmCellsDifference", 3},
                                                                           {"4", 4}})
     {
         IniReader ini = IniReader::fromText(std::string(kGrid) + "[metric_map]\n", "t.ini");
@@ -131,6 +133,9 @@ TEST(MetricMapConfig, ValuesOutsideTheirDomainAreRefused)
         {"MetricMap_occupancyGrid_00_likelihoodOpts.LF_decimation=0", "LF_decimation = 0: must be >= 1"},
         {"MetricMap_occupancyGrid_00_likelihoodOpts.LF_zHit=1.5", "LF_zHit = 1.5: must be in [0, 1]"},
         {"MetricMap_occupancyGrid_00_likelihoodOpts.likelihoodMethod=9", "likelihoodMethod = 9: must be one of"},
+        {"MetricMap_occupancyGrid_00_likelihoodOpts.likelihoodMethod=lmConsensus",
+         "likelihoodMethod = lmConsensus: the consensus methods are broken in MRPT 2.5.8"},
+        {"MetricMap_occupancyGrid_00_likelihoodOpts.likelihoodMethod=6", "likelihoodMethod = 6: the consensus methods"},
         {"MetricMap_occupancyGrid_00_creationOpts.resolution=-1", "resolution = -1: must be > 0"},
         {"MetricMap.occupancyGrid_count=x", "[MetricMap] occupancyGrid_count = x: expected an integer"},
         {"MetricMap.occupancyGrid_count=0", "[MetricMap]: creates no map"},
