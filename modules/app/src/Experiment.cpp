@@ -181,7 +181,7 @@ nlohmann::json runSeed(const ProjectConfig& cfg, const ExperimentOptions& opt, u
     std::map<Mode, RunTrace> runs;
     for (Mode m : {Mode::Static, Mode::Adaptive, Mode::Oracle})
     {
-        RunTrace r = runFilter<motion::VelocityModel>(cfg, sim.dataset, sim.map, seed, m, start, &oracle, features);
+        RunTrace r = runFilter<motion::VelocityModel>(cfg, sim.dataset, RunMaps{sim.map, {}}, seed, m, start, &oracle, features);
         const std::string mn = modeName(m);
         js["modes"][mn] = errorJson(r, truth, afterFrom, T, mn, agg);
         js["modes"][mn]["wall_seconds"] = r.wall_seconds;

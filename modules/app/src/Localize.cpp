@@ -119,7 +119,7 @@ void recordParams(RunTrace& run, const Noise& n)
 }  // namespace
 
 template <class Motion>
-RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const io::BeaconMap& map, uint64_t seed,
+RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const RunMaps& maps, uint64_t seed,
                    Mode mode, const typename Motion::Noise& noise,
                    const std::vector<typename Motion::Noise>* true_params, std::shared_ptr<sonar::FeatureCache> features)
 {
@@ -130,7 +130,7 @@ RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const io::
     filter::FilterConfig fc = cfg.filter;
     fc.keep_history = mode == Mode::Adaptive;  // only EM needs the smoother's history
     filter::ParticleFilter<Motion> pf(fc, noise, seed);
-    StepSensors sensors(cfg, map, std::move(features));
+    StepSensors sensors(cfg, maps, std::move(features));
     Adapter<Motion> adapter(cfg, seed, mode);
     pf.initialize();
     RunTrace run;
@@ -147,6 +147,7 @@ RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const io::
     run.log_evidence = pf.logEvidence();
     run.rejected_observations = pf.rejectedObservations() + sensors.rejected();
     run.unknown_beacon_measurements = sensors.unknownIds();
+    run.map_observations = sensors.mapObservations();
     if (const auto* lm = sensors.landmarks())
     {
         run.sonar_keypoints = lm->keypoints();
@@ -157,15 +158,15 @@ RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const io::
     return run;
 }
 
-template RunTrace runFilter<motion::VelocityModel>(const ProjectConfig&, const data::Dataset&, const io::BeaconMap&,
+template RunTrace runFilter<motion::VelocityModel>(const ProjectConfig&, const data::Dataset&, const RunMaps&,
                                                    uint64_t, Mode, const motion::VelocityNoise&,
                                                    const std::vector<motion::VelocityNoise>*,
                                                    std::shared_ptr<sonar::FeatureCache>);
-template RunTrace runFilter<motion::OdometryModel>(const ProjectConfig&, const data::Dataset&, const io::BeaconMap&,
+template RunTrace runFilter<motion::OdometryModel>(const ProjectConfig&, const data::Dataset&, const RunMaps&,
                                                    uint64_t, Mode, const motion::OdometryNoise&,
                                                    const std::vector<motion::OdometryNoise>*,
                                                    std::shared_ptr<sonar::FeatureCache>);
-template RunTrace runFilter<MrptOdometryModel>(const ProjectConfig&, const data::Dataset&, const io::BeaconMap&,
+template RunTrace runFilter<MrptOdometryModel>(const ProjectConfig&, const data::Dataset&, const RunMaps&,
                                                uint64_t, Mode, const MrptOdometryNoise&,
                                                const std::vector<MrptOdometryNoise>*,
                                                std::shared_ptr<sonar::FeatureCache>);
@@ -200,6 +201,11 @@ nlohmann::json localizeSummary(const RawlogRun& in, Mode mode, const RunTrace& r
                      {"unknown_beacon_measurements", run.unknown_beacon_measurements},
                      {"em_failed_updates", run.em_failed_updates}};
     if (in.cfg.sonar_landmarks) j["sonar"] = sonarJson(run);
+    if (in.map.metric)
+        j["metric_map"] = {{"file", in.map.metric->source()},
+                           {"maps", in.map.metric->describe()},
+                           {"likelihood", in.cfg.metric_map->describe()},
+                           {"scored_observations", run.map_observations}};
     j["versions"] = versionsJson();
     return j;
 }
@@ -208,7 +214,9 @@ nlohmann::json localizeSummary(const RawlogRun& in, Mode mode, const RunTrace& r
 nlohmann::json localize(const RawlogRun& in, Mode mode, const std::string& true_params_file, io::OutputDir& out)
 {
     const auto& cfg = in.cfg;
-    log::info(std::to_string(in.ds.steps.size()) + " steps, " + std::to_string(in.map.beacons.size()) + " beacons, " +
+    log::info(std::to_string(in.ds.steps.size()) + " steps, " +
+              (in.map.metric ? "MRPT's maps (" + in.map.metric->describe() + "), "
+                             : std::to_string(in.map.beacons.beacons.size()) + " beacons, ") +
               (cfg.sonar_landmarks ? "sonar landmarks, " : "") + std::to_string(cfg.filter.particles) + " particles");
     const std::string trueParamsFile =
         !true_params_file.empty() ? true_params_file

@@ -4,6 +4,7 @@
 
 #include "amm/config/IniReader.h"
 #include "amm/config/InputError.h"
+#include "amm/core/Log.h"
 #include "amm/io/MrptText.h"
 
 namespace fs = std::filesystem;
@@ -79,15 +80,25 @@ ProjectConfig loadProjectConfig(const std::string& path, const std::vector<std::
         c.sonar_landmarks = lc;
     }
     c.sonar_processing.fromIni(ini);
-    if (ini.hasSection(io::BeaconMap::kSection))
+    if (ini.hasSection(maps::MetricMapConfig::kMrptSection) || ini.hasSection(maps::MetricMapConfig::kSection))
     {
-        io::BeaconMap m;
-        m.fromIni(ini);
-        c.inline_map = m;
+        // MRPT's own maps: every MetricMap* section is MRPT's (read by MRPT).
+        maps::MetricMapConfig mc;
+        mc.fromIni(ini);
+        c.metric_map = mc;
     }
-    // MRPT map options that pf-localization configs carry beside the beacons.
-    ini.claimSectionPrefix("MetricMap_landmarksMap_00_likelihoodOpts");
-    ini.claimSectionPrefix("MetricMap_landmarksMap_00_insertOpts");
+    else
+    {
+        if (ini.hasSection(io::BeaconMap::kSection))
+        {
+            io::BeaconMap m;
+            m.fromIni(ini);
+            c.inline_map = m;
+        }
+        // MRPT map options that pf-localization configs carry beside the beacons.
+        ini.claimSectionPrefix("MetricMap_landmarksMap_00_likelihoodOpts");
+        ini.claimSectionPrefix("MetricMap_landmarksMap_00_insertOpts");
+    }
     // MRPT's odometry-noise sections amm-calibrate writes beside [motion]
     // (learned_motion.ini), so that file can be pasted whole.
     ini.claimSectionPrefix("DummyOdometryParams");
@@ -110,35 +121,75 @@ std::string ProjectConfig::effectiveIni(uint64_t seed) const
     mstep.toIni(w);
     localize.toIni(w);
     if (inline_map) inline_map->toIni(w);
+    if (metric_map) metric_map->toIni(w);
     if (sonar) sonar->toIni(w);
     if (sonar_landmarks) sonar_landmarks->toIni(w);
     if (sonar || sonar_landmarks) sonar_processing.toIni(w);
     return "# Effective configuration of this run (defaults included)\n\n" + w.str();
 }
 
-io::BeaconMap loadMap(const ProjectConfig& cfg, const std::string& explicit_file, const std::string& rawlog)
+namespace
 {
-    auto fromFile = [](const std::string& f) {
-        if (fs::path(f).extension() != ".ini") return io::readLandmarkMap(f);
-        config::IniReader ini(f);
-        io::BeaconMap m;
-        m.fromIni(ini);
-        ini.claimSectionPrefix("");  // a map file may carry other MRPT sections
-        return m;
-    };
-    if (!explicit_file.empty()) return fromFile(explicit_file);
-    if (!cfg.localize.map_file.empty())
+/// A map file named in the configuration is relative to the configuration's folder.
+std::string configRelative(const ProjectConfig& cfg, const std::string& f)
+{
+    fs::path p = f;
+    if (p.is_relative()) p = fs::path(cfg.path).parent_path() / p;
+    return p.string();
+}
+
+std::shared_ptr<const maps::MetricMap> loadMetricMap(const ProjectConfig& cfg, const std::string& explicit_file,
+                                                     const std::string& rawlog)
+{
+    std::string file = explicit_file;
+    if (file.empty() && !cfg.localize.map_file.empty()) file = configRelative(cfg, cfg.localize.map_file);
+    for (const char* beside : {"map.gridmap.gz", "map.simplemap.gz"})
+        if (file.empty() && !rawlog.empty() && fs::exists(fs::path(rawlog).parent_path() / beside))
+            file = (fs::path(rawlog).parent_path() / beside).string();
+    if (file.empty())
+        throw InputError(cfg.path + ": [" + std::string(maps::MetricMapConfig::kMrptSection) +
+                         "] is configured but no map file is given: --map FILE or [localize] map_file (a .simplemap, "
+                         ".gridmap, ROS .yaml or image), or map.gridmap.gz beside the rawlog");
+    auto m = maps::MetricMap::load(*cfg.metric_map, file);
+    log::info("map " + file + ": " + m->describe() + "; scored with " + cfg.metric_map->describe());
+    return m;
+}
+
+io::BeaconMap beaconMapFromFile(const ProjectConfig& cfg, const std::string& f)
+{
+    if (maps::mapFileKind(f) != maps::MapFileKind::Unknown)
+        throw InputError(f + ": a " + std::string(maps::mapFileKindName(maps::mapFileKind(f))) +
+                         " map needs MRPT's map sections: add [" + maps::MetricMapConfig::kMrptSection +
+                         "] (e.g. the [MetricMap*] sections of a pf-localization INI) to " + cfg.path);
+    if (fs::path(f).extension() != ".ini") return io::readLandmarkMap(f);
+    config::IniReader ini(f);
+    io::BeaconMap m;
+    m.fromIni(ini);
+    ini.claimSectionPrefix("");  // a map file may carry other MRPT sections
+    return m;
+}
+}  // namespace
+
+RunMaps loadMap(const ProjectConfig& cfg, const std::string& explicit_file, const std::string& rawlog)
+{
+    RunMaps r;
+    if (cfg.metric_map)
     {
-        fs::path p = cfg.localize.map_file;
-        if (p.is_relative()) p = fs::path(cfg.path).parent_path() / p;
-        return fromFile(p.string());
+        r.metric = loadMetricMap(cfg, explicit_file, rawlog);
+        return r;
     }
-    if (cfg.inline_map) return *cfg.inline_map;
-    const fs::path beside = fs::path(rawlog).parent_path() / "map.ini";
-    if (!rawlog.empty() && fs::exists(beside)) return fromFile(beside.string());
-    if (cfg.sonar_landmarks) return io::BeaconMap{};  // sonar landmarks alone
-    throw InputError(cfg.path + ": no landmark map: give --map FILE, [localize] map_file, a [" +
+    if (!explicit_file.empty())
+        r.beacons = beaconMapFromFile(cfg, explicit_file);
+    else if (!cfg.localize.map_file.empty())
+        r.beacons = beaconMapFromFile(cfg, configRelative(cfg, cfg.localize.map_file));
+    else if (cfg.inline_map)
+        r.beacons = *cfg.inline_map;
+    else if (const fs::path beside = fs::path(rawlog).parent_path() / "map.ini"; !rawlog.empty() && fs::exists(beside))
+        r.beacons = beaconMapFromFile(cfg, beside.string());
+    else if (!cfg.sonar_landmarks)  // sonar landmarks alone need no map
+        throw InputError(cfg.path + ": no landmark map: give --map FILE, [localize] map_file, a [" +
                          std::string(io::BeaconMap::kSection) + "] section, or a map.ini beside the rawlog");
+    return r;
 }
 
 }  // namespace amm::app

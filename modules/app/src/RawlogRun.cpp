@@ -4,6 +4,7 @@
 #include <limits>
 
 #include "amm/app/Localize.h"
+#include "amm/app/StepSensors.h"
 #include "amm/io/MrptText.h"
 #include "amm/core/Math.h"
 
@@ -14,7 +15,7 @@ std::vector<OptionSpec> rawlogRunOptions()
     return {{"rawlog", true, false, "input rawlog (required)"},
             {"out", true, false, "output folder (required)"},
             {"ground-truth", true, false, "trajectory to compare with: TUM or an MRPT ground-truth text file"},
-            {"map", true, false, "landmark map: MRPT INI (.ini) or landmark text file"},
+            {"map", true, false, "map: beacons (MRPT INI .ini or landmark text file), or with [MetricMap] a .simplemap(.gz), .gridmap(.gz), ROS .yaml or image"},
             {"seed", true, false, "random seed (default: [simulation] seed)"},
             {"set", true, true, "override an INI key: SECTION.KEY=VALUE"}};
 }
@@ -28,7 +29,11 @@ RawlogRun loadRawlogRun(const Cli& cli)
     cli.require("out");
     r.seed = static_cast<uint64_t>(
         cli.getInt("seed", static_cast<long long>(r.cfg.sim.seed), 0, std::numeric_limits<long long>::max()));
+    // The data first: a laser rawlog without MRPT's map sections is named as such.
+    r.ds = data::loadRawlog(r.rawlog);
+    if (!r.cfg.metric_map) StepSensors::checkCoverage(r.cfg, {}, r.ds);
     r.map = loadMap(r.cfg, cli.get("map").value_or(""), r.rawlog);
+    StepSensors::checkCoverage(r.cfg, r.map, r.ds);
     r.truth_file = cli.get("ground-truth");
     if (r.truth_file)
     {
@@ -52,7 +57,6 @@ RawlogRun loadRawlogRun(const Cli& cli)
             p.yaw = motion::wrapToPi(p.yaw + L.truth_origin_yaw_deg * kDegToRad);
         }
     }
-    r.ds = data::loadRawlog(r.rawlog);
     return r;
 }
 

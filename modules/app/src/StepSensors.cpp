@@ -1,16 +1,31 @@
 #include "amm/app/StepSensors.h"
 
+#include <mrpt/obs/CObservation.h>
+#include <mrpt/obs/CObservation2DRangeScan.h>
+#include <mrpt/obs/CObservation3DRangeScan.h>
+#include <mrpt/obs/CObservationBeaconRanges.h>
+#include <mrpt/obs/CObservationBearingRange.h>
+#include <mrpt/obs/CObservationPointCloud.h>
+#include <mrpt/obs/CObservationRange.h>
+
+#include "amm/config/InputError.h"
+#include "amm/sonar/CObservationSideScan.h"
+
 namespace amm::app
 {
-StepSensors::StepSensors(const ProjectConfig& cfg, const io::BeaconMap& map,
-                         std::shared_ptr<sonar::FeatureCache> features)
+StepSensors::StepSensors(const ProjectConfig& cfg, const RunMaps& maps, std::shared_ptr<sonar::FeatureCache> features)
 {
-    if (!map.beacons.empty())
+    if (!maps.beacons.beacons.empty())
     {
-        ranges_.emplace(map, cfg.sensors);
-        bearings_.emplace(map, cfg.sensors);
+        ranges_.emplace(maps.beacons, cfg.sensors);
+        bearings_.emplace(maps.beacons, cfg.sensors);
         all_.push_back(&*ranges_);
         all_.push_back(&*bearings_);
+    }
+    if (maps.metric)
+    {
+        metric_.emplace(maps.metric);
+        all_.push_back(&*metric_);
     }
     if (cfg.sonar_landmarks)
     {
@@ -24,6 +39,7 @@ const std::vector<filter::SensorModel*>& StepSensors::bind(const data::Step& s)
 {
     if (ranges_) ranges_->setObservation(s.ranges, s.range_std_m);
     if (bearings_) bearings_->setObservation(s.bearings);
+    if (metric_) metric_->setObservation(s.observations);
     if (landmarks_)
     {
         // The DVL's velocities place each keypoint on the arc of its ping time
@@ -32,6 +48,64 @@ const std::vector<filter::SensorModel*>& StepSensors::bind(const data::Step& s)
         landmarks_->setObservation(s.t, u ? *u : motion::VelocityControl{}, s.other);
     }
     return all_;
+}
+
+namespace
+{
+/// Observations only MRPT's maps weigh with (laser and other range scanners).
+bool isScan(const mrpt::obs::CObservation& o)
+{
+    return dynamic_cast<const mrpt::obs::CObservation2DRangeScan*>(&o) ||
+           dynamic_cast<const mrpt::obs::CObservation3DRangeScan*>(&o) ||
+           dynamic_cast<const mrpt::obs::CObservationPointCloud*>(&o) ||
+           dynamic_cast<const mrpt::obs::CObservationRange*>(&o);
+}
+
+/// What our own models take without MRPT's maps.
+bool ourModelsTake(const ProjectConfig& cfg, const RunMaps& maps, const mrpt::obs::CObservation& o)
+{
+    const bool beacon = dynamic_cast<const mrpt::obs::CObservationBeaconRanges*>(&o) ||
+                        dynamic_cast<const mrpt::obs::CObservationBearingRange*>(&o);
+    return (beacon && !maps.beacons.beacons.empty()) ||
+           (cfg.sonar_landmarks && dynamic_cast<const amm::CObservationSideScan*>(&o));
+}
+
+std::string labels(const std::vector<std::string>& v)
+{
+    std::string s;
+    for (const auto& l : v) s += (s.empty() ? "" : " ") + l;
+    return s;
+}
+}  // namespace
+
+void StepSensors::checkCoverage(const ProjectConfig& cfg, const RunMaps& maps, const data::Dataset& ds)
+{
+    for (const auto& step : ds.steps)
+        for (const auto& [obs, record] : step.observations)
+        {
+            const std::string what = ds.source + ": record " + std::to_string(record) + ": " +
+                                     obs->GetRuntimeClass()->className + " '" + obs->sensorLabel + "': ";
+            if (!cfg.metric_map)
+            {
+                if (isScan(*obs))
+                    throw InputError(what + "no map is configured for it: add MRPT's [" +
+                                     std::string(maps::MetricMapConfig::kMrptSection) +
+                                     "] sections (those of your pf-localization INI) to " + cfg.path +
+                                     " and give the map with --map (.simplemap, .gridmap, image)");
+                continue;
+            }
+            const auto& mc = *cfg.metric_map;
+            if (mc.ignores(obs->sensorLabel)) continue;
+            const bool mapScores = maps.metric && maps.metric->canScore(*obs);
+            if (mapScores && !mc.scores(obs->sensorLabel))
+                throw InputError(what + "sensor label not covered by [" + std::string(maps::MetricMapConfig::kSection) +
+                                 "] sensor_labels = " + labels(mc.sensor_labels) +
+                                 " (add it there, or to ignore_labels to leave it out)");
+            if (!mapScores && !ourModelsTake(cfg, maps, *obs))
+                throw InputError(what + "no map of [" + std::string(maps::MetricMapConfig::kMrptSection) + "] (" +
+                                 mc.describe() + ") scores it; list its label in [" + maps::MetricMapConfig::kSection +
+                                 "] ignore_labels to leave it out");
+        }
 }
 
 size_t StepSensors::rejected() const

@@ -76,6 +76,7 @@ class Builder
             return;
         }
         Step& s = current(stampOf(o->timestamp));
+        if (s.t == 0) s.t = stampOf(o->timestamp);  // an action without a timestamp: the observations' time
         s.observations.push_back({o, record});
         if (auto br = std::dynamic_pointer_cast<mrpt::obs::CObservationBeaconRanges>(o))
         {

@@ -40,6 +40,8 @@ struct RunTrace
     /// With [sonar_landmarks]: keypoints seen, keypoints associated with a
     /// stored landmark, landmarks in the map at the end.
     size_t sonar_keypoints = 0, sonar_matched = 0, sonar_landmarks = 0;
+    /// With [MetricMap]: observations MRPT's maps weighed with.
+    size_t map_observations = 0;
 };
 
 enum class Mode
@@ -53,12 +55,12 @@ Mode parseMode(const std::string& s);  ///< throws InputError
 
 /// Runs the filter with motion model `Motion` over `ds` in `mode`, starting
 /// from `noise`. Oracle mode needs `true_params` (one per step). The sensors
-/// are those of StepSensors (beacons of `map`; with [sonar_landmarks] the
+/// are those of StepSensors (beacons and MRPT's maps of `maps`; with [sonar_landmarks] the
 /// side-scan landmark map, `features` shared by the runs over one dataset so
 /// SIFT runs once per block). Instantiated for motion::VelocityModel,
 /// motion::OdometryModel and app::MrptOdometryModel (static mode only).
 template <class Motion>
-RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const io::BeaconMap& map, uint64_t seed,
+RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const RunMaps& maps, uint64_t seed,
                    Mode mode, const typename Motion::Noise& noise,
                    const std::vector<typename Motion::Noise>* true_params = nullptr,
                    std::shared_ptr<sonar::FeatureCache> features = {});

@@ -14,6 +14,8 @@
 #include "amm/filter/BackwardSmoother.h"
 #include "amm/filter/FilterConfig.h"
 #include "amm/io/BeaconMap.h"
+#include "amm/maps/MetricMap.h"
+#include "amm/maps/MetricMapConfig.h"
 #include "amm/motion/MotionConfig.h"
 #include "amm/sensors/RangeSensors.h"
 #include "amm/sim/SimConfig.h"
@@ -58,8 +60,14 @@ struct ProjectConfig
     em::EmConfig em;
     em::MStepOptions mstep;
     LocalizeConfig localize;
-    /// Map given inside the configuration ([MetricMap_landmarksMap_00_creationOpts]).
+    /// Map given inside the configuration ([MetricMap_landmarksMap_00_creationOpts]),
+    /// read as our beacon map when the configuration has no [MetricMap].
     std::optional<io::BeaconMap> inline_map;
+    /// [MetricMap] (MRPT's, e.g. pf-localization's) and [metric_map]: the
+    /// observations MRPT's maps score weigh the particles
+    /// (sensors::MetricMapSensor); present only when the configuration has
+    /// either section. The map file then comes from --map or [localize] map_file.
+    std::optional<maps::MetricMapConfig> metric_map;
     /// [sonar]: simulated side-scan sonar and DVL (amm-simulate, amm-experiment);
     /// present only when the configuration has the section.
     std::optional<sonar::SonarSimConfig> sonar;
@@ -78,13 +86,26 @@ struct ProjectConfig
 /// Throws InputError naming file, section, key, value and expectation.
 ProjectConfig loadProjectConfig(const std::string& path, const std::vector<std::string>& overrides);
 
-/// Loads the beacon map of a run: `explicit_file` if given, else
+/// The maps of a run: beacons for our range and range-bearing models, and
+/// MRPT's metric maps ([MetricMap] filled from a map file) for everything MRPT
+/// scores.
+struct RunMaps
+{
+    io::BeaconMap beacons;
+    std::shared_ptr<const maps::MetricMap> metric;  ///< null without [MetricMap]
+};
+
+/// Loads the maps of a run. With [MetricMap]: MRPT's maps filled from
+/// `explicit_file`, else [localize] map_file, else map.gridmap.gz or
+/// map.simplemap.gz beside `rawlog` (what amm-simulate writes for a laser
+/// world). Otherwise the beacon map: `explicit_file` if given, else
 /// [localize] map_file, else the configuration's own map section, else map.ini
 /// beside `rawlog`. A file ending in .ini is read for MRPT's map section; any
 /// other as a landmark text file (io::readLandmarkMap: MRPT's CBeaconMap /
-/// CLandmarksMap text, or ID x y z). Throws InputError if none is found or
-/// it is invalid, unless the configuration has [sonar_landmarks]: then the
-/// map is empty when none is given.
-io::BeaconMap loadMap(const ProjectConfig& cfg, const std::string& explicit_file, const std::string& rawlog);
+/// CLandmarksMap text, or ID x y z); a grid or simplemap file without
+/// [MetricMap] is refused. Throws InputError if none is found or it is
+/// invalid, unless the configuration has [sonar_landmarks]: then the map is
+/// empty when none is given.
+RunMaps loadMap(const ProjectConfig& cfg, const std::string& explicit_file, const std::string& rawlog);
 
 }  // namespace amm::app

@@ -22,7 +22,7 @@ struct RawlogRun
     ProjectConfig cfg;
     std::string rawlog;
     uint64_t seed = 0;
-    io::BeaconMap map;
+    RunMaps map;
     std::optional<std::string> truth_file;
     std::vector<io::TimedPose2> truth_poses;  ///< in the map frame ([localize] truth_origin_*)
     /// truth_poses[i].t is a frame index (see [localize] truth_frame_offset), not a time.

@@ -2,7 +2,8 @@
 // step's observations to them (the one place that knows which observation
 // type goes to which sensor model): ranges to the beacon-range model,
 // range-bearing to the landmark model, side-scan blocks to the sonar
-// landmark map. The filter only sees filter::SensorModel.
+// landmark map, and every observation MRPT's metric maps score (laser scans,
+// …) to the metric-map model. The filter only sees filter::SensorModel.
 #pragma once
 
 #include <memory>
@@ -12,6 +13,7 @@
 #include "amm/app/ProjectConfig.h"
 #include "amm/data/Dataset.h"
 #include "amm/filter/SensorModel.h"
+#include "amm/sensors/MetricMapSensor.h"
 #include "amm/sensors/RangeSensors.h"
 #include "amm/sonar/DynamicLandmarkMap.h"
 
@@ -20,10 +22,20 @@ namespace amm::app
 class StepSensors
 {
    public:
-    /// The beacon models when the map has beacons; the sonar landmark map with
-    /// [sonar_landmarks] (`features` shared between runs over one dataset, so
-    /// SIFT runs once per block; made if null).
-    StepSensors(const ProjectConfig& cfg, const io::BeaconMap& map, std::shared_ptr<sonar::FeatureCache> features = {});
+    /// The beacon models when the map has beacons; the metric-map model with
+    /// MRPT's maps; the sonar landmark map with [sonar_landmarks] (`features`
+    /// shared between runs over one dataset, so SIFT runs once per block; made
+    /// if null).
+    StepSensors(const ProjectConfig& cfg, const RunMaps& maps, std::shared_ptr<sonar::FeatureCache> features = {});
+
+    /// Refuses a dataset with observations no sensor model of the run would
+    /// weigh with: without [MetricMap], laser scans (and the other
+    /// observations only MRPT's maps score); with it, every observation whose
+    /// label [metric_map] does not ignore must be one the maps score, under a
+    /// label sensor_labels covers (beacon ranges and bearings may go to the
+    /// beacon models, side-scan blocks to [sonar_landmarks]). Throws InputError
+    /// "RAWLOG: record K: CLASS 'LABEL': …" naming the key to change.
+    static void checkCoverage(const ProjectConfig& cfg, const RunMaps& maps, const data::Dataset& ds);
 
     /// Hands step s's observations to the sensor models; returns the models to
     /// weigh the particles with (every model, also those without an observation
@@ -34,11 +46,14 @@ class StepSensors
     size_t rejected() const;
     size_t unknownIds() const;
     const sonar::DynamicLandmarkMap* landmarks() const { return landmarks_ ? &*landmarks_ : nullptr; }
+    /// Observations the metric maps weighed with (0 without [MetricMap]).
+    size_t mapObservations() const { return metric_ ? metric_->counts().scored : 0; }
 
    private:
     std::optional<sensors::BeaconRangeSensor> ranges_;
     std::optional<sensors::RangeBearingSensor> bearings_;
     std::optional<sonar::DynamicLandmarkMap> landmarks_;
+    std::optional<sensors::MetricMapSensor> metric_;
     std::vector<filter::SensorModel*> all_;
 };
 
