@@ -4,7 +4,9 @@
 // simulation.rawlog, ground_truth.tum, map.ini, true_params.csv, config.ini
 // (the effective configuration, seed included) and summary.json. With a
 // [sonar] section the rawlog holds a side-scan block per step and the DVL as
-// the velocity input, and no beacon ranges. Outputs
+// the velocity input, and no beacon ranges. With a [laser] section it is the
+// laser world: odometry actions and laser scans on a grid, map.gridmap.gz
+// instead of map.ini, true_params.csv with the odometry noise. Outputs
 // appear only when the whole run succeeded.
 #include <chrono>
 #include <iostream>
@@ -46,6 +48,23 @@ int main(int argc, char** argv)
         if (cli.has("seed"))
             cfg.seed = static_cast<uint64_t>(cli.getInt("seed", 0, 0, std::numeric_limits<long long>::max()));
 
+        if (project.laser)
+        {
+            // The laser world: odometry and scans on a grid ([laser]).
+            const auto map = app::loadLaserWorldMap(project);
+            std::cerr << "amm-simulate: laser world, " << cfg.steps << " steps on " << map->describe() << ", "
+                      << cfg.changes.size() << " changes, seed " << cfg.seed << std::endl;
+            sim::LaserSimStats st;
+            const sim::SimResult result = sim::simulateLaser(cfg, *project.laser, map, cfg.seed, &st);
+            io::OutputDir out(outDir);
+            sim::writeLaserOutputs(cfg, result, *map, out);
+            out.write("config.ini", project.effectiveIni(cfg.seed));
+            const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+            out.write("summary.json", app::laserSimSummary(project, cfg, result, st, *map, wall).dump(2) + "\n");
+            out.commit();
+            std::cerr << "amm-simulate: wrote " << outDir << " (" << st.laps << " laps, " << wall << " s)" << std::endl;
+            return 0;
+        }
         std::cerr << "amm-simulate: " << cfg.steps << " steps, " << cfg.numLandmarks() << " beacons, "
                   << cfg.changes.size() << " changes, seed " << cfg.seed << std::endl;
         sim::SimResult result = sim::simulate(cfg, cfg.seed);

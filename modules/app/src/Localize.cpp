@@ -389,6 +389,25 @@ std::string formatTrajectory(const RunTrace& run)
 
 nlohmann::json versionsJson() { return {{"mrpt", MRPT_version_str}, {"amm", sim::projectVersion()}}; }
 
+nlohmann::json laserSimSummary(const ProjectConfig& project, const sim::SimConfig& cfg, const sim::SimResult& r,
+                               const sim::LaserSimStats& st, const maps::MetricMap& map, double wall_seconds)
+{
+    nlohmann::json j = sim::summaryJson(cfg, r, wall_seconds);
+    j.erase("landmarks");
+    j["outputs"] = {"simulation.rawlog", "ground_truth.tum", "map.gridmap.gz", "true_params.csv", "config.ini"};
+    j["true_motion"] = {{"model", "odometry"}};
+    for (const auto& n : motion::OdometryNoise::names().all())
+        j["true_motion"][n] = motion::parameter(cfg.true_odometry, motion::OdometryNoise::names(), n);
+    j["laser"] = {{"scans", st.scans},
+                  {"rays", st.rays},
+                  {"valid_rays", st.valid_rays},
+                  {"laps", st.laps},
+                  {"off_free_steps", st.off_free},
+                  {"map", map.describe()},
+                  {"sensor_label", project.laser->sensor_label}};
+    return j;
+}
+
 nlohmann::json sonarJson(const RunTrace& run)
 {
     return {{"keypoints", run.sonar_keypoints}, {"matched", run.sonar_matched}, {"landmarks", run.sonar_landmarks}};

@@ -80,6 +80,18 @@ ProjectConfig loadProjectConfig(const std::string& path, const std::vector<std::
         c.sonar_landmarks = lc;
     }
     c.sonar_processing.fromIni(ini);
+    if (ini.hasSection(sim::LaserWorldConfig::kSection))
+    {
+        sim::LaserWorldConfig lc;
+        lc.fromIni(ini);
+        if (!c.sim.odometryTruth())
+            throw InputError(path + ": [laser] needs [true_motion] model = odometry (the laser world's robot is driven "
+                                    "by its odometry)");
+        if (!ini.hasSection(maps::MetricMapConfig::kMrptSection))
+            throw InputError(path + ": [laser] needs [MetricMap] (an occupancy grid to load map_file into and to "
+                                    "score the scans on)");
+        c.laser = lc;
+    }
     if (ini.hasSection(maps::MetricMapConfig::kMrptSection) || ini.hasSection(maps::MetricMapConfig::kSection))
     {
         // MRPT's own maps: every MetricMap* section is MRPT's (read by MRPT).
@@ -107,6 +119,17 @@ ProjectConfig loadProjectConfig(const std::string& path, const std::vector<std::
     return c;
 }
 
+namespace
+{
+/// A map file named in the configuration is relative to the configuration's folder.
+std::string configRelative(const ProjectConfig& cfg, const std::string& f)
+{
+    fs::path p = f;
+    if (p.is_relative()) p = fs::path(cfg.path).parent_path() / p;
+    return p.string();
+}
+}  // namespace
+
 std::string ProjectConfig::effectiveIni(uint64_t seed) const
 {
     config::IniWriter w;
@@ -124,19 +147,19 @@ std::string ProjectConfig::effectiveIni(uint64_t seed) const
     if (metric_map) metric_map->toIni(w);
     if (sonar) sonar->toIni(w);
     if (sonar_landmarks) sonar_landmarks->toIni(w);
+    if (laser)
+    {
+        // The map as an absolute path: config.ini lives in the output folder.
+        sim::LaserWorldConfig l = *laser;
+        l.map_file = fs::absolute(configRelative(*this, l.map_file)).lexically_normal().string();
+        l.toIni(w);
+    }
     if (sonar || sonar_landmarks) sonar_processing.toIni(w);
     return "# Effective configuration of this run (defaults included)\n\n" + w.str();
 }
 
 namespace
 {
-/// A map file named in the configuration is relative to the configuration's folder.
-std::string configRelative(const ProjectConfig& cfg, const std::string& f)
-{
-    fs::path p = f;
-    if (p.is_relative()) p = fs::path(cfg.path).parent_path() / p;
-    return p.string();
-}
 
 std::shared_ptr<const maps::MetricMap> loadMetricMap(const ProjectConfig& cfg, const std::string& explicit_file,
                                                      const std::string& rawlog)
@@ -169,6 +192,12 @@ io::BeaconMap beaconMapFromFile(const ProjectConfig& cfg, const std::string& f)
     return m;
 }
 }  // namespace
+
+std::shared_ptr<const maps::MetricMap> loadLaserWorldMap(const ProjectConfig& cfg)
+{
+    if (!cfg.laser || !cfg.metric_map) throw InputError(cfg.path + ": no [laser] world with [MetricMap] maps");
+    return maps::MetricMap::load(*cfg.metric_map, configRelative(cfg, cfg.laser->map_file));
+}
 
 RunMaps loadMap(const ProjectConfig& cfg, const std::string& explicit_file, const std::string& rawlog)
 {

@@ -48,8 +48,9 @@ config::Bounds paramBounds(const std::string& name)
     return name.back() == '1' ? config::Bounds::gt(0.0) : config::Bounds::ge(0.0);
 }
 
-/// Parses `change_N = STEP ACTION ARGS…` (grammar in ini/thesis.ini).
-Change parseChange(config::IniReader& ini, const std::string& key, int steps)
+/// Parses `change_N = STEP ACTION ARGS…` (grammar in ini/thesis.ini); `set`
+/// names a parameter of `names`, the drifts need a velocity truth.
+Change parseChange(config::IniReader& ini, const std::string& key, int steps, const motion::NoiseNames& names)
 {
     const std::string raw = ini.getString(kChanges, key, "");
     auto bad = [&](const std::string& what) { ini.fail(kChanges, key, raw, what); };
@@ -86,12 +87,12 @@ Change parseChange(config::IniReader& ini, const std::string& key, int steps)
         if (t.size() != 4) bad("expected 'STEP set PARAM VALUE'");
         c.kind = Change::Kind::Set;
         c.param = t[2];
-        const auto names = motion::VelocityNoise::names().all();
-        if (std::find(names.begin(), names.end(), c.param) == names.end())
+        const auto all = names.all();
+        if (std::find(all.begin(), all.end(), c.param) == all.end())
         {
-            std::string all;
-            for (const auto& n : names) all += (all.empty() ? "" : ", ") + n;
-            bad("unknown parameter '" + c.param + "' (one of: " + all + ")");
+            std::string list;
+            for (const auto& n : all) list += (list.empty() ? "" : ", ") + n;
+            bad("unknown parameter '" + c.param + "' (one of the " + names.model + " model's: " + list + ")");
         }
         c.a = number(3, c.param, paramBounds(c.param));
     }
@@ -103,6 +104,9 @@ Change parseChange(config::IniReader& ini, const std::string& key, int steps)
     }
     else if (action == "drift_additive" || action == "drift_multiplicative")
     {
+        if (std::string(names.model) != "velocity")
+            bad(action + " drifts the velocity model's V and W ([true_motion] model = " + names.model +
+                "; use 'STEP set b_X VALUE' for an odometry bias)");
         if (t.size() != 4) bad("expected 'STEP " + action + " A B'");
         c.kind = action == "drift_additive" ? Change::Kind::DriftAdditive
                                             : Change::Kind::DriftMultiplicative;
@@ -166,12 +170,33 @@ motion::VelocityNoise SimConfig::defaultTrueMotion()
     return p;
 }
 
+motion::OdometryNoise SimConfig::defaultTrueOdometry()
+{
+    motion::OdometryNoise p;
+    const double deg = kPi / 180;
+    p.a = {{{0.05 * 0.05, 0.0, 0.01 * 0.01},
+            {0.02 * 0.02, 0.0, 0.01 * 0.01},
+            {(2 * deg) * (2 * deg), 0.05 * 0.05, (0.5 * deg) * (0.5 * deg)}}};
+    p.b = {{0.0, 0.0, 0.0}};
+    return p;
+}
+
+const motion::NoiseNames& SimConfig::trueNames() const
+{
+    return odometryTruth() ? motion::OdometryNoise::names() : motion::VelocityNoise::names();
+}
+
 void SimConfig::fromIni(config::IniReader& ini)
 {
     source = ini.name();
     readSimulation(ini);
     ini.claimSection(kTrueMotion);
-    true_motion.fromIni(ini, kTrueMotion);
+    true_model = ini.getEnum<TrueModel>(kTrueMotion, "model", true_model,
+                                        {{"velocity", TrueModel::Velocity}, {"odometry", TrueModel::Odometry}});
+    if (odometryTruth())
+        true_odometry.fromIni(ini, kTrueMotion);
+    else
+        true_motion.fromIni(ini, kTrueMotion);
     readChanges(ini);
     readControls(ini);
 }
@@ -218,7 +243,7 @@ void SimConfig::readChanges(config::IniReader& ini)
 {
     ini.claimSection(kChanges);
     changes.clear();
-    for (const auto& key : ini.keys(kChanges)) changes.push_back(parseChange(ini, key, steps));
+    for (const auto& key : ini.keys(kChanges)) changes.push_back(parseChange(ini, key, steps, trueNames()));
     std::stable_sort(changes.begin(), changes.end(), [](const Change& l, const Change& r) {
         return l.step != r.step ? l.step < r.step : l.index < r.index;
     });
@@ -290,10 +315,11 @@ void SimConfig::validate() const
         if (!std::isfinite(x)) bad("[simulation] landmarks: expected finite numbers");
     if (!(range_std > 0) || !std::isfinite(range_std))
         bad("[simulation] range_std = " + config::formatDouble(range_std) + ": must be > 0");
-    const auto names = motion::VelocityNoise::names().all();
+    const auto names = trueNames().all();
+    const motion::NoiseTable& truth = odometryTruth() ? static_cast<const motion::NoiseTable&>(true_odometry) : true_motion;
     for (size_t i = 0; i < names.size(); ++i)
     {
-        const double x = true_motion.value(i);
+        const double x = truth.value(i);
         if (!std::isfinite(x) || !paramBounds(names[i]).contains(x))
             bad("[true_motion] " + names[i] + " = " + config::formatDouble(x) + ": " + paramBounds(names[i]).describe());
     }
@@ -306,6 +332,8 @@ void SimConfig::validate() const
             (std::find(names.begin(), names.end(), c.param) == names.end() || !paramBounds(c.param).contains(c.a)))
             bad(what + "unknown parameter or value out of bounds");
         if (c.kind == Change::Kind::RangeStd && !(c.a > 0)) bad(what + "range_std must be > 0");
+        if (odometryTruth() && (c.kind == Change::Kind::DriftAdditive || c.kind == Change::Kind::DriftMultiplicative))
+            bad(what + "drifts are velocity-model changes ([true_motion] model = odometry)");
     }
     if (controls.profile == ControlProfile::Piecewise && (controls.segments.empty() || controls.segments[0].step != 1))
         bad("[controls] segments: the first segment must start at STEP 1");
@@ -333,7 +361,11 @@ void SimConfig::toIni(config::IniWriter& out) const
     out.set(kSimulation, "max_range", max_range);
     out.set(kSimulation, "seed", static_cast<long long>(seed));
 
-    true_motion.toIni(out, kTrueMotion);
+    out.set(kTrueMotion, "model", odometryTruth() ? "odometry" : "velocity");
+    if (odometryTruth())
+        true_odometry.toIni(out, kTrueMotion);
+    else
+        true_motion.toIni(out, kTrueMotion);
 
     for (const auto& ch : changes) out.set(kChanges, ch.key, ch.text());
 

@@ -38,6 +38,10 @@ void applyChange(const Change& c, motion::VelocityNoise& p, Drift& d, double& ra
 SimResult simulate(const SimConfig& cfg, uint64_t seed)
 {
     cfg.validate();
+    if (cfg.odometryTruth())
+        throw InputError((cfg.source.empty() ? std::string("simulation config") : cfg.source) +
+                         ": [true_motion] model = odometry: the thesis world is driven by velocity commands; an "
+                         "odometry truth is for the laser world (a [laser] section)");
 
     SimResult r;
     r.seed = seed;

@@ -109,6 +109,11 @@ std::string formatTrajectory(const RunTrace& run);
 /// {"mrpt": "2.5.8", "amm": "0.1.0"}
 nlohmann::json versionsJson();
 
+/// summary.json of amm-simulate for the laser world: sim::summaryJson plus
+/// "laser" {scans, rays, valid_rays, laps, off_free_steps, map, recorded_noise}.
+nlohmann::json laserSimSummary(const ProjectConfig& project, const sim::SimConfig& cfg, const sim::SimResult& r,
+                               const sim::LaserSimStats& st, const maps::MetricMap& map, double wall_seconds);
+
 /// summary.json's "sonar" of a run with [sonar_landmarks]: {keypoints, matched, landmarks}.
 nlohmann::json sonarJson(const RunTrace& run);
 /// summary.json's "sonar" of a simulated mission: {blocks, pings, noise_lines, seabed_features}.

@@ -18,6 +18,7 @@
 #include "amm/maps/MetricMapConfig.h"
 #include "amm/motion/MotionConfig.h"
 #include "amm/sensors/RangeSensors.h"
+#include "amm/sim/LaserWorld.h"
 #include "amm/sim/SimConfig.h"
 #include "amm/sonar/DynamicLandmarkMap.h"
 #include "amm/sonar/SonarProcessing.h"
@@ -75,12 +76,20 @@ struct ProjectConfig
     /// present only when the configuration has the section. Then no beacon map
     /// is needed.
     std::optional<sonar::LandmarkConfig> sonar_landmarks;
+    /// [laser]: the simulated laser world (amm-simulate, amm-experiment);
+    /// present only when the configuration has the section. Needs
+    /// [true_motion] model = odometry and [MetricMap] (the grid's sections).
+    std::optional<sim::LaserWorldConfig> laser;
     /// [sonar_processing]: pre-processing and SIFT of the side-scan blocks.
     sonar::ProcessingParams sonar_processing;
 
     /// Effective configuration as INI text, with `seed` as [simulation] seed.
     std::string effectiveIni(uint64_t seed) const;
 };
+
+/// The laser world's grid: [laser] map_file (relative to the configuration's
+/// folder) loaded with [MetricMap] and [metric_map]. Throws InputError.
+std::shared_ptr<const maps::MetricMap> loadLaserWorldMap(const ProjectConfig& cfg);
 
 /// Loads `path`, applies `overrides` ("SECTION.KEY=VALUE"), reads every section.
 /// Throws InputError naming file, section, key, value and expectation.

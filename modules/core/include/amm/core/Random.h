@@ -30,7 +30,8 @@ enum class Stream : uint64_t
     OnlineEm = 7,          ///< online EM's smoothing
     BatchEm = 8,           ///< batch EM's smoothing
     Benchmark = 9,         ///< benchmark worlds
-    Test = 10              ///< unit tests' own draws
+    Test = 10,             ///< unit tests' own draws
+    LaserSimulation = 11   ///< the laser world's range noise (its motion draws from Simulation)
 };
 
 class Rng

@@ -1,7 +1,9 @@
 // Configuration of the simulated world (thesis §4.1) and of its scheduled
 // changes (thesis §4.2), one struct per INI section:
 //   [simulation]   world, landmarks, initial pose, sensor, steps, Δt, seed
-//   [true_motion]  the true motion noise (motion::VelocityNoise)
+//   [true_motion]  the true motion noise: model = velocity (motion::VelocityNoise,
+//                  the thesis world) or odometry (motion::OdometryNoise, the
+//                  laser world of LaserWorld.h)
 //   [changes]      change_N = STEP ACTION ARGS…   (grammar: ini/thesis.ini)
 //   [controls]     the commanded (v, w) profile
 //
@@ -14,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "amm/motion/VelocityModel.h"
+#include "amm/motion/OdometryModel.h"
 #include "amm/motion/VelocityModel.h"
 
 namespace amm::config
@@ -36,7 +38,7 @@ struct Change
 {
     enum class Kind
     {
-        Set,                 ///< STEP set PARAM VALUE: a true motion coefficient
+        Set,                 ///< STEP set PARAM VALUE: a true motion coefficient (of the [true_motion] model)
         RangeStd,            ///< STEP range_std VALUE
         DriftAdditive,       ///< STEP drift_additive A B:      V ~ N(v − A, s_V), W ~ N(w − B, s_W)
         DriftMultiplicative  ///< STEP drift_multiplicative A B: V ~ N(v·A, s_V),   W ~ N(w·B, s_W)
@@ -45,7 +47,7 @@ struct Change
     int index = 0;      ///< N of change_N (order of application within a step)
     int step = 1;       ///< first step k it applies to, 1..steps
     Kind kind = Kind::Set;
-    std::string param;  ///< for Set: a name of motion::VelocityNoise::names().all()
+    std::string param;  ///< for Set: a name of the true model's parameters (SimConfig::trueNames())
     double a = 0, b = 0;  ///< VALUE (a) or A, B
 
     /// The right-hand side as written in INI ("60 set a_Vv 0.5").
@@ -110,7 +112,15 @@ struct SimConfig
     uint64_t seed = 1;       ///< default seed; the command line may override it
 
     // [true_motion]
+    /// model = velocity (the thesis world: true_motion) or odometry (the laser
+    /// world: true_odometry).
+    enum class TrueModel
+    {
+        Velocity,
+        Odometry
+    } true_model = TrueModel::Velocity;
     motion::VelocityNoise true_motion = defaultTrueMotion();
+    motion::OdometryNoise true_odometry = defaultTrueOdometry();
 
     // [changes], sorted by (step, index)
     std::vector<Change> changes;
@@ -120,6 +130,13 @@ struct SimConfig
 
     /// True motion defaults: every a_V*, a_W* = 0.05, a_G1 = 1e-4, no bias.
     static motion::VelocityNoise defaultTrueMotion();
+    /// True odometry defaults (the laser world): σ_X = 5 % of the distance
+    /// and 1 cm, σ_Y = 2 % and 1 cm, σ_P = 2°/m, 5 % of the turn and 0.5°
+    /// (in variance form, no bias).
+    static motion::OdometryNoise defaultTrueOdometry();
+    /// The names of the true model's parameters (what `set` changes name).
+    const motion::NoiseNames& trueNames() const;
+    bool odometryTruth() const { return true_model == TrueModel::Odometry; }
 
     /// Reads [simulation], [true_motion], [changes], [controls] strictly
     /// (claims the sections; unknown keys are reported by ini.checkUnknown()).

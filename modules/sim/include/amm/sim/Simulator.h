@@ -42,6 +42,8 @@ struct SimResult
     std::vector<double> true_range_std;
     /// The actual (V, W, Γ) the robot moved with at step k (index k−1).
     std::vector<motion::Velocities> true_velocities;
+    /// The laser world: the true odometry noise in effect for step k (index k−1).
+    std::vector<motion::OdometryNoise> true_odometry;
     /// The beacons (IDs 1..n, z = 0).
     io::BeaconMap map;
 };
