@@ -4,9 +4,12 @@
 A 36 m x 24 m office floor at 5 cm per pixel (720 x 480): a corridor ring
 3 m wide around an inner block of rooms, rooms along the outer walls with
 doors onto the corridor at irregular places, pillars and furniture, so that no
-two places of the corridor look alike to a 2-D laser. Walls are 15 cm thick and
-occupied (black), rooms and corridors free (white), the outside unknown (grey),
-as in a mapped building. Pixel (0, 0) of the bottom row is the map origin
+two places of the corridor look alike to a 2-D laser. As in a grid built from
+scans, walls and the outlines of pillars and furniture are one cell thick and
+occupied (black), their insides and the outside unknown (grey), rooms and
+corridors free (white). (Solid thick obstacles would give the likelihood field
+a plateau: scan points anywhere inside an obstacle are at distance 0 from an
+occupied cell, which biases a forward-looking scanner's pose forward.) Pixel (0, 0) of the bottom row is the map origin
 (ini/laser_world.ini: image_resolution_m = 0.05, image_origin_px = 0 0).
 
 Plain Python (zlib, struct): no image library needed.
@@ -21,7 +24,7 @@ RES = 0.05  # m per pixel
 W_M, H_M = 36.0, 24.0
 W, H = int(W_M / RES), int(H_M / RES)
 FREE, OCC, UNKNOWN = 255, 0, 128
-WALL = 0.15  # m
+WALL = RES  # m: one cell, as a grid built from scans has them
 
 img = [[UNKNOWN] * W for _ in range(H)]  # img[row from the bottom][column]
 
@@ -33,17 +36,23 @@ def rect(x0, y0, x1, y1, v):
             row[px] = v
 
 
+def outline(x0, y0, x1, y1):
+    """An obstacle: a one-cell occupied outline around an unknown inside."""
+    rect(x0, y0, x1, y1, OCC)
+    rect(x0 + WALL, y0 + WALL, x1 - WALL, y1 - WALL, UNKNOWN)
+
+
 def hwall(x0, x1, y, doors=()):
     """A wall along x at height y, with 1 m doors centred at `doors`."""
-    rect(x0, y - WALL / 2, x1, y + WALL / 2, OCC)
+    rect(x0, y, x1, y + WALL, OCC)
     for d in doors:
-        rect(d - 0.5, y - WALL, d + 0.5, y + WALL, FREE)
+        rect(d - 0.5, y - 2 * WALL, d + 0.5, y + 2 * WALL, FREE)
 
 
 def vwall(y0, y1, x, doors=()):
-    rect(x - WALL / 2, y0, x + WALL / 2, y1, OCC)
+    rect(x, y0, x + WALL, y1, OCC)
     for d in doors:
-        rect(x - WALL, d - 0.5, x + WALL, d + 0.5, FREE)
+        rect(x - 2 * WALL, d - 0.5, x + 2 * WALL, d + 0.5, FREE)
 
 
 # The building: free inside the outer walls.
@@ -83,14 +92,14 @@ hwall(30, 35.5, 19, doors=(32.0,))
 # Pillars in the corridor ring (0.4 m square), irregularly spaced.
 for x, y in ((11.3, 5.6), (16.8, 7.4), (23.1, 5.6), (27.6, 10.8), (29.4, 14.1),
              (25.7, 18.4), (19.2, 16.6), (12.6, 18.4), (6.6, 13.3), (8.4, 9.6)):
-    rect(x - 0.2, y - 0.2, x + 0.2, y + 0.2, OCC)
+    outline(x - 0.2, y - 0.2, x + 0.2, y + 0.2)
 
 # Furniture in the rooms: tables, cabinets.
 for x0, y0, x1, y1 in ((2, 2, 4, 3), (13.5, 1.5, 15, 3.8), (19.5, 2.5, 22.5, 3.2), (25, 1, 26, 4),
                        (2, 20, 3.5, 22.5), (12, 21, 15.5, 22), (23.5, 20, 24.5, 21), (31, 20.5, 34, 21.5),
                        (1.5, 14, 2.5, 17.5), (32, 6, 34.5, 7), (31.5, 11, 33.5, 13), (10.5, 9.5, 13, 11),
                        (16.5, 12.5, 19.5, 14.5), (23, 9.5, 25.5, 10.5)):
-    rect(x0, y0, x1, y1, OCC)
+    outline(x0, y0, x1, y1)
 
 
 def png(path):

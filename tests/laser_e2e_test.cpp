@@ -283,3 +283,100 @@ TEST(LaserBadInput, TypoInAMapSectionOfThePfLocalizationIni)
     expectCleanFailure(run(localizeCmd(kIni, kRawlog, out, "--set MetricMap_occupancyGrid_00_likelihoodOpts.LF_decimaton=5")),
                        out, {"laser_localization_demo.ini: [MetricMap_occupancyGrid_00_likelihoodOpts] LF_decimaton = 5: unknown key"});
 }
+
+namespace
+{
+const std::string kWorldIni = kSrc + "/ini/laser_world.ini";
+
+/// A short laser world, simulated once per test process.
+const fs::path& laserSim()
+{
+    static const fs::path d = [] {
+        const fs::path p = freshDir("laser_sim");
+        const Result r = run(kBin + "amm-simulate " + kWorldIni + " --out " + p.string() +
+                             " --seed 11 --set simulation.steps=120");
+        if (r.code != 0) throw std::runtime_error("amm-simulate failed: " + r.err);
+        return p;
+    }();
+    return d;
+}
+
+/// The variance of channel c ("X", "P") at (d, dphi) under the coefficients `j` (name → value).
+double variance(const nlohmann::json& j, const std::string& c, double d, double dphi)
+{
+    return j["a_" + c + "t"].get<double>() * d * d + j["a_" + c + "r"].get<double>() * dphi * dphi +
+           j["a_" + c + "1"].get<double>();
+}
+}  // namespace
+
+TEST(LaserWorld, SimulateThenLocalizeInEveryMode)
+{
+    for (const char* f : {"simulation.rawlog", "ground_truth.tum", "map.gridmap.gz", "true_params.csv", "config.ini", "summary.json"})
+        EXPECT_TRUE(fs::exists(laserSim() / f)) << f;
+    const auto sim = nlohmann::json::parse(read(laserSim() / "summary.json"));
+    EXPECT_EQ(sim["laser"]["scans"], 120);
+    EXPECT_EQ(sim["laser"]["off_free_steps"], 0);
+    // config.ini reproduces the world (the map as an absolute path).
+    const fs::path again = freshDir("laser_sim_again");
+    ASSERT_EQ(run(kBin + "amm-simulate " + (laserSim() / "config.ini").string() + " --out " + again.string()).code, 0);
+    EXPECT_EQ(read(again / "ground_truth.tum"), read(laserSim() / "ground_truth.tum"));
+    for (const char* mode : {"static", "adaptive", "oracle"})
+    {
+        const fs::path out = freshDir(std::string("laser_loc_") + mode);
+        const Result r = run(localizeCmd(kWorldIni, (laserSim() / "simulation.rawlog").string(), out,
+                                         "--ground-truth " + (laserSim() / "ground_truth.tum").string() +
+                                             " --mode " + mode));
+        ASSERT_EQ(r.code, 0) << mode << ": " << r.err;
+        const auto j = nlohmann::json::parse(read(out / "summary.json"));
+        EXPECT_LT(j["rmse_xy"].get<double>(), 0.1) << mode;
+        EXPECT_EQ(j["metric_map"]["scored_observations"], 120) << mode;
+    }
+}
+
+TEST(LaserWorld, CalibrateLearnsTheOdometryNoise)
+{
+    // 150 steps at the initial noise (the changes moved to step 1 keep it), EM
+    // started at a quarter of the true variances. The learned variance of the
+    // translation (X) and heading (P) channels at the mission's operating point
+    // is within [0.6, 1.6] × the truth on seeds 1 and 2 (tuned on seeds
+    // 101–110: 0.79–1.20 for X, 0.88–1.12 for P; seeds 1–20 are in the README).
+    const std::string keep = " --set simulation.steps=150 --set 'changes.change_1=1 set a_Xt 0.0025'"
+                             " --set 'changes.change_2=1 set a_Pt 0.0012184'";
+    const std::string start = " --set motion.a_Xt=0.000625 --set motion.a_X1=0.000025 --set motion.a_Pt=0.0003046"
+                              " --set motion.a_Pr=0.000625 --set motion.a_P1=0.000019";
+    const auto truth = nlohmann::json::parse(read(laserSim() / "summary.json"))["true_motion"];
+    for (int seed : {1, 2})
+    {
+        const fs::path sim = freshDir("cal_sim_" + std::to_string(seed)), out = freshDir("cal_" + std::to_string(seed));
+        ASSERT_EQ(run(kBin + "amm-simulate " + kWorldIni + " --out " + sim.string() + " --seed " + std::to_string(seed) + keep).code, 0);
+        const Result r = run(kBin + "amm-calibrate " + kWorldIni + " --rawlog " + (sim / "simulation.rawlog").string() +
+                             " --ground-truth " + (sim / "ground_truth.tum").string() + " --out " + out.string() +
+                             " --seed " + std::to_string(seed) + keep + start);
+        ASSERT_EQ(r.code, 0) << r.err;
+        const auto j = nlohmann::json::parse(read(out / "summary.json"));
+        for (const char* c : {"X", "P"})
+        {
+            const auto& ev = j["effective_variance"][c];
+            const double d = ev["d"].get<double>(), dphi = ev["dphi"].get<double>();
+            const double ratio = ev["learned"].get<double>() / variance(truth, c, d, dphi);
+            EXPECT_GT(ratio, 0.6) << "seed " << seed << " channel " << c;
+            EXPECT_LT(ratio, 1.6) << "seed " << seed << " channel " << c;
+        }
+        EXPECT_NE(read(out / "learned_motion.ini").find("[mrpt_mmGaussian]"), std::string::npos);
+    }
+}
+
+TEST(LaserWorld, ExperimentRunsEveryMode)
+{
+    const fs::path out = freshDir("laser_exp");
+    const Result r = run(kBin + "amm-experiment " + kWorldIni + " --out " + out.string() +
+                         " --seeds 1 --seed 3 --no-plots --set simulation.steps=100");
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto j = nlohmann::json::parse(read(out / "summary.json"));
+    EXPECT_TRUE(j["laser"].get<bool>());
+    for (const char* m : {"static", "adaptive", "oracle", "dead_reckoning"}) EXPECT_TRUE(j["modes"].contains(m)) << m;
+    for (const char* c : {"X", "Y", "P"}) EXPECT_TRUE(j["effective_variance"].contains(c)) << c;
+    EXPECT_LT(j["modes"]["oracle"]["rmse_xy"].get<double>(), 0.1);
+    for (const char* f : {"steps_static.csv", "steps_adaptive.csv", "steps_oracle.csv", "true_params.csv", "summary.json"})
+        EXPECT_TRUE(fs::exists(out / "seed_3" / f)) << f;
+}

@@ -1,7 +1,7 @@
 # amm-bench: one Google Benchmark binary. filter_bench.cpp holds main() and the
 # filter-vs-MRPT comparison; the sonar and smoother benchmarks join the same
 # binary when their sources exist (they must not define main()).
-set(AMM_BENCH_SOURCES filter_bench.cpp em_bench.cpp)
+set(AMM_BENCH_SOURCES filter_bench.cpp em_bench.cpp laser_bench.cpp)
 set(AMM_BENCH_LIBS amm_filter amm_sensors amm_em amm_sim benchmark::benchmark
   mrpt::slam mrpt::maps mrpt::obs mrpt::poses mrpt::random)
 

@@ -32,7 +32,8 @@
 //                                (for valgrind --tool=callgrind), then exit
 //
 // Other benchmark sources linked into this binary (smoother_bench.cpp,
-// sonar_bench.cpp) register with BENCHMARK() and must not define main().
+// sonar_bench.cpp, laser_bench.cpp) register with BENCHMARK() and must not
+// define main(); laser_bench.cpp's summary is printed after this one's.
 #include <benchmark/benchmark.h>
 
 #include <mrpt/bayes/CParticleFilter.h>
@@ -61,6 +62,9 @@
 #include "amm/sim/Simulator.h"
 
 using namespace amm;
+
+/// laser_bench.cpp: the laser job's summary.
+void printLaserSummary(const std::map<std::string, double>& ns);
 
 namespace
 {
@@ -454,6 +458,7 @@ int main(int argc, char** argv)
     CollectingReporter rep(color ? benchmark::ConsoleReporter::OO_ColorTabular : benchmark::ConsoleReporter::OO_Tabular);
     benchmark::RunSpecifiedBenchmarks(&rep);
     printSummary(rep);
+    printLaserSummary(rep.ns);
     benchmark::Shutdown();
     return 0;
 }

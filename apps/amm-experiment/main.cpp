@@ -40,9 +40,10 @@ int main(int argc, char** argv)
         std::cerr << "amm-experiment: " << opt.seeds << " seed(s); median rmse_after_change static "
                   << j["modes"]["static"]["rmse_after_change"] << ", adaptive "
                   << j["modes"]["adaptive"]["rmse_after_change"] << ", oracle "
-                  << j["modes"]["oracle"]["rmse_after_change"] << "; effective variance V learned/true "
-                  << j["effective_variance"]["V"]["ratio"]["median"] << ", W "
-                  << j["effective_variance"]["W"]["ratio"]["median"] << "\n";
+                  << j["modes"]["oracle"]["rmse_after_change"] << "; effective variance learned/true";
+        for (const auto& [channel, ev] : j["effective_variance"].items())
+            std::cerr << " " << channel << " " << ev["ratio"]["median"];
+        std::cerr << "\n";
         return 0;
     });
 }

@@ -5,4 +5,5 @@ amm_add_module(sim
 target_compile_definitions(amm_sim PRIVATE AMM_PROJECT_VERSION="${PROJECT_VERSION}")
 amm_add_tests(sim
   SOURCES tests/SimConfig_test.cpp tests/Simulator_test.cpp tests/amm_simulate_test.cpp tests/SimRobustness_test.cpp
+          tests/LaserWorld_test.cpp
   DEPS amm_sim)

@@ -4,7 +4,9 @@
 Usage: plot_experiment.py SPEC.json
 SPEC: {"steps": {"static": csv, "adaptive": csv, "oracle": csv}, "true_params": csv,
        "dead_reckoning": csv (optional, error plot only), "change_step": int|null, "title": str,
-       "out": {"error.png": path, "params_V.png": path, "params_W.png": path, "weights.png": path}}
+       "out": {"error.png": path, "params_V.png": path, "params_W.png": path, "weights.png": path},
+       "channels": ["V", "W"], "coefficients": ["v", "w", "1"]}   (optional; the laser world:
+       X, Y, P and t, r, 1, with params_X.png, params_Y.png, params_P.png)
 Run with Debian's /usr/bin/python3 (python3-matplotlib, python3-numpy).
 """
 import csv
@@ -62,9 +64,11 @@ def main():
     ax.legend()
     save(fig, spec["out"]["error.png"])
 
-    for ch in ("V", "W"):
+    # The motion model's channels and coefficient suffixes (velocity: V, W and
+    # v, w, 1; the laser world's odometry model: X, Y, P and t, r, 1).
+    for ch in spec.get("channels", ["V", "W"]):
         fig, ax = plt.subplots(figsize=(8, 4))
-        for k, style in zip(("v", "w", "1"), ("-", "--", ":")):
+        for k, style in zip(spec.get("coefficients", ["v", "w", "1"]), ("-", "--", ":")):
             name = "a_%s%s" % (ch, k)
             if name in runs["adaptive"]:
                 ax.plot(runs["adaptive"]["step"], runs["adaptive"][name], style, color="tab:blue",

@@ -117,12 +117,12 @@ nlohmann::json errorJson(const RunTrace& r, const std::vector<std::optional<moti
 }
 
 /// The learned and true parameters at the end, and the effective variances of
-/// V and W at the mission's mean control, into the seed's JSON and the aggregates.
-void paramsJson(const RunTrace& adaptive, const motion::VelocityNoise& truth_final, const std::vector<std::string>& names,
-                const motion::Regressor& op, nlohmann::json& js, Aggregates& agg)
+/// `channels` at the operating point `op`, into the seed's JSON and the aggregates.
+void paramsJson(const RunTrace& adaptive, const motion::NoiseTable& truth_final, const motion::NoiseNames& vn,
+                const std::vector<std::string>& names, const std::vector<int>& channels, const motion::Regressor& op,
+                nlohmann::json& js, Aggregates& agg)
 {
     const motion::NoiseTable& pf = adaptive.params.back();
-    const auto& vn = motion::VelocityNoise::names();
     for (const auto& n : names)
     {
         agg.learned[n].push_back(motion::parameter(pf, vn, n));
@@ -130,7 +130,7 @@ void paramsJson(const RunTrace& adaptive, const motion::VelocityNoise& truth_fin
         js["params_final"][n] = motion::parameter(pf, vn, n);
         js["params_true_final"][n] = motion::parameter(truth_final, vn, n);
     }
-    for (int c : {motion::VelocityModel::V, motion::VelocityModel::W})
+    for (int c : channels)
     {
         const std::string cn = vn.channel[c];
         const double et = truth_final.variance(c, op), el = pf.variance(c, op);
@@ -138,13 +138,16 @@ void paramsJson(const RunTrace& adaptive, const motion::VelocityNoise& truth_fin
         agg.eff_learned[cn].push_back(el);
         js["effective_variance"][cn] = {{"true", et}, {"learned", el}, {"ratio", el / et}};
     }
-    js["operating_point"] = {{"v", op.r1}, {"w", op.r2}};
+    js["operating_point"] = {{vn.regressor[0], op.r1}, {vn.regressor[1], op.r2}};
 }
 
 /// error.png, params_V.png, params_W.png, weights.png of one seed, from the CSVs just staged.
 void plotSeed(const ProjectConfig& cfg, uint64_t seed, size_t change, size_t T, const std::string& dir,
               io::OutputDir& out)
 {
+    const auto& names = cfg.motion.names();
+    const std::vector<std::string> channels = cfg.motion.isVelocity() ? std::vector<std::string>{"V", "W"}
+                                                                        : std::vector<std::string>{"X", "Y", "P"};
     const std::string script = std::string(AMM_SOURCE_DIR) + "/modules/app/scripts/plot_experiment.py";
     nlohmann::json spec;
     for (const char* mn : {"static", "adaptive", "oracle"}) spec["steps"][mn] = out.stagedPath(dir + "steps_" + mn + ".csv");
@@ -152,7 +155,10 @@ void plotSeed(const ProjectConfig& cfg, uint64_t seed, size_t change, size_t T, 
     spec["true_params"] = out.stagedPath(dir + "true_params.csv");
     spec["change_step"] = change <= T ? nlohmann::json(change) : nlohmann::json(nullptr);
     spec["title"] = cfg.path + ", seed " + std::to_string(seed);
-    for (const char* p : {"error.png", "params_V.png", "params_W.png", "weights.png"}) spec["out"][p] = out.stage(dir + p);
+    spec["channels"] = channels;
+    spec["coefficients"] = {names.coefficient[0], names.coefficient[1], names.coefficient[2]};
+    for (const std::string p : {"error.png", "weights.png"}) spec["out"][p] = out.stage(dir + p);
+    for (const auto& ch : channels) spec["out"]["params_" + ch + ".png"] = out.stage(dir + "params_" + ch + ".png");
     const std::string specPath = out.stage(dir + ".plot_spec.json");
     std::ofstream(specPath) << spec.dump();
     const std::string cmd = "/usr/bin/python3 '" + script + "' '" + specPath + "'";
@@ -200,9 +206,80 @@ nlohmann::json runSeed(const ProjectConfig& cfg, const ExperimentOptions& opt, u
     const auto us = data::velocityControls(sim.dataset);
     motion::Regressor op;
     for (const auto& u : us) op.r1 += u.v / static_cast<double>(us.size()), op.r2 += u.w / static_cast<double>(us.size());
-    paramsJson(runs.at(Mode::Adaptive), oracle.back(), cfg.motion.namesInUse(), op, js, agg);
+    paramsJson(runs.at(Mode::Adaptive), oracle.back(), motion::VelocityNoise::names(), cfg.motion.namesInUse(),
+               {motion::VelocityModel::V, motion::VelocityModel::W}, op, js, agg);
     js["em_updates"] = runs.at(Mode::Adaptive).em_updates;
     out.write(dir + "true_params.csv", sim::formatTrueParamsCsv(sim));
+    out.write(dir + "summary.json", js.dump(2) + "\n");
+    if (opt.plots) plotSeed(cfg, seed, change, T, dir, out);
+    return js;
+}
+
+/// Dead reckoning of the laser world: the odometry integrated from the true start.
+RunTrace odometryDeadReckoning(const sim::SimResult& sim, const motion::OdometryNoise& params)
+{
+    RunTrace r;
+    r.names = motion::OdometryNoise::names();
+    r.param_names = motion::namesInUse(params, r.names);
+    motion::Pose2 x = sim.truth.at(0);
+    for (const auto& s : sim.dataset.steps)
+    {
+        const auto& u = std::get<motion::OdometryControl>(s.u);
+        x = motion::OdometryModel::compose(x, {u.dx, u.dy, u.dyaw});
+        filter::StepStats st;
+        st.estimate = x;
+        st.ess = 1;
+        r.stats.push_back(st);
+        r.t.push_back(s.t);
+        r.params.push_back(params);
+    }
+    return r;
+}
+
+/// One seed of the laser world: simulate, then the odometry model's filter
+/// in every mode on MRPT's grid (the oracle with the true odometry noise of
+/// every step); returns the seed's summary.
+nlohmann::json runLaserSeed(const ProjectConfig& cfg, const ExperimentOptions& opt, uint64_t seed,
+                            const std::shared_ptr<const maps::MetricMap>& map, Aggregates& agg, io::OutputDir& out)
+{
+    const size_t T = static_cast<size_t>(cfg.sim.steps);
+    const size_t change = changeStep(cfg);
+    const size_t afterFrom = change <= T ? change - 1 : T / 2;
+    sim::LaserSimStats st;
+    const sim::SimResult sim = sim::simulateLaser(cfg.sim, *cfg.laser, map, seed, &st);
+    const auto truth = truthOf(sim);
+    const auto& start = std::get<motion::OdometryNoise>(cfg.motion.noise);
+    const std::string dir = "seed_" + std::to_string(seed) + "/";
+    nlohmann::json js;
+    js["seed"] = seed;
+    std::map<Mode, RunTrace> runs;
+    for (Mode m : {Mode::Static, Mode::Adaptive, Mode::Oracle})
+    {
+        RunTrace r = runFilter<motion::OdometryModel>(cfg, sim.dataset, RunMaps{{}, map}, seed, m, start, &sim.true_odometry);
+        const std::string mn = modeName(m);
+        js["modes"][mn] = errorJson(r, truth, afterFrom, T, mn, agg);
+        js["modes"][mn]["wall_seconds"] = r.wall_seconds;
+        js["modes"][mn]["log_evidence"] = r.log_evidence;
+        agg.wall_per_step[mn].push_back(r.wall_seconds / static_cast<double>(T));
+        out.write(dir + "steps_" + mn + ".csv", formatStepsCsv(r, truth, true));
+        runs.emplace(m, std::move(r));
+    }
+    const RunTrace dr = odometryDeadReckoning(sim, start);
+    js["modes"]["dead_reckoning"] = errorJson(dr, truth, afterFrom, T, "dead_reckoning", agg);
+    out.write(dir + "steps_dead_reckoning.csv", formatStepsCsv(dr, truth));
+    motion::Regressor op;
+    const auto us = data::odometryControls(sim.dataset);
+    for (const auto& u : us)
+    {
+        const motion::Regressor r = motion::OdometryModel::regressor(u);
+        op.r1 += r.r1 / static_cast<double>(us.size());
+        op.r2 += r.r2 / static_cast<double>(us.size());
+    }
+    paramsJson(runs.at(Mode::Adaptive), sim.true_odometry.back(), motion::OdometryNoise::names(), cfg.motion.namesInUse(),
+               {motion::OdometryModel::X, motion::OdometryModel::Y, motion::OdometryModel::P}, op, js, agg);
+    js["em_updates"] = runs.at(Mode::Adaptive).em_updates;
+    js["laser"] = {{"laps", st.laps}, {"off_free_steps", st.off_free}, {"valid_rays", st.valid_rays}, {"rays", st.rays}};
+    out.write(dir + "true_params.csv", sim::formatLaserTrueParamsCsv(sim));
     out.write(dir + "summary.json", js.dump(2) + "\n");
     if (opt.plots) plotSeed(cfg, seed, change, T, dir, out);
     return js;
@@ -249,18 +326,25 @@ nlohmann::json summaryJson(const ProjectConfig& cfg, const ExperimentOptions& op
 
 nlohmann::json runExperiment(const ProjectConfig& cfg, const ExperimentOptions& opt, io::OutputDir& out)
 {
-    if (!cfg.motion.isVelocity())
+    if (cfg.laser && !cfg.motion.isOdometry())
         throw InputError(cfg.path + ": [motion] model = " + std::string(cfg.motion.modelName()) +
-                         ": amm-experiment simulates a robot driven by velocity commands (model = velocity)");
+                         ": the laser world's robot is driven by its odometry ([laser] needs model = odometry)");
+    if (!cfg.laser && !cfg.motion.isVelocity())
+        throw InputError(cfg.path + ": [motion] model = " + std::string(cfg.motion.modelName()) +
+                         ": amm-experiment simulates a robot driven by velocity commands (model = velocity), or the "
+                         "laser world with a [laser] section");
+    // The laser world's grid, loaded once for every seed and mode.
+    const auto map = cfg.laser ? loadLaserWorldMap(cfg) : nullptr;
     Aggregates agg;
     nlohmann::json perSeed = nlohmann::json::array();
     for (size_t i = 0; i < opt.seeds; ++i)
     {
         const uint64_t seed = opt.first_seed + i;
         log::info("seed " + std::to_string(seed) + " (" + std::to_string(i + 1) + "/" + std::to_string(opt.seeds) + ")");
-        perSeed.push_back(runSeed(cfg, opt, seed, agg, out));
+        perSeed.push_back(cfg.laser ? runLaserSeed(cfg, opt, seed, map, agg, out) : runSeed(cfg, opt, seed, agg, out));
     }
     nlohmann::json j = summaryJson(cfg, opt, agg);
+    j["laser"] = cfg.laser.has_value();
     j["per_seed"] = perSeed;
     j["versions"] = versionsJson();
     out.write("summary.json", j.dump(2) + "\n");

@@ -229,7 +229,7 @@ nlohmann::json localize(const RawlogRun& in, Mode mode, const std::string& true_
             if constexpr (std::is_same_v<Noise, motion::VelocityNoise>)
                 trueParams = readTrueParams(trueParamsFile, in.ds);
             else
-                throw InputError("--mode oracle needs the simulator's true_params.csv of a velocity-model run");
+                trueParams = readTrueOdometryParams(trueParamsFile);  // the laser world's
         }
         return runFilter<typename motion::ModelOf<Noise>::type>(cfg, in.ds, in.map, in.seed, mode, noise, &trueParams);
     });
@@ -245,56 +245,92 @@ nlohmann::json localize(const RawlogRun& in, Mode mode, const std::string& true_
     return j;
 }
 
-std::vector<motion::VelocityNoise> readTrueParams(const std::string& path, const data::Dataset& ds)
+namespace
 {
+/// A CSV file of numbers with a header line: the columns and the rows.
+struct NumberTable
+{
+    std::string path;
+    std::vector<std::string> cols;
+    std::vector<std::vector<double>> rows;
+    size_t col(const std::string& name) const
+    {
+        for (size_t i = 0; i < cols.size(); ++i)
+            if (cols[i] == name) return i;
+        throw InputError(path + ": line 1: column " + name + " missing");
+    }
+};
+
+NumberTable readNumberTable(const std::string& path)
+{
+    NumberTable t;
+    t.path = path;
     std::ifstream f(path);
     if (!f) throw InputError(path + ": cannot open true parameters file");
     std::string line;
     std::getline(f, line);
-    std::vector<std::string> cols;
     {
         std::istringstream is(line);
-        std::string c;
-        while (std::getline(is, c, ',')) cols.push_back(c);
+        for (std::string c; std::getline(is, c, ',');) t.cols.push_back(c);
     }
-    auto col = [&](const std::string& name) {
-        for (size_t i = 0; i < cols.size(); ++i)
-            if (cols[i] == name) return i;
-        throw InputError(path + ": line 1: column " + name + " missing");
-    };
-    const auto names = motion::VelocityNoise::names().all();
-    std::vector<size_t> idx;
-    for (const auto& n : names) idx.push_back(col(n));
-    const size_t iaV = col("drift_add_V"), iaW = col("drift_add_W"), imV = col("drift_mul_V"), imW = col("drift_mul_W");
-    std::vector<motion::VelocityNoise> out;
     for (int lineNo = 2; std::getline(f, line); ++lineNo)
     {
         if (line.empty()) continue;
         std::vector<double> v;
         std::istringstream is(line);
-        std::string c;
-        while (std::getline(is, c, ','))
+        for (std::string c; std::getline(is, c, ',');)
         {
             double x = 0;
             if (!config::parseDouble(c, x))
-                throw InputError(path + ": line " + std::to_string(lineNo) + ": field " +
-                                     std::to_string(v.size() + 1) + " = " + c + ": expected a finite number");
+                throw InputError(path + ": line " + std::to_string(lineNo) + ": field " + std::to_string(v.size() + 1) +
+                                 " = " + c + ": expected a finite number");
             v.push_back(x);
         }
-        if (v.size() != cols.size())
+        if (v.size() != t.cols.size())
             throw InputError(path + ": line " + std::to_string(lineNo) + ": " + std::to_string(v.size()) +
-                                 " fields, expected " + std::to_string(cols.size()));
-        motion::VelocityNoise p;
+                             " fields, expected " + std::to_string(t.cols.size()));
+        t.rows.push_back(std::move(v));
+    }
+    return t;
+}
+
+template <class Noise>
+std::vector<Noise> noiseRows(const NumberTable& t)
+{
+    const auto names = Noise::names().all();
+    std::vector<size_t> idx;
+    for (const auto& n : names) idx.push_back(t.col(n));
+    std::vector<Noise> out;
+    for (const auto& v : t.rows)
+    {
+        Noise p;
         for (size_t i = 0; i < names.size(); ++i) p.setValue(i, v[idx[i]]);
-        // Drift as the filter's biases: V ~ N(v·m − a, …) ⇒ b_V = v·(m − 1) − a.
-        const size_t k = out.size();
-        const auto* u = k < ds.steps.size() ? std::get_if<motion::VelocityControl>(&ds.steps[k].u) : nullptr;
-        const double cv = u ? u->v : 0.0, cw = u ? u->w : 0.0;
-        p.b[0] += cv * (v[imV] - 1.0) - v[iaV];
-        p.b[1] += cw * (v[imW] - 1.0) - v[iaW];
         out.push_back(p);
     }
     return out;
+}
+}  // namespace
+
+std::vector<motion::VelocityNoise> readTrueParams(const std::string& path, const data::Dataset& ds)
+{
+    const NumberTable t = readNumberTable(path);
+    std::vector<motion::VelocityNoise> out = noiseRows<motion::VelocityNoise>(t);
+    const size_t iaV = t.col("drift_add_V"), iaW = t.col("drift_add_W"), imV = t.col("drift_mul_V"), imW = t.col("drift_mul_W");
+    for (size_t k = 0; k < out.size(); ++k)
+    {
+        // Drift as the filter's biases: V ~ N(v·m − a, …) ⇒ b_V = v·(m − 1) − a.
+        const auto& v = t.rows[k];
+        const auto* u = k < ds.steps.size() ? std::get_if<motion::VelocityControl>(&ds.steps[k].u) : nullptr;
+        const double cv = u ? u->v : 0.0, cw = u ? u->w : 0.0;
+        out[k].b[0] += cv * (v[imV] - 1.0) - v[iaV];
+        out[k].b[1] += cw * (v[imW] - 1.0) - v[iaW];
+    }
+    return out;
+}
+
+std::vector<motion::OdometryNoise> readTrueOdometryParams(const std::string& path)
+{
+    return noiseRows<motion::OdometryNoise>(readNumberTable(path));
 }
 
 std::vector<std::optional<motion::Pose2>> alignTruth(const std::vector<io::TimedPose2>& truth,

@@ -9,6 +9,7 @@
 #include <mrpt/typemeta/TEnumType.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <cctype>
 #include <map>
 #include <regex>
@@ -17,6 +18,8 @@
 #include "amm/config/IniReader.h"
 #include "amm/config/InputError.h"
 #include "amm/core/Log.h"
+
+namespace fs = std::filesystem;
 
 namespace amm::maps
 {
@@ -215,6 +218,43 @@ void claimMapSections(config::IniReader& ini, const std::map<std::string, long l
 }
 }  // namespace
 
+namespace
+{
+/// MRPT's map sections of `src`, read by MRPT's own loader and checked.
+std::shared_ptr<mrpt::maps::TSetOfMetricMapInitializers> readMrptSections(config::IniReader& src,
+                                                                          std::vector<MrptKey>& keys)
+{
+    const char* root = MetricMapConfig::kMrptSection;
+    if (!src.hasSection(root))
+        throw InputError(src.name() + ": [" + root + "]: missing (the maps to score observations on: the " +
+                         "[MetricMap] sections of your pf-localization INI, e.g. occupancyGrid_count = 1)");
+    const auto counts = mapCounts(src);
+    auto set = std::make_shared<mrpt::maps::TSetOfMetricMapInitializers>();
+    const auto read =
+        src.readWithMrpt([&](const mrpt::config::CConfigFileBase& c) { set->loadFromConfigFile(c, root); });
+    if (set->size() == 0)
+        throw InputError(src.name() + ": [" + root + "]: creates no map (expected e.g. occupancyGrid_count = 1)");
+    for (const auto& [s, k] : read) checkNumberSyntax(src, s, k);
+    const auto prefixes = sectionPrefixes(counts);
+    size_t i = 0;
+    for (const auto& mi : *set) checkMapOptions(src, i < prefixes.size() ? prefixes[i++] : root, *mi);
+    claimMapSections(src, counts, read);
+    for (const auto& s : src.sections())
+        if (isMrptSection(s))
+            for (const auto& k : src.keys(s))
+                if (isLegacyKey(k))
+                {
+                    const std::string v = src.getString(s, k, "");
+                    if (lower(k) == "raytracing_decimation" && v != "10")
+                        log::warn(src.name() + ": [" + s + "] " + k + " = " + v +
+                                  ": MRPT 2.5.8 does not read this key; the ray-tracing likelihood decimates by 10");
+                }
+    keys.clear();
+    for (const auto& [s, k] : read) keys.push_back({s, k, src.raw(s, k)});
+    return set;
+}
+}  // namespace
+
 void MetricMapConfig::fromIni(config::IniReader& ini, const std::string& section)
 {
     // Assigned key by key, then validated: a rejected file leaves *this as it was.
@@ -222,38 +262,28 @@ void MetricMapConfig::fromIni(config::IniReader& ini, const std::string& section
     try
     {
         ini.claimSection(section);
+        mrpt_config = ini.getString(section, "mrpt_config", mrpt_config);
         sensor_labels = words(ini.getString(section, "sensor_labels", join(sensor_labels)));
         ignore_labels = words(ini.getString(section, "ignore_labels", join(ignore_labels)));
         image_resolution_m = ini.getDouble(section, "image_resolution_m", image_resolution_m);
         image_origin_px = ini.getDoubleList(section, "image_origin_px", image_origin_px);
         validate(ini.name(), section, &ini);
-        if (!ini.hasSection(kMrptSection))
-            throw InputError(ini.name() + ": [" + kMrptSection + "]: missing (the maps to score observations on: the " +
-                             "[MetricMap] sections of your pf-localization INI, e.g. occupancyGrid_count = 1)");
-        const auto counts = mapCounts(ini);
-        auto set = std::make_shared<mrpt::maps::TSetOfMetricMapInitializers>();
-        const auto read = ini.readWithMrpt(
-            [&](const mrpt::config::CConfigFileBase& c) { set->loadFromConfigFile(c, kMrptSection); });
-        if (set->size() == 0)
-            throw InputError(ini.name() + ": [" + kMrptSection + "]: creates no map (expected e.g. occupancyGrid_count = 1)");
-        for (const auto& [s, k] : read) checkNumberSyntax(ini, s, k);
-        const auto prefixes = sectionPrefixes(counts);
-        size_t i = 0;
-        for (const auto& mi : *set) checkMapOptions(ini, i < prefixes.size() ? prefixes[i++] : kMrptSection, *mi);
-        claimMapSections(ini, counts, read);
-        for (const auto& s : ini.sections())
-            if (isMrptSection(s))
-                for (const auto& k : ini.keys(s))
-                    if (isLegacyKey(k))
-                    {
-                        const std::string v = ini.getString(s, k, "");
-                        if (lower(k) == "raytracing_decimation" && v != "10")
-                            log::warn(ini.name() + ": [" + s + "] " + k + " = " + v +
-                                      ": MRPT 2.5.8 does not read this key; the ray-tracing likelihood decimates by 10");
-                    }
-        mrpt_keys.clear();
-        for (const auto& [s, k] : read) mrpt_keys.push_back({s, k, ini.raw(s, k)});
-        maps = std::move(set);
+        if (mrpt_config.empty())
+            maps = readMrptSections(ini, mrpt_keys);
+        else
+        {
+            if (ini.hasSection(kMrptSection))
+                ini.fail(section, "mrpt_config", mrpt_config,
+                         "MRPT's map sections are either in this file ([MetricMap]) or in mrpt_config, not both");
+            fs::path p = mrpt_config;
+            if (p.is_relative()) p = fs::path(ini.name()).parent_path() / p;
+            config::IniReader src(p.string());
+            maps = readMrptSections(src, mrpt_keys);
+            // The rest of a pf-localization INI is pf-localization's.
+            for (const auto& s : src.sections())
+                if (!isMrptSection(s)) src.claimSectionPrefix(s);
+            src.checkUnknown();
+        }
     }
     catch (...)
     {
@@ -264,6 +294,7 @@ void MetricMapConfig::fromIni(config::IniReader& ini, const std::string& section
 
 void MetricMapConfig::toIni(config::IniWriter& out, const std::string& section) const
 {
+    out.set(section, "mrpt_config", "");
     out.set(section, "sensor_labels", join(sensor_labels));
     out.set(section, "ignore_labels", join(ignore_labels));
     out.set(section, "image_resolution_m", image_resolution_m);

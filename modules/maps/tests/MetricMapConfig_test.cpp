@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <unistd.h>
 
 #include "amm/config/IniReader.h"
 #include "amm/config/InputError.h"
@@ -219,4 +220,29 @@ TEST(MetricMapConfig, RejectedFileLeavesTheStructAsItWas)
     EXPECT_THROW(c.fromIni(ini), InputError);
     EXPECT_EQ(c.sensor_labels, std::vector<std::string>{"KEEP"});
     EXPECT_FALSE(c.maps);
+}
+
+TEST(MetricMapConfig, MapSectionsReadFromAPfLocalizationIniUnchanged)
+{
+    if (!fs::exists(kPfIni)) GTEST_SKIP() << "mrpt-common config files not installed";
+    IniReader ini = IniReader::fromText("[metric_map]\nmrpt_config = " + kPfIni + "\n", "ours.ini");
+    const auto c = read(ini);
+    ASSERT_EQ(c.maps->size(), 1u);
+    EXPECT_EQ(gridOf(c).likelihoodOpts.LF_decimation, 20u);
+    // The effective configuration carries the sections inline.
+    amm::config::IniWriter w;
+    c.toIni(w);
+    IniReader again = IniReader::fromText(w.str(), "again.ini");
+    EXPECT_EQ(read(again).describe(), c.describe());
+
+    // A typo in the pf-localization INI's map sections names that file.
+    const fs::path bad = fs::temp_directory_path() / ("amm_pf_typo_" + std::to_string(::getpid()) + ".ini");
+    std::ofstream(bad) << std::ifstream(kPfIni).rdbuf() << "\n[MetricMap_occupancyGrid_00_likelihoodOpts]\nLF_stdHitt=0.1\n";
+    IniReader withTypo = IniReader::fromText("[metric_map]\nmrpt_config = " + bad.string() + "\n", "ours.ini");
+    const std::string e = errorOf([&] { read(withTypo); });
+    EXPECT_NE(e.find(bad.string() + ": [MetricMap_occupancyGrid_00_likelihoodOpts] LF_stdHitt = 0.1: unknown key"),
+              std::string::npos)
+        << e;
+    IniReader both = IniReader::fromText(std::string(kGrid) + "[metric_map]\nmrpt_config = " + kPfIni + "\n", "ours.ini");
+    EXPECT_NE(errorOf([&] { read(both); }).find("ours.ini: [metric_map] mrpt_config = "), std::string::npos);
 }

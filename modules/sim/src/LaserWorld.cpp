@@ -40,7 +40,11 @@ motion::OdometryControl steer(const motion::Pose2& x, double wx, double wy, cons
     const double maxTurn = c.max_turn_rate_deg_s * kDegToRad * dt;
     const double dphi = std::clamp(e, -maxTurn, maxTurn);
     const double d = c.speed_mps * dt * std::max(0.0, std::cos(e));
-    return {d * std::cos(dphi / 2), d * std::sin(dphi / 2), dphi, 1.0};
+    // Through CPose2D, as the rawlog's action stores it (its heading is
+    // normalised there), so that loading simulation.rawlog gives exactly this
+    // control; dt = 1 as data::loadRawlog gives CActionRobotMovement2D.
+    const mrpt::poses::CPose2D p(d * std::cos(dphi / 2), d * std::sin(dphi / 2), dphi);
+    return {p.x(), p.y(), p.phi(), 1.0};
 }
 
 void applyChange(const Change& c, motion::OdometryNoise& p, double& range_std)

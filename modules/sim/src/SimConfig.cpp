@@ -92,7 +92,7 @@ Change parseChange(config::IniReader& ini, const std::string& key, int steps, co
         {
             std::string list;
             for (const auto& n : all) list += (list.empty() ? "" : ", ") + n;
-            bad("unknown parameter '" + c.param + "' (one of the " + names.model + " model's: " + list + ")");
+            bad("unknown parameter '" + c.param + "' (one of: " + list + ")");
         }
         c.a = number(3, c.param, paramBounds(c.param));
     }

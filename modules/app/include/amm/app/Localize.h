@@ -83,6 +83,8 @@ nlohmann::json localize(const RawlogRun& in, Mode mode, const std::string& true_
 /// Reads true_params.csv as amm-simulate writes it (one row per step); the
 /// simulated drift becomes the biases b_V, b_W at each step's control.
 std::vector<motion::VelocityNoise> readTrueParams(const std::string& path, const data::Dataset& ds);
+/// Reads the laser world's true_params.csv (columns a_Xt … b_P, one row per step).
+std::vector<motion::OdometryNoise> readTrueOdometryParams(const std::string& path);
 
 /// Truth at each step's time by linear interpolation of a trajectory (yaw along
 /// the shorter arc); std::nullopt outside its time span (1 ms tolerance).

@@ -42,6 +42,11 @@ struct MetricMapConfig
     /// MRPT's root section; the others are MetricMap_<kind>_<NN>_{creation,insert,likelihood}Opts.
     static constexpr const char* kMrptSection = "MetricMap";
 
+    /// A pf-localization INI to read MRPT's map sections from instead of this
+    /// file (relative to this file's folder): its [MetricMap*] sections are
+    /// read and checked as they would be here, its other sections left alone.
+    /// Empty: the sections are in this file.
+    std::string mrpt_config;
     /// Observations scored by the maps, by sensor label; empty: every
     /// observation the maps can score. A scorable observation whose label is
     /// in neither list is an error (it is almost always a misnamed sensor).
@@ -64,7 +69,8 @@ struct MetricMapConfig
     /// Reads [section] and MRPT's sections through MRPT's own loader, then
     /// validates. Throws InputError "FILE: [section] key = value: …".
     void fromIni(config::IniReader& ini, const std::string& section = kSection);
-    /// Writes [section] and MRPT's sections as read (the result loads again).
+    /// Writes [section] and MRPT's sections as read, inline (mrpt_config
+    /// empty; the result loads again).
     void toIni(config::IniWriter& out, const std::string& section = kSection) const;
     /// Checks this struct's own keys (MRPT's options are checked by fromIni,
     /// where their written values are known).

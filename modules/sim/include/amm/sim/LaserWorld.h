@@ -56,9 +56,9 @@ struct LaserWorldConfig
     double waypoint_radius_m = 0.5;     ///< next waypoint within this distance [m]
     // The scanner.
     std::string sensor_label = "LASER";  ///< CObservation2DRangeScan::sensorLabel
-    int rays = 181;                      ///< rays per scan
-    double aperture_deg = 180;           ///< field of view [deg], centred ahead
-    double max_range_m = 20;             ///< rays beyond it are invalid [m]
+    int rays = 271;                      ///< rays per scan
+    double aperture_deg = 270;           ///< field of view [deg], centred ahead
+    double max_range_m = 30;             ///< rays beyond it are invalid [m]
     double range_std_m = 0.02;           ///< σ_r, Gaussian range noise [m] (a [changes] range_std changes it)
     double sensor_x_m = 0.2, sensor_y_m = 0, sensor_z_m = 0.3;  ///< scanner on the robot [m]
     double sensor_yaw_deg = 0;                                 ///< [deg]
