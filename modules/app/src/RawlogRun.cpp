@@ -5,6 +5,7 @@
 
 #include "amm/app/Localize.h"
 #include "amm/app/StepSensors.h"
+#include "amm/config/InputError.h"
 #include "amm/io/MrptText.h"
 #include "amm/core/Math.h"
 
@@ -31,8 +32,16 @@ RawlogRun loadRawlogRun(const Cli& cli)
         cli.getInt("seed", static_cast<long long>(r.cfg.sim.seed), 0, std::numeric_limits<long long>::max()));
     // The data first: a laser rawlog without MRPT's map sections is named as such.
     r.ds = data::loadRawlog(r.rawlog);
-    if (!r.cfg.metric_map) StepSensors::checkCoverage(r.cfg, {}, r.ds);
-    r.map = loadMap(r.cfg, cli.get("map").value_or(""), r.rawlog);
+    try
+    {
+        r.map = loadMap(r.cfg, cli.get("map").value_or(""), r.rawlog);
+    }
+    catch (const InputError&)
+    {
+        // No map at all: a laser rawlog is named as such.
+        if (!r.cfg.metric_map) StepSensors::checkCoverage(r.cfg, {}, r.ds);
+        throw;
+    }
     StepSensors::checkCoverage(r.cfg, r.map, r.ds);
     r.truth_file = cli.get("ground-truth");
     if (r.truth_file)

@@ -9,6 +9,7 @@
 #include <mrpt/obs/CObservationRange.h>
 
 #include "amm/config/InputError.h"
+#include "amm/core/Log.h"
 #include "amm/sonar/CObservationSideScan.h"
 
 namespace amm::app
@@ -78,24 +79,49 @@ std::string labels(const std::vector<std::string>& v)
 }
 }  // namespace
 
+namespace
+{
+/// Without MRPT's maps: scans are refused when nothing else of the rawlog is
+/// weighed (a laser rawlog), and left out with one warning when our own models
+/// take other observations (e.g. a laser beside UWB beacons).
+void checkWithoutMetricMap(const ProjectConfig& cfg, const RunMaps& maps, const data::Dataset& ds)
+{
+    const data::MrptObservation* firstScan = nullptr;
+    size_t scans = 0, taken = 0;
+    for (const auto& step : ds.steps)
+        for (const auto& o : step.observations)
+        {
+            if (isScan(*o.obs))
+            {
+                if (!firstScan) firstScan = &o;
+                ++scans;
+            }
+            else if (ourModelsTake(cfg, maps, *o.obs))
+                ++taken;
+        }
+    if (!firstScan) return;
+    const std::string what = ds.source + ": record " + std::to_string(firstScan->record) + ": " +
+                             firstScan->obs->GetRuntimeClass()->className + " '" + firstScan->obs->sensorLabel + "': ";
+    const std::string how = "MRPT's [" + std::string(maps::MetricMapConfig::kMrptSection) +
+                            "] sections (those of your pf-localization INI) to " + cfg.path +
+                            " and give the map with --map (.simplemap, .gridmap, image)";
+    if (taken == 0) throw InputError(what + "no map is configured for it: add " + how);
+    log::warn(ds.source + ": " + std::to_string(scans) + " laser or range scans (the first at record " +
+              std::to_string(firstScan->record) + ", '" + firstScan->obs->sensorLabel +
+              "') are not weighed: no map is configured for them; to use them add " + how);
+}
+}  // namespace
+
 void StepSensors::checkCoverage(const ProjectConfig& cfg, const RunMaps& maps, const data::Dataset& ds)
 {
+    if (!cfg.metric_map) return checkWithoutMetricMap(cfg, maps, ds);
+    const auto& mc = *cfg.metric_map;
     for (const auto& step : ds.steps)
         for (const auto& [obs, record] : step.observations)
         {
+            if (mc.ignores(obs->sensorLabel)) continue;
             const std::string what = ds.source + ": record " + std::to_string(record) + ": " +
                                      obs->GetRuntimeClass()->className + " '" + obs->sensorLabel + "': ";
-            if (!cfg.metric_map)
-            {
-                if (isScan(*obs))
-                    throw InputError(what + "no map is configured for it: add MRPT's [" +
-                                     std::string(maps::MetricMapConfig::kMrptSection) +
-                                     "] sections (those of your pf-localization INI) to " + cfg.path +
-                                     " and give the map with --map (.simplemap, .gridmap, image)");
-                continue;
-            }
-            const auto& mc = *cfg.metric_map;
-            if (mc.ignores(obs->sensorLabel)) continue;
             const bool mapScores = maps.metric && maps.metric->canScore(*obs);
             if (mapScores && !mc.scores(obs->sensorLabel))
                 throw InputError(what + "sensor label not covered by [" + std::string(maps::MetricMapConfig::kSection) +

@@ -30,7 +30,9 @@ class StepSensors
 
     /// Refuses a dataset with observations no sensor model of the run would
     /// weigh with: without [MetricMap], laser scans (and the other
-    /// observations only MRPT's maps score); with it, every observation whose
+    /// observations only MRPT's maps score) when nothing else of the dataset
+    /// is weighed (a laser rawlog), with one warning when our models take
+    /// other observations (a laser beside UWB beacons); with it, every observation whose
     /// label [metric_map] does not ignore must be one the maps score, under a
     /// label sensor_labels covers (beacon ranges and bearings may go to the
     /// beacon models, side-scan blocks to [sonar_landmarks]). Throws InputError
