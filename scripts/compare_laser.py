@@ -173,9 +173,9 @@ def world(a, out, report):
         run([a.bin + "amm-calibrate", ini, "--rawlog", sim + "/simulation.rawlog", "--ground-truth",
              sim + "/ground_truth.tum", "--out", cal, "--seed", str(s), "--calibrated-rawlog"], d,
             os.path.join(d, "calibrate"))
-        truth = tum(sim + "/ground_truth.tum")  # x_0 .. x_T
+        truth = [(x, y, t) for _, x, y, t in tum(sim + "/ground_truth.tum")]  # x_0 .. x_T
         x1 = truth[1]
-        box = (x1[1] - 0.1, x1[1] + 0.1, x1[2] - 0.1, x1[2] + 0.1, math.degrees(x1[3]) - 3, math.degrees(x1[3]) + 3)
+        box = (x1[0] - 0.1, x1[0] + 0.1, x1[1] - 0.1, x1[1] + 0.1, math.degrees(x1[2]) - 3, math.degrees(x1[2]) + 3)
         res = {"seed": s}
         for variant, rawlog in (("default", sim + "/simulation.rawlog"), ("learned", cal + "/calibrated.rawlog")):
             rd = os.path.join(d, "pf_" + variant)
@@ -277,7 +277,7 @@ def demo(a, out, report):
                             "ms_per_step": 1e3 * statistics.median(p["s_per_step"] for p in res[variant])}
     summary["ours_ms_per_step"] = 1e3 * statistics.median(o["s_per_step"] for o in ours)
     summary["pf_on_learned_noise_median_distance_to_ours_run1"] = median_distance(ours[0]["est"], cal_est)
-    summary["learned_motion_ini"] = os.path.join(cd, "cal", "learned_motion.ini")
+    summary["learned_motion_ini"] = os.path.join(a.out, "demo", "calibrate", "cal", "learned_motion.ini")
     lines += ["", f"pf-localization (shipped configuration) on amm-calibrate's calibrated.rawlog: median distance to "
                   f"our run 1 after step 10: {summary['pf_on_learned_noise_median_distance_to_ours_run1']:.3f} m; the "
                   f"learned noise: `{summary['learned_motion_ini']}`.", ""]
