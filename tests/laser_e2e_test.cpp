@@ -4,7 +4,9 @@
 // no output.
 #include <gtest/gtest.h>
 #include <mrpt/io/CFileGZOutputStream.h>
+#include <mrpt/io/CFileGZInputStream.h>
 #include <mrpt/maps/CSimpleMap.h>
+#include <mrpt/poses/CPose3DPDF.h>
 #include <mrpt/obs/CActionCollection.h>
 #include <mrpt/obs/CActionRobotMovement2D.h>
 #include <mrpt/obs/CObservation2DRangeScan.h>
@@ -18,6 +20,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <map>
 #include <regex>
 #include <sstream>
 
@@ -381,4 +384,55 @@ TEST(LaserWorld, ExperimentRunsEveryMode)
     EXPECT_LT(j["modes"]["oracle"]["rmse_xy"].get<double>(), 0.1);
     for (const char* f : {"steps_static.csv", "steps_adaptive.csv", "steps_oracle.csv", "true_params.csv", "summary.json"})
         EXPECT_TRUE(fs::exists(out / "seed_3" / f)) << f;
+}
+
+TEST(LaserDemo, SenaLoopFollowsTheSimplemapBuiltFromIt)
+{
+    // MRPT's malaga-cs-fac-building.simplemap.gz was built from this rawlog:
+    // its frames carry the rawlog's timestamps and their poses (a SLAM
+    // estimate) are a reference trajectory.
+    const std::string rawlog = kData + "/2006-01ENE-21-SENA_Telecom Faculty_one_loop_only.rawlog";
+    const std::string smFile = kData + "/malaga-cs-fac-building.simplemap.gz";
+    if (!fs::exists(rawlog) || !fs::exists(smFile)) GTEST_SKIP() << "mrpt-common not installed";
+    const fs::path out = freshDir("sena");
+    const Result r = run(localizeCmd(kSrc + "/ini/laser_sena.ini", rawlog, out, "--seed 1"));
+    ASSERT_EQ(r.code, 0) << r.err;
+    mrpt::maps::CSimpleMap sm;
+    {
+        mrpt::io::CFileGZInputStream f(smFile);
+        mrpt::serialization::archiveFrom(f) >> sm;
+    }
+    // Our estimate at each step is the pose its scan was taken from; a step's
+    // time is its action's, which precedes the scan by up to ~0.1 s here.
+    std::vector<std::pair<double, XY>> ours;
+    {
+        std::istringstream is(read(out / "trajectory.tum"));
+        for (std::string line; std::getline(is, line);)
+        {
+            if (line.empty() || line[0] == '#') continue;
+            std::istringstream ls(line);
+            double t, x, y;
+            ls >> t >> x >> y;
+            ours.push_back({t, {x, y}});
+        }
+    }
+    std::vector<double> d;
+    for (const auto& pair : sm)
+    {
+        const double t = mrpt::Clock::toDouble(pair.sf->getObservationByIndex(0)->timestamp);
+        const auto p = pair.pose->getMeanVal();
+        // The last step that started before the scan.
+        const auto it = std::upper_bound(ours.begin(), ours.end(), t,
+                                         [](double v, const std::pair<double, XY>& e) { return v < e.first; });
+        if (it == ours.begin() || t - std::prev(it)->first > 0.2) continue;
+        d.push_back(std::hypot(std::prev(it)->second.x - p.x(), std::prev(it)->second.y - p.y()));
+    }
+    ASSERT_GT(d.size(), 80u);  // the simplemap keeps 99 of the 224 frames
+    std::sort(d.begin(), d.end());
+    std::printf("SENA: %zu frames matched, distance to the simplemap's poses median %.3f m, max %.3f m\n", d.size(),
+                d[d.size() / 2], d.back());
+    // Measured (seed 1): median 0.21 m, max 0.36 m (localization_demo's likelihood: LF_stdHit 0.2 m,
+    // every 20th ray; the reference is a SLAM estimate, not the truth).
+    EXPECT_LT(d[d.size() / 2], 0.3);
+    EXPECT_LT(d.back(), 0.6);
 }
