@@ -253,8 +253,10 @@ TEST(MrptDatasets, RawlogsThatGiveTheConfigurationNothingAreRefused)
         const Result r = run(kBin + "amm-calibrate " + kSrc + "/ini/mrpt_uwb.ini --rawlog '" + kData + "/" + f +
                              "' --out " + out.string());
         EXPECT_EQ(r.code, 2) << f << ": " << r.err;
-        EXPECT_NE(r.err.find("no observations this configuration can use"), std::string::npos) << r.err;
-        EXPECT_NE(r.err.find("mrpt::obs::CObservation2DRangeScan"), std::string::npos) << r.err;
+        // Named by record and class, with what to add to weigh the scans.
+        EXPECT_NE(r.err.find("mrpt::obs::CObservation2DRangeScan '': no map is configured for it: add MRPT's [MetricMap]"),
+                  std::string::npos)
+            << r.err;
         EXPECT_FALSE(fs::exists(out / "summary.json")) << f;
     }
     // Range-bearing to 70 landmarks with the uwb map of 3 beacons: almost every

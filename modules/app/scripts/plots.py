@@ -8,7 +8,9 @@ SPEC is a JSON object whose "kind" picks the figure set:
                 weights.png, trajectory.png
       steps: {"static": csv, "adaptive": csv, "oracle": csv}, dead_reckoning: csv,
       true_params: csv, change_step: int|null, a_min: float, op: [v, w],
-      beacons: [[x, y], ...], title: str, out: {name: path}
+      beacons: [[x, y], ...], title: str, out: {name: path},
+      channels: ["V", "W"], coefficients: ["v", "w", "1"]  (optional; the odometry
+      model of the laser world: X, Y, P and t, r, 1, with params_X/Y/P.png)
   "run"         amm-localize / amm-calibrate: trajectory.png (and error.png with truth)
       steps: csv, dead_reckoning: csv|null, beacons, title, out
   "em_trace"    amm-calibrate: em_trace.png (log-evidence and parameters per filter pass)
@@ -89,27 +91,27 @@ def error_figure(runs, dr, change, title, path):
     save(fig, path)
 
 
-def params_figure(adaptive, truth, channel, change, a_min, op, title, path):
+def params_figure(adaptive, truth, channel, coefs, change, a_min, op, title, path):
     """Top: the channel's effective variance at the operating point (what the data
     determine), learned vs true. Bottom: the coefficients in use, log scale, floor marked."""
     v, w = op
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
-    names = [n for n in adaptive if n.startswith("a_" + channel) and len(n) == 4]
+    names = ["a_%s%s" % (channel, k) for k in coefs if ("a_%s%s" % (channel, k)) in adaptive]
+    k1, k2, k0 = ["a_%s%s" % (channel, k) for k in coefs]
 
     def eff(cols):
-        return [v * v * a + w * w * b + c for a, b, c in zip(cols["a_%sv" % channel], cols["a_%sw" % channel],
-                                                              cols["a_%s1" % channel])]
+        return [v * v * a + w * w * b + c for a, b, c in zip(cols[k1], cols[k2], cols[k0])]
 
-    if all(("a_%s%s" % (channel, k)) in adaptive for k in "vw1"):
+    if all(k in adaptive for k in (k1, k2, k0)):
         ax1.plot(adaptive["step"], eff(adaptive), color="tab:blue", label="learned")
-    if all(("a_%s%s" % (channel, k)) in truth for k in "vw1"):
+    if all(k in truth for k in (k1, k2, k0)):
         ax1.plot(truth["step"], eff(truth), color="black", linewidth=0.9, label="true")
         # the band within which the learned variance counts as adapted (±25 %)
         t = eff(truth)
         ax1.fill_between(truth["step"], [0.75 * x for x in t], [1.25 * x for x in t], color="black", alpha=0.08,
                          label="true ±25 %")
     mark_change(ax1, change)
-    ax1.set_ylabel("s_%s(v=%g, w=%g)" % (channel, v, w))
+    ax1.set_ylabel("s_%s(%s=%g, %s=%g)" % (channel, coefs[0], v, coefs[1], w))
     ax1.set_title("Motion noise of %s - %s" % (channel, title))
     ax1.set_ylim(bottom=0)
     ax1.legend(fontsize=8, loc="upper left")
@@ -244,8 +246,9 @@ def main():
         truth = read(spec["true_params"])
         change = spec.get("change_step")
         error_figure(runs, dr, change, title, out["error.png"])
-        for ch in ("V", "W"):
-            params_figure(runs["adaptive"], truth, ch, change, spec.get("a_min"), spec.get("op", [0, 0]), title,
+        coefs = spec.get("coefficients", ["v", "w", "1"])
+        for ch in spec.get("channels", ["V", "W"]):
+            params_figure(runs["adaptive"], truth, ch, coefs, change, spec.get("a_min"), spec.get("op", [0, 0]), title,
                           out["params_%s.png" % ch])
         ess_figure(runs, change, title, out["weights.png"])
         trajectory_figure(runs, dr, spec.get("beacons"), title, out["trajectory.png"])

@@ -118,12 +118,12 @@ nlohmann::json errorJson(const RunTrace& r, const std::vector<std::optional<moti
 }
 
 /// The learned and true parameters at the end, and the effective variances of
-/// V and W at the mission's mean control, into the seed's JSON and the aggregates.
-void paramsJson(const RunTrace& adaptive, const motion::VelocityNoise& truth_final, const std::vector<std::string>& names,
-                const motion::Regressor& op, nlohmann::json& js, Aggregates& agg)
+/// `channels` at the operating point `op`, into the seed's JSON and the aggregates.
+void paramsJson(const RunTrace& adaptive, const motion::NoiseTable& truth_final, const motion::NoiseNames& vn,
+                const std::vector<std::string>& names, const std::vector<int>& channels, const motion::Regressor& op,
+                nlohmann::json& js, Aggregates& agg)
 {
     const motion::NoiseTable& pf = adaptive.params.back();
-    const auto& vn = motion::VelocityNoise::names();
     for (const auto& n : names)
     {
         agg.learned[n].push_back(motion::parameter(pf, vn, n));
@@ -131,7 +131,7 @@ void paramsJson(const RunTrace& adaptive, const motion::VelocityNoise& truth_fin
         js["params_final"][n] = motion::parameter(pf, vn, n);
         js["params_true_final"][n] = motion::parameter(truth_final, vn, n);
     }
-    for (int c : {motion::VelocityModel::V, motion::VelocityModel::W})
+    for (int c : channels)
     {
         const std::string cn = vn.channel[c];
         const double et = truth_final.variance(c, op), el = pf.variance(c, op);
@@ -139,7 +139,7 @@ void paramsJson(const RunTrace& adaptive, const motion::VelocityNoise& truth_fin
         agg.eff_learned[cn].push_back(el);
         js["effective_variance"][cn] = {{"true", et}, {"learned", el}, {"ratio", el / et}};
     }
-    js["operating_point"] = {{"v", op.r1}, {"w", op.r2}};
+    js["operating_point"] = {{vn.regressor[0], op.r1}, {vn.regressor[1], op.r2}};
 }
 
 /// error.png, params_V.png, params_W.png, weights.png, trajectory.png of one
@@ -147,6 +147,9 @@ void paramsJson(const RunTrace& adaptive, const motion::VelocityNoise& truth_fin
 void plotSeed(const ProjectConfig& cfg, const sim::SimResult& sim, uint64_t seed, size_t change, size_t T,
               const motion::Regressor& op, const std::string& dir, io::OutputDir& out)
 {
+    const auto& names = cfg.motion.names();
+    const std::vector<std::string> channels = cfg.motion.isVelocity() ? std::vector<std::string>{"V", "W"}
+                                                                        : std::vector<std::string>{"X", "Y", "P"};
     nlohmann::json spec;
     spec["kind"] = "experiment";
     for (const char* mn : {"static", "adaptive", "oracle"}) spec["steps"][mn] = out.stagedPath(dir + "steps_" + mn + ".csv");
@@ -159,7 +162,11 @@ void plotSeed(const ProjectConfig& cfg, const sim::SimResult& sim, uint64_t seed
     if (!cfg.sonar)  // the sonar mission has no beacons in its rawlog
         for (const auto& b : sim.map.beacons) spec["beacons"].push_back({b.x, b.y});
     spec["title"] = cfg.path + ", seed " + std::to_string(seed);
-    runPlots(spec, {"error.png", "params_V.png", "params_W.png", "weights.png", "trajectory.png"}, dir, out);
+    spec["channels"] = channels;
+    spec["coefficients"] = {names.coefficient[0], names.coefficient[1], names.coefficient[2]};
+    std::vector<std::string> pngs = {"error.png", "weights.png", "trajectory.png"};
+    for (const auto& ch : channels) pngs.push_back("params_" + ch + ".png");
+    runPlots(spec, pngs, dir, out);
 }
 
 /// Simulates one seed, runs every mode on it, writes the seed's folder; returns its summary.
@@ -185,7 +192,8 @@ nlohmann::json runSeed(const ProjectConfig& cfg, const ExperimentOptions& opt, u
     {
         const std::string mn = modeName(m);
         progress.setLabel(label + ", " + mn);
-        RunTrace r = runFilter<motion::VelocityModel>(cfg, sim.dataset, sim.map, seed, m, start, &oracle, features, &progress);
+        RunTrace r = runFilter<motion::VelocityModel>(cfg, sim.dataset, RunMaps{sim.map, {}}, seed, m, start, &oracle, features,
+                                                      &progress);
         js["modes"][mn] = errorJson(r, truth, afterFrom, T, mn, agg);
         js["modes"][mn]["wall_seconds"] = r.wall_seconds;
         js["modes"][mn]["log_evidence"] = r.log_evidence;
@@ -203,9 +211,84 @@ nlohmann::json runSeed(const ProjectConfig& cfg, const ExperimentOptions& opt, u
     const auto us = data::velocityControls(sim.dataset);
     motion::Regressor op;
     for (const auto& u : us) op.r1 += u.v / static_cast<double>(us.size()), op.r2 += u.w / static_cast<double>(us.size());
-    paramsJson(runs.at(Mode::Adaptive), oracle.back(), cfg.motion.namesInUse(), op, js, agg);
+    paramsJson(runs.at(Mode::Adaptive), oracle.back(), motion::VelocityNoise::names(), cfg.motion.namesInUse(),
+               {motion::VelocityModel::V, motion::VelocityModel::W}, op, js, agg);
     js["em_updates"] = runs.at(Mode::Adaptive).em_updates;
     out.write(dir + "true_params.csv", sim::formatTrueParamsCsv(sim));
+    out.write(dir + "summary.json", js.dump(2) + "\n");
+    if (opt.plots) plotSeed(cfg, sim, seed, change, T, op, dir, out);
+    out.commitFolder(dir);  // this seed's outputs are final now
+    return js;
+}
+
+/// Dead reckoning of the laser world: the odometry integrated from the true start.
+RunTrace odometryDeadReckoning(const sim::SimResult& sim, const motion::OdometryNoise& params)
+{
+    RunTrace r;
+    r.names = motion::OdometryNoise::names();
+    r.param_names = motion::namesInUse(params, r.names);
+    motion::Pose2 x = sim.truth.at(0);
+    for (const auto& s : sim.dataset.steps)
+    {
+        const auto& u = std::get<motion::OdometryControl>(s.u);
+        x = motion::OdometryModel::compose(x, {u.dx, u.dy, u.dyaw});
+        filter::StepStats st;
+        st.estimate = x;
+        st.ess = 1;
+        r.stats.push_back(st);
+        r.t.push_back(s.t);
+        r.params.push_back(params);
+    }
+    return r;
+}
+
+/// One seed of the laser world: simulate, then the odometry model's filter
+/// in every mode on MRPT's grid (the oracle with the true odometry noise of
+/// every step); returns the seed's summary.
+nlohmann::json runLaserSeed(const ProjectConfig& cfg, const ExperimentOptions& opt, uint64_t seed,
+                            const std::shared_ptr<const maps::MetricMap>& map, Aggregates& agg, io::OutputDir& out,
+                            Progress& progress, const std::string& label)
+{
+    const size_t T = static_cast<size_t>(cfg.sim.steps);
+    const size_t change = changeStep(cfg);
+    const size_t afterFrom = change <= T ? change - 1 : T / 2;
+    sim::LaserSimStats st;
+    const sim::SimResult sim = sim::simulateLaser(cfg.sim, *cfg.laser, map, seed, &st);
+    const auto truth = truthOf(sim);
+    const auto& start = std::get<motion::OdometryNoise>(cfg.motion.noise);
+    const std::string dir = "seed_" + std::to_string(seed) + "/";
+    nlohmann::json js;
+    js["seed"] = seed;
+    std::map<Mode, RunTrace> runs;
+    for (Mode m : {Mode::Static, Mode::Adaptive, Mode::Oracle})
+    {
+        const std::string mn = modeName(m);
+        progress.setLabel(label + ", " + mn);
+        RunTrace r = runFilter<motion::OdometryModel>(cfg, sim.dataset, RunMaps{{}, map}, seed, m, start,
+                                                      &sim.true_odometry, {}, &progress);
+        js["modes"][mn] = errorJson(r, truth, afterFrom, T, mn, agg);
+        js["modes"][mn]["wall_seconds"] = r.wall_seconds;
+        js["modes"][mn]["log_evidence"] = r.log_evidence;
+        agg.wall_per_step[mn].push_back(r.wall_seconds / static_cast<double>(T));
+        out.write(dir + "steps_" + mn + ".csv", formatStepsCsv(r, truth, true));
+        runs.emplace(m, std::move(r));
+    }
+    const RunTrace dr = odometryDeadReckoning(sim, start);
+    js["modes"]["dead_reckoning"] = errorJson(dr, truth, afterFrom, T, "dead_reckoning", agg);
+    out.write(dir + "steps_dead_reckoning.csv", formatStepsCsv(dr, truth));
+    motion::Regressor op;
+    const auto us = data::odometryControls(sim.dataset);
+    for (const auto& u : us)
+    {
+        const motion::Regressor r = motion::OdometryModel::regressor(u);
+        op.r1 += r.r1 / static_cast<double>(us.size());
+        op.r2 += r.r2 / static_cast<double>(us.size());
+    }
+    paramsJson(runs.at(Mode::Adaptive), sim.true_odometry.back(), motion::OdometryNoise::names(), cfg.motion.namesInUse(),
+               {motion::OdometryModel::X, motion::OdometryModel::Y, motion::OdometryModel::P}, op, js, agg);
+    js["em_updates"] = runs.at(Mode::Adaptive).em_updates;
+    js["laser"] = {{"laps", st.laps}, {"off_free_steps", st.off_free}, {"valid_rays", st.valid_rays}, {"rays", st.rays}};
+    out.write(dir + "true_params.csv", sim::formatLaserTrueParamsCsv(sim));
     out.write(dir + "summary.json", js.dump(2) + "\n");
     if (opt.plots) plotSeed(cfg, sim, seed, change, T, op, dir, out);
     out.commitFolder(dir);  // this seed's outputs are final now
@@ -253,9 +336,15 @@ nlohmann::json summaryJson(const ProjectConfig& cfg, const ExperimentOptions& op
 
 nlohmann::json runExperiment(const ProjectConfig& cfg, const ExperimentOptions& opt, io::OutputDir& out)
 {
-    if (!cfg.motion.isVelocity())
+    if (cfg.laser && !cfg.motion.isOdometry())
         throw InputError(cfg.path + ": [motion] model = " + std::string(cfg.motion.modelName()) +
-                         ": amm-experiment simulates a robot driven by velocity commands (model = velocity)");
+                         ": the laser world's robot is driven by its odometry ([laser] needs model = odometry)");
+    if (!cfg.laser && !cfg.motion.isVelocity())
+        throw InputError(cfg.path + ": [motion] model = " + std::string(cfg.motion.modelName()) +
+                         ": amm-experiment simulates a robot driven by velocity commands (model = velocity), or the "
+                         "laser world with a [laser] section");
+    // The laser world's grid, loaded once for every seed and mode.
+    const auto map = cfg.laser ? loadLaserWorldMap(cfg) : nullptr;
     Aggregates agg;
     nlohmann::json perSeed = nlohmann::json::array();
     Progress progress(opt.seeds * 3 * static_cast<size_t>(cfg.sim.steps));
@@ -264,11 +353,13 @@ nlohmann::json runExperiment(const ProjectConfig& cfg, const ExperimentOptions& 
         const uint64_t seed = opt.first_seed + i;
         const std::string label = "seed " + std::to_string(seed) + " (" + std::to_string(i + 1) + "/" +
                                   std::to_string(opt.seeds) + ")";
-        perSeed.push_back(runSeed(cfg, opt, seed, agg, out, progress, label));
+        perSeed.push_back(cfg.laser ? runLaserSeed(cfg, opt, seed, map, agg, out, progress, label)
+                                    : runSeed(cfg, opt, seed, agg, out, progress, label));
         log::info(label + " done in " + config::formatDouble(std::round(progress.elapsedSeconds() * 10) / 10) +
                   " s (total so far): seed_" + std::to_string(seed) + "/ is final");
     }
     nlohmann::json j = summaryJson(cfg, opt, agg);
+    j["laser"] = cfg.laser.has_value();
     j["per_seed"] = perSeed;
     j["versions"] = versionsJson();
     out.write("summary.json", j.dump(2) + "\n");

@@ -120,7 +120,7 @@ void recordParams(RunTrace& run, const Noise& n)
 }  // namespace
 
 template <class Motion>
-RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const io::BeaconMap& map, uint64_t seed,
+RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const RunMaps& maps, uint64_t seed,
                    Mode mode, const typename Motion::Noise& noise,
                    const std::vector<typename Motion::Noise>* true_params, std::shared_ptr<sonar::FeatureCache> features,
                    Progress* progress)
@@ -132,7 +132,7 @@ RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const io::
     filter::FilterConfig fc = cfg.filter;
     fc.keep_history = mode == Mode::Adaptive;  // only EM needs the smoother's history
     filter::ParticleFilter<Motion> pf(fc, noise, seed);
-    StepSensors sensors(cfg, map, std::move(features));
+    StepSensors sensors(cfg, maps, std::move(features));
     Adapter<Motion> adapter(cfg, seed, mode);
     pf.initialize();
     RunTrace run;
@@ -150,6 +150,7 @@ RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const io::
     run.log_evidence = pf.logEvidence();
     run.rejected_observations = pf.rejectedObservations() + sensors.rejected();
     run.unknown_beacon_measurements = sensors.unknownIds();
+    run.map_observations = sensors.mapObservations();
     if (const auto* lm = sensors.landmarks())
     {
         run.sonar_keypoints = lm->keypoints();
@@ -160,15 +161,15 @@ RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const io::
     return run;
 }
 
-template RunTrace runFilter<motion::VelocityModel>(const ProjectConfig&, const data::Dataset&, const io::BeaconMap&,
+template RunTrace runFilter<motion::VelocityModel>(const ProjectConfig&, const data::Dataset&, const RunMaps&,
                                                    uint64_t, Mode, const motion::VelocityNoise&,
                                                    const std::vector<motion::VelocityNoise>*,
                                                    std::shared_ptr<sonar::FeatureCache>, Progress*);
-template RunTrace runFilter<motion::OdometryModel>(const ProjectConfig&, const data::Dataset&, const io::BeaconMap&,
+template RunTrace runFilter<motion::OdometryModel>(const ProjectConfig&, const data::Dataset&, const RunMaps&,
                                                    uint64_t, Mode, const motion::OdometryNoise&,
                                                    const std::vector<motion::OdometryNoise>*,
                                                    std::shared_ptr<sonar::FeatureCache>, Progress*);
-template RunTrace runFilter<MrptOdometryModel>(const ProjectConfig&, const data::Dataset&, const io::BeaconMap&,
+template RunTrace runFilter<MrptOdometryModel>(const ProjectConfig&, const data::Dataset&, const RunMaps&,
                                                uint64_t, Mode, const MrptOdometryNoise&,
                                                const std::vector<MrptOdometryNoise>*,
                                                std::shared_ptr<sonar::FeatureCache>, Progress*);
@@ -203,6 +204,11 @@ nlohmann::json localizeSummary(const RawlogRun& in, Mode mode, const RunTrace& r
                      {"unknown_beacon_measurements", run.unknown_beacon_measurements},
                      {"em_failed_updates", run.em_failed_updates}};
     if (in.cfg.sonar_landmarks) j["sonar"] = sonarJson(run);
+    if (in.map.metric)
+        j["metric_map"] = {{"file", in.map.metric->source()},
+                           {"maps", in.map.metric->describe()},
+                           {"likelihood", in.cfg.metric_map->describe()},
+                           {"scored_observations", run.map_observations}};
     j["versions"] = versionsJson();
     return j;
 }
@@ -242,7 +248,7 @@ void plotRun(const RawlogRun& in, const RunTrace& run, const std::vector<std::op
     spec["steps"] = out.stagedPath("steps.csv");
     spec["dead_reckoning"] = out.stagedPath(".dead_reckoning.csv");
     spec["beacons"] = nlohmann::json::array();
-    for (const auto& b : in.map.beacons) spec["beacons"].push_back({b.x, b.y});
+    for (const auto& b : in.map.beacons.beacons) spec["beacons"].push_back({b.x, b.y});
     spec["title"] = title;
     const bool withTruth = errorFigures(run, truth).steps_with_truth > 0;
     runPlots(spec, withTruth ? std::vector<std::string>{"trajectory.png", "error.png"} : std::vector<std::string>{"trajectory.png"},
@@ -254,7 +260,9 @@ nlohmann::json localize(const RawlogRun& in, Mode mode, const std::string& true_
                         bool plots)
 {
     const auto& cfg = in.cfg;
-    log::info(std::to_string(in.ds.steps.size()) + " steps, " + std::to_string(in.map.beacons.size()) + " beacons, " +
+    log::info(std::to_string(in.ds.steps.size()) + " steps, " +
+              (in.map.metric ? "MRPT's maps (" + in.map.metric->describe() + "), "
+                             : std::to_string(in.map.beacons.beacons.size()) + " beacons, ") +
               (cfg.sonar_landmarks ? "sonar landmarks, " : "") + std::to_string(cfg.filter.particles) + " particles");
     const std::string trueParamsFile =
         !true_params_file.empty() ? true_params_file
@@ -267,7 +275,7 @@ nlohmann::json localize(const RawlogRun& in, Mode mode, const std::string& true_
             if constexpr (std::is_same_v<Noise, motion::VelocityNoise>)
                 trueParams = readTrueParams(trueParamsFile, in.ds);
             else
-                throw InputError("--mode oracle needs the simulator's true_params.csv of a velocity-model run");
+                trueParams = readTrueOdometryParams(trueParamsFile);  // the laser world's
         }
         Progress progress(in.ds.steps.size());
         progress.setLabel(modeName(mode));
@@ -287,56 +295,92 @@ nlohmann::json localize(const RawlogRun& in, Mode mode, const std::string& true_
     return j;
 }
 
-std::vector<motion::VelocityNoise> readTrueParams(const std::string& path, const data::Dataset& ds)
+namespace
 {
+/// A CSV file of numbers with a header line: the columns and the rows.
+struct NumberTable
+{
+    std::string path;
+    std::vector<std::string> cols;
+    std::vector<std::vector<double>> rows;
+    size_t col(const std::string& name) const
+    {
+        for (size_t i = 0; i < cols.size(); ++i)
+            if (cols[i] == name) return i;
+        throw InputError(path + ": line 1: column " + name + " missing");
+    }
+};
+
+NumberTable readNumberTable(const std::string& path)
+{
+    NumberTable t;
+    t.path = path;
     std::ifstream f(path);
     if (!f) throw InputError(path + ": cannot open true parameters file");
     std::string line;
     std::getline(f, line);
-    std::vector<std::string> cols;
     {
         std::istringstream is(line);
-        std::string c;
-        while (std::getline(is, c, ',')) cols.push_back(c);
+        for (std::string c; std::getline(is, c, ',');) t.cols.push_back(c);
     }
-    auto col = [&](const std::string& name) {
-        for (size_t i = 0; i < cols.size(); ++i)
-            if (cols[i] == name) return i;
-        throw InputError(path + ": line 1: column " + name + " missing");
-    };
-    const auto names = motion::VelocityNoise::names().all();
-    std::vector<size_t> idx;
-    for (const auto& n : names) idx.push_back(col(n));
-    const size_t iaV = col("drift_add_V"), iaW = col("drift_add_W"), imV = col("drift_mul_V"), imW = col("drift_mul_W");
-    std::vector<motion::VelocityNoise> out;
     for (int lineNo = 2; std::getline(f, line); ++lineNo)
     {
         if (line.empty()) continue;
         std::vector<double> v;
         std::istringstream is(line);
-        std::string c;
-        while (std::getline(is, c, ','))
+        for (std::string c; std::getline(is, c, ',');)
         {
             double x = 0;
             if (!config::parseDouble(c, x))
-                throw InputError(path + ": line " + std::to_string(lineNo) + ": field " +
-                                     std::to_string(v.size() + 1) + " = " + c + ": expected a finite number");
+                throw InputError(path + ": line " + std::to_string(lineNo) + ": field " + std::to_string(v.size() + 1) +
+                                 " = " + c + ": expected a finite number");
             v.push_back(x);
         }
-        if (v.size() != cols.size())
+        if (v.size() != t.cols.size())
             throw InputError(path + ": line " + std::to_string(lineNo) + ": " + std::to_string(v.size()) +
-                                 " fields, expected " + std::to_string(cols.size()));
-        motion::VelocityNoise p;
+                             " fields, expected " + std::to_string(t.cols.size()));
+        t.rows.push_back(std::move(v));
+    }
+    return t;
+}
+
+template <class Noise>
+std::vector<Noise> noiseRows(const NumberTable& t)
+{
+    const auto names = Noise::names().all();
+    std::vector<size_t> idx;
+    for (const auto& n : names) idx.push_back(t.col(n));
+    std::vector<Noise> out;
+    for (const auto& v : t.rows)
+    {
+        Noise p;
         for (size_t i = 0; i < names.size(); ++i) p.setValue(i, v[idx[i]]);
-        // Drift as the filter's biases: V ~ N(v·m − a, …) ⇒ b_V = v·(m − 1) − a.
-        const size_t k = out.size();
-        const auto* u = k < ds.steps.size() ? std::get_if<motion::VelocityControl>(&ds.steps[k].u) : nullptr;
-        const double cv = u ? u->v : 0.0, cw = u ? u->w : 0.0;
-        p.b[0] += cv * (v[imV] - 1.0) - v[iaV];
-        p.b[1] += cw * (v[imW] - 1.0) - v[iaW];
         out.push_back(p);
     }
     return out;
+}
+}  // namespace
+
+std::vector<motion::VelocityNoise> readTrueParams(const std::string& path, const data::Dataset& ds)
+{
+    const NumberTable t = readNumberTable(path);
+    std::vector<motion::VelocityNoise> out = noiseRows<motion::VelocityNoise>(t);
+    const size_t iaV = t.col("drift_add_V"), iaW = t.col("drift_add_W"), imV = t.col("drift_mul_V"), imW = t.col("drift_mul_W");
+    for (size_t k = 0; k < out.size(); ++k)
+    {
+        // Drift as the filter's biases: V ~ N(v·m − a, …) ⇒ b_V = v·(m − 1) − a.
+        const auto& v = t.rows[k];
+        const auto* u = k < ds.steps.size() ? std::get_if<motion::VelocityControl>(&ds.steps[k].u) : nullptr;
+        const double cv = u ? u->v : 0.0, cw = u ? u->w : 0.0;
+        out[k].b[0] += cv * (v[imV] - 1.0) - v[iaV];
+        out[k].b[1] += cw * (v[imW] - 1.0) - v[iaW];
+    }
+    return out;
+}
+
+std::vector<motion::OdometryNoise> readTrueOdometryParams(const std::string& path)
+{
+    return noiseRows<motion::OdometryNoise>(readNumberTable(path));
 }
 
 std::vector<std::optional<motion::Pose2>> alignTruth(const std::vector<io::TimedPose2>& truth,
@@ -430,6 +474,25 @@ std::string formatTrajectory(const RunTrace& run)
 }
 
 nlohmann::json versionsJson() { return {{"mrpt", MRPT_version_str}, {"amm", sim::projectVersion()}}; }
+
+nlohmann::json laserSimSummary(const ProjectConfig& project, const sim::SimConfig& cfg, const sim::SimResult& r,
+                               const sim::LaserSimStats& st, const maps::MetricMap& map, double wall_seconds)
+{
+    nlohmann::json j = sim::summaryJson(cfg, r, wall_seconds);
+    j.erase("landmarks");
+    j["outputs"] = {"simulation.rawlog", "ground_truth.tum", "map.gridmap.gz", "true_params.csv", "config.ini"};
+    j["true_motion"] = {{"model", "odometry"}};
+    for (const auto& n : motion::OdometryNoise::names().all())
+        j["true_motion"][n] = motion::parameter(cfg.true_odometry, motion::OdometryNoise::names(), n);
+    j["laser"] = {{"scans", st.scans},
+                  {"rays", st.rays},
+                  {"valid_rays", st.valid_rays},
+                  {"laps", st.laps},
+                  {"off_free_steps", st.off_free},
+                  {"map", map.describe()},
+                  {"sensor_label", project.laser->sensor_label}};
+    return j;
+}
 
 nlohmann::json sonarJson(const RunTrace& run)
 {

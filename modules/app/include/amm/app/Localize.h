@@ -41,6 +41,8 @@ struct RunTrace
     /// With [sonar_landmarks]: keypoints seen, keypoints associated with a
     /// stored landmark, landmarks in the map at the end.
     size_t sonar_keypoints = 0, sonar_matched = 0, sonar_landmarks = 0;
+    /// With [MetricMap]: observations MRPT's maps weighed with.
+    size_t map_observations = 0;
 };
 
 enum class Mode
@@ -54,13 +56,13 @@ Mode parseMode(const std::string& s);  ///< throws InputError
 
 /// Runs the filter with motion model `Motion` over `ds` in `mode`, starting
 /// from `noise`. Oracle mode needs `true_params` (one per step). The sensors
-/// are those of StepSensors (beacons of `map`; with [sonar_landmarks] the
+/// are those of StepSensors (beacons and MRPT's maps of `maps`; with [sonar_landmarks] the
 /// side-scan landmark map, `features` shared by the runs over one dataset so
 /// SIFT runs once per block). Instantiated for motion::VelocityModel,
 /// motion::OdometryModel and app::MrptOdometryModel (static mode only).
 /// `progress` (optional) advances by one per step.
 template <class Motion>
-RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const io::BeaconMap& map, uint64_t seed,
+RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const RunMaps& maps, uint64_t seed,
                    Mode mode, const typename Motion::Noise& noise,
                    const std::vector<typename Motion::Noise>* true_params = nullptr,
                    std::shared_ptr<sonar::FeatureCache> features = {}, Progress* progress = nullptr);
@@ -96,6 +98,8 @@ void plotRun(const RawlogRun& in, const RunTrace& run, const std::vector<std::op
 /// Reads true_params.csv as amm-simulate writes it (one row per step); the
 /// simulated drift becomes the biases b_V, b_W at each step's control.
 std::vector<motion::VelocityNoise> readTrueParams(const std::string& path, const data::Dataset& ds);
+/// Reads the laser world's true_params.csv (columns a_Xt … b_P, one row per step).
+std::vector<motion::OdometryNoise> readTrueOdometryParams(const std::string& path);
 
 /// Truth at each step's time by linear interpolation of a trajectory (yaw along
 /// the shorter arc); std::nullopt outside its time span (1 ms tolerance).
@@ -121,6 +125,11 @@ std::string formatTrajectory(const RunTrace& run);
 
 /// {"mrpt": "2.5.8", "amm": "0.1.0"}
 nlohmann::json versionsJson();
+
+/// summary.json of amm-simulate for the laser world: sim::summaryJson plus
+/// "laser" {scans, rays, valid_rays, laps, off_free_steps, map, recorded_noise}.
+nlohmann::json laserSimSummary(const ProjectConfig& project, const sim::SimConfig& cfg, const sim::SimResult& r,
+                               const sim::LaserSimStats& st, const maps::MetricMap& map, double wall_seconds);
 
 /// summary.json's "sonar" of a run with [sonar_landmarks]: {keypoints, matched, landmarks}.
 nlohmann::json sonarJson(const RunTrace& run);
