@@ -240,3 +240,17 @@ TEST(SonarBadInput, UnknownSonarKeyIsRefused)
     expectCleanFailure(run(kBin + "amm-simulate " + kCircle + " --out " + out.string() + " --set sonar.pings=5"),
                        {"[sonar]", "pings"});
 }
+
+TEST(SonarBadInput, SideScanRawlogWithABeaconConfigurationHasNothingToUse)
+{
+    // The sonar mission's rawlog holds side-scan blocks and the DVL, no beacon
+    // ranges: the thesis configuration (beacons, no [sonar_landmarks]) would
+    // only dead-reckon, so it is refused with what the rawlog holds.
+    const fs::path out = freshDir("nothing_to_use");
+    const Result r = run(kBin + "amm-localize " + std::string(AMM_SOURCE_DIR) + "/ini/thesis.ini --rawlog " +
+                         (simDir() / "simulation.rawlog").string() + " --out " + out.string());
+    expectCleanFailure(r, {"simulation.rawlog: no observations this configuration can use (the rawlog holds: " +
+                               std::to_string(kSteps) + " side-scan blocks)",
+                           "side-scan blocks [sonar_landmarks]"});
+    EXPECT_FALSE(fs::exists(out / "summary.json"));
+}

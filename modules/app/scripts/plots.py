@@ -111,7 +111,7 @@ def params_figure(adaptive, truth, channel, coefs, change, a_min, op, title, pat
         ax1.fill_between(truth["step"], [0.75 * x for x in t], [1.25 * x for x in t], color="black", alpha=0.08,
                          label="true ±25 %")
     mark_change(ax1, change)
-    ax1.set_ylabel("s_%s(%s=%g, %s=%g)" % (channel, coefs[0], v, coefs[1], w))
+    ax1.set_ylabel("s_%s(%s=%.3g, %s=%.3g)" % (channel, coefs[0], v, coefs[1], w))
     ax1.set_title("Motion noise of %s - %s" % (channel, title))
     ax1.set_ylim(bottom=0)
     ax1.legend(fontsize=8, loc="upper left")
