@@ -195,7 +195,8 @@ TEST(LaserWorld, OdometryTruthIsReadWithItsOwnNamesAndChanges)
     };
     for (const auto& [extra, want] : bad)
     {
-        const std::string e = errorOf([&] { worldOf(extra); });
+        const std::string text = extra;  // clang 14 cannot capture a structured binding
+        const std::string e = errorOf([&] { worldOf(text); });
         EXPECT_NE(e.find(want), std::string::npos) << extra << " -> " << e;
     }
 }
