@@ -45,12 +45,9 @@ calib="$build/bin/amm-calibrate"
 [ -x "$calib" ] || die "missing $calib; this script builds nothing: build it with
   cmake -S $root -B $build -DCMAKE_BUILD_TYPE=Release && cmake --build $build -j2 --target amm-calibrate
 or pass --build DIR"
-# The odometry comparison (baseline_rawlog in summary.json) came with commit d61704e.
-grep -qa baseline_rawlog "$calib" ||
-  die "$calib is older than the odometry-noise work of issue 5 (it writes no baseline_rawlog); rebuild it"
-# calibrated.rawlog (amm-calibrate --calibrated-rawlog) came with commit 08dc465.
-grep -qa calibrated-rawlog "$calib" ||
-  die "$calib has no --calibrated-rawlog (older than commit 08dc465); rebuild it"
+# An amm-calibrate too old for this comparison (no --calibrated-rawlog, no
+# noise.mrpt_recorded in summary.json) is named by compare_mrpt.py after its
+# first run: the strings live in libamm_app.so, not in the executable.
 
 [ -x /usr/bin/python3 ] || die "missing /usr/bin/python3 (Debian python3)"
 /usr/bin/python3 -c 'import numpy' 2>/dev/null ||

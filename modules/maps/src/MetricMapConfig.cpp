@@ -9,6 +9,7 @@
 #include <mrpt/typemeta/TEnumType.h>
 
 #include <algorithm>
+#include <cstring>
 #include <filesystem>
 #include <cctype>
 #include <map>
@@ -136,7 +137,11 @@ void checkGrid(const config::IniReader& ini, const std::string& prefix, const Gr
     create.that(d.min_y < d.max_y, "max_y", config::formatDouble(d.max_y), "must be > min_y");
     const auto& L = d.likelihoodOpts;
     const config::FieldCheck lik(ini.name(), prefix + "_likelihoodOpts", &ini);
-    const int m = static_cast<int>(L.likelihoodMethod);
+    // MRPT's loader stores any integer into the enum; reading an out-of-range
+    // value through the enum type is undefined, so read its bytes.
+    static_assert(sizeof(L.likelihoodMethod) == sizeof(int));
+    int m = 0;
+    std::memcpy(&m, &L.likelihoodMethod, sizeof m);
     lik.that(m >= Grid::lmMeanInformation && m <= Grid::lmConsensusOWA, "likelihoodMethod", std::to_string(m),
              "must be one of 0 … 6 or lmMeanInformation, lmRayTracing, lmConsensus, lmCellsDifference, "
              "lmLikelihoodField_Thrun, lmLikelihoodField_II, lmConsensusOWA");
