@@ -1,13 +1,17 @@
 #include "amm/app/Experiment.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <exception>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <mutex>
 #include <optional>
+#include <thread>
 
 #include "amm/app/Plots.h"
 #include "amm/config/InputError.h"
@@ -102,7 +106,26 @@ struct Aggregates
 {
     std::map<std::string, std::map<std::string, std::vector<double>>> metric;
     std::map<std::string, std::vector<double>> learned, truth_final, wall_per_step, eff_true, eff_learned;
+
+    /// Appends `o`'s figures after these (seeds are merged in seed order).
+    void append(const Aggregates& o)
+    {
+        const auto cat = [](std::map<std::string, std::vector<double>>& a,
+                            const std::map<std::string, std::vector<double>>& b) {
+            for (const auto& [k, v] : b) a[k].insert(a[k].end(), v.begin(), v.end());
+        };
+        for (const auto& [mode, ms] : o.metric) cat(metric[mode], ms);
+        cat(learned, o.learned);
+        cat(truth_final, o.truth_final);
+        cat(wall_per_step, o.wall_per_step);
+        cat(eff_true, o.eff_true);
+        cat(eff_learned, o.eff_learned);
+    }
 };
+// A field added to Aggregates must be appended in append() too, or --jobs
+// would drop it: this fails to compile until both are updated.
+static_assert(sizeof(Aggregates) == sizeof(Aggregates::metric) + 5 * sizeof(Aggregates::learned),
+              "Aggregates has a field that Aggregates::append does not merge");
 
 /// RMSE over the mission, after the change and over the last half, into the
 /// seed's JSON and the aggregates.
@@ -343,20 +366,65 @@ nlohmann::json runExperiment(const ProjectConfig& cfg, const ExperimentOptions& 
         throw InputError(cfg.path + ": [motion] model = " + std::string(cfg.motion.modelName()) +
                          ": amm-experiment simulates a robot driven by velocity commands (model = velocity), or the "
                          "laser world with a [laser] section");
-    // The laser world's grid, loaded once for every seed and mode.
-    const auto map = cfg.laser ? loadLaserWorldMap(cfg) : nullptr;
+    // Seeds run on `jobs` threads, each taking the next seed not yet started.
+    // A seed's figures go to its own slot; they are aggregated in seed order
+    // afterwards, so nothing depends on which thread ran which seed or when.
+    const size_t jobs = std::max<size_t>(1, std::min(opt.jobs, opt.seeds));
+    std::vector<Aggregates> seedAgg(opt.seeds);
+    std::vector<nlohmann::json> seedJs(opt.seeds);
+    std::vector<std::exception_ptr> seedError(opt.seeds);
+    std::atomic<size_t> next{0}, finished{0};
+    std::atomic<bool> failed{false};
+    Progress progress(opt.seeds * 3 * static_cast<size_t>(cfg.sim.steps));
+    const auto worker = [&] {
+        // The laser world's grid, loaded once per thread for every seed and
+        // mode it runs: MRPT's maps keep mutable caches, so threads share none.
+        std::shared_ptr<const maps::MetricMap> map;
+        while (!failed)
+        {
+            const size_t i = next++;
+            if (i >= opt.seeds) break;
+            const uint64_t seed = opt.first_seed + i;
+            const std::string label = "seed " + std::to_string(seed) + " (" + std::to_string(i + 1) + "/" +
+                                      std::to_string(opt.seeds) + ")";
+            try
+            {
+                const auto t0 = std::chrono::steady_clock::now();
+                if (cfg.laser && !map) map = loadLaserWorldMap(cfg);
+                seedJs[i] = cfg.laser ? runLaserSeed(cfg, opt, seed, map, seedAgg[i], out, progress, label)
+                                      : runSeed(cfg, opt, seed, seedAgg[i], out, progress, label);
+                const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+                const size_t n = ++finished;
+                log::info(label + " done in " + config::formatDouble(std::round(s * 10) / 10) + " s (" +
+                          std::to_string(n) + " of " + std::to_string(opt.seeds) + " seeds done, " +
+                          config::formatDouble(std::round(progress.elapsedSeconds() * 10) / 10) +
+                          " s so far): seed_" + std::to_string(seed) + "/ is final");
+            }
+            catch (...)
+            {
+                seedError[i] = std::current_exception();
+                failed = true;
+            }
+        }
+        progress.clearLabel();
+    };
+    if (jobs == 1)
+        worker();
+    else
+    {
+        std::vector<std::thread> pool;
+        for (size_t t = 0; t < jobs; ++t) pool.emplace_back(worker);
+        for (auto& t : pool) t.join();
+    }
+    // The first failing seed's error (as a serial run would report it).
+    for (const auto& e : seedError)
+        if (e) std::rethrow_exception(e);
     Aggregates agg;
     nlohmann::json perSeed = nlohmann::json::array();
-    Progress progress(opt.seeds * 3 * static_cast<size_t>(cfg.sim.steps));
     for (size_t i = 0; i < opt.seeds; ++i)
     {
-        const uint64_t seed = opt.first_seed + i;
-        const std::string label = "seed " + std::to_string(seed) + " (" + std::to_string(i + 1) + "/" +
-                                  std::to_string(opt.seeds) + ")";
-        perSeed.push_back(cfg.laser ? runLaserSeed(cfg, opt, seed, map, agg, out, progress, label)
-                                    : runSeed(cfg, opt, seed, agg, out, progress, label));
-        log::info(label + " done in " + config::formatDouble(std::round(progress.elapsedSeconds() * 10) / 10) +
-                  " s (total so far): seed_" + std::to_string(seed) + "/ is final");
+        agg.append(seedAgg[i]);
+        perSeed.push_back(std::move(seedJs[i]));
     }
     nlohmann::json j = summaryJson(cfg, opt, agg);
     j["laser"] = cfg.laser.has_value();

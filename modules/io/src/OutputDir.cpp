@@ -88,6 +88,7 @@ OutputDir::OutputDir(std::string dir) : dir_(std::move(dir))
 
 OutputDir::~OutputDir()
 {
+    std::lock_guard<std::mutex> lock(mutex_);
     if (committed_) return;
     std::error_code ec;
     for (const auto& [tmp, final] : staged_)
@@ -104,6 +105,7 @@ std::string OutputDir::stage(const std::string& name)
     fs::create_directories(final.parent_path(), ec);
     if (ec) throw InputError(final.parent_path().string() + ": cannot create folder (" + ec.message() + ")");
     const std::string tmp = final.string() + ".partial-" + std::to_string(::getpid());
+    std::lock_guard<std::mutex> lock(mutex_);
     staged_.emplace_back(tmp, final.string());
     track(tmp);
     return tmp;
@@ -112,6 +114,7 @@ std::string OutputDir::stage(const std::string& name)
 std::string OutputDir::stagedPath(const std::string& name) const
 {
     const std::string final = (fs::path(dir_) / name).string();
+    std::lock_guard<std::mutex> lock(mutex_);
     for (const auto& [tmp, f] : staged_)
         if (f == final) return tmp;
     throw std::logic_error("OutputDir: " + name + " was not staged");
@@ -120,6 +123,7 @@ std::string OutputDir::stagedPath(const std::string& name) const
 void OutputDir::discard(const std::string& name)
 {
     const std::string final = (fs::path(dir_) / name).string();
+    std::lock_guard<std::mutex> lock(mutex_);
     for (auto it = staged_.begin(); it != staged_.end(); ++it)
         if (it->second == final)
         {
@@ -143,6 +147,7 @@ void OutputDir::write(const std::string& name, const std::string& content)
 template <class Pick>
 void OutputDir::commitWhere(Pick pick)
 {
+    std::lock_guard<std::mutex> lock(mutex_);
     // summary.json last: its presence marks a complete run (or part).
     std::stable_partition(staged_.begin(), staged_.end(), [](const auto& p) {
         return fs::path(p.second).filename() != "summary.json";
@@ -166,6 +171,7 @@ void OutputDir::commitWhere(Pick pick)
 void OutputDir::commit()
 {
     commitWhere([](const std::string&) { return true; });
+    std::lock_guard<std::mutex> lock(mutex_);
     committed_ = true;
 }
 

@@ -36,6 +36,10 @@ struct ExperimentOptions
     uint64_t first_seed = 1;
     size_t seeds = 1;
     bool plots = true;  ///< PNGs via /usr/bin/python3 + matplotlib
+    /// Seeds run at once, one thread each (amm-experiment --jobs). Every output
+    /// is the same whatever the number: each seed draws from its own streams,
+    /// writes only its own folder, and the summary aggregates in seed order.
+    size_t jobs = 1;
 };
 
 /// Runs the experiment and writes everything into `out` (staged; the caller

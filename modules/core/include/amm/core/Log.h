@@ -3,11 +3,14 @@
 // Library code calls log::warn / log::info; it never writes to std::cerr
 // itself. The default sink prints "warning: MESSAGE" (warnings) or MESSAGE
 // (info) on stderr; an app installs its own sink (app::runApp prefixes the
-// app's name), a test can capture the messages.
+// app's name), a test can capture the messages. Messages may come from
+// several threads (amm-experiment --jobs): the sink is called under one lock,
+// so lines never interleave and a sink need not be thread-safe itself.
 #pragma once
 
 #include <functional>
 #include <iostream>
+#include <mutex>
 #include <string>
 #include <utility>
 
@@ -40,8 +43,23 @@ inline Sink setSink(Sink s)
     return prev;
 }
 
-inline void warn(const std::string& message) { sink()(Level::Warning, message); }
-inline void info(const std::string& message) { sink()(Level::Info, message); }
+/// The lock the sink is called under (one instance across the shared libraries).
+inline std::mutex& sinkMutex()
+{
+    static std::mutex m;
+    return m;
+}
+
+inline void warn(const std::string& message)
+{
+    std::lock_guard<std::mutex> lock(sinkMutex());
+    sink()(Level::Warning, message);
+}
+inline void info(const std::string& message)
+{
+    std::lock_guard<std::mutex> lock(sinkMutex());
+    sink()(Level::Info, message);
+}
 
 /// Restores the previous sink when it goes out of scope (tests).
 class ScopedSink

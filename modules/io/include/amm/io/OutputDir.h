@@ -1,8 +1,11 @@
 // Atomic outputs: every file of a run is written under a temporary name in the
 // output folder and renamed into place only when the whole run succeeded, so a
 // failed or interrupted run leaves the previous complete outputs (or nothing).
+// Every member may be called from several threads at once (amm-experiment
+// --jobs stages and commits its seeds' folders in parallel).
 #pragma once
 
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -43,6 +46,7 @@ class OutputDir
     template <class Pick>
     void commitWhere(Pick pick);
 
+    mutable std::mutex mutex_;  ///< guards staged_ and committed_
     std::vector<std::pair<std::string, std::string>> staged_;  // (tmp, final)
     bool committed_ = false;
 };
