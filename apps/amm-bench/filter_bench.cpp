@@ -22,6 +22,9 @@
 //        CObservationBeaconRanges.
 //
 // Counter ns_per_particle_step = CPU time / (iterations · N · steps), in ns.
+// BM_FilterOursThreads/N:…/threads:T: ours with [filter] threads = T, timed in
+// wall-clock time (CPU time would add up the threads), the same counter per
+// wall-clock particle-step; the summary prints 1 ÷ 2 threads at each N.
 // Each benchmark iteration re-initialises the filter (untimed) and runs `steps`
 // steps from the uniform start. After the benchmarks, main prints per N the
 // ratio MRPT/ours and the linearity of ours (cost per particle-step at N / at 500).
@@ -47,6 +50,7 @@
 #include <mrpt/random/RandomGenerators.h>
 #include <mrpt/slam/CMonteCarloLocalization2D.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -169,11 +173,12 @@ void resetMrpt(mrpt::slam::CMonteCarloLocalization2D& pdf, size_t N)
     pdf.resetUniform(0, 400, 0, 400, -M_PI, M_PI, static_cast<int>(N));
 }
 
-filter::FilterConfig oursConfig(size_t N)
+filter::FilterConfig oursConfig(size_t N, size_t threads = 1)
 {
     filter::FilterConfig cfg;  // uniform over [0,400]², β 0.5, systematic
     cfg.particles = N;
     cfg.keep_history = false;
+    cfg.threads = threads;
     return cfg;
 }
 
@@ -184,8 +189,8 @@ struct Ours
 {
     OursFilter pf;
     sensors::BeaconRangeSensor ranges;
-    Ours(size_t N, uint64_t seed)
-        : pf(oursConfig(N), motion::VelocityNoise{}, seed), ranges(world().map, rangeConfig())
+    Ours(size_t N, uint64_t seed, size_t threads = 1)
+        : pf(oursConfig(N, threads), motion::VelocityNoise{}, seed), ranges(world().map, rangeConfig())
     {
         pf.initialize();
     }
@@ -231,6 +236,23 @@ void BM_FilterOurs(benchmark::State& st)
     setCounters(st, N, T);
 }
 
+void BM_FilterOursThreads(benchmark::State& st)
+{
+    const int64_t N = st.range(0), T = st.range(1);
+    const size_t threads = static_cast<size_t>(st.range(2));
+    std::optional<Ours> ours;
+    uint64_t seed = 1;
+    for (auto _ : st)
+    {
+        st.PauseTiming();
+        ours.emplace(static_cast<size_t>(N), seed++, threads);
+        st.ResumeTiming();
+        for (int64_t k = 0; k < T; ++k) benchmark::DoNotOptimize(ours->step(static_cast<size_t>(k)));
+    }
+    setCounters(st, N, T);
+    st.counters["threads"] = static_cast<double>(threads);
+}
+
 void BM_FilterMrpt(benchmark::State& st)
 {
     const int64_t N = st.range(0), T = st.range(1);
@@ -257,6 +279,14 @@ void registerFilterBenchmarks()
             auto* b = benchmark::RegisterBenchmark(name, std::strcmp(name, "BM_FilterOurs") == 0 ? BM_FilterOurs : BM_FilterMrpt);
             b->Args({N, stepsFor(N)})->ArgNames({"N", "steps"})->Unit(benchmark::kMillisecond);
             if (N >= 50000) b->Iterations(2);  // ~0.1 s (ours) to ~2 s (MRPT) per iteration
+        }
+    for (int64_t N : {int64_t{5000}, int64_t{50000}})
+        for (int64_t threads : {1, 2})
+        {
+            auto* b = benchmark::RegisterBenchmark("BM_FilterOursThreads", BM_FilterOursThreads);
+            b->Args({N, stepsFor(N), threads})->ArgNames({"N", "steps", "threads"})->Unit(benchmark::kMillisecond);
+            b->UseRealTime()->Repetitions(3)->ReportAggregatesOnly(false);
+            if (N >= 50000) b->Iterations(3);
         }
 }
 
@@ -379,6 +409,7 @@ class CollectingReporter : public benchmark::ConsoleReporter
    public:
     explicit CollectingReporter(OutputOptions opts) : ConsoleReporter(opts) {}
     std::map<std::string, double> ns;  ///< run name → ns per particle-step
+    std::map<std::string, std::vector<double>> all;  ///< run name → every repetition's
 
     void ReportRuns(const std::vector<Run>& runs) override
     {
@@ -386,7 +417,9 @@ class CollectingReporter : public benchmark::ConsoleReporter
         {
             if (r.run_type != Run::RT_Iteration || r.error_occurred) continue;
             const auto it = r.counters.find("ns_per_particle_step");
-            if (it != r.counters.end()) ns[r.benchmark_name()] = it->second.value * 1e9;
+            if (it == r.counters.end()) continue;
+            ns[r.benchmark_name()] = it->second.value * 1e9;
+            all[r.benchmark_name()].push_back(it->second.value * 1e9);
         }
         ConsoleReporter::ReportRuns(runs);
     }
@@ -424,6 +457,34 @@ void printSummary(const CollectingReporter& rep)
                     lin < 1.5 ? "linear within 1.5x" : "NOT linear within 1.5x");
     std::fflush(stdout);
 }
+/// [filter] threads: 1 ÷ 2 threads per N.
+void printThreadsSummary(const CollectingReporter& rep)
+{
+    // [filter] threads: wall-clock ns per particle-step, median of the repetitions.
+    bool anyThreads = false;
+    for (int64_t N : {int64_t{5000}, int64_t{50000}})
+    {
+        std::vector<double> t1, t2;
+        for (const auto& [name, vs] : rep.all)
+        {
+            const std::string base = "BM_FilterOursThreads/N:" + std::to_string(N) + "/steps:" + std::to_string(stepsFor(N));
+            if (name.rfind(base + "/threads:1/", 0) == 0) t1.insert(t1.end(), vs.begin(), vs.end());
+            if (name.rfind(base + "/threads:2/", 0) == 0) t2.insert(t2.end(), vs.begin(), vs.end());
+        }
+        if (t1.empty() || t2.empty()) continue;
+        if (!anyThreads)
+            std::printf("\nsummary: [filter] threads, ours on the same job (wall clock, median of %zu repetitions; ns per particle-step):\n", t1.size());
+        anyThreads = true;
+        const auto med = [](std::vector<double> v) {
+            std::sort(v.begin(), v.end());
+            return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+        };
+        const double a = med(t1), b = med(t2);
+        std::printf("  %7lld  1 thread %8.1f  2 threads %8.1f  speed-up %.2f x (target at N = 50000: >= 1.7)\n",
+                    static_cast<long long>(N), a, b, a / b);
+    }
+    std::fflush(stdout);
+}
 }  // namespace
 
 int main(int argc, char** argv)
@@ -458,6 +519,7 @@ int main(int argc, char** argv)
     CollectingReporter rep(color ? benchmark::ConsoleReporter::OO_ColorTabular : benchmark::ConsoleReporter::OO_Tabular);
     benchmark::RunSpecifiedBenchmarks(&rep);
     printSummary(rep);
+    printThreadsSummary(rep);
     printLaserSummary(rep.ns);
     benchmark::Shutdown();
     return 0;

@@ -32,6 +32,7 @@ void FilterConfig::fromIni(config::IniReader& ini, const std::string& s)
         proposal_inflation_g = ini.getDouble(s, "proposal_inflation_g", proposal_inflation_g);
         proposal_mixture = ini.getDouble(s, "proposal_mixture", proposal_mixture);
         keep_history = ini.getBool(s, "keep_history", keep_history);
+        threads = static_cast<size_t>(ini.getInt(s, "threads", static_cast<long long>(threads)));
         validate(ini.name(), s, &ini);
     }
     catch (...)
@@ -58,6 +59,7 @@ void FilterConfig::validate(const std::string& where, const std::string& s, cons
     check.range("proposal_inflation_vw", proposal_inflation_vw, Bounds::closed(1, 100));
     check.range("proposal_inflation_g", proposal_inflation_g, Bounds::closed(1, 1e4));
     check.range("proposal_mixture", proposal_mixture, Bounds::closed(0, 1));
+    check.range("threads", static_cast<long long>(threads), 1, 256);
 }
 
 void FilterConfig::toIni(config::IniWriter& o, const std::string& s) const
@@ -79,6 +81,7 @@ void FilterConfig::toIni(config::IniWriter& o, const std::string& s) const
     o.set(s, "proposal_inflation_g", proposal_inflation_g);
     o.set(s, "proposal_mixture", proposal_mixture);
     o.set(s, "keep_history", keep_history);
+    o.set(s, "threads", threads);
 }
 
 }  // namespace amm::filter

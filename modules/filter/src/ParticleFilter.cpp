@@ -1,5 +1,6 @@
 #include "amm/filter/ParticleFilter.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "amm/core/Log.h"
@@ -10,10 +11,12 @@ namespace amm::filter
 FilterCore::FilterCore(FilterConfig cfg, uint64_t seed)
     : cfg_(std::move(cfg)),
       init_rng_(Rng::stream(seed, Stream::FilterInit)),
-      motion_rng_(Rng::stream(seed, Stream::FilterMotion)),
       resample_rng_(Rng::stream(seed, Stream::FilterResampling))
 {
     cfg_.validate();
+    for (size_t c = 0; c < std::max<size_t>(1, ChunkPool::chunks(cfg_.particles)); ++c)
+        motion_rngs_.push_back(Rng::stream(seed, Stream::FilterMotion, c));
+    pool_ = std::make_shared<ChunkPool>(std::min(cfg_.threads, ChunkPool::chunks(cfg_.particles)));
 }
 
 motion::Proposal FilterCore::proposal(const std::array<double, motion::kChannels>& inflation) const
@@ -63,7 +66,7 @@ void FilterCore::weigh(const std::vector<SensorModel*>& sensors)
     for (auto& l : logw_) l -= lsePred;
     loglik_.assign(N, 0.0);
     bool any = false;
-    const ParticleView view{particles_, logw_, ancestors_, t_};
+    const ParticleView view{particles_, logw_, ancestors_, t_, pool_.get()};
     for (SensorModel* s : sensors)
         if (s && s->addLogLikelihood(view, loglik_.data())) any = true;
     stats_ = {};

@@ -65,14 +65,15 @@ Pose2 OdometryModel::sample(const Pose2& x, const Control& u, const Noise& n, Rn
 }
 
 void OdometryModel::sample(PoseArray& ps, const Control& u, const Noise& n, const Proposal& q, Rng& rng,
-                           double* logw)
+                           double* logw, size_t begin, size_t end)
 {
     std::array<double, kChannels> m, sd;
     channelMoments(u, n, m, sd);
     sampleChannels(ps, m, sd, q, rng, logw,
                    [](const Pose2& x, double c, double s, const std::array<double, kChannels>& v) {
                        return motion::compose(x, c, s, v[0], v[1], v[2]);
-                   });
+                   },
+                   begin, end);
 }
 
 double OdometryModel::logDensity(const Pose2& x, const Pose2& xn, const Control& u, const Noise& n)

@@ -84,16 +84,22 @@ bool BeaconRangeSensor::addRange(const io::Beacon& b, double r, double kr, const
     // Added in place (one pass); undone in the rare case the gate rejects it.
     saved_.resize(N);
     double* t = saved_.data();
+    chunk_best_.assign(filter::ChunkPool::chunks(N), kNegInf);
+    view.forChunks([&](size_t c, size_t begin, size_t end) {
+        double best = kNegInf;
+        for (size_t i = begin; i < end; ++i)
+        {
+            const double dx = px[i] - b.x, dy = py[i] - b.y;
+            const double e = std::sqrt(dx * dx + dy * dy + bz2) - r;
+            const double ti = -kr * e * e;
+            t[i] = ll[i];
+            ll[i] += ti;
+            best = ti > best ? ti : best;  // NaN never counts
+        }
+        chunk_best_[c] = best;
+    });
     double best = kNegInf;
-    for (size_t i = 0; i < N; ++i)
-    {
-        const double dx = px[i] - b.x, dy = py[i] - b.y;
-        const double e = std::sqrt(dx * dx + dy * dy + bz2) - r;
-        const double ti = -kr * e * e;
-        t[i] = ll[i];
-        ll[i] += ti;
-        best = ti > best ? ti : best;  // NaN never counts
-    }
+    for (const double cb : chunk_best_) best = cb > best ? cb : best;
     if (best < kMinTerm)
     {
         std::copy(t, t + N, ll);
@@ -108,7 +114,9 @@ bool BeaconRangeSensor::addRange(const io::Beacon& b, double r, double kr, const
         // c = ε/span · σ√(2π)/(1 − ε), i.e. log(exp(−k e²) + c) + k e².
         const double std = std::sqrt(0.5 / kr);
         const double log_c = std::log(eps / cfg_.range_outlier_span_m * std * std::sqrt(2 * kPi) / (1 - eps));
-        for (size_t i = 0; i < N; ++i) ll[i] = t[i] + logAddExp(ll[i] - t[i], log_c);
+        view.forChunks([&](size_t, size_t begin, size_t end) {
+            for (size_t i = begin; i < end; ++i) ll[i] = t[i] + logAddExp(ll[i] - t[i], log_c);
+        });
     }
     return true;
 }

@@ -48,6 +48,12 @@ struct FilterConfig
     /// Keep per-step particles, weights and ancestors for the smoother.
     bool keep_history = true;
 
+    /// Threads for the per-particle work (motion sampling, and the likelihood
+    /// of the sensor models that allow it), in chunks of ChunkPool::kChunk
+    /// particles with one random stream per chunk: the outputs are the same
+    /// for every value. 1 = the calling thread only.
+    size_t threads = 1;
+
     /// Reads [section] and validates it.
     void fromIni(config::IniReader& ini, const std::string& section = kSection);
     void toIni(config::IniWriter& out, const std::string& section = kSection) const;

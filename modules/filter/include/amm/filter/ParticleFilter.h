@@ -15,10 +15,21 @@
 //   M::sample(ParticleSet&, const Control&, const Noise&, const Proposal&, Rng&, double* logw)
 //   M::proposalInflation(main, aux) → per-channel κ
 // A sensor model is a filter::SensorModel (SensorModel.h).
+//
+// Threads ([filter] threads, ChunkPool.h): the particles are cut into fixed
+// chunks of ChunkPool::kChunk; chunk c draws its motion noise from its own
+// stream (Stream::FilterMotion, index c; chunk 0's is the stream the whole set
+// drew from before chunking, so N <= kChunk draws as it did), the chunks run
+// on the filter's threads, and every sum over particles runs afterwards in
+// particle order: the outputs do not depend on the number of threads. A motion
+// model without M::kConcurrentSampling = true (e.g. one that draws from MRPT's
+// global generator) samples on the calling thread.
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "amm/core/Random.h"
@@ -28,6 +39,16 @@
 
 namespace amm::filter
 {
+/// Whether M::sample of disjoint particle ranges may run at once (M::kConcurrentSampling).
+template <class M, class = void>
+struct ConcurrentSampling : std::false_type
+{
+};
+template <class M>
+struct ConcurrentSampling<M, std::void_t<decltype(M::kConcurrentSampling)>> : std::bool_constant<M::kConcurrentSampling>
+{
+};
+
 /// What the smoother needs of one step t (t = 0 is the initial set).
 template <class Particles, class Control>
 struct StepRecord
@@ -84,7 +105,11 @@ class FilterCore
     motion::Proposal proposal(const std::array<double, motion::kChannels>& inflation) const;
 
     FilterConfig cfg_;
-    Rng init_rng_, motion_rng_, resample_rng_;
+    Rng init_rng_, resample_rng_;
+    /// Chunk c's motion stream (Stream::FilterMotion, index c).
+    std::vector<Rng> motion_rngs_;
+    /// The threads; shared by copies of the filter (one forChunks at a time).
+    std::shared_ptr<ChunkPool> pool_;
     ParticleSet particles_, scratch_;
     std::vector<double> logw_, loglik_, w_;
     std::vector<uint32_t> ancestors_;
@@ -125,7 +150,12 @@ class ParticleFilter : public FilterCore
         if (particles_.size() == 0) initialize();
         ++t_;
         const auto q = proposal(Motion::proposalInflation(cfg_.proposal_inflation_vw, cfg_.proposal_inflation_g));
-        Motion::sample(particles_, u, noise_, q, motion_rng_, logw_.data());
+        if constexpr (ConcurrentSampling<Motion>::value)
+            pool_->forChunks(particles_.size(), [&](size_t c, size_t b, size_t e) {
+                Motion::sample(particles_, u, noise_, q, motion_rngs_[c], logw_.data(), b, e);
+            });
+        else
+            Motion::sample(particles_, u, noise_, q, motion_rngs_[0], logw_.data());
         weigh(sensors);
         if (cfg_.keep_history) history_.push_back({particles_, logw_, ancestors_, u});
         summariseAndResample();

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "amm/filter/ChunkPool.h"
 #include "amm/motion/Pose2.h"
 
 namespace amm::filter
@@ -22,6 +23,24 @@ struct ParticleView
     const std::vector<double>& logw;          ///< their normalised log-weights before this observation
     const std::vector<uint32_t>& ancestors;   ///< x_t^i came from particle ancestors[i] of step t−1's set
     size_t step;                              ///< t
+    /// The filter's threads ([filter] threads); null: one thread.
+    ChunkPool* pool = nullptr;
+
+    /// Calls fn(chunk, begin, end) for every chunk of the particles
+    /// (ChunkPool's fixed partition), on the filter's threads. A sensor model
+    /// whose per-particle work is safe to run at once on disjoint ranges may
+    /// use it; a reduction over particles (e.g. the best term) is then kept
+    /// per chunk and combined in chunk order, so results never depend on the
+    /// number of threads.
+    template <class F>
+    void forChunks(F&& fn) const
+    {
+        if (pool)
+            pool->forChunks(particles.size(), fn);
+        else
+            for (size_t c = 0, n = particles.size(); c < ChunkPool::chunks(n); ++c)
+                fn(c, c * ChunkPool::kChunk, std::min(n, (c + 1) * ChunkPool::kChunk));
+    }
 };
 
 class SensorModel

@@ -102,7 +102,11 @@ class OdometryModel
     /// Draws x' ~ p(x' | x, δ).
     static Pose2 sample(const Pose2& x, const Control& u, const Noise& n, Rng& rng);
     /// Moves a batch under the proposal q (Proposal.h), adding log p/q to logw.
-    static void sample(PoseArray& ps, const Control& u, const Noise& n, const Proposal& q, Rng& rng, double* logw);
+    /// Particles [begin, end) only (end = npos: to the last); disjoint ranges may run at once.
+    static void sample(PoseArray& ps, const Control& u, const Noise& n, const Proposal& q, Rng& rng, double* logw,
+                       size_t begin = 0, size_t end = static_cast<size_t>(-1));
+    /// sample() of disjoint ranges may run on several threads at once.
+    static constexpr bool kConcurrentSampling = true;
     /// The filter's proposal inflations: `main` for all of X, Y, P. Unlike Γ,
     /// the heading channel P carries much of the odometry's error, and EM can
     /// only learn a larger variance than the current one from particles that

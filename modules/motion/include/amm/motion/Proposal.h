@@ -7,6 +7,7 @@
 // z_c = e_c/√s_c. α = 0 (or every κ_c = 1) is the bootstrap proposal.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 
@@ -22,13 +23,15 @@ struct Proposal
     double mixture = 0.0;                                      ///< α ∈ [0, 1]
 };
 
-/// Moves every pose of `ps` with channel values m_c + sd_c·z_c, z drawn from the
-/// proposal, through move(pose, cos yaw, sin yaw, {values}) → Pose2; adds
-/// log p/q to logw[i] (when the proposal is not the model itself) and keeps
-/// the poses' cos/sin current.
+/// Moves the poses [begin, end) of `ps` (end = npos: to the last) with channel
+/// values m_c + sd_c·z_c, z drawn from the proposal, through
+/// move(pose, cos yaw, sin yaw, {values}) → Pose2; adds log p/q to logw[i]
+/// (when the proposal is not the model itself) and keeps the poses' cos/sin
+/// current. Disjoint ranges may run at once, each with its own `rng`.
 template <class Move>
 void sampleChannels(PoseArray& ps, const std::array<double, kChannels>& m, const std::array<double, kChannels>& sd,
-                    const Proposal& q, Rng& rng, double* logw, Move&& move)
+                    const Proposal& q, Rng& rng, double* logw, Move&& move, size_t begin = 0,
+                    size_t end = static_cast<size_t>(-1))
 {
     const bool inflated = q.inflation[0] != 1.0 || q.inflation[1] != 1.0 || q.inflation[2] != 1.0;
     const double alpha = inflated ? q.mixture : 0.0;
@@ -39,8 +42,8 @@ void sampleChannels(PoseArray& ps, const std::array<double, kChannels>& m, const
         h[c] = 0.5 * (1.0 - 1.0 / q.inflation[c]);
         logk -= 0.5 * std::log(q.inflation[c]);
     }
-    const size_t N = ps.size();
-    for (size_t i = 0; i < N; ++i)
+    const size_t N = std::min(end, ps.size());
+    for (size_t i = begin; i < N; ++i)
     {
         double z0 = rng.gaussian(), z1 = rng.gaussian(), z2 = rng.gaussian();
         if (alpha > 0.0)

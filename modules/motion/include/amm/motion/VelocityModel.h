@@ -122,7 +122,11 @@ class VelocityModel
     /// Draws x' ~ p(x' | x, u).
     static Pose2 sample(const Pose2& x, const Control& u, const Noise& n, Rng& rng);
     /// Moves a batch under the proposal q (Proposal.h), adding log p/q to logw.
-    static void sample(PoseArray& ps, const Control& u, const Noise& n, const Proposal& q, Rng& rng, double* logw);
+    /// Particles [begin, end) only (end = npos: to the last); disjoint ranges may run at once.
+    static void sample(PoseArray& ps, const Control& u, const Noise& n, const Proposal& q, Rng& rng, double* logw,
+                       size_t begin = 0, size_t end = static_cast<size_t>(-1));
+    /// sample() of disjoint ranges may run on several threads at once.
+    static constexpr bool kConcurrentSampling = true;
     /// The filter's proposal inflations per channel: `main` for V and W, `aux` for Γ.
     static std::array<double, kChannels> proposalInflation(double main, double aux) { return {{main, main, aux}}; }
 

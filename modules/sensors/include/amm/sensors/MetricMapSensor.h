@@ -12,6 +12,11 @@
 // same call pf-localization's CMonteCarloLocalization2D makes per particle,
 // so the two filters weigh a particle identically. The cost is MRPT's: the
 // loop over particles adds one call and one addition per particle.
+// Threads: it weighs every particle on the calling thread whatever [filter]
+// threads says. MRPT 2.5's likelihoods are not safe to call at once on one map
+// and observation: they fill mutable caches (the observation's points map built
+// on first use, COccupancyGridMap2D's precomputed likelihood and its
+// likelihoodOutputs, the beam model's simulated scan), with no lock.
 #pragma once
 
 #include <memory>

@@ -13,6 +13,9 @@
 // (or is not finite) is skipped and counted; otherwise one such value would
 // put all the weight on the particle least far from it (a collapse, not a
 // rejection). The gate is far beyond any plausible error.
+// Threads: BeaconRangeSensor weighs the particles in the filter's chunks
+// (filter::ParticleView::forChunks, [filter] threads); RangeBearingSensor on
+// the calling thread.
 #pragma once
 
 #include <cstddef>
@@ -80,6 +83,7 @@ class BeaconRangeSensor : public filter::SensorModel
     std::vector<data::RangeMeasurement> ranges_;
     double stated_std_ = 0;
     std::vector<double> saved_;
+    std::vector<double> chunk_best_;  ///< the best term of each chunk of particles
     SensorCounts counts_;
 };
 
