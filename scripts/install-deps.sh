@@ -9,6 +9,7 @@ packages=(
   libopencv-dev libeigen3-dev nlohmann-json3-dev
   googletest libgtest-dev libbenchmark-dev
   python3-matplotlib python3-numpy
+  slurm-wlm munge
   "$@"
 )
 missing=()

@@ -18,6 +18,10 @@ SPEC is a JSON object whose "kind" picks the figure set:
   "waterfall"   amm-sonar-view: a side-scan waterfall with axes, resampled to screen size
       image: png (one row per ping, port left), half_width_m: float, x_label: str,
       pings: int, t0_s, t1_s: float, title, out: {name: path} (one)
+  "sweep"       amm-sweep --merge: one sweep_<KEY>.png per swept key (each mode's RMSE
+                after the change against the key's values: median and quartiles)
+      keys: [{key: str, values: [str], png: name, modes: {mode: [{median, q25, q75}]}}],
+      title, out
 
 Every output path is a staged temporary name: the format is given explicitly.
 """
@@ -235,6 +239,37 @@ def waterfall_figure(spec, path):
     save(fig, path)
 
 
+def sweep_figure(k, title, path):
+    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    labels = k["values"]
+    try:
+        xs = [float(v) for v in labels]
+        numeric = len(set(xs)) == len(xs)
+    except ValueError:
+        numeric = False
+    if not numeric:
+        xs = list(range(len(labels)))
+    for m, series in k.get("modes", {}).items():
+        med = [s["median"] if s["median"] is not None else float("nan") for s in series]
+        lo = [s["q25"] if s["q25"] is not None else float("nan") for s in series]
+        hi = [s["q75"] if s["q75"] is not None else float("nan") for s in series]
+        ax.plot(xs, med, marker="o", color=COLORS.get(m), label=m)
+        ax.fill_between(xs, lo, hi, color=COLORS.get(m), alpha=0.15, linewidth=0)
+    ax.set_xticks(xs)
+    ax.set_xticklabels(labels)
+    if numeric and min(xs) > 0 and max(xs) / min(xs) >= 20:
+        ax.set_xscale("log")
+        ax.set_xticks(xs)
+        ax.set_xticklabels(labels)
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+    ax.set_xlabel(k["key"])
+    ax.set_ylabel("RMSE after the change [m]")
+    ax.set_title(title + ": median and quartiles over runs", fontsize=9)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    save(fig, path)
+
+
 def main():
     spec = json.load(open(sys.argv[1]))
     kind = spec["kind"]
@@ -260,6 +295,9 @@ def main():
             error_figure({"estimate": r}, dr, None, title, out["error.png"])
     elif kind == "em_trace":
         em_trace_figure(read(spec["trace"]), spec.get("best_iteration"), spec.get("a_min"), title, out["em_trace.png"])
+    elif kind == "sweep":
+        for k in spec["keys"]:
+            sweep_figure(k, title, out[k["png"]])
     elif kind == "waterfall":
         waterfall_figure(spec, next(iter(out.values())))
     else:
