@@ -8,6 +8,50 @@
 
 namespace amm::filter
 {
+namespace
+{
+/// normaliseLogWeights (Resampling.h) in the pool's chunks: the maximum, the
+/// exponentials and the division per chunk, the sum as Σ_c (Σ_{i in c} w_i)
+/// in chunk order — the same for every thread count, and for one chunk the
+/// serial function's own sum.
+double normaliseInChunks(ChunkPool& pool, const std::vector<double>& logw, std::vector<double>& w,
+                         std::vector<double>& part)
+{
+    const size_t N = logw.size();
+    w.resize(N);
+    part.assign(ChunkPool::chunks(N), kNegInf);
+    pool.forChunks(N, [&](size_t c, size_t b, size_t e) {
+        double m = kNegInf;
+        for (size_t i = b; i < e; ++i)
+            if (logw[i] > m) m = logw[i];
+        part[c] = m;
+    });
+    double m = kNegInf;
+    for (const double x : part)
+        if (x > m) m = x;
+    if (m == kNegInf)
+    {
+        std::fill(w.begin(), w.end(), 1.0 / static_cast<double>(N));
+        return m;
+    }
+    pool.forChunks(N, [&](size_t c, size_t b, size_t e) {
+        double s = 0;
+        for (size_t i = b; i < e; ++i)
+        {
+            w[i] = std::exp(logw[i] - m);
+            s += w[i];
+        }
+        part[c] = s;
+    });
+    double s = 0;
+    for (const double x : part) s += x;
+    pool.forChunks(N, [&](size_t, size_t b, size_t e) {
+        for (size_t i = b; i < e; ++i) w[i] /= s;
+    });
+    return m + std::log(s);
+}
+}  // namespace
+
 FilterCore::FilterCore(FilterConfig cfg, uint64_t seed)
     : cfg_(std::move(cfg)),
       init_rng_(Rng::stream(seed, Stream::FilterInit)),
@@ -62,8 +106,11 @@ void FilterCore::weigh(const std::vector<SensorModel*>& sensors)
     // The predictive weights w_{t−1}·p/q (the proposal's importance ratio is
     // already in logw_), normalised for the sensors; their log-sum is kept for
     // the evidence, whose estimator is log Σ w_{t−1}·(p/q)·g.
-    const double lsePred = normaliseLogWeights(logw_, w_);
-    for (auto& l : logw_) l -= lsePred;
+    std::vector<double> part;  // per-chunk partial results
+    const double lsePred = normaliseInChunks(*pool_, logw_, w_, part);
+    pool_->forChunks(N, [&](size_t, size_t b, size_t e) {
+        for (size_t i = b; i < e; ++i) logw_[i] -= lsePred;
+    });
     loglik_.assign(N, 0.0);
     bool any = false;
     const ParticleView view{particles_, logw_, ancestors_, t_, pool_.get()};
@@ -73,12 +120,18 @@ void FilterCore::weigh(const std::vector<SensorModel*>& sensors)
     bool zero_likelihood = false;
     if (any)
     {
+        part.assign(ChunkPool::chunks(N), kNegInf);
+        pool_->forChunks(N, [&](size_t c, size_t b, size_t e) {
+            double best = kNegInf;
+            for (size_t i = b; i < e; ++i)
+            {
+                if (std::isnan(loglik_[i])) loglik_[i] = kNegInf;  // numerics fail loudly, never silently
+                best = std::max(best, logw_[i] + loglik_[i]);
+            }
+            part[c] = best;
+        });
         double best = kNegInf;
-        for (size_t i = 0; i < N; ++i)
-        {
-            if (std::isnan(loglik_[i])) loglik_[i] = kNegInf;  // numerics fail loudly, never silently
-            best = std::max(best, logw_[i] + loglik_[i]);
-        }
+        for (const double x : part) best = std::max(best, x);
         if (best == kNegInf)
         {
             // No particle explains this step's observations: keep the
@@ -89,12 +142,16 @@ void FilterCore::weigh(const std::vector<SensorModel*>& sensors)
                 log::warn("step " + std::to_string(t_) + ": every particle has zero likelihood; observation skipped");
         }
         else
-            for (size_t i = 0; i < N; ++i) logw_[i] += loglik_[i];
+            pool_->forChunks(N, [&](size_t, size_t b, size_t e) {
+                for (size_t i = b; i < e; ++i) logw_[i] += loglik_[i];
+            });
     }
     // Normalise: log w_i − log Σ_j w_j; the log-sum is the log predictive
     // likelihood of this observation (relative to the normalised prediction).
-    const double lse = normaliseLogWeights(logw_, w_);
-    for (auto& l : logw_) l -= lse;
+    const double lse = normaliseInChunks(*pool_, logw_, w_, part);
+    pool_->forChunks(N, [&](size_t, size_t b, size_t e) {
+        for (size_t i = b; i < e; ++i) logw_[i] -= lse;
+    });
     if (!zero_likelihood && std::isfinite(lse) && std::isfinite(lsePred))
     {
         stats_.log_predictive = lsePred + lse;

@@ -4,8 +4,9 @@
 // Chunk c holds particles [c·kChunk, min((c+1)·kChunk, N)), whatever the
 // number of threads: the filter draws each chunk's motion noise from the
 // chunk's own random stream (Stream::FilterMotion, index c), and every
-// reduction over particles (weights' sum, ESS, estimate) runs afterwards in
-// particle order, so the outputs are byte-identical for every thread count.
+// reduction over particles is either per chunk then over the chunks in chunk
+// order (the weights' sum) or on one thread in particle order (ESS, estimate),
+// so the outputs are byte-identical for every thread count.
 // With N ≤ kChunk there is one chunk, whose stream is the filter's single
 // motion stream of before chunking: small filters draw exactly what they drew.
 //
