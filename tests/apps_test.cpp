@@ -19,6 +19,7 @@
 #include "E2e.h"
 #include "amm/app/Cli.h"
 #include "amm/app/ProjectConfig.h"
+#include "amm/app/Sweep.h"
 #include "amm/motion/CActionVelocity.h"
 
 namespace fs = std::filesystem;
@@ -342,7 +343,10 @@ TEST(ShippedConfigs, EveryIniLoadsStrictly)
     for (const auto& e : fs::directory_iterator(fs::path(AMM_SOURCE_DIR) / "ini"))
     {
         if (e.path().extension() != ".ini" || e.path().filename() == "sonar.ini") continue;
-        EXPECT_NO_THROW(amm::app::loadProjectConfig(e.path().string(), {})) << e.path();
+        if (e.path().filename().string().rfind("sweep", 0) == 0)  // an amm-sweep file, not a configuration
+            EXPECT_NO_THROW(amm::app::readSweep(e.path().string())) << e.path();
+        else
+            EXPECT_NO_THROW(amm::app::loadProjectConfig(e.path().string(), {})) << e.path();
         ++n;
     }
     EXPECT_GE(n, 7u);
