@@ -1,4 +1,4 @@
-// amm-sweep SWEEP.ini --out DIR [--jobs J] [--shard K/N] [--plots]
+// amm-sweep SWEEP.ini --out DIR [--jobs J] [--shard K/N] [--plots] [--no-plots]
 // amm-sweep --merge DIR... --out OUT [--no-plots]
 // amm-experiment over a grid of configuration values × seeds × INIs
 // (app/Sweep.h; every key of SWEEP.ini in ini/sweep_example.ini). Locally it
@@ -24,8 +24,8 @@ int main(int argc, char** argv)
                       {"shard", true, false, "run shard K of N only (0 <= K < N), e.g. $SLURM_ARRAY_TASK_ID/4"},
                       {"plots", false, false, "also each task's per-seed PNGs (off by default)"},
                       {"merge", false, false, "merge the sweep folders given as arguments into --out"},
-                      {"no-plots", false, false, "with --merge: skip the sweep_<KEY>.png figures"}},
-                     "amm-sweep SWEEP.ini --out DIR [--jobs J] [--shard K/N] [--plots]\n"
+                      {"no-plots", false, false, "skip the sweep_<KEY>.png figures of the merge"}},
+                     "amm-sweep SWEEP.ini --out DIR [--jobs J] [--shard K/N] [--plots] [--no-plots]\n"
                      "       amm-sweep --merge DIR... --out OUT [--no-plots]");
         if (cli.helpRequested())
         {
@@ -41,7 +41,7 @@ int main(int argc, char** argv)
             app::mergeSweep(cli.positional(), out, !cli.has("no-plots"));
             return 0;
         }
-        if (cli.has("no-plots")) throw InputError("--no-plots goes with --merge (a run merges with plots only without --shard)");
+        if (cli.has("no-plots") && cli.has("shard")) throw InputError("--no-plots: a shard does not merge (give it to --merge)");
         if (cli.positional().size() > 1) throw InputError("expected one SWEEP.ini (did you mean --merge?)");
         const auto plan = app::readSweep(cli.positional(0, "SWEEP.ini"));
         app::SweepOptions opt;
@@ -49,6 +49,7 @@ int main(int argc, char** argv)
         opt.jobs = static_cast<size_t>(cli.getInt("jobs", cores, 1, 4096));
         if (const auto s = cli.get("shard")) std::tie(opt.shard, opt.shards) = app::parseShard(*s);
         opt.plots = cli.has("plots");
+        opt.merge_plots = !cli.has("no-plots");
         app::runSweep(plan, opt, out);
         return 0;
     });

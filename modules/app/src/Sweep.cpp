@@ -309,7 +309,7 @@ void runSweep(const SweepPlan& plan, const SweepOptions& opt, const std::string&
     }
     for (const auto& e : errors)
         if (e) std::rethrow_exception(e);
-    if (opt.shards == 1) mergeSweep({out}, out);
+    if (opt.shards == 1) mergeSweep({out}, out, opt.merge_plots);
 }
 
 void mergeSweep(const std::vector<std::string>& dirs, const std::string& out, bool plots)

@@ -68,6 +68,7 @@ struct SweepOptions
     size_t jobs = 1;         ///< tasks run at once
     size_t shard = 0, shards = 1;
     bool plots = false;      ///< each task's per-seed PNGs
+    bool merge_plots = true; ///< sweep_<KEY>.png when a local run (one shard) merges
 };
 
 /// Runs the tasks of `opt.shard`/`opt.shards` into `out` (OUT/plan.json,
