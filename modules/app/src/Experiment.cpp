@@ -102,19 +102,64 @@ struct Aggregates
 {
     std::map<std::string, std::map<std::string, std::vector<double>>> metric;
     std::map<std::string, std::vector<double>> learned, truth_final, wall_per_step, eff_true, eff_learned;
+    /// [channel][rise_steps|settled_error|rise_missed] per seed.
+    std::map<std::string, std::map<std::string, std::vector<double>>> adaptation;
 };
 
-/// RMSE over the mission, after the change and over the last half, into the
+/// How fast and how well the adaptive run's effective variance s_c (at the
+/// operating point `op`) follows the truth, per channel (docs/em.md#adaptation-metrics):
+///   rise_steps     rows k ≥ after_from until |s_learned,k / s_true,k − 1| ≤ 0.25
+///                  first holds (the steps left, T − after_from, if it never does);
+///   settled_error  median over the rows of the second half (k ≥ T/2) of
+///                  |log(s_learned,k / s_true,k)|.
+/// truthAt(k) is the true noise of row k (step k + 1).
+template <class TruthAt>
+void adaptationJson(const RunTrace& adaptive, const TruthAt& truthAt, const motion::NoiseNames& vn,
+                    const std::vector<int>& channels, const motion::Regressor& op, size_t after_from, size_t T,
+                    nlohmann::json& js, Aggregates& agg)
+{
+    const size_t rows = std::min(adaptive.params.size(), T);
+    for (int c : channels)
+    {
+        const std::string cn = vn.channel[c];
+        size_t rise = rows > after_from ? rows - after_from : 0;
+        bool reached = false;
+        std::vector<double> err;
+        for (size_t k = after_from; k < rows; ++k)
+        {
+            const double r = adaptive.params[k].variance(c, op) / truthAt(k).variance(c, op);
+            if (std::abs(r - 1.0) <= 0.25)
+            {
+                rise = k - after_from;
+                reached = true;
+                break;
+            }
+        }
+        for (size_t k = T / 2; k < rows; ++k)
+            err.push_back(std::abs(std::log(adaptive.params[k].variance(c, op) / truthAt(k).variance(c, op))));
+        const double settled = median(err);
+        js["adaptation"][cn] = {{"rise_steps", rise}, {"reached", reached}, {"settled_error", settled}};
+        agg.adaptation[cn]["rise_steps"].push_back(static_cast<double>(rise));
+        agg.adaptation[cn]["rise_missed"].push_back(reached ? 0.0 : 1.0);
+        agg.adaptation[cn]["settled_error"].push_back(settled);
+    }
+}
+
+/// RMSE over the mission, before and after the change and over the last half, into the
 /// seed's JSON and the aggregates.
 nlohmann::json errorJson(const RunTrace& r, const std::vector<std::optional<motion::Pose2>>& truth, size_t after_from,
                          size_t T, const std::string& mode, Aggregates& agg)
 {
     const auto all = errorFigures(r, truth), after = errorFigures(r, truth, after_from),
-               half = errorFigures(r, truth, T / 2);
+               half = errorFigures(r, truth, T / 2), before = errorFigures(r, truth, 0, after_from);
     agg.metric[mode]["rmse_xy"].push_back(all.rmse_xy);
+    agg.metric[mode]["rmse_before_change"].push_back(before.rmse_xy);
     agg.metric[mode]["rmse_after_change"].push_back(after.rmse_xy);
     agg.metric[mode]["rmse_last_half"].push_back(half.rmse_xy);
-    return {{"rmse_xy", all.rmse_xy}, {"rmse_after_change", after.rmse_xy}, {"rmse_last_half", half.rmse_xy}};
+    return {{"rmse_xy", all.rmse_xy},
+            {"rmse_before_change", before.rmse_xy},
+            {"rmse_after_change", after.rmse_xy},
+            {"rmse_last_half", half.rmse_xy}};
 }
 
 /// The learned and true parameters at the end, and the effective variances of
@@ -213,7 +258,11 @@ nlohmann::json runSeed(const ProjectConfig& cfg, const ExperimentOptions& opt, u
     for (const auto& u : us) op.r1 += u.v / static_cast<double>(us.size()), op.r2 += u.w / static_cast<double>(us.size());
     paramsJson(runs.at(Mode::Adaptive), oracle.back(), motion::VelocityNoise::names(), cfg.motion.namesInUse(),
                {motion::VelocityModel::V, motion::VelocityModel::W}, op, js, agg);
+    adaptationJson(runs.at(Mode::Adaptive), [&](size_t k) -> const motion::NoiseTable& { return oracle.at(k); },
+                   motion::VelocityNoise::names(), {motion::VelocityModel::V, motion::VelocityModel::W}, op,
+                   afterFrom, T, js, agg);
     js["em_updates"] = runs.at(Mode::Adaptive).em_updates;
+    js["em_change_alarms"] = runs.at(Mode::Adaptive).em_change_alarms;
     out.write(dir + "true_params.csv", sim::formatTrueParamsCsv(sim));
     out.write(dir + "summary.json", js.dump(2) + "\n");
     if (opt.plots) plotSeed(cfg, sim, seed, change, T, op, dir, out);
@@ -286,7 +335,13 @@ nlohmann::json runLaserSeed(const ProjectConfig& cfg, const ExperimentOptions& o
     }
     paramsJson(runs.at(Mode::Adaptive), sim.true_odometry.back(), motion::OdometryNoise::names(), cfg.motion.namesInUse(),
                {motion::OdometryModel::X, motion::OdometryModel::Y, motion::OdometryModel::P}, op, js, agg);
+    adaptationJson(runs.at(Mode::Adaptive),
+                   [&](size_t k) -> const motion::NoiseTable& { return sim.true_odometry.at(k); },
+                   motion::OdometryNoise::names(),
+                   {motion::OdometryModel::X, motion::OdometryModel::Y, motion::OdometryModel::P}, op, afterFrom, T, js,
+                   agg);
     js["em_updates"] = runs.at(Mode::Adaptive).em_updates;
+    js["em_change_alarms"] = runs.at(Mode::Adaptive).em_change_alarms;
     js["laser"] = {{"laps", st.laps}, {"off_free_steps", st.off_free}, {"valid_rays", st.valid_rays}, {"rays", st.rays}};
     out.write(dir + "true_params.csv", sim::formatLaserTrueParamsCsv(sim));
     out.write(dir + "summary.json", js.dump(2) + "\n");
@@ -327,6 +382,14 @@ nlohmann::json summaryJson(const ProjectConfig& cfg, const ExperimentOptions& op
         for (size_t i = 0; i < vals.size(); ++i) ratio.push_back(agg.eff_learned.at(cn)[i] / vals[i]);
         j["effective_variance"][cn] = {
             {"true", median(vals)}, {"learned", median(agg.eff_learned.at(cn))}, {"ratio", stat(ratio)}};
+    }
+    for (const auto& [cn, ms] : agg.adaptation)
+    {
+        const auto& missed = ms.at("rise_missed");
+        j["adaptation"][cn] = {{"rise_steps", stat(ms.at("rise_steps"))},
+                               {"settled_error", stat(ms.at("settled_error"))},
+                               {"seeds_never_within_25pct",
+                                static_cast<size_t>(std::count(missed.begin(), missed.end(), 1.0))}};
     }
     for (const auto& [mode, vals] : agg.wall_per_step)
         if (mode != "oracle") j["wall_seconds_per_step"][mode] = median(vals);
@@ -392,6 +455,23 @@ std::vector<std::string> closingTable(const nlohmann::json& j)
         ev += b;
     }
     lines.push_back(ev);
+    if (j.contains("adaptation"))
+    {
+        std::string ad = "adaptation, median (quartiles): steps to within 25 % of the truth";
+        std::string se = "; settled |log(learned / true)| over the second half";
+        for (const auto& [c, v] : j["adaptation"].items())
+        {
+            const auto& r = v["rise_steps"];
+            std::snprintf(b, sizeof b, " %s %.0f (%.0f - %.0f, %d never)", c.c_str(), r["median"].get<double>(),
+                          r["q25"].get<double>(), r["q75"].get<double>(), v["seeds_never_within_25pct"].get<int>());
+            ad += b;
+            const auto& e = v["settled_error"];
+            std::snprintf(b, sizeof b, " %s %.3f (%.3f - %.3f)", c.c_str(), e["median"].get<double>(),
+                          e["q25"].get<double>(), e["q75"].get<double>());
+            se += b;
+        }
+        lines.push_back(ad + se);
+    }
     return lines;
 }
 

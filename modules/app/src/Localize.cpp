@@ -100,6 +100,7 @@ struct Adapter<Motion, true>
         if (!online) return;
         run.em_updates = online->updates();
         run.em_failed_updates = online->failedUpdates();
+        run.em_change_alarms = online->changeAlarms();
     }
 };
 
@@ -188,6 +189,7 @@ nlohmann::json localizeSummary(const RawlogRun& in, Mode mode, const RunTrace& r
     j["model"] = in.cfg.motion.modelName();
     j["log_evidence"] = run.log_evidence;
     j["em_updates"] = run.em_updates;
+    j["em_change_alarms"] = run.em_change_alarms;
     j["seed"] = in.seed;
     j["steps"] = in.ds.steps.size();
     j["particles"] = in.cfg.filter.particles;

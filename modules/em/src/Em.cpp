@@ -29,6 +29,12 @@ void EmConfig::fromIni(config::IniReader& ini, const std::string& s)
         batch_iterations = getSize("batch_iterations", batch_iterations);
         batch_tolerance = ini.getDouble(s, "batch_tolerance", batch_tolerance);
         batch_burn_in = getSize("batch_burn_in", batch_burn_in);
+        step_size = ini.getDouble(s, "step_size", step_size);
+        change_detection = ini.getBool(s, "change_detection", change_detection);
+        change_inflation = ini.getDouble(s, "change_inflation", change_inflation);
+        change_threshold = ini.getDouble(s, "change_threshold", change_threshold);
+        change_window = getSize("change_window", change_window);
+        change_jump = ini.getBool(s, "change_jump", change_jump);
         validate(ini.name(), s, &ini);
     }
     catch (...)
@@ -57,6 +63,14 @@ void EmConfig::validate(const std::string& where, const std::string& s, const co
     size("batch_iterations", batch_iterations, 1, 10'000);
     check.range("batch_tolerance", batch_tolerance, config::Bounds::gt(0));
     size("batch_burn_in", batch_burn_in, 0, 100'000'000);
+    check.range("step_size", step_size, config::Bounds::closed(1.0, 3.0));
+    check.range("change_inflation", change_inflation, config::Bounds::closed(1.1, 100.0));
+    check.range("change_threshold", change_threshold, config::Bounds::gt(0));
+    size("change_window", change_window, 1, 1'000'000);
+    check.that(change_window >= min_steps, "change_window", std::to_string(change_window),
+               "must be >= min_steps (" + std::to_string(min_steps) + ")");
+    check.that(change_window <= window, "change_window", std::to_string(change_window),
+               "must be <= window (" + std::to_string(window) + ")");
 }
 
 void EmConfig::toIni(config::IniWriter& o, const std::string& s) const
@@ -72,6 +86,12 @@ void EmConfig::toIni(config::IniWriter& o, const std::string& s) const
     o.set(s, "batch_iterations", batch_iterations);
     o.set(s, "batch_tolerance", batch_tolerance);
     o.set(s, "batch_burn_in", batch_burn_in);
+    o.set(s, "step_size", step_size);
+    o.set(s, "change_detection", change_detection);
+    o.set(s, "change_inflation", change_inflation);
+    o.set(s, "change_threshold", change_threshold);
+    o.set(s, "change_window", change_window);
+    o.set(s, "change_jump", change_jump);
 }
 
 motion::NoiseTable overRelax(const motion::NoiseTable& prev, const motion::NoiseTable& next, double omega,

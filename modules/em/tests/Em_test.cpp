@@ -45,13 +45,15 @@ struct OnlineRun
 {
     double sV = 0, sW = 0;
     size_t max_history = 0, updates = 0, failed = 0;
+    std::vector<double> sV_steps;  ///< learned s_V after step k + 1
+    std::vector<size_t> alarms;
 };
 
-OnlineRun runOnline(const sim::SimConfig& sc, uint64_t seed, const VelocityNoise& start)
+OnlineRun runOnline(const sim::SimConfig& sc, uint64_t seed, const VelocityNoise& start,
+                    const em::EmConfig& ec = em::EmConfig{})
 {
     const sim::SimResult s = sim::simulate(sc, seed);
     filter::FilterConfig fc;
-    em::EmConfig ec;
     filter::ParticleFilter<VelocityModel> pf(fc, start, seed);
     pf.initialize();
     em::OnlineEm<VelocityModel> online(ec, {}, {}, seed);
@@ -60,7 +62,9 @@ OnlineRun runOnline(const sim::SimConfig& sc, uint64_t seed, const VelocityNoise
     test::stepThrough(s.dataset, ranges, pf, 0, 0, [&](size_t, const filter::StepStats&) {
         online.afterStep(pf);
         r.max_history = std::max(r.max_history, pf.history().size());
+        r.sV_steps.push_back(pf.noise().variance(VelocityModel::V, kOp));
     });
+    r.alarms = online.changeAlarms();
     r.sV = pf.noise().variance(VelocityModel::V, kOp);
     r.sW = pf.noise().variance(VelocityModel::W, kOp);
     r.updates = online.updates();
@@ -446,4 +450,35 @@ TEST(OnlineEm, DISABLED_SpreadOverSeeds)
     std::printf("\n  s_V sorted:");
     for (double x : sv) std::printf(" %.2f", x);
     std::printf("\n");
+}
+
+// The CUSUM's increment: the log ratio of the one-step predictive likelihoods
+// under θ′ and θ, from the filter's own particles (docs/em.md#change-detection).
+TEST(ChangeDetection, PredictiveRatioIsZeroForTheSameNoiseAndFavoursTheTruth)
+{
+    const sim::SimResult s = sim::simulate(thesisWorld(0.5), 41);  // s_V 0.50 → 4.55 at step 60
+    using Online = em::OnlineEm<VelocityModel>;
+    for (const bool atTruth : {false, true})
+    {
+        // The filter runs with θ = the pre-change noise (0.05 everywhere) or with the
+        // post-change truth; the alternative is θ with s_V ×4.
+        VelocityNoise theta;
+        if (atTruth) theta.a[0][0] = 0.5;
+        filter::ParticleFilter<VelocityModel> pf(filter::FilterConfig{}, theta, 41);
+        pf.initialize();
+        sensors::BeaconRangeSensor ranges(s.map, sensors::RangeSensorConfig{});
+        double sumUp = 0, maxSame = 0;
+        test::stepThrough(s.dataset, ranges, pf, 0, 0, [&](size_t k, const filter::StepStats&) {
+            pf.trimHistory(3);
+            maxSame = std::max(maxSame, std::abs(Online::logPredictiveRatio(pf, theta, theta)));
+            if (k >= 80) sumUp += Online::logPredictiveRatio(pf, theta, Online::scaled(theta, VelocityModel::V, 4.0));
+        });
+        EXPECT_LT(maxSame, 1e-9);
+        std::printf("%s: sum over steps 81-400 of log(z(4 s_V)/z) = %.1f\n", atTruth ? "at the truth" : "too small",
+                    sumUp);
+        if (atTruth)
+            EXPECT_LT(sumUp, 0.0);  // the truth's predictive likelihood is the larger on average
+        else
+            EXPECT_GT(sumUp, 20.0);  // 9x too small a V variance: the inflated model wins clearly
+    }
 }

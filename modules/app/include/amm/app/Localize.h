@@ -37,6 +37,8 @@ struct RunTrace
     double wall_seconds = 0;
     double log_evidence = 0;
     size_t em_updates = 0, em_failed_updates = 0;
+    /// Steps at which [em] change_detection raised an alarm.
+    std::vector<size_t> em_change_alarms;
     size_t rejected_observations = 0, unknown_beacon_measurements = 0;
     /// With [sonar_landmarks]: keypoints seen, keypoints associated with a
     /// stored landmark, landmarks in the map at the end.

@@ -28,6 +28,7 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <deque>
@@ -87,6 +88,24 @@ struct EmConfig
     /// Batch: steps at the start of the mission left out of the M-step.
     size_t batch_burn_in = 20;
 
+    /// Online: step size ω of each online update in log a (stochastic
+    /// approximation with over-relaxation, docs/em.md#online-em):
+    /// log a ← log a + ω·(log a_M − log a), b ← b + ω·(b_M − b); 1 = plain EM.
+    double step_size = 1.0;
+    /// Online: CUSUM change detection on the filter's predictive likelihood
+    /// (docs/em.md#change-detection): two CUSUMs of the log ratio of the
+    /// one-step predictive likelihoods under κθ and θ/κ against θ.
+    bool change_detection = false;
+    /// κ: variance factor of the two alternatives (> 1).
+    double change_inflation = 4.0;
+    /// h: a CUSUM above this raises an alarm [nats].
+    double change_threshold = 5.0;
+    /// After an alarm the window restarts at this many steps and grows by one
+    /// per step back to `window`.
+    size_t change_window = 10;
+    /// After an alarm θ also jumps to the alternative that raised it (κθ or θ/κ).
+    bool change_jump = true;
+
     /// Reads [section] and validates it.
     void fromIni(config::IniReader& ini, const std::string& section = kSection);
     void toIni(config::IniWriter& out, const std::string& section = kSection) const;
@@ -142,12 +161,17 @@ class OnlineEm
     {
         const size_t t = pf.stepCount();
         pf.trimHistory((cfg_.resmooth_every ? std::max(cfg_.lag, cfg_.window) : cfg_.lag) + 1);
+        if (cfg_.change_detection && t >= cfg_.start_step) detectChange(pf);
+        if (window_cap_ < cfg_.window) ++window_cap_;  // the window grows back after an alarm
         if (t < cfg_.start_step || (t - cfg_.start_step) % cfg_.every != 0) return false;
         Noise theta = pf.noise();
         // Full EM iteration on the window (every resmooth_every steps): re-smooth
         // it all under θ and replace the committed statistics. Otherwise smooth the lag.
-        const bool full = cfg_.resmooth_every && t % cfg_.resmooth_every == 0;
-        const size_t span = full ? std::max(cfg_.window, cfg_.lag) : cfg_.lag;
+        // After an alarm the window restarts at window_cap_ committed steps (+ the lag).
+        const bool full = force_full_ || (cfg_.resmooth_every && t % cfg_.resmooth_every == 0);
+        force_full_ = false;
+        const size_t span =
+            full ? std::min(std::max(cfg_.window, cfg_.lag), window_cap_ + cfg_.lag) : cfg_.lag;
         const size_t t0 = std::max(pf.firstHistoryStep(), t > span ? t - span : size_t{0});
         if (t < t0 + 1) return false;
         UpdateReport rep;
@@ -171,7 +195,11 @@ class OnlineEm
             const MStepData<Motion> data = windowData(sm);
             rep.transitions = data.size();
             rep.mstep = mstep_.run(data, theta);
-            theta = rep.mstep.as(theta);  // (over-relaxing every online update compounds: batch only)
+            Noise next = rep.mstep.as(theta);
+            if (cfg_.step_size != 1.0)
+                static_cast<motion::NoiseTable&>(next) =
+                    overRelax(theta, next, cfg_.step_size, mstep_.options().a_min);
+            theta = next;
         }
         rep.window_first = window_.front().step;
         pf.setNoise(theta);
@@ -184,10 +212,75 @@ class OnlineEm
     const EmConfig& config() const { return cfg_; }
     const std::vector<UpdateReport>& reports() const { return reports_; }
     size_t updates() const { return updates_; }
+    /// Steps at which the change detector raised an alarm.
+    const std::vector<size_t>& changeAlarms() const { return alarms_; }
+    /// The CUSUM statistics after the last step: [2c] toward s_c·κ, [2c + 1] toward s_c/κ.
+    std::array<double, 2 * motion::kChannels> cusum() const { return cusum_; }
+    /// log of the one-step predictive likelihood ratio p̂(y_t | y_1:t−1; θ')/p̂(y_t | y_1:t−1; θ) of the
+    /// last record of `pf`'s history, from the filter's own particles:
+    ///   ẑ'/ẑ = Σ_i w_t^i · p'(x_t^i | x_{t−1}^{a_t^i}) / p(x_t^i | x_{t−1}^{a_t^i})
+    /// (w_t the filtering weights at t, which already contain p/q and g; docs/em.md#change-detection).
+    static double logPredictiveRatio(const Filter& pf, const Noise& theta, const Noise& alt)
+    {
+        const auto& h = pf.history();
+        if (h.size() < 2) return 0.0;
+        const auto& cur = h.back();
+        const auto& prev = h[h.size() - 2];
+        if (cur.ancestors.empty()) return 0.0;
+        const typename Motion::Density p(cur.u, theta), pa(cur.u, alt);
+        double mx = -std::numeric_limits<double>::infinity();
+        std::vector<double> terms(cur.logw.size());
+        for (size_t i = 0; i < terms.size(); ++i)
+        {
+            const motion::Pose2 x0 = prev.particles.pose(cur.ancestors[i]), x1 = cur.particles.pose(i);
+            const double lp = p(x0, x1), la = pa(x0, x1);
+            terms[i] = std::isfinite(lp) ? cur.logw[i] + (std::isfinite(la) ? la : -1e300) - lp
+                                         : -std::numeric_limits<double>::infinity();
+            mx = std::max(mx, terms[i]);
+        }
+        if (!std::isfinite(mx)) return 0.0;
+        double sum = 0;
+        for (double v : terms) sum += std::exp(v - mx);
+        return mx + std::log(sum);
+    }
+    /// θ with the variance coefficients of channel c multiplied by `factor`.
+    static Noise scaled(const Noise& theta, int c, double factor)
+    {
+        Noise n = theta;
+        for (auto& a : n.a[c]) a *= factor;
+        return n;
+    }
     /// Updates skipped because the smoother found no trajectory (counted warnings).
     size_t failedUpdates() const { return failed_; }
 
    private:
+    /// One step of the CUSUMs, two per learned channel c (θ with s_c·κ and
+    /// s_c/κ against θ); on an alarm restart the window short and
+    /// (change_jump) move θ to the alternative that raised it.
+    void detectChange(Filter& pf)
+    {
+        const Noise theta = pf.noise();
+        const double k = cfg_.change_inflation;
+        for (int c = 0; c < motion::kChannels; ++c)
+        {
+            if (!theta.learn[c]) continue;
+            for (int dir = 0; dir < 2; ++dir)
+            {
+                double& C = cusum_[2 * c + dir];
+                C = std::max(0.0, C + logPredictiveRatio(pf, theta, scaled(theta, c, dir == 0 ? k : 1.0 / k)));
+            }
+        }
+        const auto it = std::max_element(cusum_.begin(), cusum_.end());
+        if (*it <= cfg_.change_threshold) return;
+        const int i = static_cast<int>(it - cusum_.begin());
+        alarms_.push_back(pf.stepCount());
+        cusum_.fill(0.0);
+        window_cap_ = cfg_.change_window;
+        while (window_.size() > window_cap_) window_.pop_front();
+        if (cfg_.change_jump) pf.setNoise(scaled(theta, i / 2, i % 2 == 0 ? k : 1.0 / k));
+        force_full_ = true;  // re-smooth the short window under the new θ now
+    }
+
     /// Committed transitions of one step (one per trajectory).
     struct StepSamples
     {
@@ -232,7 +325,7 @@ class OnlineEm
             window_.push_back(std::move(ss));
             committed_upto_ = s;
         }
-        while (window_.size() > cfg_.window) window_.pop_front();
+        while (window_.size() > window_cap_) window_.pop_front();
     }
 
     /// The committed window plus the not-yet-committed recent steps of `lag`.
@@ -254,6 +347,10 @@ class OnlineEm
     Rng rng_;
     std::deque<StepSamples> window_;
     size_t committed_upto_ = 0;          ///< last committed step
+    size_t window_cap_ = cfg_.window;    ///< current window length (short after an alarm)
+    std::array<double, 2 * motion::kChannels> cusum_{};
+    bool force_full_ = false;
+    std::vector<size_t> alarms_;
     std::vector<UpdateReport> reports_;  ///< last few only
     size_t updates_ = 0, failed_ = 0;
 };
