@@ -33,6 +33,7 @@ void EmConfig::fromIni(config::IniReader& ini, const std::string& s)
         change_detection = ini.getBool(s, "change_detection", change_detection);
         change_inflation = ini.getDouble(s, "change_inflation", change_inflation);
         change_threshold = ini.getDouble(s, "change_threshold", change_threshold);
+        change_levels = getSize("change_levels", change_levels);
         change_window = getSize("change_window", change_window);
         change_jump = ini.getBool(s, "change_jump", change_jump);
         validate(ini.name(), s, &ini);
@@ -66,6 +67,7 @@ void EmConfig::validate(const std::string& where, const std::string& s, const co
     check.range("step_size", step_size, config::Bounds::closed(1.0, 3.0));
     check.range("change_inflation", change_inflation, config::Bounds::closed(1.1, 100.0));
     check.range("change_threshold", change_threshold, config::Bounds::gt(0));
+    size("change_levels", change_levels, 1, 10);
     size("change_window", change_window, 1, 1'000'000);
     check.that(change_window >= min_steps, "change_window", std::to_string(change_window),
                "must be >= min_steps (" + std::to_string(min_steps) + ")");
@@ -90,6 +92,7 @@ void EmConfig::toIni(config::IniWriter& o, const std::string& s) const
     o.set(s, "change_detection", change_detection);
     o.set(s, "change_inflation", change_inflation);
     o.set(s, "change_threshold", change_threshold);
+    o.set(s, "change_levels", change_levels);
     o.set(s, "change_window", change_window);
     o.set(s, "change_jump", change_jump);
 }

@@ -347,6 +347,23 @@ TEST(EmConfig, ValidateNamesWhereSectionKeyValueAndBound)
     c.batch_tolerance = 0;
     EXPECT_EQ(validateError(c), "EmConfig: [em] batch_tolerance = 0: must be > 0");
     c = {};
+    c.step_size = 0.9;
+    EXPECT_EQ(validateError(c), "EmConfig: [em] step_size = 0.9: must be in [1, 3]");
+    c = {};
+    c.change_inflation = 1.0;
+    EXPECT_EQ(validateError(c), "EmConfig: [em] change_inflation = 1: must be in [1.1, 100]");
+    c = {};
+    c.change_threshold = 0;
+    EXPECT_EQ(validateError(c), "EmConfig: [em] change_threshold = 0: must be > 0");
+    c = {};
+    c.change_levels = 0;
+    EXPECT_EQ(validateError(c), "EmConfig: [em] change_levels = 0: must be >= 1 and <= 10");
+    c = {};
+    c.change_window = 5;
+    EXPECT_EQ(validateError(c), "EmConfig: [em] change_window = 5: must be >= min_steps (10)");
+    c.change_window = 61;
+    EXPECT_EQ(validateError(c), "EmConfig: [em] change_window = 61: must be <= window (60)");
+    c = {};
     c.resmooth_every = 0;  // 0 = never: allowed
     c.batch_burn_in = 0;
     EXPECT_EQ(validateError(c), "");
@@ -356,6 +373,9 @@ TEST(EmConfig, ValidateNamesWhereSectionKeyValueAndBound)
     EXPECT_EQ(iniError("[em]\noverrelax = 20\n"), "ini/em.ini: [em] overrelax = 20: must be in [1, 10]");
     EXPECT_EQ(iniError("[em]\nmin_steps = 80\n"), "ini/em.ini: [em] min_steps = 80: must be <= window (60)");
     EXPECT_EQ(iniError("[em]\nbatch_tolerance = 0e0\n"), "ini/em.ini: [em] batch_tolerance = 0e0: must be > 0");
+    EXPECT_EQ(iniError("[em]\nstep_size = 2x\n").find("ini/em.ini: [em] step_size = 2x"), 0u);
+    EXPECT_EQ(iniError("[em]\nchange_detection = maybe\n").find("ini/em.ini: [em] change_detection = maybe"), 0u)
+        << iniError("[em]\nchange_detection = maybe\n");
 }
 
 TEST(EmConfig, IniRoundTrip)
@@ -372,6 +392,13 @@ TEST(EmConfig, IniRoundTrip)
     a.batch_iterations = 9;
     a.batch_tolerance = 2.5e-4;
     a.batch_burn_in = 11;
+    a.step_size = 1.75;
+    a.change_detection = !a.change_detection;
+    a.change_inflation = 2.5;
+    a.change_levels = 3;
+    a.change_threshold = 4.5;
+    a.change_window = 12;
+    a.change_jump = !a.change_jump;
     config::IniWriter w;
     a.toIni(w);
     auto ini = config::IniReader::fromText(w.str(), "mem.ini");
@@ -389,6 +416,13 @@ TEST(EmConfig, IniRoundTrip)
     EXPECT_EQ(b.batch_iterations, 9u);
     EXPECT_EQ(b.batch_tolerance, 2.5e-4);
     EXPECT_EQ(b.batch_burn_in, 11u);
+    EXPECT_EQ(b.step_size, 1.75);
+    EXPECT_EQ(b.change_detection, a.change_detection);
+    EXPECT_EQ(b.change_inflation, 2.5);
+    EXPECT_EQ(b.change_levels, 3u);
+    EXPECT_EQ(b.change_threshold, 4.5);
+    EXPECT_EQ(b.change_window, 12u);
+    EXPECT_EQ(b.change_jump, a.change_jump);
 }
 
 // A fromIni that throws leaves the config as it was (found while porting the
@@ -481,4 +515,34 @@ TEST(ChangeDetection, PredictiveRatioIsZeroForTheSameNoiseAndFavoursTheTruth)
         else
             EXPECT_GT(sumUp, 20.0);  // 9x too small a V variance: the inflated model wins clearly
     }
+}
+
+namespace
+{
+/// Steps after the change at step 60 until the learned s_V first comes within ±25 % of
+/// the truth 4.55 (row k holds the noise after step k + 1; the steps left if never).
+size_t riseSteps(const OnlineRun& r, double sV_true)
+{
+    for (size_t k = 59; k < r.sV_steps.size(); ++k)
+        if (std::abs(r.sV_steps[k] / sV_true - 1.0) <= 0.25) return k - 59;
+    return r.sV_steps.size() - 59;
+}
+}  // namespace
+
+// Adaptation speed with the shipped [em] defaults on thesis case 1 (s_V 0.50 → 4.55 at
+// step 60). Plain EM (step_size 1, no change detection) needed a median 175 steps
+// (quartiles 145–200) on seeds 100–119 to come within ±25 %; TBD
+TEST(OnlineEm, AdaptsWithinTensOfStepsAfterAChange)
+{
+    const double sV_true = 9 * 0.5 + 0.01 * 0.05 + 0.05;
+    std::vector<size_t> rise;
+    for (uint64_t seed : {31, 32, 33})
+    {
+        const OnlineRun r = runOnline(thesisWorld(0.5), seed, VelocityNoise{});
+        rise.push_back(riseSteps(r, sV_true));
+        std::printf("seed %d: rise %zu steps, %zu alarms, final s_V %.2f\n", static_cast<int>(seed), rise.back(),
+                    r.alarms.size(), r.sV);
+    }
+    std::sort(rise.begin(), rise.end());
+    EXPECT_LE(rise[1], 100u);  // median of 3
 }

@@ -96,14 +96,15 @@ struct EmConfig
     /// (docs/em.md#change-detection): two CUSUMs of the log ratio of the
     /// one-step predictive likelihoods under κθ and θ/κ against θ.
     bool change_detection = false;
-    /// κ: variance factor of the two alternatives (> 1).
+    /// κ: variance factor of the alternatives (> 1): s_c·κ^j and s_c/κ^j, j = 1..change_levels.
     double change_inflation = 4.0;
+    size_t change_levels = 1;
     /// h: a CUSUM above this raises an alarm [nats].
     double change_threshold = 5.0;
     /// After an alarm the window restarts at this many steps and grows by one
     /// per step back to `window`.
     size_t change_window = 10;
-    /// After an alarm θ also jumps to the alternative that raised it (κθ or θ/κ).
+    /// After an alarm θ also jumps to the alternative with the largest CUSUM.
     bool change_jump = true;
 
     /// Reads [section] and validates it.
@@ -214,34 +215,54 @@ class OnlineEm
     size_t updates() const { return updates_; }
     /// Steps at which the change detector raised an alarm.
     const std::vector<size_t>& changeAlarms() const { return alarms_; }
-    /// The CUSUM statistics after the last step: [2c] toward s_c·κ, [2c + 1] toward s_c/κ.
-    std::array<double, 2 * motion::kChannels> cusum() const { return cusum_; }
+    /// The CUSUM statistics after the last step: [2L·c + 2(j−1)] toward s_c·κ^j,
+    /// [2L·c + 2(j−1) + 1] toward s_c/κ^j (L = change_levels).
+    const std::vector<double>& cusum() const { return cusum_; }
     /// log of the one-step predictive likelihood ratio p̂(y_t | y_1:t−1; θ')/p̂(y_t | y_1:t−1; θ) of the
     /// last record of `pf`'s history, from the filter's own particles:
     ///   ẑ'/ẑ = Σ_i w_t^i · p'(x_t^i | x_{t−1}^{a_t^i}) / p(x_t^i | x_{t−1}^{a_t^i})
     /// (w_t the filtering weights at t, which already contain p/q and g; docs/em.md#change-detection).
     static double logPredictiveRatio(const Filter& pf, const Noise& theta, const Noise& alt)
     {
+        return logPredictiveRatios(pf, theta, {alt}).at(0);
+    }
+    /// The same for several alternatives (p evaluated once per particle).
+    static std::vector<double> logPredictiveRatios(const Filter& pf, const Noise& theta, const std::vector<Noise>& alts)
+    {
+        std::vector<double> out(alts.size(), 0.0);
         const auto& h = pf.history();
-        if (h.size() < 2) return 0.0;
+        if (h.size() < 2) return out;
         const auto& cur = h.back();
         const auto& prev = h[h.size() - 2];
-        if (cur.ancestors.empty()) return 0.0;
-        const typename Motion::Density p(cur.u, theta), pa(cur.u, alt);
-        double mx = -std::numeric_limits<double>::infinity();
-        std::vector<double> terms(cur.logw.size());
-        for (size_t i = 0; i < terms.size(); ++i)
+        if (cur.ancestors.empty()) return out;
+        const size_t N = cur.logw.size();
+        const typename Motion::Density p(cur.u, theta);
+        std::vector<motion::Pose2> x0(N), x1(N);
+        std::vector<double> base(N);  // log w_t^i − log p(x_t^i | x_{t−1}^{a_t^i})
+        for (size_t i = 0; i < N; ++i)
         {
-            const motion::Pose2 x0 = prev.particles.pose(cur.ancestors[i]), x1 = cur.particles.pose(i);
-            const double lp = p(x0, x1), la = pa(x0, x1);
-            terms[i] = std::isfinite(lp) ? cur.logw[i] + (std::isfinite(la) ? la : -1e300) - lp
-                                         : -std::numeric_limits<double>::infinity();
-            mx = std::max(mx, terms[i]);
+            x0[i] = prev.particles.pose(cur.ancestors[i]);
+            x1[i] = cur.particles.pose(i);
+            const double lp = p(x0[i], x1[i]);
+            base[i] = std::isfinite(lp) ? cur.logw[i] - lp : -std::numeric_limits<double>::infinity();
         }
-        if (!std::isfinite(mx)) return 0.0;
-        double sum = 0;
-        for (double v : terms) sum += std::exp(v - mx);
-        return mx + std::log(sum);
+        std::vector<double> terms(N);
+        for (size_t j = 0; j < alts.size(); ++j)
+        {
+            const typename Motion::Density pa(cur.u, alts[j]);
+            double mx = -std::numeric_limits<double>::infinity();
+            for (size_t i = 0; i < N; ++i)
+            {
+                terms[i] = std::isfinite(base[i]) ? base[i] + pa(x0[i], x1[i]) : base[i];
+                if (std::isnan(terms[i])) terms[i] = -std::numeric_limits<double>::infinity();
+                mx = std::max(mx, terms[i]);
+            }
+            if (!std::isfinite(mx)) continue;
+            double sum = 0;
+            for (double v : terms) sum += std::exp(v - mx);
+            out[j] = mx + std::log(sum);
+        }
+        return out;
     }
     /// θ with the variance coefficients of channel c multiplied by `factor`.
     static Noise scaled(const Noise& theta, int c, double factor)
@@ -254,31 +275,57 @@ class OnlineEm
     size_t failedUpdates() const { return failed_; }
 
    private:
-    /// One step of the CUSUMs, two per learned channel c (θ with s_c·κ and
-    /// s_c/κ against θ); on an alarm restart the window short and
-    /// (change_jump) move θ to the alternative that raised it.
+    /// One step of the CUSUMs: per learned channel c, direction and level
+    /// j = 1..change_levels, θ with s_c·κ^j and s_c/κ^j against θ. When one
+    /// exceeds h: restart the window short and (change_jump) move θ to the
+    /// alternative whose CUSUM is the largest (the likeliest size of the change).
     void detectChange(Filter& pf)
     {
         const Noise theta = pf.noise();
-        const double k = cfg_.change_inflation;
+        const size_t L = cfg_.change_levels;
+        if (cusum_.size() != 2 * motion::kChannels * L)
+        {
+            cusum_.assign(2 * motion::kChannels * L, 0.0);
+            cusum_zero_.assign(cusum_.size(), pf.stepCount());
+        }
+        std::vector<Noise> alts;
+        std::vector<size_t> index;
         for (int c = 0; c < motion::kChannels; ++c)
         {
             if (!theta.learn[c]) continue;
-            for (int dir = 0; dir < 2; ++dir)
+            for (size_t i = 0; i < 2 * L; ++i)
             {
-                double& C = cusum_[2 * c + dir];
-                C = std::max(0.0, C + logPredictiveRatio(pf, theta, scaled(theta, c, dir == 0 ? k : 1.0 / k)));
+                alts.push_back(scaled(theta, c, level(i)));
+                index.push_back(2 * L * static_cast<size_t>(c) + i);
             }
+        }
+        const std::vector<double> llr = logPredictiveRatios(pf, theta, alts);
+        for (size_t k = 0; k < alts.size(); ++k)
+        {
+            double& C = cusum_[index[k]];
+            C = std::max(0.0, C + llr[k]);
+            if (C == 0.0) cusum_zero_[index[k]] = pf.stepCount();
         }
         const auto it = std::max_element(cusum_.begin(), cusum_.end());
         if (*it <= cfg_.change_threshold) return;
-        const int i = static_cast<int>(it - cusum_.begin());
+        const size_t i = static_cast<size_t>(it - cusum_.begin());
         alarms_.push_back(pf.stepCount());
-        cusum_.fill(0.0);
+        // The change point: the last step at which the alarming CUSUM was 0.
+        // The window keeps only steps after it.
+        regime_start_ = cusum_zero_[i] + 1;
+        std::fill(cusum_.begin(), cusum_.end(), 0.0);
+        std::fill(cusum_zero_.begin(), cusum_zero_.end(), pf.stepCount());
         window_cap_ = cfg_.change_window;
-        while (window_.size() > window_cap_) window_.pop_front();
-        if (cfg_.change_jump) pf.setNoise(scaled(theta, i / 2, i % 2 == 0 ? k : 1.0 / k));
+        while (!window_.empty() && (window_.size() > window_cap_ || window_.front().step < regime_start_))
+            window_.pop_front();
+        if (cfg_.change_jump) pf.setNoise(scaled(theta, static_cast<int>(i / (2 * L)), level(i % (2 * L))));
         force_full_ = true;  // re-smooth the short window under the new θ now
+    }
+    /// Variance factor of alternative i (0..2L−1) of a channel: κ^(j) up for even i, κ^(−j) down for odd i.
+    double level(size_t i) const
+    {
+        const double j = static_cast<double>(i / 2 + 1);
+        return std::pow(cfg_.change_inflation, i % 2 == 0 ? j : -j);
     }
 
     /// Committed transitions of one step (one per trajectory).
@@ -316,7 +363,7 @@ class OnlineEm
     void commit(const Result& sm, size_t upto)
     {
         // Transition into step s is pose[s−1−t0] → pose[s−t0] with control u_s = controls[s−t0].
-        const size_t first = std::max({committed_upto_ + 1, cfg_.start_step, sm.t0 + 1});
+        const size_t first = std::max({committed_upto_ + 1, cfg_.start_step, sm.t0 + 1, regime_start_});
         for (size_t s = first; s <= upto; ++s)
         {
             StepSamples ss;
@@ -335,7 +382,7 @@ class OnlineEm
         for (const auto& ss : window_)
             for (const auto& ts : ss.samples) data.add(ts);
         std::vector<typename MStepData<Motion>::Sample> recent;
-        for (size_t s = std::max({committed_upto_ + 1, lag.t0 + 1, cfg_.start_step}); s <= lag.t1; ++s)
+        for (size_t s = std::max({committed_upto_ + 1, lag.t0 + 1, cfg_.start_step, regime_start_}); s <= lag.t1; ++s)
             movesInto(lag, s, recent);
         for (const auto& ts : recent) data.add(ts);
         return data;
@@ -348,7 +395,9 @@ class OnlineEm
     std::deque<StepSamples> window_;
     size_t committed_upto_ = 0;          ///< last committed step
     size_t window_cap_ = cfg_.window;    ///< current window length (short after an alarm)
-    std::array<double, 2 * motion::kChannels> cusum_{};
+    std::vector<double> cusum_;
+    std::vector<size_t> cusum_zero_;  ///< last step at which each CUSUM was 0
+    size_t regime_start_ = 0;         ///< first step after the last detected change
     bool force_full_ = false;
     std::vector<size_t> alarms_;
     std::vector<UpdateReport> reports_;  ///< last few only
