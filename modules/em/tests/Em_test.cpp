@@ -530,13 +530,16 @@ size_t riseSteps(const OnlineRun& r, double sV_true)
 }  // namespace
 
 // Adaptation speed with the shipped [em] defaults on thesis case 1 (s_V 0.50 → 4.55 at
-// step 60). Plain EM (step_size 1, no change detection) needed a median 175 steps
-// (quartiles 145–200) on seeds 100–119 to come within ±25 %; TBD
+// step 60). Bound: median of 5 seeds ≤ 120 steps to come within ±25 %. On seeds 100–119
+// with plain EM (step_size 1, change_detection off: the pace before issue 13) 3 of 20 seeds
+// came within 120 steps (median 175, quartiles 145–200): a median of 5 such seeds passes
+// with probability ≈ 3 %. With the defaults (change detection, step size 1.5) 16 of 20 did
+// (median 47, quartiles 30–84): it fails with probability ≈ 6 %.
 TEST(OnlineEm, AdaptsWithinTensOfStepsAfterAChange)
 {
     const double sV_true = 9 * 0.5 + 0.01 * 0.05 + 0.05;
     std::vector<size_t> rise;
-    for (uint64_t seed : {31, 32, 33})
+    for (uint64_t seed : {31, 32, 33, 34, 35})
     {
         const OnlineRun r = runOnline(thesisWorld(0.5), seed, VelocityNoise{});
         rise.push_back(riseSteps(r, sV_true));
@@ -544,5 +547,5 @@ TEST(OnlineEm, AdaptsWithinTensOfStepsAfterAChange)
                     r.alarms.size(), r.sV);
     }
     std::sort(rise.begin(), rise.end());
-    EXPECT_LE(rise[1], 100u);  // median of 3
+    EXPECT_LE(rise[2], 120u);  // median of 5
 }
