@@ -8,7 +8,9 @@
 #include <mrpt/obs/CSensoryFrame.h>
 #include <mrpt/serialization/CArchive.h>
 
+#include <algorithm>
 #include <array>
+#include <map>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -346,4 +348,66 @@ TEST(ShippedConfigs, EveryIniLoadsStrictly)
         ++n;
     }
     EXPECT_GE(n, 7u);
+}
+
+namespace
+{
+/// Columns of a CSV with a header line, by name.
+std::map<std::string, std::vector<double>> readCsv(const fs::path& p)
+{
+    std::ifstream in(p);
+    std::string line;
+    std::getline(in, line);
+    std::vector<std::string> names;
+    std::stringstream hs(line);
+    for (std::string f; std::getline(hs, f, ',');) names.push_back(f);
+    std::map<std::string, std::vector<double>> cols;
+    while (std::getline(in, line))
+    {
+        std::stringstream ls(line);
+        size_t i = 0;
+        for (std::string f; std::getline(ls, f, ',') && i < names.size(); ++i)
+            cols[names[i]].push_back(f.empty() ? NAN : std::stod(f));
+    }
+    return cols;
+}
+}  // namespace
+
+// amm-experiment's adaptation figures, recomputed here from the seed's CSVs
+// (docs/em.md#adaptation-metrics): rise_steps from the first step after the
+// change, settled_error over the second half, at the operating point it reports.
+TEST(Experiment, AdaptationFiguresFollowFromTheStepsCsv)
+{
+    const fs::path out = freshDir("exp_adaptation");
+    const Result r = run(kBin + "amm-experiment " + kIni + " --out " + out.string() +
+                         " --seeds 1 --seed 2 --no-plots --set simulation.steps=160");
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto top = nlohmann::json::parse(read(out / "summary.json"));
+    const auto js = nlohmann::json::parse(read(out / "seed_2" / "summary.json"));
+    const auto est = readCsv(out / "seed_2" / "steps_adaptive.csv"), tru = readCsv(out / "seed_2" / "true_params.csv");
+    const double v = js["operating_point"]["v"], w = js["operating_point"]["w"];
+    const size_t change = top["change_step"].get<size_t>(), T = 160;
+    ASSERT_EQ(est.at("step").size(), T);
+    ASSERT_EQ(tru.at("step").size(), T);
+    for (const std::string c : {"V", "W"})
+    {
+        auto s = [&](const std::map<std::string, std::vector<double>>& m, size_t k) {
+            return v * v * m.at("a_" + c + "v")[k] + w * w * m.at("a_" + c + "w")[k] + m.at("a_" + c + "1")[k];
+        };
+        size_t rise = T - (change - 1);
+        bool reached = false;
+        for (size_t k = change - 1; k < T && !reached; ++k)
+            if (std::abs(s(est, k) / s(tru, k) - 1.0) <= 0.25) rise = k - (change - 1), reached = true;
+        std::vector<double> err;
+        for (size_t k = T / 2; k < T; ++k) err.push_back(std::abs(std::log(s(est, k) / s(tru, k))));
+        std::sort(err.begin(), err.end());
+        const double settled = 0.5 * (err[err.size() / 2 - 1] + err[err.size() / 2]);  // 80 values
+        const auto& a = js["adaptation"][c];
+        EXPECT_EQ(a["rise_steps"].get<size_t>(), rise) << c;
+        EXPECT_EQ(a["reached"].get<bool>(), reached) << c;
+        EXPECT_NEAR(a["settled_error"].get<double>(), settled, 1e-4) << c;  // the CSV rounds
+        EXPECT_EQ(top["adaptation"][c]["rise_steps"]["median"].get<double>(), static_cast<double>(rise)) << c;
+        EXPECT_EQ(top["adaptation"][c]["seeds_never_within_25pct"].get<int>(), reached ? 0 : 1) << c;
+    }
+    EXPECT_TRUE(top["modes"]["adaptive"].contains("rmse_before_change"));
 }

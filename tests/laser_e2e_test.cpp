@@ -382,6 +382,16 @@ TEST(LaserWorld, ExperimentRunsEveryMode)
     EXPECT_TRUE(j["laser"].get<bool>());
     for (const char* m : {"static", "adaptive", "oracle", "dead_reckoning"}) EXPECT_TRUE(j["modes"].contains(m)) << m;
     for (const char* c : {"X", "Y", "P"}) EXPECT_TRUE(j["effective_variance"].contains(c)) << c;
+    // The adaptation figures of the odometry channels: at most the steps after the change.
+    for (const char* c : {"X", "Y", "P"})
+    {
+        ASSERT_TRUE(j["adaptation"].contains(c)) << c;
+        const double rise = j["adaptation"][c]["rise_steps"]["median"].get<double>();
+        EXPECT_GE(rise, 0.0) << c;
+        EXPECT_LE(rise, 100.0 - (j["change_step"].get<double>() - 1)) << c;
+        EXPECT_GE(j["adaptation"][c]["settled_error"]["median"].get<double>(), 0.0) << c;
+        EXPECT_TRUE(j["per_seed"][0]["adaptation"][c].contains("reached")) << c;
+    }
     EXPECT_LT(j["modes"]["oracle"]["rmse_xy"].get<double>(), 0.1);
     for (const char* f : {"steps_static.csv", "steps_adaptive.csv", "steps_oracle.csv", "true_params.csv", "summary.json"})
         EXPECT_TRUE(fs::exists(out / "seed_3" / f)) << f;
