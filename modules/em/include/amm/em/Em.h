@@ -188,7 +188,12 @@ class OnlineEm
         }
         // Commit the transitions that are now `lag` steps old.
         commit(sm, t >= cfg_.lag ? t - cfg_.lag + 1 : 0);
-        if (window_.size() < cfg_.min_steps) return false;
+        // After an alarm the steps since the change point that are smoothed but not yet
+        // committed count too, so that a jump to a wrong level is corrected within
+        // min_steps steps of the change point rather than min_steps + lag.
+        const size_t first_recent = std::max({committed_upto_ + 1, t0 + 1, cfg_.start_step, regime_start_});
+        const size_t recent = regime_start_ && first_recent <= t ? t + 1 - first_recent : 0;
+        if (window_.size() + recent < cfg_.min_steps) return false;
         for (size_t it = 0; it < cfg_.iterations; ++it)
         {
             if (it > 0 && !smoothLag(pf, t0, t, theta, sm)) break;
@@ -202,7 +207,7 @@ class OnlineEm
                     overRelax(theta, next, cfg_.step_size, mstep_.options().a_min);
             theta = next;
         }
-        rep.window_first = window_.front().step;
+        rep.window_first = window_.empty() ? first_recent : window_.front().step;
         pf.setNoise(theta);
         ++updates_;
         reports_.push_back(std::move(rep));
