@@ -529,22 +529,26 @@ size_t riseSteps(const OnlineRun& r, double sV_true)
 }
 }  // namespace
 
-// Adaptation speed with the shipped [em] defaults on thesis case 1 (s_V 0.50 → 4.55 at
-// step 60). Bound: median of 5 seeds ≤ 120 steps to come within ±25 %. On seeds 100–119
+// Adaptation speed with the thesis INIs' [em] (change_detection = true, step_size = 1.5,
+// the other change_* keys at their defaults) on thesis case 1 (s_V 0.50 → 4.55 at step 60). Bound: median of 5 seeds ≤ 120 steps to come within ±25 %. On seeds 100–119
 // with plain EM (step_size 1, change_detection off: the pace before issue 13) 3 of 20 seeds
 // came within 120 steps (median 175, quartiles 145–200): a median of 5 such seeds passes
-// with probability ≈ 3 %. With the defaults (change detection, step size 1.5) 16 of 20 did
-// (median 47, quartiles 30–84): it fails with probability ≈ 6 %.
+// with probability ≈ 3 %. With change detection and step size 1.5, 17 of 20 did
+// (median 34.5, quartiles 23–47): it fails with probability ≈ 3 %.
 TEST(OnlineEm, AdaptsWithinTensOfStepsAfterAChange)
 {
     const double sV_true = 9 * 0.5 + 0.01 * 0.05 + 0.05;
     std::vector<size_t> rise;
     for (uint64_t seed : {31, 32, 33, 34, 35})
     {
-        const OnlineRun r = runOnline(thesisWorld(0.5), seed, VelocityNoise{});
+        em::EmConfig ec;
+        ec.change_detection = true;
+        ec.step_size = 1.5;
+        const OnlineRun r = runOnline(thesisWorld(0.5), seed, VelocityNoise{}, ec);
         rise.push_back(riseSteps(r, sV_true));
         std::printf("seed %d: rise %zu steps, %zu alarms, final s_V %.2f\n", static_cast<int>(seed), rise.back(),
                     r.alarms.size(), r.sV);
+        EXPECT_FALSE(r.alarms.empty()) << seed;
     }
     std::sort(rise.begin(), rise.end());
     EXPECT_LE(rise[2], 120u);  // median of 5

@@ -91,11 +91,13 @@ struct EmConfig
     /// Online: step size ω of each online update in log a (stochastic
     /// approximation with over-relaxation, docs/em.md#online-em):
     /// log a ← log a + ω·(log a_M − log a), b ← b + ω·(b_M − b); 1 = plain EM.
-    double step_size = 1.5;
+    double step_size = 1.0;
     /// Online: CUSUM change detection on the filter's predictive likelihood
-    /// (docs/em.md#change-detection): two CUSUMs of the log ratio of the
-    /// one-step predictive likelihoods under κθ and θ/κ against θ.
-    bool change_detection = true;
+    /// (docs/em.md#change-detection): CUSUMs of the log ratio of the one-step
+    /// predictive likelihoods under s_c·κ^j and s_c/κ^j against θ. Off by
+    /// default (the odometry model is not tuned for it); the thesis INIs turn
+    /// it on with step_size 1.5.
+    bool change_detection = false;
     /// κ: variance factor of the alternatives (> 1): s_c·κ^j and s_c/κ^j, j = 1..change_levels.
     double change_inflation = 2.0;
     size_t change_levels = 4;
