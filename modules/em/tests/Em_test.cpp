@@ -45,13 +45,15 @@ struct OnlineRun
 {
     double sV = 0, sW = 0;
     size_t max_history = 0, updates = 0, failed = 0;
+    std::vector<double> sV_steps;  ///< learned s_V after step k + 1
+    std::vector<size_t> alarms;
 };
 
-OnlineRun runOnline(const sim::SimConfig& sc, uint64_t seed, const VelocityNoise& start)
+OnlineRun runOnline(const sim::SimConfig& sc, uint64_t seed, const VelocityNoise& start,
+                    const em::EmConfig& ec = em::EmConfig{})
 {
     const sim::SimResult s = sim::simulate(sc, seed);
     filter::FilterConfig fc;
-    em::EmConfig ec;
     filter::ParticleFilter<VelocityModel> pf(fc, start, seed);
     pf.initialize();
     em::OnlineEm<VelocityModel> online(ec, {}, {}, seed);
@@ -60,7 +62,9 @@ OnlineRun runOnline(const sim::SimConfig& sc, uint64_t seed, const VelocityNoise
     test::stepThrough(s.dataset, ranges, pf, 0, 0, [&](size_t, const filter::StepStats&) {
         online.afterStep(pf);
         r.max_history = std::max(r.max_history, pf.history().size());
+        r.sV_steps.push_back(pf.noise().variance(VelocityModel::V, kOp));
     });
+    r.alarms = online.changeAlarms();
     r.sV = pf.noise().variance(VelocityModel::V, kOp);
     r.sW = pf.noise().variance(VelocityModel::W, kOp);
     r.updates = online.updates();
@@ -343,6 +347,23 @@ TEST(EmConfig, ValidateNamesWhereSectionKeyValueAndBound)
     c.batch_tolerance = 0;
     EXPECT_EQ(validateError(c), "EmConfig: [em] batch_tolerance = 0: must be > 0");
     c = {};
+    c.step_size = 0.9;
+    EXPECT_EQ(validateError(c), "EmConfig: [em] step_size = 0.9: must be in [1, 3]");
+    c = {};
+    c.change_inflation = 1.0;
+    EXPECT_EQ(validateError(c), "EmConfig: [em] change_inflation = 1: must be in [1.1, 100]");
+    c = {};
+    c.change_threshold = 0;
+    EXPECT_EQ(validateError(c), "EmConfig: [em] change_threshold = 0: must be > 0");
+    c = {};
+    c.change_levels = 0;
+    EXPECT_EQ(validateError(c), "EmConfig: [em] change_levels = 0: must be >= 1 and <= 10");
+    c = {};
+    c.change_window = 5;
+    EXPECT_EQ(validateError(c), "EmConfig: [em] change_window = 5: must be >= min_steps (10)");
+    c.change_window = 61;
+    EXPECT_EQ(validateError(c), "EmConfig: [em] change_window = 61: must be <= window (60)");
+    c = {};
     c.resmooth_every = 0;  // 0 = never: allowed
     c.batch_burn_in = 0;
     EXPECT_EQ(validateError(c), "");
@@ -352,6 +373,9 @@ TEST(EmConfig, ValidateNamesWhereSectionKeyValueAndBound)
     EXPECT_EQ(iniError("[em]\noverrelax = 20\n"), "ini/em.ini: [em] overrelax = 20: must be in [1, 10]");
     EXPECT_EQ(iniError("[em]\nmin_steps = 80\n"), "ini/em.ini: [em] min_steps = 80: must be <= window (60)");
     EXPECT_EQ(iniError("[em]\nbatch_tolerance = 0e0\n"), "ini/em.ini: [em] batch_tolerance = 0e0: must be > 0");
+    EXPECT_EQ(iniError("[em]\nstep_size = 2x\n").find("ini/em.ini: [em] step_size = 2x"), 0u);
+    EXPECT_EQ(iniError("[em]\nchange_detection = maybe\n").find("ini/em.ini: [em] change_detection = maybe"), 0u)
+        << iniError("[em]\nchange_detection = maybe\n");
 }
 
 TEST(EmConfig, IniRoundTrip)
@@ -368,6 +392,13 @@ TEST(EmConfig, IniRoundTrip)
     a.batch_iterations = 9;
     a.batch_tolerance = 2.5e-4;
     a.batch_burn_in = 11;
+    a.step_size = 1.75;
+    a.change_detection = !a.change_detection;
+    a.change_inflation = 2.5;
+    a.change_levels = 3;
+    a.change_threshold = 4.5;
+    a.change_window = 12;
+    a.change_jump = !a.change_jump;
     config::IniWriter w;
     a.toIni(w);
     auto ini = config::IniReader::fromText(w.str(), "mem.ini");
@@ -385,6 +416,13 @@ TEST(EmConfig, IniRoundTrip)
     EXPECT_EQ(b.batch_iterations, 9u);
     EXPECT_EQ(b.batch_tolerance, 2.5e-4);
     EXPECT_EQ(b.batch_burn_in, 11u);
+    EXPECT_EQ(b.step_size, 1.75);
+    EXPECT_EQ(b.change_detection, a.change_detection);
+    EXPECT_EQ(b.change_inflation, 2.5);
+    EXPECT_EQ(b.change_levels, 3u);
+    EXPECT_EQ(b.change_threshold, 4.5);
+    EXPECT_EQ(b.change_window, 12u);
+    EXPECT_EQ(b.change_jump, a.change_jump);
 }
 
 // A fromIni that throws leaves the config as it was (found while porting the
@@ -446,4 +484,72 @@ TEST(OnlineEm, DISABLED_SpreadOverSeeds)
     std::printf("\n  s_V sorted:");
     for (double x : sv) std::printf(" %.2f", x);
     std::printf("\n");
+}
+
+// The CUSUM's increment: the log ratio of the one-step predictive likelihoods
+// under θ′ and θ, from the filter's own particles (docs/em.md#change-detection).
+TEST(ChangeDetection, PredictiveRatioIsZeroForTheSameNoiseAndFavoursTheTruth)
+{
+    const sim::SimResult s = sim::simulate(thesisWorld(0.5), 41);  // s_V 0.50 → 4.55 at step 60
+    using Online = em::OnlineEm<VelocityModel>;
+    for (const bool atTruth : {false, true})
+    {
+        // The filter runs with θ = the pre-change noise (0.05 everywhere) or with the
+        // post-change truth; the alternative is θ with s_V ×4.
+        VelocityNoise theta;
+        if (atTruth) theta.a[0][0] = 0.5;
+        filter::ParticleFilter<VelocityModel> pf(filter::FilterConfig{}, theta, 41);
+        pf.initialize();
+        sensors::BeaconRangeSensor ranges(s.map, sensors::RangeSensorConfig{});
+        double sumUp = 0, maxSame = 0;
+        test::stepThrough(s.dataset, ranges, pf, 0, 0, [&](size_t k, const filter::StepStats&) {
+            pf.trimHistory(3);
+            maxSame = std::max(maxSame, std::abs(Online::logPredictiveRatio(pf, theta, theta)));
+            if (k >= 80) sumUp += Online::logPredictiveRatio(pf, theta, Online::scaled(theta, VelocityModel::V, 4.0));
+        });
+        EXPECT_LT(maxSame, 1e-9);
+        std::printf("%s: sum over steps 81-400 of log(z(4 s_V)/z) = %.1f\n", atTruth ? "at the truth" : "too small",
+                    sumUp);
+        if (atTruth)
+            EXPECT_LT(sumUp, 0.0);  // the truth's predictive likelihood is the larger on average
+        else
+            EXPECT_GT(sumUp, 20.0);  // 9x too small a V variance: the inflated model wins clearly
+    }
+}
+
+namespace
+{
+/// Steps after the change at step 60 until the learned s_V first comes within ±25 % of
+/// the truth 4.55 (row k holds the noise after step k + 1; the steps left if never).
+size_t riseSteps(const OnlineRun& r, double sV_true)
+{
+    for (size_t k = 59; k < r.sV_steps.size(); ++k)
+        if (std::abs(r.sV_steps[k] / sV_true - 1.0) <= 0.25) return k - 59;
+    return r.sV_steps.size() - 59;
+}
+}  // namespace
+
+// Adaptation speed with the thesis INIs' [em] (change_detection = true, step_size = 1.5,
+// the other change_* keys at their defaults) on thesis case 1 (s_V 0.50 → 4.55 at step 60). Bound: median of 5 seeds ≤ 120 steps to come within ±25 %. On seeds 100–119
+// with plain EM (step_size 1, change_detection off: the pace before issue 13) 3 of 20 seeds
+// came within 120 steps (median 175, quartiles 145–200): a median of 5 such seeds passes
+// with probability ≈ 3 %. With change detection and step size 1.5, 17 of 20 did
+// (median 34.5, quartiles 23–47): it fails with probability ≈ 3 %.
+TEST(OnlineEm, AdaptsWithinTensOfStepsAfterAChange)
+{
+    const double sV_true = 9 * 0.5 + 0.01 * 0.05 + 0.05;
+    std::vector<size_t> rise;
+    for (uint64_t seed : {31, 32, 33, 34, 35})
+    {
+        em::EmConfig ec;
+        ec.change_detection = true;
+        ec.step_size = 1.5;
+        const OnlineRun r = runOnline(thesisWorld(0.5), seed, VelocityNoise{}, ec);
+        rise.push_back(riseSteps(r, sV_true));
+        std::printf("seed %d: rise %zu steps, %zu alarms, final s_V %.2f\n", static_cast<int>(seed), rise.back(),
+                    r.alarms.size(), r.sV);
+        EXPECT_FALSE(r.alarms.empty()) << seed;
+    }
+    std::sort(rise.begin(), rise.end());
+    EXPECT_LE(rise[2], 120u);  // median of 5
 }
