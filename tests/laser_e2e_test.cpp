@@ -144,7 +144,8 @@ fs::path observationsOnlyDemo()
 /// The demo with one range of the 3rd sensory frame replaced (record 5).
 fs::path demoWithRange(float r)
 {
-    const fs::path p = scratch("demo_range_" + std::to_string(static_cast<int>(r)) + ".rawlog");
+    const std::string name = std::isnan(r) ? std::string("nan") : std::to_string(static_cast<int>(r));
+    const fs::path p = scratch("demo_range_" + name + ".rawlog");
     amm::io::RawlogWriter w(p.string());
     size_t sfs = 0;
     for (const auto& obj : amm::io::readRawlog(kRawlog))
