@@ -415,3 +415,52 @@ TEST(Experiment, AdaptationFiguresFollowFromTheStepsCsv)
     }
     EXPECT_TRUE(top["modes"]["adaptive"].contains("rmse_before_change"));
 }
+
+TEST(Apps, ExperimentSaysWhenEachSeedIsFinalAndClosesWithATable)
+{
+    const fs::path out = freshDir("closing_table");
+    const Result r = run(kBin + "amm-experiment " + std::string(AMM_SOURCE_DIR) +
+                         "/ini/thesis_4_2_case1.ini --seeds 2 --set simulation.steps=80 --no-plots --jobs 1 --out " +
+                         out.string());
+    ASSERT_EQ(r.code, 0) << r.err;
+    // Each seed's folder is final as soon as the seed ends, and the line says so.
+    for (const char* s : {"seed 1 (1/2) done in ", "seed 2 (2/2) done in "})
+        EXPECT_NE(r.err.find(s), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("seed_1/ is final"), std::string::npos) << r.err;
+    // The closing table: per mode the median with quartiles and the ratio to
+    // static, then the learned / true variances; no 16-digit numbers.
+    EXPECT_NE(r.err.find("2 seed(s), 80 steps; RMSE after the change at step 60 [m], median (quartiles):"),
+              std::string::npos)
+        << r.err;
+    for (const char* mode : {"static", "adaptive", "oracle", "dead_reckoning"})
+    {
+        const size_t at = r.err.find(std::string("amm-experiment:   ") + mode + " ");
+        ASSERT_NE(at, std::string::npos) << mode << ": " << r.err;
+        const std::string line = r.err.substr(at, r.err.find('\n', at) - at);
+        EXPECT_NE(line.find(" x static"), std::string::npos) << line;
+        EXPECT_NE(line.find(" - "), std::string::npos) << line;  // the quartiles
+    }
+    EXPECT_NE(r.err.find("amm-experiment:   static              "), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("1.000 x static"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("learned / true effective variance, median (quartiles): V "), std::string::npos) << r.err;
+    EXPECT_EQ(r.err.find("0000000"), std::string::npos) << "unrounded numbers: " << r.err;
+}
+
+TEST(Apps, SimulateNamesTheSensorAndTheScheduledChanges)
+{
+    const fs::path out = freshDir("sim_message");
+    const Result r = run(kBin + "amm-simulate " + std::string(AMM_SOURCE_DIR) + "/ini/thesis_4_2_case1.ini --out " +
+                         out.string() + " --set simulation.steps=70");
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.err.find("amm-simulate: 70 steps, sensor: 4 beacons (ranges), changes: 60 set a_Vv 0.5, seed "),
+              std::string::npos)
+        << r.err;
+    // The sonar mission: no beacon is seen, and the DVL's change is named.
+    const fs::path sonar = freshDir("sim_message_sonar");
+    const Result s = run(kBin + "amm-simulate " + std::string(AMM_SOURCE_DIR) + "/ini/sonar_circle.ini --out " +
+                         sonar.string() + " --set simulation.steps=3");
+    ASSERT_EQ(s.code, 0) << s.err;
+    EXPECT_NE(s.err.find("3 steps, sensor: side-scan sonar (no beacon ranges), changes: 200 DVL std 0.3 m/s, 0.03 rad/s"),
+              std::string::npos)
+        << s.err;
+}
