@@ -1,5 +1,6 @@
 #include "amm/em/MStep.h"
 
+#include <limits>
 #include <Eigen/Eigenvalues>
 #include <chrono>
 #include <cmath>
@@ -12,6 +13,13 @@
 
 namespace amm::em
 {
+namespace
+{
+// Bounds of an int read from the INI: no value narrows (wraps) into one; the
+// field's own range is checked by validate().
+constexpr long long kIntMin = std::numeric_limits<int>::min(), kIntMax = std::numeric_limits<int>::max();
+}  // namespace
+
 namespace
 {
 constexpr double kMaxLogStep = 5.0;   // cap on |Δη| per Newton step (factor e⁵)
@@ -168,7 +176,7 @@ void MStepOptions::fromIni(config::IniReader& ini, const std::string& section)
         ini.claimSection(section);
         a_min = ini.getDouble(section, "a_min", a_min);
         prior_weight = ini.getDouble(section, "prior_weight", prior_weight);
-        max_iterations = static_cast<int>(ini.getInt(section, "max_iterations", max_iterations));
+        max_iterations = static_cast<int>(ini.getInt(section, "max_iterations", max_iterations, kIntMin, kIntMax));
         tolerance = ini.getDouble(section, "tolerance", tolerance);
         determined_rel_se = ini.getDouble(section, "determined_rel_se", determined_rel_se);
         validate(ini.name(), section, &ini);

@@ -204,10 +204,8 @@ void SimConfig::fromIni(config::IniReader& ini)
 void SimConfig::readSimulation(config::IniReader& ini)
 {
     ini.claimSection(kSimulation);
-    steps = static_cast<int>(ini.getInt(kSimulation, "steps", steps, 1));
-    if (steps > kMaxSteps)
-        ini.fail(kSimulation, "steps", ini.raw(kSimulation, "steps"),
-                 "must be <= " + std::to_string(kMaxSteps));
+    // Bounded before the narrowing to int (4444444444444444 wrapped to a negative count).
+    steps = static_cast<int>(ini.getInt(kSimulation, "steps", steps, 1, kMaxSteps));
     dt = ini.getDouble(kSimulation, "dt", dt, config::Bounds::gt(0.0));
     world_size_x = ini.getDouble(kSimulation, "world_size_x", world_size_x, config::Bounds::gt(0.0));
     world_size_y = ini.getDouble(kSimulation, "world_size_y", world_size_y, config::Bounds::gt(0.0));

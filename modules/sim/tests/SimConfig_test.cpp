@@ -66,7 +66,7 @@ TEST(SimConfig, DefaultsAreTheThesisWorld)
 
 TEST(SimConfig, StepsZeroIsRejectedWithTheKey)
 {
-    EXPECT_EQ(errorOf("[simulation]\nsteps = 0\n"), "test.ini: [simulation] steps = 0: must be >= 1");
+    EXPECT_EQ(errorOf("[simulation]\nsteps = 0\n"), "test.ini: [simulation] steps = 0: must be >= 1 and <= 100000000");
     EXPECT_NE(errorOf("[simulation]\nsteps = 4x\n").find("[simulation] steps = 4x"), std::string::npos);
 }
 

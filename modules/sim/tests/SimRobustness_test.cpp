@@ -29,3 +29,22 @@ TEST(SimRobustness, WorldSmallerThanDefaultInitialPoseIsAnInputError)
     EXPECT_NO_THROW(c.fromIni(ok));
     EXPECT_EQ(c.initial_x, 2);
 }
+
+TEST(SimRobustness, StepsBeyondIntAreRefusedNotWrapped)
+{
+    // Found by fuzz_ini: steps = 4444444444444444 was narrowed to int before
+    // its bound was checked, loaded as -598358244, and the config.ini written
+    // from it did not load again.
+    auto ini = config::IniReader(std::string(AMM_SOURCE_DIR) + "/fuzz/regressions/ini/steps-overflowing-int-found-by-fuzzer.ini");
+    sim::SimConfig c;
+    try
+    {
+        c.fromIni(ini);
+        FAIL() << "expected InputError, got steps = " << c.steps;
+    }
+    catch (const InputError& e)
+    {
+        EXPECT_NE(std::string(e.what()).find("[simulation] steps = 4444444444444444"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("100000000"), std::string::npos) << e.what();
+    }
+}
