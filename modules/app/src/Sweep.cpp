@@ -312,11 +312,12 @@ void runSweep(const SweepPlan& plan, const SweepOptions& opt, const std::string&
     if (opt.shards == 1) mergeSweep({out}, out, opt.merge_plots);
 }
 
-void mergeSweep(const std::vector<std::string>& dirs, const std::string& out, bool plots)
+namespace
 {
-    if (dirs.empty()) throw InputError("--merge: expected one or more sweep folders");
+/// The plan the shards ran (plan.json of each folder; they must agree).
+SweepPlan readMergedPlan(const std::vector<std::string>& dirs, nlohmann::json& planJs)
+{
     // The plans must agree: they are the sweep each shard ran.
-    nlohmann::json planJs;
     std::string planFrom;
     for (const auto& d : dirs)
     {
@@ -354,8 +355,12 @@ void mergeSweep(const std::vector<std::string>& dirs, const std::string& out, bo
     {
         throw InputError(planFrom + ": not a plan amm-sweep wrote (" + e.what() + ")");
     }
-    // Every task exactly once.
-    const auto tasks = plan.tasks();
+    return plan;
+}
+
+/// Every task's per-seed summary, exactly once over the folders.
+std::vector<nlohmann::json> readTaskResults(const std::vector<SweepPlan::Task>& tasks, const std::vector<std::string>& dirs)
+{
     std::vector<nlohmann::json> results(tasks.size());
     std::vector<std::string> missing;
     for (const auto& t : tasks)
@@ -392,27 +397,84 @@ void mergeSweep(const std::vector<std::string>& dirs, const std::string& out, bo
                          " tasks have no summary.json in the folders given (" + list +
                          (missing.size() > 5 ? ", ..." : "") + "): a shard failed or is still running");
     }
-    // The metrics: each mode's RMSEs and the learned ÷ true effective
-    // variance of each channel, per seed, as amm-experiment's per_seed holds them.
+    return results;
+}
+
+/// The metrics: each mode's RMSEs and the learned ÷ true effective variance of
+/// each channel, per seed, as amm-experiment's per_seed holds them.
+std::vector<std::string> sweepMetrics(const nlohmann::json& r0)
+{
     std::vector<std::string> metrics;
+    for (const char* m : {"static", "adaptive", "oracle", "dead_reckoning"})
+        if (r0.contains("modes") && r0["modes"].contains(m))
+            for (const char* e : {"rmse_xy", "rmse_after_change", "rmse_last_half"})
+                if (r0["modes"][m].contains(e)) metrics.push_back(std::string(m) + "." + e);
+    if (r0.contains("effective_variance"))
+        for (const auto& [c, v] : r0["effective_variance"].items()) metrics.push_back("effective_variance." + c + ".ratio");
+    return metrics;
+}
+
+/// One metric ("MODE.rmse_…" or "effective_variance.C.ratio") of one seed's summary; NaN if null.
+double metricValue(const nlohmann::json& r, const std::string& metric)
+{
+    const auto a = metric.find('.'), b = metric.find('.', a + 1);
+    const nlohmann::json* v = nullptr;
+    if (metric.rfind("effective_variance.", 0) == 0)
+        v = &r.at("effective_variance").at(metric.substr(a + 1, b - a - 1)).at("ratio");
+    else
+        v = &r.at("modes").at(metric.substr(0, a)).at(metric.substr(a + 1));
+    return v->is_number() ? v->get<double>() : NAN;
+}
+
+/// The plot spec of one figure per swept key: each mode's RMSE after the change
+/// against the key's values, median and quartiles over every run with that value.
+nlohmann::json sweepPlotSpec(const SweepPlan& plan, const std::vector<SweepPlan::Task>& tasks,
+                             const std::vector<nlohmann::json>& results, const std::vector<std::string>& metrics,
+                             std::vector<std::string>& pngs)
+{
+    nlohmann::json spec;
+    spec["kind"] = "sweep";
+    spec["title"] = plan.file;
+    spec["keys"] = nlohmann::json::array();
+    for (size_t k = 0; k < plan.keys.size(); ++k)
     {
-        const auto& r0 = results.front();
-        for (const char* m : {"static", "adaptive", "oracle", "dead_reckoning"})
-            if (r0.contains("modes") && r0["modes"].contains(m))
-                for (const char* e : {"rmse_xy", "rmse_after_change", "rmse_last_half"})
-                    if (r0["modes"][m].contains(e)) metrics.push_back(std::string(m) + "." + e);
-        if (r0.contains("effective_variance"))
-            for (const auto& [c, v] : r0["effective_variance"].items()) metrics.push_back("effective_variance." + c + ".ratio");
+        nlohmann::json kj;
+        kj["key"] = plan.keys[k].name;
+        kj["values"] = plan.keys[k].values;
+        kj["png"] = "sweep_" + folderSafe(plan.keys[k].name) + ".png";
+        for (const char* m : {"static", "adaptive", "oracle"})
+        {
+            const std::string metric = std::string(m) + ".rmse_after_change";
+            if (std::find(metrics.begin(), metrics.end(), metric) == metrics.end()) continue;
+            nlohmann::json series = nlohmann::json::array();
+            for (size_t v = 0; v < plan.keys[k].values.size(); ++v)
+            {
+                std::vector<double> xs;
+                for (const auto& t : tasks)
+                    if (t.point[k] == v)
+                    {
+                        const double x = metricValue(results[t.index], metric);
+                        if (std::isfinite(x)) xs.push_back(x);
+                    }
+                series.push_back(stat(xs));
+            }
+            kj["modes"][m] = series;
+        }
+        pngs.push_back(kj["png"]);
+        spec["keys"].push_back(kj);
     }
-    const auto value = [](const nlohmann::json& r, const std::string& metric) {
-        const auto a = metric.find('.'), b = metric.find('.', a + 1);
-        const nlohmann::json* v = nullptr;
-        if (metric.rfind("effective_variance.", 0) == 0)
-            v = &r.at("effective_variance").at(metric.substr(a + 1, b - a - 1)).at("ratio");
-        else
-            v = &r.at("modes").at(metric.substr(0, a)).at(metric.substr(a + 1));
-        return v->is_number() ? v->get<double>() : NAN;
-    };
+    return spec;
+}
+}  // namespace
+
+void mergeSweep(const std::vector<std::string>& dirs, const std::string& out, bool plots)
+{
+    if (dirs.empty()) throw InputError("--merge: expected one or more sweep folders");
+    nlohmann::json planJs;
+    const SweepPlan plan = readMergedPlan(dirs, planJs);
+    const auto tasks = plan.tasks();
+    const std::vector<nlohmann::json> results = readTaskResults(tasks, dirs);
+    const std::vector<std::string> metrics = sweepMetrics(results.front());
     // Grid points in task order; seeds within each.
     nlohmann::json points = nlohmann::json::array();
     std::string csv = "ini";
@@ -436,7 +498,7 @@ void mergeSweep(const std::vector<std::string>& dirs, const std::string& out, bo
             std::vector<double> v;
             for (size_t s = 0; s < plan.seeds; ++s)
             {
-                const double x = value(results[i + s], m);
+                const double x = metricValue(results[i + s], m);
                 if (std::isfinite(x)) v.push_back(x);
             }
             const auto st = stat(v);
@@ -461,37 +523,7 @@ void mergeSweep(const std::vector<std::string>& dirs, const std::string& out, bo
     if (plots && !plan.keys.empty())
     {
         std::vector<std::string> pngs;
-        nlohmann::json spec;
-        spec["kind"] = "sweep";
-        spec["title"] = plan.file;
-        spec["keys"] = nlohmann::json::array();
-        for (size_t k = 0; k < plan.keys.size(); ++k)
-        {
-            nlohmann::json kj;
-            kj["key"] = plan.keys[k].name;
-            kj["values"] = plan.keys[k].values;
-            kj["png"] = "sweep_" + folderSafe(plan.keys[k].name) + ".png";
-            for (const char* m : {"static", "adaptive", "oracle"})
-            {
-                const std::string metric = std::string(m) + ".rmse_after_change";
-                if (std::find(metrics.begin(), metrics.end(), metric) == metrics.end()) continue;
-                nlohmann::json series = nlohmann::json::array();
-                for (size_t v = 0; v < plan.keys[k].values.size(); ++v)
-                {
-                    std::vector<double> xs;
-                    for (const auto& t : tasks)
-                        if (t.point[k] == v)
-                        {
-                            const double x = value(results[t.index], metric);
-                            if (std::isfinite(x)) xs.push_back(x);
-                        }
-                    series.push_back(stat(xs));
-                }
-                kj["modes"][m] = series;
-            }
-            pngs.push_back(kj["png"]);
-            spec["keys"].push_back(kj);
-        }
+        const nlohmann::json spec = sweepPlotSpec(plan, tasks, results, metrics, pngs);
         runPlots(spec, pngs, "", o);
     }
     o.write("sweep.json", sj.dump(2) + "\n");
