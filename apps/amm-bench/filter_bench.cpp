@@ -17,9 +17,15 @@
 //        weighted by sensors::BeaconRangeSensor (keep_history off).
 // MRPT:  CParticleFilter::executeOn(pfStandardProposal, prSystematic, BETA 0.5) on a
 //        CMonteCarloLocalization2D whose options.metricMap is a CBeaconMap
-//        (rangeStd 2), fed CActionRobotMovement2D (mmGaussian, computeFromOdometry
-//        of each step's true increment) and a CSensoryFrame holding a
-//        CObservationBeaconRanges.
+//        (rangeStd 2), fed per step a CActionRobotMovement2D whose odometry is the
+//        noise-free arc of that step's velocity command (the information our
+//        filter gets: MRPT's actions take odometry, not velocities), with
+//        mmGaussian noise matched to the spread of our model's increment at that
+//        command (matchedNoise()), and a CSensoryFrame holding a
+//        CObservationBeaconRanges. The remaining difference, printed with the
+//        sanity check: MRPT's increment noise is Gaussian and uncorrelated in
+//        (x, y, φ), ours Gaussian in (V, W, Γ) through the arc; and MRPT's
+//        proposal is the bootstrap (pfStandardProposal), ours the defensive mixture.
 //
 // Counter ns_per_particle_step = CPU time / (iterations · N · steps), in ns.
 // BM_FilterOursThreads/N:…/threads:T: ours with [filter] threads = T, timed in
@@ -55,8 +61,8 @@
 #include <cstdio>
 #include <cstring>
 #include <map>
-#include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <unistd.h>
@@ -101,6 +107,44 @@ struct MrptInputs
     std::vector<mrpt::obs::CSensoryFrame> frames;       ///< frames[k]: observed at x_{k+1}
 };
 
+/// MRPT's Gaussian odometry noise matched to ours at the world's command: the
+/// standard deviations of the increment x_{k+1} ⊖ x_k that our velocity model
+/// (VelocityNoise{}) draws at (v, w, Δt), from 20 000 draws. mmGaussian's
+/// covariance is diag(σ_xy², σ_xy², σ_φ²) with σ_xy = minStdXY + a1·d + a2·|Δφ|,
+/// σ_φ = minStdPHI + a3·d + a4·|Δφ|; the command is constant, so a1…a4 = 0 and the
+/// minimums carry the spread (σ_xy the RMS of the x and y spreads). What differs
+/// from ours: MRPT's increment is Gaussian and uncorrelated in (x, y, φ), ours is
+/// Gaussian in (V, W, Γ) and bent through the arc (lateral error and heading correlated).
+struct MatchedNoise
+{
+    double std_x = 0, std_y = 0, std_phi = 0;
+    mrpt::obs::CActionRobotMovement2D::TMotionModelOptions options;
+};
+
+const MatchedNoise& matchedNoise()
+{
+    static const MatchedNoise m = [] {
+        const auto& u = std::get<motion::VelocityControl>(world().dataset.steps.front().u);
+        Rng rng = Rng::stream(kWorldSeed, Stream::Benchmark);
+        constexpr int kDraws = 20000;
+        double sx = 0, sy = 0, sp = 0, sxx = 0, syy = 0, spp = 0;
+        for (int i = 0; i < kDraws; ++i)
+        {
+            const motion::Pose2 d = motion::VelocityModel::sample({0, 0, 0}, u, motion::VelocityNoise{}, rng);
+            sx += d.x, sy += d.y, sp += d.yaw, sxx += d.x * d.x, syy += d.y * d.y, spp += d.yaw * d.yaw;
+        }
+        const auto sd = [](double s, double ss) { return std::sqrt(std::max(0.0, ss / kDraws - (s / kDraws) * (s / kDraws))); };
+        MatchedNoise r;
+        r.std_x = sd(sx, sxx), r.std_y = sd(sy, syy), r.std_phi = sd(sp, spp);
+        r.options.modelSelection = mrpt::obs::CActionRobotMovement2D::mmGaussian;
+        r.options.gaussianModel = {0.0, 0.0, 0.0, 0.0, std::sqrt(0.5 * (r.std_x * r.std_x + r.std_y * r.std_y)), r.std_phi};
+        return r;
+    }();
+    return m;
+}
+
+mrpt::obs::CActionRobotMovement2D::TMotionModelOptions mrptMotionOptions() { return matchedNoise().options; }
+
 const MrptInputs& mrptInputs()
 {
     static const MrptInputs in = [] {
@@ -118,18 +162,14 @@ const MrptInputs& mrptInputs()
         }
         r.map->likelihoodOptions.rangeStd = kRangeStd_m;
 
-        // Odometry noise of MRPT's Gaussian model: std_xy = minStdXY + a1·|Δ| + a2·|Δφ|,
-        // std_φ = minStdPHI + a3·|Δ| + a4·|Δφ| (radians throughout).
-        mrpt::obs::CActionRobotMovement2D::TMotionModelOptions mm;
-        mm.modelSelection = mrpt::obs::CActionRobotMovement2D::mmGaussian;
-        mm.gaussianModel = {0.05, 0.05, mrpt::DEG2RAD(1.0), 0.1, 0.3, mrpt::DEG2RAD(3.0)};
+        const mrpt::obs::CActionRobotMovement2D::TMotionModelOptions mm = mrptMotionOptions();
         for (size_t k = 0; k < w.dataset.steps.size(); ++k)
         {
-            const auto& a = w.truth[k];
-            const auto& b = w.truth[k + 1];
-            const mrpt::poses::CPose2D incr = mrpt::poses::CPose2D(b.x, b.y, b.yaw) - mrpt::poses::CPose2D(a.x, a.y, a.yaw);
+            // The odometry MRPT reads is the command's own arc: what our filter is given.
+            const auto& u = std::get<motion::VelocityControl>(w.dataset.steps[k].u);
+            const motion::Pose2 arc = motion::VelocityModel::propagate({0, 0, 0}, {u.v, u.w, 0.0}, u.dt);
             mrpt::obs::CActionRobotMovement2D act;
-            act.computeFromOdometry(incr, mm);
+            act.computeFromOdometry(mrpt::poses::CPose2D(arc.x, arc.y, arc.yaw), mm);
             act.timestamp = mrpt::Clock::fromDouble(w.dataset.steps[k].t);
             mrpt::obs::CActionCollection acts;
             acts.insert(act);
@@ -173,12 +213,15 @@ void resetMrpt(mrpt::slam::CMonteCarloLocalization2D& pdf, size_t N)
     pdf.resetUniform(0, 400, 0, 400, -M_PI, M_PI, static_cast<int>(N));
 }
 
-filter::FilterConfig oursConfig(size_t N, size_t threads = 1)
+/// Our filter's configuration: [filter]'s defaults (uniform over [0,400]², β 0.5,
+/// systematic, the defensive-mixture proposal), or the bootstrap proposal.
+filter::FilterConfig oursConfig(size_t N, size_t threads = 1, bool bootstrap = false)
 {
-    filter::FilterConfig cfg;  // uniform over [0,400]², β 0.5, systematic
+    filter::FilterConfig cfg;
     cfg.particles = N;
     cfg.keep_history = false;
     cfg.threads = threads;
+    if (bootstrap) cfg.proposal_mixture = 0.0;
     return cfg;
 }
 
@@ -189,8 +232,8 @@ struct Ours
 {
     OursFilter pf;
     sensors::BeaconRangeSensor ranges;
-    Ours(size_t N, uint64_t seed, size_t threads = 1)
-        : pf(oursConfig(N, threads), motion::VelocityNoise{}, seed), ranges(world().map, rangeConfig())
+    Ours(const filter::FilterConfig& cfg, uint64_t seed)
+        : pf(cfg, motion::VelocityNoise{}, seed), ranges(world().map, rangeConfig())
     {
         pf.initialize();
     }
@@ -219,35 +262,36 @@ void setCounters(benchmark::State& st, int64_t N, int64_t T)
 }
 
 // --------------------------------------------------------------- benchmarks
-void BM_FilterOurs(benchmark::State& st)
+void runOurs(benchmark::State& st, bool bootstrap)
 {
     const int64_t N = st.range(0), T = st.range(1);
-    const sim::SimResult& w = world();
-    const filter::FilterConfig cfg = oursConfig(static_cast<size_t>(N));
-    std::optional<Ours> ours;
-    uint64_t seed = 1;
+    const filter::FilterConfig cfg = oursConfig(static_cast<size_t>(N), 1, bootstrap);
+    Ours ours(cfg, 1);  // one filter, as in a run: its buffers and threads persist
     for (auto _ : st)
     {
         st.PauseTiming();
-        ours.emplace(cfg.particles, seed++);
+        ours.pf.initialize();
         st.ResumeTiming();
-        for (int64_t k = 0; k < T; ++k) benchmark::DoNotOptimize(ours->step(static_cast<size_t>(k)));
+        for (int64_t k = 0; k < T; ++k) benchmark::DoNotOptimize(ours.step(static_cast<size_t>(k)));
     }
     setCounters(st, N, T);
 }
+/// Ours with [filter]'s default proposal (the defensive mixture).
+void BM_FilterOurs(benchmark::State& st) { runOurs(st, false); }
+/// Ours with the bootstrap proposal (proposal_mixture = 0), MRPT's pfStandardProposal.
+void BM_FilterOursBootstrap(benchmark::State& st) { runOurs(st, true); }
 
 void BM_FilterOursThreads(benchmark::State& st)
 {
     const int64_t N = st.range(0), T = st.range(1);
     const size_t threads = static_cast<size_t>(st.range(2));
-    std::optional<Ours> ours;
-    uint64_t seed = 1;
+    Ours ours(oursConfig(static_cast<size_t>(N), threads), 1);
     for (auto _ : st)
     {
         st.PauseTiming();
-        ours.emplace(static_cast<size_t>(N), seed++, threads);
+        ours.pf.initialize();
         st.ResumeTiming();
-        for (int64_t k = 0; k < T; ++k) benchmark::DoNotOptimize(ours->step(static_cast<size_t>(k)));
+        for (int64_t k = 0; k < T; ++k) benchmark::DoNotOptimize(ours.step(static_cast<size_t>(k)));
     }
     setCounters(st, N, T);
     st.counters["threads"] = static_cast<double>(threads);
@@ -273,10 +317,12 @@ void BM_FilterMrpt(benchmark::State& st)
 
 void registerFilterBenchmarks()
 {
-    for (const char* name : {"BM_FilterOurs", "BM_FilterMrpt"})
+    const std::pair<const char*, void (*)(benchmark::State&)> families[] = {
+        {"BM_FilterOurs", BM_FilterOurs}, {"BM_FilterOursBootstrap", BM_FilterOursBootstrap}, {"BM_FilterMrpt", BM_FilterMrpt}};
+    for (const auto& [name, fn] : families)
         for (int64_t N : kNs)
         {
-            auto* b = benchmark::RegisterBenchmark(name, std::strcmp(name, "BM_FilterOurs") == 0 ? BM_FilterOurs : BM_FilterMrpt);
+            auto* b = benchmark::RegisterBenchmark(name, fn);
             b->Args({N, stepsFor(N)})->ArgNames({"N", "steps"})->Unit(benchmark::kMillisecond);
             if (N >= 50000) b->Iterations(2);  // ~0.1 s (ours) to ~2 s (MRPT) per iteration
         }
@@ -301,7 +347,7 @@ struct SanityResult
 SanityResult sanityOurs(size_t N)
 {
     const sim::SimResult& w = world();
-    Ours ours(N, 11);
+    Ours ours(oursConfig(N), 11);
     SanityResult r;
     double sum = 0;
     for (size_t k = 0; k < w.dataset.steps.size(); ++k)
@@ -355,6 +401,16 @@ SanityResult sanityMrpt(size_t N)
 void printSanity(size_t N)
 {
     const SanityResult o = sanityOurs(N), m = sanityMrpt(N);
+    const MatchedNoise& mn = matchedNoise();
+    const filter::FilterConfig oc = oursConfig(N);
+    std::printf("job: both filters are given each step's velocity command (v, w, dt) and the 4 beacon ranges\n"
+                "  ours: velocity model, proposal = defensive mixture (alpha %.2f of the particles with V, W\n"
+                "        variances x %.0f, importance-weighted), not a bootstrap\n"
+                "  MRPT: pfStandardProposal (bootstrap) on odometry = the command's noise-free arc, mmGaussian\n"
+                "        sigma_xy %.3f m, sigma_phi %.3f rad = our increment's spread at the command (x %.3f m,\n"
+                "        y %.3f m, phi %.3f rad); MRPT's is uncorrelated in (x, y, phi), ours is not\n",
+                oc.proposal_mixture, oc.proposal_inflation_vw, mn.options.gaussianModel.minStdXY,
+                mn.options.gaussianModel.minStdPHI, mn.std_x, mn.std_y, mn.std_phi);
     std::printf("sanity (untimed), N = %zu, %zu steps from a uniform start, position error vs truth [m]:\n", N,
                 world().dataset.steps.size());
     std::printf("  %-5s final %6.2f  mean(last 20) %6.2f  resampled %3zu steps  ESS/N after resampling %.3f\n", "ours",
@@ -382,10 +438,9 @@ int profileRun(const std::string& spec)
                      spec.c_str(), kDatasetSteps);
         return 2;
     }
-    const sim::SimResult& w = world();
     if (std::strcmp(which, "ours") == 0)
     {
-        Ours ours(static_cast<size_t>(N), 1);
+        Ours ours(oursConfig(static_cast<size_t>(N)), 1);
         for (long long k = 0; k < T; ++k) ours.step(static_cast<size_t>(k));
         std::printf("ours: N = %lld, %lld steps done\n", N, T);
     }
@@ -441,15 +496,18 @@ void printSummary(const CollectingReporter& rep)
     bool any = false;
     for (int64_t N : kNs) any = any || !std::isnan(get("BM_FilterOurs", N)) || !std::isnan(get("BM_FilterMrpt", N));
     if (!any) return;
-    std::printf("\nsummary: ns per particle-step (CPU), thesis world, target: MRPT/ours >= 5 and ours linear in N\n");
-    std::printf("  %7s %10s %10s %10s %18s %18s\n", "N", "ours", "MRPT", "MRPT/ours", "ours(N)/ours(500)",
-                "MRPT(N)/MRPT(500)");
+    std::printf("\nsummary: ns per particle-step (CPU), thesis world; ours = [filter]'s default proposal (defensive\n"
+                "mixture), ours-boot = the bootstrap proposal, as MRPT's pfStandardProposal; targets: MRPT/ours >= 5,\n"
+                "ours <= 100 ns at N = 5000 on one thread, ours linear in N\n");
+    std::printf("  %7s %10s %10s %10s %10s %18s %18s\n", "N", "ours", "ours-boot", "MRPT", "MRPT/ours",
+                "ours(N)/ours(500)", "MRPT(N)/MRPT(500)");
     for (int64_t N : kNs)
     {
-        const double o = get("BM_FilterOurs", N), m = get("BM_FilterMrpt", N);
-        std::printf("  %7lld %10.1f %10.1f %10.2f %18.2f %18.2f  %s\n", static_cast<long long>(N), o, m, m / o,
-                    o / ours500, m / mrpt500,
-                    std::isnan(o) || std::isnan(m) ? "" : (m / o >= 5.0 ? "ratio met" : "ratio NOT met"));
+        const double o = get("BM_FilterOurs", N), ob = get("BM_FilterOursBootstrap", N), m = get("BM_FilterMrpt", N);
+        std::printf("  %7lld %10.1f %10.1f %10.1f %10.2f %18.2f %18.2f  %s%s\n", static_cast<long long>(N), o, ob, m,
+                    m / o, o / ours500, m / mrpt500,
+                    std::isnan(o) || std::isnan(m) ? "" : (m / o >= 5.0 ? "ratio met" : "ratio NOT met"),
+                    N == 5000 && !std::isnan(o) ? (o <= 100.0 ? ", <= 100 ns met" : ", <= 100 ns NOT met") : "");
     }
     const double lin = get("BM_FilterOurs", 50000) / ours500;
     if (!std::isnan(lin))

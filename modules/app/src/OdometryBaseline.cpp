@@ -1,5 +1,7 @@
 #include "amm/app/OdometryBaseline.h"
 
+#include <algorithm>
+
 #include <mrpt/obs/CActionRobotMovement2D.h>
 #include <mrpt/poses/CPose2D.h>
 #include <mrpt/random/RandomGenerators.h>
@@ -9,8 +11,9 @@
 namespace amm::app
 {
 void MrptOdometryModel::sample(motion::PoseArray& ps, const Control& u, const Noise& n, const motion::Proposal&,
-                               Rng&, double*)
+                               Rng&, double*, size_t, size_t, double* ratio)
 {
+    if (ratio) std::fill(ratio, ratio + ps.size(), 1.0);
     mrpt::obs::CActionRobotMovement2D computed;
     const mrpt::obs::CActionRobotMovement2D* act = u.recorded.get();
     if (n.use_recorded && !act)

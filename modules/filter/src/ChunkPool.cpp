@@ -2,8 +2,30 @@
 
 #include <algorithm>
 
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+#define AMM_CPU_PAUSE() _mm_pause()
+#else
+#define AMM_CPU_PAUSE() std::this_thread::yield()
+#endif
+
 namespace amm::filter
 {
+namespace
+{
+/// Polls `ready` up to `spins` times; true as soon as it holds.
+template <class Ready>
+bool spinUntil(int spins, Ready&& ready)
+{
+    for (int i = 0; i < spins; ++i)
+    {
+        if (ready()) return true;
+        AMM_CPU_PAUSE();
+    }
+    return ready();
+}
+}  // namespace
+
 ChunkPool::ChunkPool(size_t threads)
 {
     for (size_t t = 1; t < threads; ++t) workers_.emplace_back([this] { work(); });
@@ -38,7 +60,7 @@ void ChunkPool::drain()
         }
         lock.lock();
         if (err) errors_[c] = err;
-        if (++finished_ == chunks_) done_.notify_all();
+        if (finished_.fetch_add(1) + 1 == chunks_) done_.notify_all();
     }
 }
 
@@ -47,12 +69,14 @@ void ChunkPool::work()
     size_t seen = 0;
     for (;;)
     {
+        const auto ready = [&] { return stop_.load() || generation_.load() != seen; };
+        if (!spinUntil(kSpin, ready))
         {
             std::unique_lock<std::mutex> lock(m_);
-            wake_.wait(lock, [&] { return stop_ || generation_ != seen; });
-            if (stop_) return;
-            seen = generation_;
+            wake_.wait(lock, ready);
         }
+        if (stop_) return;
+        seen = generation_;
         drain();
     }
 }
@@ -70,8 +94,11 @@ void ChunkPool::run(size_t chunks, const std::function<void(size_t)>& job)
     }
     wake_.notify_all();
     drain();
+    // chunks_ cannot change before this call returns (call_ is held).
+    const auto all_done = [&] { return finished_.load() == chunks_; };
+    spinUntil(kSpin, all_done);
     std::unique_lock<std::mutex> lock(m_);
-    done_.wait(lock, [&] { return finished_ == chunks_; });
+    done_.wait(lock, all_done);
     job_ = nullptr;
     for (const auto& e : errors_)
         if (e)

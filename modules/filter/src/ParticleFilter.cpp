@@ -59,7 +59,7 @@ FilterCore::FilterCore(FilterConfig cfg, uint64_t seed)
 {
     cfg_.validate();
     for (size_t c = 0; c < std::max<size_t>(1, ChunkPool::chunks(cfg_.particles)); ++c)
-        motion_rngs_.push_back(Rng::stream(seed, Stream::FilterMotion, c));
+        motion_rngs_.push_back({Rng::stream(seed, Stream::FilterMotion, c)});
     pool_ = std::make_shared<ChunkPool>(std::min(cfg_.threads, ChunkPool::chunks(cfg_.particles)));
 }
 
@@ -105,13 +105,26 @@ void FilterCore::weigh(const std::vector<SensorModel*>& sensors)
     const size_t N = particles_.size();
     // The predictive weights w_{t−1}·p/q (the proposal's importance ratio is
     // already in logw_), normalised for the sensors; their log-sum is kept for
-    // the evidence, whose estimator is log Σ w_{t−1}·(p/q)·g.
-    std::vector<double> part;  // per-chunk partial results
-    const double lsePred = normaliseInChunks(*pool_, logw_, w_, part);
-    pool_->forChunks(N, [&](size_t, size_t b, size_t e) {
-        for (size_t i = b; i < e; ++i) logw_[i] -= lsePred;
+    // the evidence, whose estimator is log Σ w_{t−1}·(p/q)·g. w_{t−1} is
+    // normalised (w_) and p/q is ratio_, so the sum takes no exponential.
+    std::vector<double> part(ChunkPool::chunks(N), 0.0);  // per-chunk partial results
+    pool_->forChunks(N, [&](size_t c, size_t b, size_t e) {
+        double s = 0;
+        for (size_t i = b; i < e; ++i) s += w_[i] * ratio_[i];
+        part[c] = s;
     });
-    loglik_.assign(N, 0.0);
+    double pred = 0;
+    for (const double x : part) pred += x;
+    const double lsePred = pred > 0 ? std::log(pred) : kNegInf;
+    const double shift = lsePred != kNegInf ? lsePred : 0.0;
+    loglik_.resize(N);
+    pool_->forChunks(N, [&](size_t, size_t b, size_t e) {
+        for (size_t i = b; i < e; ++i)
+        {
+            logw_[i] -= shift;
+            loglik_[i] = 0.0;
+        }
+    });
     bool any = false;
     const ParticleView view{particles_, logw_, ancestors_, t_, pool_.get()};
     for (SensorModel* s : sensors)
@@ -161,28 +174,61 @@ void FilterCore::weigh(const std::vector<SensorModel*>& sensors)
 
 void FilterCore::summariseAndResample()
 {
-    // w_ holds the normalised weights of logw_.
+    // w_ holds the normalised weights of logw_. The sums run per chunk and then
+    // over the chunks in chunk order (one chunk: the serial sums).
     const size_t N = w_.size();
-    double sx = 0, sy = 0, sc = 0, ss = 0, wmax = 0;
-    for (size_t i = 0; i < N; ++i)
+    struct alignas(64) Sums  // one cache line per chunk: chunks on other threads write their own
     {
-        sx += w_[i] * particles_.x[i];
-        sy += w_[i] * particles_.y[i];
-        sc += w_[i] * particles_.cos_yaw[i];
-        ss += w_[i] * particles_.sin_yaw[i];
-        wmax = std::max(wmax, w_[i]);
+        double x = 0, y = 0, c = 0, s = 0, w2 = 0, wmax = 0;
+    };
+    std::vector<Sums> part(ChunkPool::chunks(N));
+    pool_->forChunks(N, [&](size_t c, size_t b, size_t e) {
+        Sums p;
+        for (size_t i = b; i < e; ++i)
+        {
+            const double wi = w_[i];
+            p.x += wi * particles_.x[i];
+            p.y += wi * particles_.y[i];
+            p.c += wi * particles_.cos_yaw[i];
+            p.s += wi * particles_.sin_yaw[i];
+            p.w2 += wi * wi;
+            p.wmax = std::max(p.wmax, wi);
+        }
+        part[c] = p;
+    });
+    Sums all;
+    for (const Sums& p : part)
+    {
+        all.x += p.x, all.y += p.y, all.c += p.c, all.s += p.s, all.w2 += p.w2;
+        all.wmax = std::max(all.wmax, p.wmax);
     }
-    stats_.estimate = {sx, sy, std::atan2(ss, sc)};
-    stats_.ess = effectiveSampleSize(w_);
-    stats_.max_minus_mean_w = wmax - 1.0 / static_cast<double>(N);
+    stats_.estimate = {all.x, all.y, std::atan2(all.s, all.c)};
+    stats_.ess = all.w2 > 0 ? 1.0 / all.w2 : 0.0;  // effectiveSampleSize(w_), in chunks
+    stats_.max_minus_mean_w = all.wmax - 1.0 / static_cast<double>(N);
     if (t_ > 0 && stats_.ess < cfg_.resample_beta * static_cast<double>(N))
     {
-        ancestors_ = resample(cfg_.resampling, w_, N, resample_rng_);
-        particles_.gather(ancestors_, scratch_);
-        std::swap(particles_, scratch_);
+        if (cfg_.resampling == Resampling::Systematic)
+            systematicInChunks(w_, resample_rng_.uniform(), *pool_, ancestors_);
+        else
+            ancestors_ = resample(cfg_.resampling, w_, N, resample_rng_);
+        scratch_.resize(N);
         // MRPT 2.5.8's CParticleFilter leaves weights unequal after
         // resampling; here they are reset explicitly.
-        logw_.assign(N, -std::log(static_cast<double>(N)));
+        const double logw0 = -std::log(static_cast<double>(N)), w0 = 1.0 / static_cast<double>(N);
+        pool_->forChunks(N, [&](size_t, size_t b, size_t e) {
+            for (size_t i = b; i < e; ++i)
+            {
+                logw_[i] = logw0;
+                w_[i] = w0;
+                const size_t j = ancestors_[i];
+                scratch_.x[i] = particles_.x[j];
+                scratch_.y[i] = particles_.y[j];
+                scratch_.yaw[i] = particles_.yaw[j];
+                scratch_.cos_yaw[i] = particles_.cos_yaw[j];
+                scratch_.sin_yaw[i] = particles_.sin_yaw[j];
+            }
+        });
+        std::swap(particles_, scratch_);
         stats_.resampled = true;
     }
     else

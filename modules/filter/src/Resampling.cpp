@@ -1,5 +1,6 @@
 #include "amm/filter/Resampling.h"
 
+#include "amm/filter/ChunkPool.h"
 
 #include <algorithm>
 #include <cmath>
@@ -98,6 +99,42 @@ std::vector<uint32_t> resample(Resampling scheme, const std::vector<double>& w, 
         }
     }
     throw std::invalid_argument("resample: unknown scheme");
+}
+
+void systematicInChunks(const std::vector<double>& w, double u0, ChunkPool& pool, std::vector<uint32_t>& a)
+{
+    const size_t M = w.size();
+    if (M == 0) throw std::invalid_argument("systematicInChunks: empty weights");
+    a.resize(M);
+    const size_t C = ChunkPool::chunks(M);
+    std::vector<double> before(C + 1, 0.0);  // before[c]: the CDF where chunk c starts
+    pool.forChunks(M, [&](size_t c, size_t b, size_t e) {
+        double s = 0;
+        for (size_t i = b; i < e; ++i) s += w[i];
+        before[c + 1] = s;
+    });
+    for (size_t c = 0; c < C; ++c) before[c + 1] += before[c];
+    const double dM = static_cast<double>(M);
+    const auto uniform = [&](size_t m) { return (static_cast<double>(m) + u0) / dM; };
+    // First m whose uniform is >= x (0 for chunk 0, M if none).
+    const auto firstAtOrAbove = [&](double x) {
+        size_t m = static_cast<size_t>(std::clamp(std::ceil(x * dM - u0), 0.0, dM));
+        while (m > 0 && uniform(m - 1) >= x) --m;
+        while (m < M && uniform(m) < x) ++m;
+        return m;
+    };
+    pool.forChunks(M, [&](size_t c, size_t b, size_t e) {
+        const size_t m_begin = c == 0 ? 0 : firstAtOrAbove(before[c]);
+        const size_t m_end = c + 1 == C ? M : firstAtOrAbove(before[c + 1]);
+        size_t i = b;
+        double cum = before[c] + w[b];
+        for (size_t m = m_begin; m < m_end; ++m)
+        {
+            const double u = uniform(m);
+            while (u >= cum && i + 1 < e) cum += w[++i];
+            a[m] = static_cast<uint32_t>(i);
+        }
+    });
 }
 
 double effectiveSampleSize(const std::vector<double>& w)

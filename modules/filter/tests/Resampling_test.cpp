@@ -2,8 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numeric>
+
+#include "amm/filter/ChunkPool.h"
 
 using namespace amm::filter;
 using amm::Rng;
@@ -11,6 +14,13 @@ using amm::Stream;
 
 namespace
 {
+/// A pool of one thread (the calling one).
+ChunkPool& pool1()
+{
+    static ChunkPool pool(1);
+    return pool;
+}
+
 std::vector<double> someWeights(size_t n, Rng& rng)
 {
     std::vector<double> w(n);
@@ -128,4 +138,47 @@ TEST(Resampling, DegenerateWeightsNamesAndBadArguments)
     const auto u = someWeights(30, rng);
     Rng a = Rng::stream(11, Stream::Test), b = Rng::stream(11, Stream::Test);
     EXPECT_EQ(resample(Resampling::Multinomial, u, 30, a), resample(Resampling::Multinomial, u, 30, b));
+}
+
+TEST(Resampling, SystematicInChunksIsSystematicAndTheSameForEveryThreadCount)
+{
+    // One chunk: exactly resample(Systematic) with the same offset. Several
+    // chunks: every particle gets ⌊N·w_i⌋ or ⌈N·w_i⌉ copies (the systematic
+    // scheme's defining property, up to the rounding of the cumulative sums),
+    // the ancestors are sorted, and 1, 2 and 3 threads give the same ancestors.
+    Rng rng = Rng::stream(77, Stream::Test);
+    for (const size_t n : {size_t{700}, size_t{1024}, size_t{5000}, size_t{20001}})
+        for (int rep = 0; rep < 5; ++rep)
+        {
+            const auto w = someWeights(n, rng);
+            const double u0 = rng.uniform();
+            std::vector<std::vector<uint32_t>> byThreads;
+            for (const size_t threads : {1, 2, 3})
+            {
+                ChunkPool pool(threads);
+                std::vector<uint32_t> a;
+                systematicInChunks(w, u0, pool, a);
+                byThreads.push_back(a);
+            }
+            EXPECT_EQ(byThreads[0], byThreads[1]);
+            EXPECT_EQ(byThreads[0], byThreads[2]);
+            const auto& a = byThreads[0];
+            ASSERT_EQ(a.size(), n);
+            ASSERT_TRUE(std::is_sorted(a.begin(), a.end()));
+            if (n <= ChunkPool::kChunk)
+            {
+                // resample() draws its offset from the generator: replay that draw.
+                Rng same = Rng::stream(1000 + rep, Stream::Test), copy = same;
+                std::vector<uint32_t> b;
+                systematicInChunks(w, copy.uniform(), pool1(), b);
+                EXPECT_EQ(b, resample(Resampling::Systematic, w, n, same)) << n;
+            }
+            std::vector<size_t> count(n, 0);
+            for (const uint32_t i : a) ++count[i];
+            for (size_t i = 0; i < n; ++i)
+            {
+                const double expect = static_cast<double>(n) * w[i];
+                ASSERT_LE(std::abs(static_cast<double>(count[i]) - expect), 1.0 + 1e-6) << "n " << n << " particle " << i;
+            }
+        }
 }

@@ -65,15 +65,15 @@ Pose2 OdometryModel::sample(const Pose2& x, const Control& u, const Noise& n, Rn
 }
 
 void OdometryModel::sample(PoseArray& ps, const Control& u, const Noise& n, const Proposal& q, Rng& rng,
-                           double* logw, size_t begin, size_t end)
+                           double* logw, size_t begin, size_t end, double* ratio)
 {
     std::array<double, kChannels> m, sd;
     channelMoments(u, n, m, sd);
     sampleChannels(ps, m, sd, q, rng, logw,
-                   [](const Pose2& x, double c, double s, const std::array<double, kChannels>& v) {
-                       return motion::compose(x, c, s, v[0], v[1], v[2]);
+                   [](PoseArray& p, size_t i, const std::array<double, kChannels>& v) {
+                       p.set(i, motion::compose(p.pose(i), p.cos_yaw[i], p.sin_yaw[i], v[0], v[1], v[2]));
                    },
-                   begin, end);
+                   begin, end, ratio);
 }
 
 double OdometryModel::logDensity(const Pose2& x, const Pose2& xn, const Control& u, const Noise& n)

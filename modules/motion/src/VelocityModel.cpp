@@ -104,16 +104,16 @@ Pose2 VelocityModel::sample(const Pose2& x, const Control& u, const Noise& n, Rn
 }
 
 void VelocityModel::sample(PoseArray& ps, const Control& u, const Noise& n, const Proposal& q, Rng& rng,
-                           double* logw, size_t begin, size_t end)
+                           double* logw, size_t begin, size_t end, double* ratio)
 {
     std::array<double, kChannels> m, sd;
     channelMoments(u, n, m, sd);
     const double dt = u.dt;
     sampleChannels(ps, m, sd, q, rng, logw,
-                   [dt](const Pose2& x, double c, double s, const std::array<double, kChannels>& v) {
-                       return propagate(x, c, s, {v[0], v[1], v[2]}, dt);
+                   [dt](PoseArray& p, size_t i, const std::array<double, kChannels>& v) {
+                       advance(p, i, {v[0], v[1], v[2]}, dt);
                    },
-                   begin, end);
+                   begin, end, ratio);
 }
 
 std::vector<Pose2> VelocityModel::deadReckoning(const Pose2& x0, const std::vector<Control>& us)

@@ -91,8 +91,9 @@ TYPED_TEST(ProposalTest, BootstrapDrawsTheSingleSamplesAndLeavesTheWeights)
     Rng init = Rng::stream(1, Stream::Test), r1 = Rng::stream(2, Stream::Test), r2 = Rng::stream(2, Stream::Test);
     const PoseArray before = randomPoses(1000, init);
     PoseArray ps = before;
-    std::vector<double> logw(ps.size(), -0.75);
-    M::sample(ps, u, n, Proposal{}, r1, logw.data());
+    std::vector<double> logw(ps.size(), -0.75), ratio(ps.size(), -1.0);
+    M::sample(ps, u, n, Proposal{}, r1, logw.data(), 0, ps.size(), ratio.data());
+    EXPECT_EQ(ratio, std::vector<double>(ps.size(), 1.0));  // p/q = 1: the proposal is the model
     for (size_t i = 0; i < ps.size(); ++i)
     {
         const Pose2 e = M::sample(before.pose(i), u, n, r2);
@@ -118,8 +119,8 @@ TYPED_TEST(ProposalTest, ImportanceWeightIsOneOverTheMixtureRatio)
     {
         const PoseArray before = randomPoses(2000, init);
         PoseArray ps = before;
-        std::vector<double> logw(ps.size(), 0.0);
-        M::sample(ps, u, n, q, rng, logw.data());
+        std::vector<double> logw(ps.size(), 0.0), ratio(ps.size(), -1.0);
+        M::sample(ps, u, n, q, rng, logw.data(), 0, ps.size(), ratio.data());
         size_t inflated = 0;
         for (size_t i = 0; i < ps.size(); ++i)
         {
@@ -134,6 +135,8 @@ TYPED_TEST(ProposalTest, ImportanceWeightIsOneOverTheMixtureRatio)
             inflated += z2 > 3 * 7.8;  // far beyond p's χ²₃ 95 % point: most likely from p_κ
             const double expect = -std::log((1 - q.mixture) + q.mixture * std::exp(log_ratio));
             ASSERT_NEAR(logw[i], expect, 1e-6 * std::max(1.0, std::abs(expect))) << i;
+            // The linear ratio the filter sums its predictive weights with: p/q = e^{log p/q}.
+            ASSERT_NEAR(ratio[i], std::exp(logw[i]), 1e-14 * std::exp(logw[i])) << i;
         }
         EXPECT_GT(inflated, 0u) << "no particle from the inflated component";
     }

@@ -4,6 +4,9 @@
 
 #include <Eigen/Dense>
 
+#include <algorithm>
+#include <vector>
+
 #include "amm/core/Random.h"
 
 using namespace amm::motion;
@@ -84,6 +87,42 @@ TEST(VelocityModel, PropagateMatchesEulerIntegration)
         EXPECT_NEAR(a.y, b.y, 1e-8);
         EXPECT_NEAR(wrapToPi(a.yaw - b.yaw), 0.0, 1e-9);
     }
+}
+
+TEST(VelocityModel, AdvanceInPlaceEqualsPropagateAndKeepsItsTrigonometryOverLongRuns)
+{
+    // advance() rotates the stored cos/sin of the yaw by φ and Γ·Δt instead of
+    // recomputing them: one step must equal propagate() (straight, small turn,
+    // large turn, large final rotation), and 100 000 steps must not let the
+    // stored cos/sin drift from those of the yaw.
+    const std::vector<Velocities> vels = {{3, 0, 0}, {3, 2e-5, 1e-3}, {3, 0.7, -0.05}, {-1, -2.5, 0.4}, {0.5, 0.1, -3}};
+    Rng rng = Rng::stream(31, Stream::Test);
+    for (const Velocities& v : vels)
+        for (int k = 0; k < 50; ++k)
+        {
+            const Pose2 x{rng.uniform(-50, 50), rng.uniform(-50, 50), rng.uniform(-kPi, kPi)};
+            PoseArray ps;
+            ps.resize(1);
+            ps.set(0, x);
+            VelocityModel::advance(ps, 0, v, 0.7);
+            const Pose2 e = VelocityModel::propagate(x, v, 0.7);
+            ASSERT_NEAR(ps.x[0], e.x, 1e-12);
+            ASSERT_NEAR(ps.y[0], e.y, 1e-12);
+            ASSERT_EQ(ps.yaw[0], e.yaw);
+            ASSERT_NEAR(ps.cos_yaw[0], std::cos(e.yaw), 1e-15);
+            ASSERT_NEAR(ps.sin_yaw[0], std::sin(e.yaw), 1e-15);
+        }
+    PoseArray ps;
+    ps.resize(1);
+    ps.set(0, {0, 0, 0.3});
+    double worst = 0;
+    for (int t = 0; t < 100000; ++t)
+    {
+        VelocityModel::advance(ps, 0, {rng.gaussian(3, 1), rng.gaussian(0, 0.7), rng.gaussian(0, 0.05)}, 1.0);
+        worst = std::max({worst, std::abs(ps.cos_yaw[0] - std::cos(ps.yaw[0])),
+                          std::abs(ps.sin_yaw[0] - std::sin(ps.yaw[0]))});
+    }
+    EXPECT_LT(worst, 1e-12);
 }
 
 TEST(VelocityModel, QuarterCircleByHand)

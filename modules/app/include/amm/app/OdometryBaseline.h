@@ -43,10 +43,11 @@ class MrptOdometryModel
     using Noise = MrptOdometryNoise;
 
     /// Moves every particle with a sample of MRPT's model (a bootstrap
-    /// proposal: `q` and `logw` are left as they are). Throws InputError at a
-    /// step without a recorded action when the noise is the recorded one.
+    /// proposal: `q` and `logw` are left as they are, ratio[i] = 1). Throws
+    /// InputError at a step without a recorded action when the noise is the
+    /// recorded one. The whole set at once (not concurrent: MRPT's global generator).
     static void sample(motion::PoseArray& ps, const Control& u, const Noise& n, const motion::Proposal& q, Rng& rng,
-                       double* logw);
+                       double* logw, size_t begin = 0, size_t end = static_cast<size_t>(-1), double* ratio = nullptr);
     static std::array<double, motion::kChannels> proposalInflation(double, double) { return {{1.0, 1.0, 1.0}}; }
     /// Step k's control: its odometry increment and rawlog action.
     static Control controlOf(const data::Step& s, size_t k, const std::string& source);

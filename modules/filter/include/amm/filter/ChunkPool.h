@@ -11,11 +11,19 @@
 // motion stream of before chunking: small filters draw exactly what they drew.
 //
 // std::thread workers (threads − 1 of them; the calling thread takes chunks
-// too), started once per pool and woken per call. One thread, or one chunk,
-// runs inline: no lock, no wake-up.
+// too), started once per pool. One thread, or one chunk, runs inline: no lock,
+// no wake-up. A filter step calls the pool a dozen times in a row, each call a
+// few microseconds to a millisecond of work; a worker that blocked on the
+// condition variable after each call would have to be woken by the kernel
+// each time, and on this project's virtual machines that wake-up took longer
+// than the call (measured: 2 threads no faster than 1 at N = 50 000). So an
+// idle worker, and the caller waiting for the last chunk, first spin on an
+// atomic counter for up to kSpin polls (≈ 0.1–0.3 ms) and only then block;
+// notifying a condition variable nobody waits on costs no system call.
 #pragma once
 
 #include <algorithm>
+#include <atomic>
 #include <condition_variable>
 #include <cstddef>
 #include <exception>
@@ -62,14 +70,19 @@ class ChunkPool
     /// Takes chunks of the current job until none is left.
     void drain();
 
+    /// Polls of an atomic counter before blocking on a condition variable.
+    static constexpr int kSpin = 4000;
+
     std::vector<std::thread> workers_;
     std::mutex call_;  ///< one forChunks at a time (a pool shared by copies of a filter)
-    std::mutex m_;
+    std::mutex m_;     ///< guards job_, chunks_, next_, errors_; written counters below too
     std::condition_variable wake_, done_;
     const std::function<void(size_t)>* job_ = nullptr;
-    size_t chunks_ = 0, next_ = 0, finished_ = 0, generation_ = 0;
+    size_t chunks_ = 0, next_ = 0;
+    /// Written under m_, read without it while spinning.
+    std::atomic<size_t> finished_{0}, generation_{0};
+    std::atomic<bool> stop_{false};
     std::vector<std::exception_ptr> errors_;
-    bool stop_ = false;
 };
 
 }  // namespace amm::filter

@@ -101,6 +101,8 @@ class FilterCore
     void drawInitial();
     /// Adds the sensors' log-likelihoods to the weights and normalises; the
     /// log-sum is this step's log predictive likelihood (added to the evidence).
+    /// Needs w_ = the normalised weights before the motion step and ratio_ =
+    /// each particle's p/q from it (Motion::sample's `ratio`).
     void weigh(const std::vector<SensorModel*>& sensors);
     /// Statistics of the current weights, then resampling if ESS/N < β.
     void summariseAndResample();
@@ -108,12 +110,22 @@ class FilterCore
 
     FilterConfig cfg_;
     Rng init_rng_, resample_rng_;
+    /// A generator alone on its cache line: chunks on different threads draw
+    /// at once, and generators packed side by side would share lines and
+    /// bounce them between the cores at every draw (measured: 2 threads no
+    /// faster than 1 at N = 50 000 before this padding).
+    struct alignas(64) PaddedRng
+    {
+        Rng rng;
+    };
     /// Chunk c's motion stream (Stream::FilterMotion, index c).
-    std::vector<Rng> motion_rngs_;
+    std::vector<PaddedRng> motion_rngs_;
     /// The threads; shared by copies of the filter (one forChunks at a time).
     std::shared_ptr<ChunkPool> pool_;
     ParticleSet particles_, scratch_;
-    std::vector<double> logw_, loglik_, w_;
+    /// logw_: log weights; w_: the same normalised, linear (1/N after resampling);
+    /// ratio_: p/q of this step's proposal per particle.
+    std::vector<double> logw_, loglik_, w_, ratio_;
     std::vector<uint32_t> ancestors_;
     size_t t_ = 0;
     StepStats stats_;
@@ -152,12 +164,14 @@ class ParticleFilter : public FilterCore
         if (particles_.size() == 0) initialize();
         ++t_;
         const auto q = proposal(Motion::proposalInflation(cfg_.proposal_inflation_vw, cfg_.proposal_inflation_g));
+        ratio_.resize(particles_.size());
         if constexpr (ConcurrentSampling<Motion>::value)
             pool_->forChunks(particles_.size(), [&](size_t c, size_t b, size_t e) {
-                Motion::sample(particles_, u, noise_, q, motion_rngs_[c], logw_.data(), b, e);
+                Motion::sample(particles_, u, noise_, q, motion_rngs_[c].rng, logw_.data(), b, e, ratio_.data());
             });
         else
-            Motion::sample(particles_, u, noise_, q, motion_rngs_[0], logw_.data());
+            Motion::sample(particles_, u, noise_, q, motion_rngs_[0].rng, logw_.data(), 0, static_cast<size_t>(-1),
+                           ratio_.data());
         weigh(sensors);
         if (cfg_.keep_history) history_.push_back({particles_, logw_, ancestors_, u});
         summariseAndResample();

@@ -29,6 +29,17 @@ const char* resamplingName(Resampling r);
 std::vector<uint32_t> resample(Resampling scheme, const std::vector<double>& w, size_t M,
                                Rng& rng);
 
+class ChunkPool;
+
+/// Systematic resampling of M = w.size() ancestors with offset u0 ∈ [0, 1)
+/// (uniforms (m + u0)/M), chunk by chunk of ChunkPool's fixed partition of the
+/// particles, on the pool's threads: chunk c inverts the uniforms that fall in
+/// its share of the CDF, from the sum of the chunks before it (summed in chunk
+/// order). One chunk: resample(Systematic) with that u0 exactly. More chunks:
+/// the same ancestors up to the rounding of the cumulative sums, identical for
+/// every thread count. `a` is resized to M.
+void systematicInChunks(const std::vector<double>& w, double u0, ChunkPool& pool, std::vector<uint32_t>& a);
+
 /// Effective sample size 1 / Σ w_i² of normalised weights.
 double effectiveSampleSize(const std::vector<double>& w);
 

@@ -101,10 +101,11 @@ class OdometryModel
     static Increment sampleIncrement(const Control& u, const Noise& n, Rng& rng);
     /// Draws x' ~ p(x' | x, δ).
     static Pose2 sample(const Pose2& x, const Control& u, const Noise& n, Rng& rng);
-    /// Moves a batch under the proposal q (Proposal.h), adding log p/q to logw.
-    /// Particles [begin, end) only (end = npos: to the last); disjoint ranges may run at once.
+    /// Moves a batch under the proposal q (Proposal.h), adding log p/q to logw
+    /// (and writing p/q to ratio[i] if ratio is given). Particles [begin, end)
+    /// only (end = npos: to the last); disjoint ranges may run at once.
     static void sample(PoseArray& ps, const Control& u, const Noise& n, const Proposal& q, Rng& rng, double* logw,
-                       size_t begin = 0, size_t end = static_cast<size_t>(-1));
+                       size_t begin = 0, size_t end = static_cast<size_t>(-1), double* ratio = nullptr);
     /// sample() of disjoint ranges may run on several threads at once.
     static constexpr bool kConcurrentSampling = true;
     /// The filter's proposal inflations: `main` for all of X, Y, P. Unlike Γ,

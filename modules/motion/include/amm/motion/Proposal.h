@@ -26,12 +26,14 @@ struct Proposal
 /// Moves the poses [begin, end) of `ps` (end = npos: to the last) with channel
 /// values m_c + sd_c·z_c, z drawn from the proposal, through
 /// move(pose, cos yaw, sin yaw, {values}) → Pose2; adds log p/q to logw[i]
-/// (when the proposal is not the model itself) and keeps the poses' cos/sin
+/// (when the proposal is not the model itself) and, when `ratio` is given, writes
+/// p/q itself to ratio[i] (1 for the model itself: the filter's predictive sum
+/// Σ w_i·(p/q)_i then needs no exponential); move() keeps the poses' cos/sin
 /// current. Disjoint ranges may run at once, each with its own `rng`.
 template <class Move>
 void sampleChannels(PoseArray& ps, const std::array<double, kChannels>& m, const std::array<double, kChannels>& sd,
                     const Proposal& q, Rng& rng, double* logw, Move&& move, size_t begin = 0,
-                    size_t end = static_cast<size_t>(-1))
+                    size_t end = static_cast<size_t>(-1), double* ratio = nullptr)
 {
     const bool inflated = q.inflation[0] != 1.0 || q.inflation[1] != 1.0 || q.inflation[2] != 1.0;
     const double alpha = inflated ? q.mixture : 0.0;
@@ -48,17 +50,21 @@ void sampleChannels(PoseArray& ps, const std::array<double, kChannels>& m, const
         double z0 = rng.gaussian(), z1 = rng.gaussian(), z2 = rng.gaussian();
         if (alpha > 0.0)
         {
-            if (alpha >= 1.0 || rng.uniform() < alpha)
-            {
-                z0 *= f[0];  // drawn from p_κ, in units of the model's std
-                z1 *= f[1];
-                z2 *= f[2];
-            }
+            // Drawn from p_κ with probability α (in units of the model's std).
+            // A select, not a branch: with α = 0.5 a branch mispredicts half the time.
+            const bool from_kappa = alpha >= 1.0 || rng.uniform() < alpha;
+            z0 *= from_kappa ? f[0] : 1.0;
+            z1 *= from_kappa ? f[1] : 1.0;
+            z2 *= from_kappa ? f[2] : 1.0;
             const double logRatio = h[0] * z0 * z0 + h[1] * z1 * z1 + h[2] * z2 * z2 + logk;  // log p_κ/p
-            logw[i] -= std::log((1.0 - alpha) + alpha * std::exp(logRatio));
+            const double q_over_p = (1.0 - alpha) + alpha * std::exp(logRatio);
+            logw[i] -= std::log(q_over_p);
+            if (ratio) ratio[i] = 1.0 / q_over_p;
         }
+        else if (ratio)
+            ratio[i] = 1.0;
         const std::array<double, kChannels> v{{m[0] + sd[0] * z0, m[1] + sd[1] * z1, m[2] + sd[2] * z2}};
-        ps.set(i, move(ps.pose(i), ps.cos_yaw[i], ps.sin_yaw[i], v));
+        move(ps, i, v);
     }
 }
 

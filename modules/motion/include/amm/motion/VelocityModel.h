@@ -121,10 +121,15 @@ class VelocityModel
     static Velocities sampleVelocities(const Control& u, const Noise& n, Rng& rng);
     /// Draws x' ~ p(x' | x, u).
     static Pose2 sample(const Pose2& x, const Control& u, const Noise& n, Rng& rng);
-    /// Moves a batch under the proposal q (Proposal.h), adding log p/q to logw.
-    /// Particles [begin, end) only (end = npos: to the last); disjoint ranges may run at once.
+    /// Moves a batch under the proposal q (Proposal.h), adding log p/q to logw
+    /// (and writing p/q to ratio[i] if ratio is given). Particles [begin, end)
+    /// only (end = npos: to the last); disjoint ranges may run at once.
     static void sample(PoseArray& ps, const Control& u, const Noise& n, const Proposal& q, Rng& rng, double* logw,
-                       size_t begin = 0, size_t end = static_cast<size_t>(-1));
+                       size_t begin = 0, size_t end = static_cast<size_t>(-1), double* ratio = nullptr);
+    /// Particle i of ps moved by (V, W, Γ) over dt, in place. Its cos/sin of the
+    /// new yaw are those of the old rotated by φ and Γ·Δt (angle addition, with
+    /// sin φ and cos φ shared with the arc), not recomputed: one sincos per move.
+    static inline void advance(PoseArray& ps, size_t i, const Velocities& vel, double dt);
     /// sample() of disjoint ranges may run on several threads at once.
     static constexpr bool kConcurrentSampling = true;
     /// The filter's proposal inflations per channel: `main` for V and W, `aux` for Γ.
@@ -196,6 +201,57 @@ inline Pose2 VelocityModel::propagate(const Pose2& x, double c0, double s0, cons
     }
     const double a = ell * s1, b = ell * s2;
     return {x.x + a * c0 - b * s0, x.y + a * s0 + b * c0, wrapToPi(x.yaw + phi + vel.G * dt)};
+}
+
+namespace detail
+{
+/// sin and cos of a small angle (|x| <= 0.1) by their Taylor series to x⁹ and
+/// x¹⁰ (Horner, multiplications only): the first omitted terms are below 3e-18
+/// relative (x¹¹/11!, x¹²/12!).
+inline void smallSinCos(double x, double& s, double& c)
+{
+    const double x2 = x * x;
+    s = x * (1.0 + x2 * (-1.0 / 6 + x2 * (1.0 / 120 + x2 * (-1.0 / 5040 + x2 * (1.0 / 362880)))));
+    c = 1.0 + x2 * (-0.5 + x2 * (1.0 / 24 + x2 * (-1.0 / 720 + x2 * (1.0 / 40320 + x2 * (-1.0 / 3628800)))));
+}
+}  // namespace detail
+
+inline void VelocityModel::advance(PoseArray& ps, size_t i, const Velocities& vel, double dt)
+{
+    constexpr double kSmallTurn = 1e-4;  // |φ| below which the series is used (as propagate())
+    const double c0 = ps.cos_yaw[i], s0 = ps.sin_yaw[i];
+    const double phi = vel.W * dt, ell = vel.V * dt, gamma = vel.G * dt;
+    double s1, s2, sp, cp;  // sin φ / φ, (1 − cos φ) / φ, sin φ, cos φ
+    if (std::abs(phi) < kSmallTurn)
+    {
+        const double p2 = phi * phi;
+        s1 = 1.0 - p2 / 6.0;
+        s2 = phi * (0.5 - p2 / 24.0);
+        detail::smallSinCos(phi, sp, cp);
+    }
+    else
+    {
+        sp = std::sin(phi);
+        cp = std::cos(phi);
+        const double inv_phi = 1.0 / phi;
+        s1 = sp * inv_phi;
+        s2 = (1.0 - cp) * inv_phi;
+    }
+    const double a = ell * s1, b = ell * s2;
+    ps.x[i] += a * c0 - b * s0;
+    ps.y[i] += a * s0 + b * c0;
+    ps.yaw[i] = wrapToPi(ps.yaw[i] + phi + gamma);
+    double sg, cg;  // Γ·Δt is the final rotation: small unless its noise is large
+    if (std::abs(gamma) <= 0.1)
+        detail::smallSinCos(gamma, sg, cg);
+    else
+    {
+        sg = std::sin(gamma);
+        cg = std::cos(gamma);
+    }
+    const double cpsi = cp * cg - sp * sg, spsi = sp * cg + cp * sg;  // ψ = φ + Γ·Δt
+    ps.cos_yaw[i] = c0 * cpsi - s0 * spsi;
+    ps.sin_yaw[i] = s0 * cpsi + c0 * spsi;
 }
 
 inline bool VelocityModel::Density::branch(double alpha, double c, double bsin, double sign, double dtheta,
