@@ -31,7 +31,8 @@
 // BM_FilterOursThreads/N:…/threads:T: ours with [filter] threads = T, timed in
 // wall-clock time (CPU time would add up the threads), the same counter per
 // wall-clock particle-step; the summary prints 1 ÷ 2 threads at each N.
-// Each benchmark iteration re-initialises the filter (untimed) and runs `steps`
+// Each benchmark keeps one filter (buffers and threads persist, as in a run); each
+// iteration re-initialises it (untimed) and runs `steps`
 // steps from the uniform start. After the benchmarks, main prints per N the
 // ratio MRPT/ours and the linearity of ours (cost per particle-step at N / at 500).
 //

@@ -123,6 +123,10 @@ void systematicInChunks(const std::vector<double>& w, double u0, ChunkPool& pool
         while (m < M && uniform(m) < x) ++m;
         return m;
     };
+    std::vector<double> u(M);
+    pool.forChunks(M, [&](size_t, size_t b, size_t e) {
+        for (size_t m = b; m < e; ++m) u[m] = uniform(m);  // no division in the loop below
+    });
     pool.forChunks(M, [&](size_t c, size_t b, size_t e) {
         const size_t m_begin = c == 0 ? 0 : firstAtOrAbove(before[c]);
         const size_t m_end = c + 1 == C ? M : firstAtOrAbove(before[c + 1]);
@@ -130,8 +134,7 @@ void systematicInChunks(const std::vector<double>& w, double u0, ChunkPool& pool
         double cum = before[c] + w[b];
         for (size_t m = m_begin; m < m_end; ++m)
         {
-            const double u = uniform(m);
-            while (u >= cum && i + 1 < e) cum += w[++i];
+            while (u[m] >= cum && i + 1 < e) cum += w[++i];
             a[m] = static_cast<uint32_t>(i);
         }
     });
