@@ -253,6 +253,21 @@ TEST(BadInput, OutOfRangeValues)
                        out, {"--set simulation.steps=0"});
 }
 
+TEST(BadInput, LearnRangeNoiseNeedsTheGaussianRangeModelAndBeacons)
+{
+    const std::string rawlog = (simDir() / "simulation.rawlog").string();
+    const std::array<std::array<std::string, 2>, 2> cases{
+        {{"--set em.learn_range_noise=true --set sensors.range_outlier_probability=0.1",
+          "[em] learn_range_noise = true needs [sensors] range_outlier_probability = 0"},
+         {"--set em.learn_range_noise=true --set sensors.range_std_from_observation=true",
+          "[em] learn_range_noise = true needs [sensors] range_std_from_observation = false"}}};
+    for (const auto& [set, msg] : cases)
+    {
+        const fs::path out = freshDir("bad_learn_range");
+        expectCleanFailure(run(localizeCmd(rawlog, out, set + " --mode adaptive")), out, {msg});
+    }
+}
+
 TEST(BadInput, TruncatedRawlog)
 {
     const fs::path plain = scratch("plain.rawlog");

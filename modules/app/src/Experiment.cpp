@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "amm/app/Plots.h"
+#include "amm/app/Statistics.h"
 #include "amm/config/InputError.h"
 #include "amm/core/Log.h"
 #include "amm/config/IniReader.h"
@@ -68,27 +69,6 @@ RunTrace deadReckoningTrace(const sim::SimResult& sim, const motion::VelocityNoi
 
 namespace
 {
-double median(std::vector<double> v)
-{
-    if (v.empty()) return NAN;
-    std::sort(v.begin(), v.end());
-    const size_t n = v.size();
-    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-/// Quantile by linear interpolation (numpy's default).
-double quantile(std::vector<double> v, double q)
-{
-    if (v.empty()) return NAN;
-    std::sort(v.begin(), v.end());
-    const double pos = q * static_cast<double>(v.size() - 1);
-    const size_t i = static_cast<size_t>(std::floor(pos));
-    const double f = pos - static_cast<double>(i);
-    return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
-}
-nlohmann::json stat(const std::vector<double>& v)
-{
-    return {{"median", median(v)}, {"q25", quantile(v, 0.25)}, {"q75", quantile(v, 0.75)}};
-}
 /// Truth of the simulated poses x_1..x_T as optional poses.
 std::vector<std::optional<motion::Pose2>> truthOf(const sim::SimResult& s)
 {
@@ -105,6 +85,8 @@ struct Aggregates
 {
     std::map<std::string, std::map<std::string, std::vector<double>>> metric;
     std::map<std::string, std::vector<double>> learned, truth_final, wall_per_step, eff_true, eff_learned;
+    /// [em] learn_range_noise: the learned and true range std at the end, per seed.
+    std::vector<double> range_std_learned, range_std_true;
     /// [channel][rise_steps|settled_error|rise_missed] per seed.
     std::map<std::string, std::map<std::string, std::vector<double>>> adaptation;
 
@@ -121,12 +103,15 @@ struct Aggregates
         cat(wall_per_step, o.wall_per_step);
         cat(eff_true, o.eff_true);
         cat(eff_learned, o.eff_learned);
+        range_std_learned.insert(range_std_learned.end(), o.range_std_learned.begin(), o.range_std_learned.end());
+        range_std_true.insert(range_std_true.end(), o.range_std_true.begin(), o.range_std_true.end());
         for (const auto& [channel, ms] : o.adaptation) cat(adaptation[channel], ms);
     }
 };
 // A field added to Aggregates must be appended in append() too, or --jobs
 // would drop it: this fails to compile until both are updated.
-static_assert(sizeof(Aggregates) == 2 * sizeof(Aggregates::metric) + 5 * sizeof(Aggregates::learned),
+static_assert(sizeof(Aggregates) == 2 * sizeof(Aggregates::metric) + 5 * sizeof(Aggregates::learned) +
+                                        2 * sizeof(Aggregates::range_std_learned),
               "Aggregates has a field that Aggregates::append does not merge");
 
 /// How fast and how well the adaptive run's effective variance s_c (at the
@@ -210,6 +195,17 @@ void paramsJson(const RunTrace& adaptive, const motion::NoiseTable& truth_final,
     js["operating_point"] = {{vn.regressor[0], op.r1}, {vn.regressor[1], op.r2}};
 }
 
+/// [em] learn_range_noise: the range std the adaptive filter weighed the last
+/// step with against the simulator's, into the seed's JSON and the aggregates.
+void rangeStdJson(const RunTrace& adaptive, const sim::SimResult& sim, nlohmann::json& js, Aggregates& agg)
+{
+    if (adaptive.range_std.empty() || sim.true_range_std.empty()) return;
+    const double l = adaptive.range_std.back(), t = sim.true_range_std.back();
+    js["range_std"] = {{"learned", l}, {"true", t}, {"ratio", l / t}};
+    agg.range_std_learned.push_back(l);
+    agg.range_std_true.push_back(t);
+}
+
 /// error.png, params_V.png, params_W.png, weights.png, trajectory.png of one
 /// seed, from the CSVs just staged.
 void plotSeed(const ProjectConfig& cfg, const sim::SimResult& sim, uint64_t seed, size_t change, size_t T,
@@ -284,6 +280,7 @@ nlohmann::json runSeed(const ProjectConfig& cfg, const ExperimentOptions& opt, u
     adaptationJson(runs.at(Mode::Adaptive), [&](size_t k) -> const motion::NoiseTable& { return oracle.at(k); },
                    motion::VelocityNoise::names(), {motion::VelocityModel::V, motion::VelocityModel::W}, op,
                    afterFrom, T, js, agg);
+    rangeStdJson(runs.at(Mode::Adaptive), sim, js, agg);
     js["em_updates"] = runs.at(Mode::Adaptive).em_updates;
     js["em_change_alarms"] = runs.at(Mode::Adaptive).em_change_alarms;
     out.write(dir + "true_params.csv", sim::formatTrueParamsCsv(sim));
@@ -406,6 +403,17 @@ nlohmann::json summaryJson(const ProjectConfig& cfg, const ExperimentOptions& op
         j["effective_variance"][cn] = {
             {"true", median(vals)}, {"learned", median(agg.eff_learned.at(cn))}, {"ratio", stat(ratio)}};
     }
+    if (!agg.range_std_learned.empty())
+    {
+        std::vector<double> ratio;
+        for (size_t i = 0; i < agg.range_std_learned.size(); ++i)
+            ratio.push_back(agg.range_std_learned[i] / agg.range_std_true[i]);
+        const auto within = std::count_if(ratio.begin(), ratio.end(), [](double r) { return std::abs(r - 1) <= 0.15; });
+        j["range_std"] = {{"true", median(agg.range_std_true)},
+                          {"learned", median(agg.range_std_learned)},
+                          {"ratio", stat(ratio)},
+                          {"seeds_within_15pct", static_cast<size_t>(within)}};
+    }
     for (const auto& [cn, ms] : agg.adaptation)
     {
         const auto& missed = ms.at("rise_missed");
@@ -523,6 +531,14 @@ std::vector<std::string> closingTable(const nlohmann::json& j)
         ev += b;
     }
     lines.push_back(ev);
+    if (j.contains("range_std"))
+    {
+        const auto& r = j["range_std"]["ratio"];
+        std::snprintf(b, sizeof b, "learned / true range std at the end, median (quartiles): %.3f (%.3f - %.3f), %d seeds within 15 %%",
+                      r["median"].get<double>(), r["q25"].get<double>(), r["q75"].get<double>(),
+                      j["range_std"]["seeds_within_15pct"].get<int>());
+        lines.push_back(b);
+    }
     if (j.contains("adaptation"))
     {
         std::string ad = "adaptation, median (quartiles): steps to within 25 % of the truth";

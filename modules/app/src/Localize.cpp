@@ -76,24 +76,39 @@ struct Learnable<M, std::void_t<typename M::Density>> : std::true_type
 template <class Motion, bool = Learnable<Motion>::value>
 struct Adapter
 {
-    Adapter(const ProjectConfig&, uint64_t, Mode mode)
+    Adapter(const ProjectConfig&, uint64_t, Mode mode, const data::Dataset&, StepSensors&)
     {
         if (mode == Mode::Adaptive) throw InputError("adaptive mode needs a motion model with a density");
     }
-    void afterStep(filter::ParticleFilter<Motion>&) {}
+    void afterStep(filter::ParticleFilter<Motion>&, RunTrace&) {}
     void report(RunTrace&) const {}
 };
 template <class Motion>
 struct Adapter<Motion, true>
 {
     std::optional<em::OnlineEm<Motion>> online;
-    Adapter(const ProjectConfig& cfg, uint64_t seed, Mode mode)
+    sensors::BeaconRangeSensor* ranges = nullptr;  ///< learn_range_noise: the model whose std EM learns
+    Adapter(const ProjectConfig& cfg, uint64_t seed, Mode mode, const data::Dataset& ds, StepSensors& sensors)
     {
-        if (mode == Mode::Adaptive) online.emplace(cfg.em, cfg.smoother, cfg.mstep, seed);
+        if (mode != Mode::Adaptive) return;
+        online.emplace(cfg.em, cfg.smoother, cfg.mstep, seed);
+        if (!cfg.em.learn_range_noise) return;
+        ranges = sensors.ranges();
+        if (!ranges)
+            throw InputError(cfg.path + ": [em] learn_range_noise = true, but the map has no beacons to range to");
+        // Filter step t observed ds.steps[t − 1].
+        online->learnRangeNoise(
+            [&ds, r = ranges](size_t t, const motion::Pose2& x, double& ss, size_t& n) {
+                if (t >= 1 && t <= ds.steps.size()) r->addSquaredResiduals(ds.steps[t - 1].ranges, x.x, x.y, ss, n);
+            },
+            ranges->rangeStd());
     }
-    void afterStep(filter::ParticleFilter<Motion>& pf)
+    void afterStep(filter::ParticleFilter<Motion>& pf, RunTrace& run)
     {
-        if (online) online->afterStep(pf);  // the new θ is used from the next step on
+        if (!online) return;
+        if (ranges) run.range_std.push_back(ranges->rangeStd());  // what this step was weighed with
+        online->afterStep(pf);  // the new θ (and σ_r) are used from the next step on
+        if (ranges) ranges->setRangeStd(online->rangeStd());
     }
     void report(RunTrace& run) const
     {
@@ -134,7 +149,7 @@ RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const RunM
     fc.keep_history = mode == Mode::Adaptive;  // only EM needs the smoother's history
     filter::ParticleFilter<Motion> pf(fc, noise, seed);
     StepSensors sensors(cfg, maps, std::move(features));
-    Adapter<Motion> adapter(cfg, seed, mode);
+    Adapter<Motion> adapter(cfg, seed, mode, ds, sensors);
     pf.initialize();
     RunTrace run;
     for (size_t k = 0; k < ds.steps.size(); ++k)
@@ -144,7 +159,7 @@ RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const RunM
         run.stats.push_back(pf.step(StepControl<Motion>::of(s, k, ds.source), sensors.bind(s)));
         run.t.push_back(s.t);
         recordParams(run, pf.noise());
-        adapter.afterStep(pf);
+        adapter.afterStep(pf, run);
         if (progress) progress->advance();
     }
     adapter.report(run);
@@ -190,6 +205,8 @@ nlohmann::json localizeSummary(const RawlogRun& in, Mode mode, const RunTrace& r
     j["log_evidence"] = run.log_evidence;
     j["em_updates"] = run.em_updates;
     j["em_change_alarms"] = run.em_change_alarms;
+    // [em] learn_range_noise: the range std the last step was weighed with.
+    j["range_std_learned"] = run.range_std.empty() ? nlohmann::json(nullptr) : nlohmann::json(run.range_std.back());
     j["seed"] = in.seed;
     j["steps"] = in.ds.steps.size();
     j["particles"] = in.cfg.filter.particles;

@@ -61,6 +61,12 @@ ProjectConfig loadProjectConfig(const std::string& path, const std::vector<std::
     c.sensors.fromIni(ini);
     c.smoother.fromIni(ini);
     c.em.fromIni(ini);
+    if (c.em.learn_range_noise && c.sensors.range_outlier_probability > 0)
+        throw InputError(path + ": [em] learn_range_noise = true needs [sensors] range_outlier_probability = 0 "
+                                "(the learned std is the Gaussian range model's)");
+    if (c.em.learn_range_noise && c.sensors.range_std_from_observation)
+        throw InputError(path + ": [em] learn_range_noise = true needs [sensors] range_std_from_observation = "
+                                "false (the filter would weigh with the rawlog's stated std, not the learned one)");
     c.mstep.fromIni(ini);
     c.localize.fromIni(ini);
     if (ini.hasSection(sonar::SonarSimConfig::kSection))

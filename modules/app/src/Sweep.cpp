@@ -14,6 +14,7 @@
 #include "amm/app/Experiment.h"
 #include "amm/app/Plots.h"
 #include "amm/app/ProjectConfig.h"
+#include "amm/app/Statistics.h"
 #include "amm/config/IniReader.h"
 #include "amm/config/InputError.h"
 #include "amm/core/Log.h"
@@ -43,27 +44,6 @@ std::string folderSafe(std::string s)
     return s;
 }
 
-double median(std::vector<double> v)
-{
-    if (v.empty()) return NAN;
-    std::sort(v.begin(), v.end());
-    const size_t n = v.size();
-    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-/// Quantile by linear interpolation (numpy's default), as amm-experiment's summary.
-double quantile(std::vector<double> v, double q)
-{
-    if (v.empty()) return NAN;
-    std::sort(v.begin(), v.end());
-    const double pos = q * static_cast<double>(v.size() - 1);
-    const size_t i = static_cast<size_t>(std::floor(pos));
-    const double f = pos - static_cast<double>(i);
-    return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
-}
-nlohmann::json stat(const std::vector<double>& v)
-{
-    return {{"median", median(v)}, {"q25", quantile(v, 0.25)}, {"q75", quantile(v, 0.75)}};
-}
 std::string csvNumber(double x) { return std::isfinite(x) ? config::formatDouble(x) : std::string(); }
 
 std::string readFile(const std::string& p)

@@ -36,6 +36,8 @@ void EmConfig::fromIni(config::IniReader& ini, const std::string& s)
         change_levels = getSize("change_levels", change_levels);
         change_window = getSize("change_window", change_window);
         change_jump = ini.getBool(s, "change_jump", change_jump);
+        learn_range_noise = ini.getBool(s, "learn_range_noise", learn_range_noise);
+        range_std_min_m = ini.getDouble(s, "range_std_min_m", range_std_min_m);
         validate(ini.name(), s, &ini);
     }
     catch (...)
@@ -69,6 +71,7 @@ void EmConfig::validate(const std::string& where, const std::string& s, const co
     check.range("change_threshold", change_threshold, config::Bounds::gt(0));
     size("change_levels", change_levels, 1, 10);
     size("change_window", change_window, 1, 1'000'000);
+    check.range("range_std_min_m", range_std_min_m, config::Bounds::gt(0));
     check.that(change_window >= min_steps, "change_window", std::to_string(change_window),
                "must be >= min_steps (" + std::to_string(min_steps) + ")");
     check.that(change_window <= window, "change_window", std::to_string(change_window),
@@ -95,6 +98,8 @@ void EmConfig::toIni(config::IniWriter& o, const std::string& s) const
     o.set(s, "change_levels", change_levels);
     o.set(s, "change_window", change_window);
     o.set(s, "change_jump", change_jump);
+    o.set(s, "learn_range_noise", learn_range_noise);
+    o.set(s, "range_std_min_m", range_std_min_m);
 }
 
 motion::NoiseTable overRelax(const motion::NoiseTable& prev, const motion::NoiseTable& next, double omega,

@@ -15,13 +15,6 @@ namespace amm::em
 {
 namespace
 {
-// Bounds of an int read from the INI: no value narrows (wraps) into one; the
-// field's own range is checked by validate().
-constexpr long long kIntMin = std::numeric_limits<int>::min(), kIntMax = std::numeric_limits<int>::max();
-}  // namespace
-
-namespace
-{
 constexpr double kMaxLogStep = 5.0;   // cap on |Δη| per Newton step (factor e⁵)
 constexpr double kArmijo = 1e-4;      // sufficient-increase constant
 constexpr int kMaxBacktracks = 60;
@@ -176,7 +169,7 @@ void MStepOptions::fromIni(config::IniReader& ini, const std::string& section)
         ini.claimSection(section);
         a_min = ini.getDouble(section, "a_min", a_min);
         prior_weight = ini.getDouble(section, "prior_weight", prior_weight);
-        max_iterations = static_cast<int>(ini.getInt(section, "max_iterations", max_iterations, kIntMin, kIntMax));
+        max_iterations = ini.getInt32(section, "max_iterations", max_iterations);
         tolerance = ini.getDouble(section, "tolerance", tolerance);
         determined_rel_se = ini.getDouble(section, "determined_rel_se", determined_rel_se);
         validate(ini.name(), section, &ini);

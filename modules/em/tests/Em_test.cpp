@@ -338,6 +338,9 @@ TEST(EmConfig, ValidateNamesWhereSectionKeyValueAndBound)
     c.min_steps = 61;
     EXPECT_EQ(validateError(c), "EmConfig: [em] min_steps = 61: must be <= window (60)");
     c = {};
+    c.range_std_min_m = 0;
+    EXPECT_EQ(validateError(c), "EmConfig: [em] range_std_min_m = 0: must be > 0");
+    c = {};
     c.start_step = 0;
     EXPECT_EQ(validateError(c), "EmConfig: [em] start_step = 0: must be >= 1 and <= 100000000");
     c = {};
@@ -399,6 +402,8 @@ TEST(EmConfig, IniRoundTrip)
     a.change_threshold = 4.5;
     a.change_window = 12;
     a.change_jump = !a.change_jump;
+    a.learn_range_noise = !a.learn_range_noise;
+    a.range_std_min_m = 0.125;
     config::IniWriter w;
     a.toIni(w);
     auto ini = config::IniReader::fromText(w.str(), "mem.ini");
@@ -423,6 +428,8 @@ TEST(EmConfig, IniRoundTrip)
     EXPECT_EQ(b.change_threshold, 4.5);
     EXPECT_EQ(b.change_window, 12u);
     EXPECT_EQ(b.change_jump, a.change_jump);
+    EXPECT_EQ(b.learn_range_noise, a.learn_range_noise);
+    EXPECT_EQ(b.range_std_min_m, 0.125);
 }
 
 // A fromIni that throws leaves the config as it was (found while porting the
@@ -552,4 +559,104 @@ TEST(OnlineEm, AdaptsWithinTensOfStepsAfterAChange)
     }
     std::sort(rise.begin(), rise.end());
     EXPECT_LE(rise[2], 120u);  // median of 5
+}
+
+namespace
+{
+/// The thesis world with the range std 2 → 5 m at step 100 (ini/thesis_sensor_noise_change.ini).
+sim::SimConfig rangeChangeWorld()
+{
+    sim::SimConfig c;
+    sim::Change ch;
+    ch.key = "change_1";
+    ch.index = 1;
+    ch.step = 100;
+    ch.kind = sim::Change::Kind::RangeStd;
+    ch.a = 5.0;
+    c.changes.push_back(ch);
+    return c;
+}
+
+struct RangeRun
+{
+    double range_std = 0, sV = 0;
+    std::vector<size_t> alarms;
+    std::vector<int> alarm_channels;
+    std::vector<double> range_std_steps;  ///< after step k + 1
+};
+
+/// Online EM learning the range std too, as amm-experiment's adaptive mode does.
+RangeRun runLearningRange(uint64_t seed, const em::EmConfig& base)
+{
+    const sim::SimResult s = sim::simulate(rangeChangeWorld(), seed);
+    filter::ParticleFilter<VelocityModel> pf(filter::FilterConfig{}, VelocityNoise{}, seed);
+    pf.initialize();
+    em::EmConfig ec = base;
+    ec.learn_range_noise = true;
+    em::OnlineEm<VelocityModel> online(ec, {}, {}, seed);
+    sensors::BeaconRangeSensor ranges(s.map, sensors::RangeSensorConfig{});
+    online.learnRangeNoise(
+        [&](size_t t, const motion::Pose2& x, double& ss, size_t& n) {
+            if (t >= 1 && t <= s.dataset.steps.size()) ranges.addSquaredResiduals(s.dataset.steps[t - 1].ranges, x.x, x.y, ss, n);
+        },
+        ranges.rangeStd());
+    RangeRun r;
+    test::stepThrough(s.dataset, ranges, pf, 0, 0, [&](size_t, const filter::StepStats&) {
+        online.afterStep(pf);
+        ranges.setRangeStd(online.rangeStd());
+        r.range_std_steps.push_back(online.rangeStd());
+    });
+    r.range_std = online.rangeStd();
+    r.sV = pf.noise().variance(VelocityModel::V, kOp);
+    r.alarms = online.changeAlarms();
+    r.alarm_channels = online.changeAlarmChannels();
+    return r;
+}
+}  // namespace
+
+// ini/thesis_sensor_noise_change.ini's setting (plain online EM): seeds 1–20 of
+// amm-experiment gave σ_r ÷ truth 1.013 (0.972–1.029, 20 of 20 within ±15 %) and
+// s_V ÷ truth 1.09 (0.78–1.65) at the end; without learning the range, s_V ends
+// at ≈ 125×. Bounds, per seed of 3: σ_r within ±15 % of 5 m at the end and below
+// 3 m before the change; s_V below 3× its true 0.50 (the motion keeps the blame off).
+TEST(OnlineEm, LearnsTheRangeStdWithTheMotionNoise)
+{
+    for (uint64_t seed : {31, 32, 33})
+    {
+        const RangeRun r = runLearningRange(seed, em::EmConfig{});
+        std::printf("seed %lu: range std %.2f at step 90, %.2f at the end (true 2 then 5), s_V %.2f (true 0.50)\n",
+                    static_cast<unsigned long>(seed), r.range_std_steps.at(89), r.range_std, r.sV);
+        EXPECT_LT(r.range_std_steps.at(89), 3.0);
+        EXPECT_NEAR(r.range_std, 5.0, 0.15 * 5.0);
+        EXPECT_LT(r.sV, 3.0 * 0.50);
+    }
+}
+
+// With change detection the range std has CUSUMs of its own: the change at
+// step 100 raises an alarm on the range group within 20 steps (without them
+// the alarm came on a motion channel and s_V ended at 3.1× the truth, seeds
+// 1–20 of amm-experiment; with them 1.17×). Bounds, per seed of 3: an alarm
+// of the range group in steps 100–120; σ_r within ±15 % of 5 m and s_V below
+// 3× its true 0.50 at the end. False alarms happen (a median of 7 per seed in
+// amm-experiment, which is why the sensor-noise INI runs plain EM).
+TEST(ChangeDetection, ARangeChangeIsBlamedOnTheRange)
+{
+    em::EmConfig ec;
+    ec.change_detection = true;
+    ec.step_size = 1.5;
+    for (uint64_t seed : {41, 42, 43})
+    {
+        const RangeRun r = runLearningRange(seed, ec);
+        bool range_alarm = false;
+        std::printf("seed %lu: alarms (channel)", static_cast<unsigned long>(seed));
+        for (size_t k = 0; k < r.alarms.size(); ++k)
+        {
+            std::printf(" %zu (%d)", r.alarms[k], r.alarm_channels[k]);
+            range_alarm = range_alarm || (r.alarms[k] >= 100 && r.alarms[k] <= 120 && r.alarm_channels[k] == motion::kChannels);
+        }
+        std::printf("; range std %.2f at the end, s_V %.2f\n", r.range_std, r.sV);
+        EXPECT_TRUE(range_alarm) << "seed " << seed;
+        EXPECT_NEAR(r.range_std, 5.0, 0.15 * 5.0);
+        EXPECT_LT(r.sV, 3.0 * 0.50);
+    }
 }

@@ -1,6 +1,8 @@
 #include "amm/sensors/RangeSensors.h"
 
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 #include "amm/config/IniReader.h"
 #include "amm/core/Log.h"
@@ -140,6 +142,28 @@ bool BeaconRangeSensor::addLogLikelihood(const filter::ParticleView& view, doubl
     }
     ranges_.clear();
     return any;
+}
+
+void BeaconRangeSensor::setRangeStd(double std_m)
+{
+    if (!(std_m > 0) || !std::isfinite(std_m))
+        throw std::invalid_argument("BeaconRangeSensor::setRangeStd: " + std::to_string(std_m) + " is not > 0");
+    cfg_.range_std_m = std_m;
+}
+
+void BeaconRangeSensor::addSquaredResiduals(const std::vector<data::RangeMeasurement>& ranges, double x, double y,
+                                            double& sum_sq, size_t& count) const
+{
+    for (const auto& m : ranges)
+    {
+        const int bi = map_.indexOf(m.beacon_id);
+        if (bi < 0) continue;
+        const io::Beacon& b = map_.beacons[bi];
+        const double dx = x - b.x, dy = y - b.y;
+        const double e = m.range_m - std::sqrt(dx * dx + dy * dy + b.z * b.z);
+        sum_sq += e * e;
+        ++count;
+    }
 }
 
 RangeBearingSensor::RangeBearingSensor(io::BeaconMap map, RangeSensorConfig cfg) : map_(std::move(map)), cfg_(cfg)

@@ -124,6 +124,37 @@ TEST(BeaconRangeSensor, LikelihoodIsTheGaussianOfTheThreeDimensionalRange)
     EXPECT_NEAR(l2[0], -0.5 * 0.2 * 0.2 / 0.01, 1e-9);
 }
 
+TEST(BeaconRangeSensor, ResidualsAreTheThreeDimensionalRangesAndALearnedStdIsUsed)
+{
+    // What [em] learn_range_noise learns from: r − |(x, y, 0) − beacon| with the beacon's height.
+    io::BeaconMap m;
+    m.beacons.push_back({7, 3.0, 4.0, 12.0});  // 13 m from the origin
+    m.beacons.push_back({8, 0.0, 0.0, 0.0});
+    sensors::RangeSensorConfig rc;
+    rc.range_std_m = 0.5;
+    sensors::BeaconRangeSensor s(m, rc);
+    double ss = 1.0;  // added to, not overwritten
+    size_t n = 2;
+    s.addSquaredResiduals({{7, 13.2}, {8, 4.0}, {99, 1.0}}, 0.0, 3.0, ss, n);  // beacon 99 unknown: skipped
+    const double e7 = 13.2 - std::sqrt(9.0 + 1.0 + 144.0), e8 = 4.0 - 3.0;
+    EXPECT_NEAR(ss, 1.0 + e7 * e7 + e8 * e8, 1e-12);
+    EXPECT_EQ(n, 4u);
+    // A new std changes the likelihood from the next observation on.
+    s.setRangeStd(0.25);
+    EXPECT_EQ(s.rangeStd(), 0.25);
+    filter::ParticleSet ps;
+    ps.resize(1);
+    ps.set(0, {0, 0, 0});
+    const std::vector<double> logw(1, 0.0);
+    const std::vector<uint32_t> anc{0};
+    std::vector<double> ll(1, 0.0);
+    s.setObservation({{7, 13.2}}, 0);
+    ASSERT_TRUE(s.addLogLikelihood({ps, logw, anc, 1}, ll.data()));
+    EXPECT_NEAR(ll[0], -0.5 * 0.2 * 0.2 / 0.0625, 1e-12);
+    EXPECT_THROW(s.setRangeStd(0.0), std::invalid_argument);
+    EXPECT_THROW(s.setRangeStd(std::nan("")), std::invalid_argument);
+}
+
 TEST(BeaconRangeSensor, UnknownBeaconsAreCountedAndFarOutliersAreGatedWithAWarning)
 {
     sensors::BeaconRangeSensor s(fourBeacons(), rangeConfig(0.0));

@@ -27,13 +27,6 @@ namespace amm::sim
 {
 namespace
 {
-// Bounds of an int read from the INI: no value narrows (wraps) into one; the
-// field's own range is checked by validate().
-constexpr long long kIntMin = std::numeric_limits<int>::min(), kIntMax = std::numeric_limits<int>::max();
-}  // namespace
-
-namespace
-{
 using Scan = mrpt::obs::CObservation2DRangeScan;
 
 const char* recordedName(LaserWorldConfig::Recorded r)
@@ -116,7 +109,7 @@ void LaserWorldConfig::fromIni(config::IniReader& ini, const std::string& s)
         max_turn_rate_deg_s = ini.getDouble(s, "max_turn_rate_deg_s", max_turn_rate_deg_s);
         waypoint_radius_m = ini.getDouble(s, "waypoint_radius_m", waypoint_radius_m);
         sensor_label = ini.getString(s, "sensor_label", sensor_label);
-        rays = static_cast<int>(ini.getInt(s, "rays", rays, kIntMin, kIntMax));
+        rays = ini.getInt32(s, "rays", rays);
         aperture_deg = ini.getDouble(s, "aperture_deg", aperture_deg);
         max_range_m = ini.getDouble(s, "max_range_m", max_range_m);
         range_std_m = ini.getDouble(s, "range_std_m", range_std_m);
@@ -124,7 +117,7 @@ void LaserWorldConfig::fromIni(config::IniReader& ini, const std::string& s)
         sensor_y_m = ini.getDouble(s, "sensor_y_m", sensor_y_m);
         sensor_z_m = ini.getDouble(s, "sensor_z_m", sensor_z_m);
         sensor_yaw_deg = ini.getDouble(s, "sensor_yaw_deg", sensor_yaw_deg);
-        decimation = static_cast<int>(ini.getInt(s, "decimation", decimation, kIntMin, kIntMax));
+        decimation = ini.getInt32(s, "decimation", decimation);
         occupancy_threshold = ini.getDouble(s, "occupancy_threshold", occupancy_threshold);
         recorded_noise = ini.getEnum<Recorded>(s, "recorded_noise", recorded_noise,
                                                {{"mrpt_default", Recorded::MrptDefault}, {"true_initial", Recorded::TrueInitial}});

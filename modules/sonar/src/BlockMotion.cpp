@@ -10,13 +10,6 @@
 
 namespace amm::sonar
 {
-namespace
-{
-// Bounds of an int read from the INI: no value narrows (wraps) into one; the
-// field's own range is checked by validate().
-constexpr long long kIntMin = std::numeric_limits<int>::min(), kIntMax = std::numeric_limits<int>::max();
-}  // namespace
-
 void MatchParams::fromIni(config::IniReader& ini, const std::string& s)
 {
     // Assigned key by key, then validated: a rejected file leaves *this as it was.
@@ -26,7 +19,7 @@ void MatchParams::fromIni(config::IniReader& ini, const std::string& s)
         ini.claimSection(s);
         ratio = ini.getDouble(s, "ratio", ratio);
         ransac_threshold_m = ini.getDouble(s, "ransac_threshold_m", ransac_threshold_m);
-        min_inliers = static_cast<int>(ini.getInt(s, "min_inliers", min_inliers, kIntMin, kIntMax));
+        min_inliers = ini.getInt32(s, "min_inliers", min_inliers);
         validate(ini.name(), s, &ini);
     }
     catch (...)
@@ -57,7 +50,7 @@ void OverlapMotionConfig::fromIni(config::IniReader& ini, const std::string& s)
     try
     {
         ini.claimSection(s);
-        max_keypoints_per_block = static_cast<int>(ini.getInt(s, "max_keypoints_per_block", max_keypoints_per_block, kIntMin, kIntMax));
+        max_keypoints_per_block = ini.getInt32(s, "max_keypoints_per_block", max_keypoints_per_block);
         match.fromIni(ini, s);
         validate(ini.name(), s, &ini);
     }

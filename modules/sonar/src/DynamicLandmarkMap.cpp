@@ -9,13 +9,6 @@
 
 namespace amm::sonar
 {
-namespace
-{
-// Bounds of an int read from the INI: no value narrows (wraps) into one; the
-// field's own range is checked by validate().
-constexpr long long kIntMin = std::numeric_limits<int>::min(), kIntMax = std::numeric_limits<int>::max();
-}  // namespace
-
 void LandmarkConfig::fromIni(config::IniReader& ini, const std::string& s)
 {
     // Assigned key by key, then validated: a rejected file leaves *this as it was.
@@ -28,13 +21,13 @@ void LandmarkConfig::fromIni(config::IniReader& ini, const std::string& s)
         gate_m = ini.getDouble(s, "gate_m", gate_m);
         max_descriptor_distance = ini.getDouble(s, "max_descriptor_distance", max_descriptor_distance);
         outlier_weight = ini.getDouble(s, "outlier_weight", outlier_weight);
-        max_landmarks = static_cast<int>(ini.getInt(s, "max_landmarks", max_landmarks, kIntMin, kIntMax));
-        min_age_steps = static_cast<int>(ini.getInt(s, "min_age_steps", min_age_steps, kIntMin, kIntMax));
+        max_landmarks = ini.getInt32(s, "max_landmarks", max_landmarks);
+        min_age_steps = ini.getInt32(s, "min_age_steps", min_age_steps);
         same_point_m = ini.getDouble(s, "same_point_m", same_point_m);
         gate_sigma = ini.getDouble(s, "gate_sigma", gate_sigma);
         descriptor_scale = ini.getDouble(s, "descriptor_scale", descriptor_scale);
         association_margin = ini.getDouble(s, "association_margin", association_margin);
-        context_blocks = static_cast<int>(ini.getInt(s, "context_blocks", context_blocks, kIntMin, kIntMax));
+        context_blocks = ini.getInt32(s, "context_blocks", context_blocks);
         validate(ini.name(), s, &ini);
     }
     catch (...)

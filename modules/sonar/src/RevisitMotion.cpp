@@ -12,13 +12,6 @@
 
 namespace amm::sonar
 {
-namespace
-{
-// Bounds of an int read from the INI: no value narrows (wraps) into one; the
-// field's own range is checked by validate().
-constexpr long long kIntMin = std::numeric_limits<int>::min(), kIntMax = std::numeric_limits<int>::max();
-}  // namespace
-
 void RevisitConfig::fromIni(config::IniReader& ini, const std::string& s)
 {
     // Assigned key by key, then validated: a rejected file leaves *this as it was.
@@ -26,9 +19,9 @@ void RevisitConfig::fromIni(config::IniReader& ini, const std::string& s)
     try
     {
         ini.claimSection(s);
-        window_blocks = static_cast<int>(ini.getInt(s, "window_blocks", window_blocks, kIntMin, kIntMax));
-        window_stride_blocks = static_cast<int>(ini.getInt(s, "window_stride_blocks", window_stride_blocks, kIntMin, kIntMax));
-        max_keypoints_per_window = static_cast<int>(ini.getInt(s, "max_keypoints_per_window", max_keypoints_per_window, kIntMin, kIntMax));
+        window_blocks = ini.getInt32(s, "window_blocks", window_blocks);
+        window_stride_blocks = ini.getInt32(s, "window_stride_blocks", window_stride_blocks);
+        max_keypoints_per_window = ini.getInt32(s, "max_keypoints_per_window", max_keypoints_per_window);
         max_distance_m = ini.getDouble(s, "max_distance_m", max_distance_m);
         max_heading_difference_deg = ini.getDouble(s, "max_heading_difference_deg", max_heading_difference_deg);
         opposite_headings = ini.getBool(s, "opposite_headings", opposite_headings);

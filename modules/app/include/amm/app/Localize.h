@@ -45,6 +45,9 @@ struct RunTrace
     size_t sonar_keypoints = 0, sonar_matched = 0, sonar_landmarks = 0;
     /// With [MetricMap]: observations MRPT's maps weighed with.
     size_t map_observations = 0;
+    /// With [em] learn_range_noise (adaptive mode): the range std the filter
+    /// weighed step k with (empty otherwise).
+    std::vector<double> range_std;
 };
 
 enum class Mode

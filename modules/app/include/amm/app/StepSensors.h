@@ -54,6 +54,8 @@ class StepSensors
     size_t rejected() const;
     size_t unknownIds() const;
     const sonar::DynamicLandmarkMap* landmarks() const { return landmarks_ ? &*landmarks_ : nullptr; }
+    /// The beacon-range model (null when the map has no beacons).
+    sensors::BeaconRangeSensor* ranges() { return ranges_ ? &*ranges_ : nullptr; }
     /// Observations the metric maps weighed with (0 without [MetricMap]).
     size_t mapObservations() const { return metric_ ? metric_->counts().scored : 0; }
 

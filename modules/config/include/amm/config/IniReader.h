@@ -68,6 +68,13 @@ class IniReader
     long long getInt(const std::string& section, const std::string& key, long long def,
                      long long lo = std::numeric_limits<long long>::min(),
                      long long hi = std::numeric_limits<long long>::max());
+    /// An int key: bounded to int's range (or [lo, hi]) before it is narrowed,
+    /// so a huge value is an InputError naming the key, never a wrapped number.
+    int getInt32(const std::string& section, const std::string& key, int def,
+                 int lo = std::numeric_limits<int>::min(), int hi = std::numeric_limits<int>::max())
+    {
+        return static_cast<int>(getInt(section, key, def, lo, hi));
+    }
     bool getBool(const std::string& section, const std::string& key, bool def);
     std::string getString(const std::string& section, const std::string& key,
                           const std::string& def);

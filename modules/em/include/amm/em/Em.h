@@ -108,6 +108,15 @@ struct EmConfig
     size_t change_window = 10;
     /// After an alarm θ also jumps to the alternative with the largest CUSUM.
     bool change_jump = true;
+    /// Online: learn the range sensor's noise with the motion noise
+    /// (docs/em.md#learning-the-range-noise): at every update σ_r² is the mean
+    /// squared range residual of the smoothed poses over the window (the M-step
+    /// of the Gaussian range model; the poses carry the motion noise, the
+    /// residuals the sensor's), and the filter weighs with the new σ_r from the
+    /// next step on. Needs a beacon-range sensor with the Gaussian model.
+    bool learn_range_noise = false;
+    /// Lower bound of the learned range std [m] (> 0).
+    double range_std_min_m = 0.05;
 
     /// Reads [section] and validates it.
     void fromIni(config::IniReader& ini, const std::string& section = kSection);
@@ -149,6 +158,10 @@ class OnlineEm
     using Filter = filter::ParticleFilter<Motion>;
     using Noise = typename Motion::Noise;
     using Result = filter::SmootherResultOf<Motion>;
+    using State = typename Motion::State;
+    /// Adds to (sum_sq, count) the squared residuals of filter step t's range
+    /// measurements seen from pose x (what EmConfig::learn_range_noise learns from).
+    using RangeResiduals = std::function<void(size_t t, const State& x, double& sum_sq, size_t& count)>;
 
     /// Smoothing draws from the OnlineEm stream of `seed`.
     OnlineEm(EmConfig cfg, filter::BackwardSmootherConfig smoother, MStepOptions mstep, uint64_t seed)
@@ -157,6 +170,16 @@ class OnlineEm
         cfg_.validate();
         smoother_.validate();  // a bad smoother config is an InputError here, not skipped updates later
     }
+
+    /// With [em] learn_range_noise: the residuals of the range sensor and the
+    /// std it starts with. Call before the first step.
+    void learnRangeNoise(RangeResiduals residuals, double initial_std_m)
+    {
+        residuals_ = std::move(residuals);
+        range_std_ = initial_std_m;
+    }
+    /// The range std the filter should weigh with (the initial one until learned).
+    double rangeStd() const { return range_std_; }
 
     /// Call after every ParticleFilter::step; may change pf's noise.
     /// Returns true if an update ran.
@@ -210,6 +233,7 @@ class OnlineEm
             theta = next;
         }
         rep.window_first = window_.empty() ? first_recent : window_.front().step;
+        if (residuals_) updateRangeStd(sm, first_recent);
         pf.setNoise(theta);
         ++updates_;
         reports_.push_back(std::move(rep));
@@ -222,8 +246,11 @@ class OnlineEm
     size_t updates() const { return updates_; }
     /// Steps at which the change detector raised an alarm.
     const std::vector<size_t>& changeAlarms() const { return alarms_; }
+    /// For each alarm, the channel whose CUSUM raised it (motion::kChannels: the range std).
+    const std::vector<int>& changeAlarmChannels() const { return alarm_channels_; }
     /// The CUSUM statistics after the last step: [2L·c + 2(j−1)] toward s_c·κ^j,
-    /// [2L·c + 2(j−1) + 1] toward s_c/κ^j (L = change_levels).
+    /// [2L·c + 2(j−1) + 1] toward s_c/κ^j (L = change_levels); with
+    /// learnRangeNoise, then [2L·kChannels + …] the same for σ_r².
     const std::vector<double>& cusum() const { return cusum_; }
     /// log of the one-step predictive likelihood ratio p̂(y_t | y_1:t−1; θ')/p̂(y_t | y_1:t−1; θ) of the
     /// last record of `pf`'s history, from the filter's own particles:
@@ -282,17 +309,58 @@ class OnlineEm
     size_t failedUpdates() const { return failed_; }
 
    private:
+    /// log p̂(y_t | y_1:t−1) under σ_r²·f against σ_r², for each variance
+    /// factor f of `factors`, from the filter's weights at t (they contain the
+    /// range likelihood under σ_r): log Σ_i w_t^i · g'(y_t | x_t^i)/g(y_t | x_t^i),
+    /// log g'/g = −½ n log f − ½ Σe²·(1/f − 1)/σ_r² for n residuals e at x_t^i.
+    std::vector<double> rangeLogPredictiveRatios(const Filter& pf, const std::vector<double>& factors) const
+    {
+        std::vector<double> out(factors.size(), 0.0);
+        const auto& h = pf.history();
+        if (h.empty()) return out;
+        const auto& cur = h.back();
+        const size_t N = cur.logw.size();
+        std::vector<double> ss(N, 0.0);
+        std::vector<size_t> n(N, 0);
+        bool any = false;
+        for (size_t i = 0; i < N; ++i)
+        {
+            residuals_(pf.stepCount(), cur.particles.pose(i), ss[i], n[i]);
+            any = any || n[i] > 0;
+        }
+        if (!any) return out;
+        const double inv_var = 1.0 / (range_std_ * range_std_);
+        std::vector<double> terms(N);
+        for (size_t j = 0; j < factors.size(); ++j)
+        {
+            const double f = factors[j], lf = std::log(f);
+            double mx = -std::numeric_limits<double>::infinity();
+            for (size_t i = 0; i < N; ++i)
+            {
+                terms[i] = cur.logw[i] - 0.5 * static_cast<double>(n[i]) * lf - 0.5 * ss[i] * inv_var * (1.0 / f - 1.0);
+                mx = std::max(mx, terms[i]);
+            }
+            if (!std::isfinite(mx)) continue;
+            double sum = 0;
+            for (const double v : terms) sum += std::exp(v - mx);
+            out[j] = mx + std::log(sum);
+        }
+        return out;
+    }
+
     /// One step of the CUSUMs: per learned channel c, direction and level
-    /// j = 1..change_levels, θ with s_c·κ^j and s_c/κ^j against θ. When one
-    /// exceeds h: restart the window short and (change_jump) move θ to the
+    /// j = 1..change_levels, θ with s_c·κ^j and s_c/κ^j against θ (and with
+    /// learnRangeNoise σ_r²·κ^j and σ_r²/κ^j against σ_r²). When one exceeds h:
+    /// restart the window short and (change_jump) move θ or σ_r to the
     /// alternative whose CUSUM is the largest (the likeliest size of the change).
     void detectChange(Filter& pf)
     {
         const Noise theta = pf.noise();
         const size_t L = cfg_.change_levels;
-        if (cusum_.size() != 2 * motion::kChannels * L)
+        const size_t groups = motion::kChannels + (residuals_ ? 1 : 0);
+        if (cusum_.size() != 2 * groups * L)
         {
-            cusum_.assign(2 * motion::kChannels * L, 0.0);
+            cusum_.assign(2 * groups * L, 0.0);
             cusum_zero_.assign(cusum_.size(), pf.stepCount());
         }
         std::vector<Noise> alts;
@@ -306,8 +374,19 @@ class OnlineEm
                 index.push_back(2 * L * static_cast<size_t>(c) + i);
             }
         }
-        const std::vector<double> llr = logPredictiveRatios(pf, theta, alts);
-        for (size_t k = 0; k < alts.size(); ++k)
+        std::vector<double> llr = logPredictiveRatios(pf, theta, alts);
+        if (residuals_)
+        {
+            std::vector<double> factors;
+            for (size_t i = 0; i < 2 * L; ++i)
+            {
+                factors.push_back(level(i));
+                index.push_back(2 * L * motion::kChannels + i);
+            }
+            const std::vector<double> r = rangeLogPredictiveRatios(pf, factors);
+            llr.insert(llr.end(), r.begin(), r.end());
+        }
+        for (size_t k = 0; k < llr.size(); ++k)
         {
             double& C = cusum_[index[k]];
             C = std::max(0.0, C + llr[k]);
@@ -317,6 +396,7 @@ class OnlineEm
         if (*it <= cfg_.change_threshold) return;
         const size_t i = static_cast<size_t>(it - cusum_.begin());
         alarms_.push_back(pf.stepCount());
+        alarm_channels_.push_back(static_cast<int>(i / (2 * L)));
         // The change point: the last step at which the alarming CUSUM was 0.
         // The window keeps only steps after it.
         regime_start_ = cusum_zero_[i] + 1;
@@ -325,7 +405,14 @@ class OnlineEm
         window_cap_ = cfg_.change_window;
         while (!window_.empty() && (window_.size() > window_cap_ || window_.front().step < regime_start_))
             window_.pop_front();
-        if (cfg_.change_jump) pf.setNoise(scaled(theta, static_cast<int>(i / (2 * L)), level(i % (2 * L))));
+        if (cfg_.change_jump)
+        {
+            const size_t group = i / (2 * L);
+            if (group < static_cast<size_t>(motion::kChannels))
+                pf.setNoise(scaled(theta, static_cast<int>(group), level(i % (2 * L))));
+            else
+                range_std_ = std::max(cfg_.range_std_min_m, range_std_ * std::sqrt(level(i % (2 * L))));
+        }
         force_full_ = true;  // re-smooth the short window under the new θ now
     }
     /// Variance factor of alternative i (0..2L−1) of a channel: κ^(j) up for even i, κ^(−j) down for odd i.
@@ -340,7 +427,32 @@ class OnlineEm
     {
         size_t step = 0;  ///< the move into x_step
         std::vector<typename MStepData<Motion>::Sample> samples;
+        /// learn_range_noise: squared range residuals at x_step, summed over the trajectories.
+        double range_sum_sq = 0;
+        size_t range_count = 0;
     };
+
+    /// Range residuals at step s of every trajectory of a smoothing result.
+    void residualsAt(const Result& sm, size_t s, double& sum_sq, size_t& count) const
+    {
+        const size_t k = s - sm.t0;
+        for (const auto& tr : sm.trajectories) residuals_(s, tr.pose[k], sum_sq, count);
+    }
+
+    /// σ_r² = mean squared residual over the window and the recent smoothed steps.
+    void updateRangeStd(const Result& sm, size_t first_recent)
+    {
+        double ss = 0;
+        size_t n = 0;
+        for (const auto& w : window_)
+        {
+            ss += w.range_sum_sq;
+            n += w.range_count;
+        }
+        for (size_t s = std::max({committed_upto_ + 1, sm.t0 + 1, first_recent}); s <= sm.t1; ++s)
+            residualsAt(sm, s, ss, n);
+        if (n > 0) range_std_ = std::max(cfg_.range_std_min_m, std::sqrt(ss / static_cast<double>(n)));
+    }
 
     /// Smooths [t0, t1] under θ; false (counted warning) if the smoother fails.
     bool smoothLag(const Filter& pf, size_t t0, size_t t1, const Noise& theta, Result& out)
@@ -376,6 +488,7 @@ class OnlineEm
             StepSamples ss;
             ss.step = s;
             movesInto(sm, s, ss.samples);
+            if (residuals_) residualsAt(sm, s, ss.range_sum_sq, ss.range_count);
             window_.push_back(std::move(ss));
             committed_upto_ = s;
         }
@@ -407,6 +520,9 @@ class OnlineEm
     size_t regime_start_ = 0;         ///< first step after the last detected change
     bool force_full_ = false;
     std::vector<size_t> alarms_;
+    std::vector<int> alarm_channels_;
+    RangeResiduals residuals_;  ///< set by learnRangeNoise
+    double range_std_ = 0;
     std::vector<UpdateReport> reports_;  ///< last few only
     size_t updates_ = 0, failed_ = 0;
 };

@@ -73,6 +73,13 @@ class BeaconRangeSensor : public filter::SensorModel
     void setObservation(const std::vector<data::RangeMeasurement>& ranges, double stated_std_m);
     bool addLogLikelihood(const filter::ParticleView& view, double* loglik) override;
     const SensorCounts& counts() const { return counts_; }
+    /// The range std to weigh with from now on ([em] learn_range_noise); > 0.
+    void setRangeStd(double std_m);
+    double rangeStd() const { return cfg_.range_std_m; }
+    /// Adds to (sum_sq, count) the squared residuals r − |(x, y, 0) − beacon| of
+    /// `ranges` seen from (x, y); measurements to unknown beacons are skipped.
+    void addSquaredResiduals(const std::vector<data::RangeMeasurement>& ranges, double x, double y, double& sum_sq,
+                             size_t& count) const;
 
    private:
     /// Adds one range's log-likelihood; false (restored) if the gate rejects it.
