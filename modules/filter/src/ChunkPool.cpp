@@ -1,6 +1,8 @@
 #include "amm/filter/ChunkPool.h"
 
 #include <algorithm>
+#include <utility>
+#include <vector>
 
 #if defined(__x86_64__) || defined(__i386__)
 #include <immintrin.h>
@@ -46,21 +48,29 @@ void ChunkPool::drain()
     std::unique_lock<std::mutex> lock(m_);
     while (job_ && next_ < chunks_)
     {
-        const size_t c = next_++;
+        // A run of chunks per claim (a quarter of a thread's share): one lock
+        // per run instead of per chunk. Which thread runs a chunk never changes
+        // what the chunk computes.
+        const size_t grain = std::max<size_t>(1, chunks_ / (4 * threads()));
+        const size_t first = next_, last = std::min(chunks_, next_ + grain);
+        next_ = last;
         const auto* job = job_;
         lock.unlock();
-        std::exception_ptr err;
-        try
+        std::vector<std::pair<size_t, std::exception_ptr>> errs;
+        for (size_t c = first; c < last; ++c)
         {
-            (*job)(c);
-        }
-        catch (...)
-        {
-            err = std::current_exception();
+            try
+            {
+                (*job)(c);
+            }
+            catch (...)
+            {
+                errs.emplace_back(c, std::current_exception());
+            }
         }
         lock.lock();
-        if (err) errors_[c] = err;
-        if (finished_.fetch_add(1) + 1 == chunks_) done_.notify_all();
+        for (auto& [c, e] : errs) errors_[c] = e;
+        if (finished_.fetch_add(last - first) + (last - first) == chunks_) done_.notify_all();
     }
 }
 

@@ -19,7 +19,10 @@
 // than the call (measured: 2 threads no faster than 1 at N = 50 000). So an
 // idle worker, and the caller waiting for the last chunk, first spin on an
 // atomic counter for up to kSpin polls (≈ 0.1–0.3 ms) and only then block;
-// notifying a condition variable nobody waits on costs no system call.
+// notifying a condition variable nobody waits on costs no system call. Chunks
+// are claimed in runs (a quarter of a thread's share per claim), one lock per
+// run: with a lock per chunk a light pass over 50 000 particles took longer
+// on 2 threads than on 1 (24 against 16 µs; 13 µs with runs).
 #pragma once
 
 #include <algorithm>
