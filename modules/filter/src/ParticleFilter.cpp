@@ -10,34 +10,45 @@ namespace amm::filter
 {
 namespace
 {
-/// normaliseLogWeights (Resampling.h) in the pool's chunks: the maximum, the
-/// exponentials and the division per chunk, the sum as Σ_c (Σ_{i in c} w_i)
-/// in chunk order — the same for every thread count, and for one chunk the
-/// serial function's own sum.
-double normaliseInChunks(ChunkPool& pool, const std::vector<double>& logw, std::vector<double>& w,
-                         std::vector<double>& part)
+/// Normalises logw in the pool's chunks: w_i = exp(logw_i + add_i − m)/Σ, and
+/// logw_i ← logw_i + add_i − log Σ_j exp(logw_j + add_j) (the normalised log
+/// weights), in two passes given m ≥ max_i (logw_i + add_i) (three without:
+/// then m is found first). `add` may be null (nothing added). The sum is
+/// Σ_c (Σ_{i in c} ·) in chunk order: the same for every thread count, and for
+/// one chunk the serial sum. Returns the log-sum (−inf when every term is
+/// −inf; then w is uniform and logw unchanged).
+double normaliseInChunks(ChunkPool& pool, std::vector<double>& logw, const double* add, std::vector<double>& w,
+                         std::vector<double>& part, const double* known_max = nullptr)
 {
     const size_t N = logw.size();
     w.resize(N);
-    part.assign(ChunkPool::chunks(N), kNegInf);
-    pool.forChunks(N, [&](size_t c, size_t b, size_t e) {
-        double m = kNegInf;
-        for (size_t i = b; i < e; ++i)
-            if (logw[i] > m) m = logw[i];
-        part[c] = m;
-    });
-    double m = kNegInf;
-    for (const double x : part)
-        if (x > m) m = x;
+    double m = known_max ? *known_max : kNegInf;
+    if (!known_max)
+    {
+        part.assign(ChunkPool::chunks(N), kNegInf);
+        pool.forChunks(N, [&](size_t c, size_t b, size_t e) {
+            double mc = kNegInf;
+            for (size_t i = b; i < e; ++i)
+            {
+                const double l = add ? logw[i] + add[i] : logw[i];
+                if (l > mc) mc = l;
+            }
+            part[c] = mc;
+        });
+        for (const double x : part)
+            if (x > m) m = x;
+    }
     if (m == kNegInf)
     {
         std::fill(w.begin(), w.end(), 1.0 / static_cast<double>(N));
         return m;
     }
+    part.assign(ChunkPool::chunks(N), 0.0);
     pool.forChunks(N, [&](size_t c, size_t b, size_t e) {
         double s = 0;
         for (size_t i = b; i < e; ++i)
         {
+            if (add) logw[i] += add[i];
             w[i] = std::exp(logw[i] - m);
             s += w[i];
         }
@@ -45,10 +56,15 @@ double normaliseInChunks(ChunkPool& pool, const std::vector<double>& logw, std::
     });
     double s = 0;
     for (const double x : part) s += x;
+    const double lse = m + std::log(s);
     pool.forChunks(N, [&](size_t, size_t b, size_t e) {
-        for (size_t i = b; i < e; ++i) w[i] /= s;
+        for (size_t i = b; i < e; ++i)
+        {
+            w[i] /= s;
+            logw[i] -= lse;
+        }
     });
-    return m + std::log(s);
+    return lse;
 }
 }  // namespace
 
@@ -106,15 +122,11 @@ void FilterCore::weigh(const std::vector<SensorModel*>& sensors)
     // The predictive weights w_{t−1}·p/q (the proposal's importance ratio is
     // already in logw_), normalised for the sensors; their log-sum is kept for
     // the evidence, whose estimator is log Σ w_{t−1}·(p/q)·g. w_{t−1} is
-    // normalised (w_) and p/q is ratio_, so the sum takes no exponential.
-    std::vector<double> part(ChunkPool::chunks(N), 0.0);  // per-chunk partial results
-    pool_->forChunks(N, [&](size_t c, size_t b, size_t e) {
-        double s = 0;
-        for (size_t i = b; i < e; ++i) s += w_[i] * ratio_[i];
-        part[c] = s;
-    });
+    // normalised (w_) and p/q is ratio_, so the sum takes no exponential
+    // (its chunks' shares were summed in the sampling pass: pred_part_).
+    std::vector<double> part;  // per-chunk partial results
     double pred = 0;
-    for (const double x : part) pred += x;
+    for (const double x : pred_part_) pred += x;
     const double lsePred = pred > 0 ? std::log(pred) : kNegInf;
     const double shift = lsePred != kNegInf ? lsePred : 0.0;
     loglik_.resize(N);
@@ -131,6 +143,7 @@ void FilterCore::weigh(const std::vector<SensorModel*>& sensors)
         if (s && s->addLogLikelihood(view, loglik_.data())) any = true;
     stats_ = {};
     bool zero_likelihood = false;
+    double lse = kNegInf;
     if (any)
     {
         part.assign(ChunkPool::chunks(N), kNegInf);
@@ -154,17 +167,12 @@ void FilterCore::weigh(const std::vector<SensorModel*>& sensors)
             if (rejected_++ < 10)
                 log::warn("step " + std::to_string(t_) + ": every particle has zero likelihood; observation skipped");
         }
-        else
-            pool_->forChunks(N, [&](size_t, size_t b, size_t e) {
-                for (size_t i = b; i < e; ++i) logw_[i] += loglik_[i];
-            });
+        else  // add the log-likelihoods and normalise, the maximum known
+            lse = normaliseInChunks(*pool_, logw_, loglik_.data(), w_, part, &best);
     }
     // Normalise: log w_i − log Σ_j w_j; the log-sum is the log predictive
     // likelihood of this observation (relative to the normalised prediction).
-    const double lse = normaliseInChunks(*pool_, logw_, w_, part);
-    pool_->forChunks(N, [&](size_t, size_t b, size_t e) {
-        for (size_t i = b; i < e; ++i) logw_[i] -= lse;
-    });
+    if (!any || zero_likelihood) lse = normaliseInChunks(*pool_, logw_, nullptr, w_, part);
     if (!zero_likelihood && std::isfinite(lse) && std::isfinite(lsePred))
     {
         stats_.log_predictive = lsePred + lse;

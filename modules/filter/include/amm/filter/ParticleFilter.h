@@ -28,6 +28,7 @@
 // global generator) samples on the calling thread.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -101,9 +102,17 @@ class FilterCore
     void drawInitial();
     /// Adds the sensors' log-likelihoods to the weights and normalises; the
     /// log-sum is this step's log predictive likelihood (added to the evidence).
-    /// Needs w_ = the normalised weights before the motion step and ratio_ =
-    /// each particle's p/q from it (Motion::sample's `ratio`).
+    /// Needs pred_part_: the chunks' shares of Σ_i w_i·(p/q)_i, w_ the
+    /// normalised weights before the motion step, p/q each particle's from it
+    /// (Motion::sample's `ratio`; summed in the sampling pass).
     void weigh(const std::vector<SensorModel*>& sensors);
+    /// Chunk c's share Σ_{i in [b, e)} w_i·(p/q)_i of the predictive weights' sum.
+    void predictivePart(size_t c, size_t b, size_t e)
+    {
+        double s = 0;
+        for (size_t i = b; i < e; ++i) s += w_[i] * ratio_[i];
+        pred_part_[c] = s;
+    }
     /// Statistics of the current weights, then resampling if ESS/N < β.
     void summariseAndResample();
     motion::Proposal proposal(const std::array<double, motion::kChannels>& inflation) const;
@@ -125,7 +134,7 @@ class FilterCore
     ParticleSet particles_, scratch_;
     /// logw_: log weights; w_: the same normalised, linear (1/N after resampling);
     /// ratio_: p/q of this step's proposal per particle.
-    std::vector<double> logw_, loglik_, w_, ratio_;
+    std::vector<double> logw_, loglik_, w_, ratio_, pred_part_;
     std::vector<uint32_t> ancestors_;
     size_t t_ = 0;
     StepStats stats_;
@@ -164,14 +173,21 @@ class ParticleFilter : public FilterCore
         if (particles_.size() == 0) initialize();
         ++t_;
         const auto q = proposal(Motion::proposalInflation(cfg_.proposal_inflation_vw, cfg_.proposal_inflation_g));
-        ratio_.resize(particles_.size());
+        const size_t N = particles_.size();
+        ratio_.resize(N);
+        pred_part_.assign(ChunkPool::chunks(N), 0.0);
         if constexpr (ConcurrentSampling<Motion>::value)
-            pool_->forChunks(particles_.size(), [&](size_t c, size_t b, size_t e) {
+            pool_->forChunks(N, [&](size_t c, size_t b, size_t e) {
                 Motion::sample(particles_, u, noise_, q, motion_rngs_[c].rng, logw_.data(), b, e, ratio_.data());
+                predictivePart(c, b, e);
             });
         else
+        {
             Motion::sample(particles_, u, noise_, q, motion_rngs_[0].rng, logw_.data(), 0, static_cast<size_t>(-1),
                            ratio_.data());
+            for (size_t c = 0; c < pred_part_.size(); ++c)
+                predictivePart(c, c * ChunkPool::kChunk, std::min(N, (c + 1) * ChunkPool::kChunk));
+        }
         weigh(sensors);
         if (cfg_.keep_history) history_.push_back({particles_, logw_, ancestors_, u});
         summariseAndResample();
