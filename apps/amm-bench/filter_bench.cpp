@@ -68,6 +68,7 @@
 
 #include <unistd.h>
 
+#include "BenchCommon.h"
 #include "amm/filter/ParticleFilter.h"
 #include "amm/sensors/RangeSensors.h"
 #include "amm/sim/Simulator.h"
@@ -197,17 +198,6 @@ const MrptInputs& mrptInputs()
     return in;
 }
 
-mrpt::bayes::CParticleFilter makeMrptFilter()
-{
-    mrpt::bayes::CParticleFilter pf;
-    pf.m_options.PF_algorithm = mrpt::bayes::CParticleFilter::pfStandardProposal;
-    pf.m_options.resamplingMethod = mrpt::bayes::CParticleFilter::prSystematic;
-    pf.m_options.BETA = 0.5;
-    pf.m_options.adaptiveSampleSize = false;
-    pf.setMinLoggingLevel(mrpt::system::LVL_ERROR);
-    return pf;
-}
-
 void resetMrpt(mrpt::slam::CMonteCarloLocalization2D& pdf, size_t N)
 {
     pdf.options.metricMap = mrptInputs().map;
@@ -252,16 +242,6 @@ struct Ours
     }
 };
 
-void setCounters(benchmark::State& st, int64_t N, int64_t T)
-{
-    const double particle_steps = static_cast<double>(st.iterations()) * static_cast<double>(N * T);
-    // kIsRate|kInvert: CPU seconds per particle-step (printed with an SI prefix, e.g. "150ns").
-    st.counters["ns_per_particle_step"] =
-        benchmark::Counter(particle_steps, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
-    st.counters["N"] = static_cast<double>(N);
-    st.counters["steps"] = static_cast<double>(T);
-}
-
 // --------------------------------------------------------------- benchmarks
 void runOurs(benchmark::State& st, bool bootstrap)
 {
@@ -275,7 +255,7 @@ void runOurs(benchmark::State& st, bool bootstrap)
         st.ResumeTiming();
         for (int64_t k = 0; k < T; ++k) benchmark::DoNotOptimize(ours.step(static_cast<size_t>(k)));
     }
-    setCounters(st, N, T);
+    bench::setParticleStepCounters(st, N, T);
 }
 /// Ours with [filter]'s default proposal (the defensive mixture).
 void BM_FilterOurs(benchmark::State& st) { runOurs(st, false); }
@@ -294,7 +274,7 @@ void BM_FilterOursThreads(benchmark::State& st)
         st.ResumeTiming();
         for (int64_t k = 0; k < T; ++k) benchmark::DoNotOptimize(ours.step(static_cast<size_t>(k)));
     }
-    setCounters(st, N, T);
+    bench::setParticleStepCounters(st, N, T);
     st.counters["threads"] = static_cast<double>(threads);
 }
 
@@ -302,7 +282,7 @@ void BM_FilterMrpt(benchmark::State& st)
 {
     const int64_t N = st.range(0), T = st.range(1);
     const MrptInputs& in = mrptInputs();
-    const mrpt::bayes::CParticleFilter pf = makeMrptFilter();
+    const mrpt::bayes::CParticleFilter pf = bench::mrptStandardFilter();
     mrpt::slam::CMonteCarloLocalization2D pdf;
     mrpt::random::getRandomGenerator().randomize(1);
     for (auto _ : st)
@@ -313,7 +293,7 @@ void BM_FilterMrpt(benchmark::State& st)
         for (int64_t k = 0; k < T; ++k) pf.executeOn(pdf, &in.actions[static_cast<size_t>(k)], &in.frames[static_cast<size_t>(k)]);
         benchmark::ClobberMemory();
     }
-    setCounters(st, N, T);
+    bench::setParticleStepCounters(st, N, T);
 }
 
 void registerFilterBenchmarks()
@@ -372,7 +352,7 @@ SanityResult sanityMrpt(size_t N)
 {
     const sim::SimResult& w = world();
     const MrptInputs& in = mrptInputs();
-    const mrpt::bayes::CParticleFilter pf = makeMrptFilter();
+    const mrpt::bayes::CParticleFilter pf = bench::mrptStandardFilter();
     mrpt::slam::CMonteCarloLocalization2D pdf;
     mrpt::random::getRandomGenerator().randomize(11);
     resetMrpt(pdf, N);
@@ -448,7 +428,7 @@ int profileRun(const std::string& spec)
     else
     {
         const MrptInputs& in = mrptInputs();
-        const mrpt::bayes::CParticleFilter pf = makeMrptFilter();
+        const mrpt::bayes::CParticleFilter pf = bench::mrptStandardFilter();
         mrpt::slam::CMonteCarloLocalization2D pdf;
         resetMrpt(pdf, static_cast<size_t>(N));
         for (long long k = 0; k < T; ++k)

@@ -40,6 +40,7 @@
 #include <optional>
 #include <string>
 
+#include "BenchCommon.h"
 #include "amm/config/IniReader.h"
 #include "amm/filter/ParticleFilter.h"
 #include "amm/maps/MetricMap.h"
@@ -136,24 +137,6 @@ void resetMrpt(mrpt::slam::CMonteCarloLocalization2D& pdf, size_t N, uint64_t se
         std::shared_ptr<const mrpt::maps::CMultiMetricMap>(job().mrptMaps, &job().mrptMaps->mrpt()));
 }
 
-mrpt::bayes::CParticleFilter mrptFilter()
-{
-    mrpt::bayes::CParticleFilter pf;
-    pf.m_options.PF_algorithm = mrpt::bayes::CParticleFilter::pfStandardProposal;
-    pf.m_options.resamplingMethod = mrpt::bayes::CParticleFilter::prSystematic;
-    pf.m_options.BETA = 0.5;
-    pf.m_options.adaptiveSampleSize = false;
-    pf.setMinLoggingLevel(mrpt::system::LVL_ERROR);
-    return pf;
-}
-
-void counters(benchmark::State& st, int64_t N)
-{
-    const double ps = static_cast<double>(st.iterations()) * static_cast<double>(N * kSteps);
-    st.counters["ns_per_particle_step"] = benchmark::Counter(ps, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
-    st.counters["N"] = static_cast<double>(N);
-}
-
 void BM_LaserOurs(benchmark::State& st)
 {
     const int64_t N = st.range(0);
@@ -166,14 +149,14 @@ void BM_LaserOurs(benchmark::State& st)
         st.ResumeTiming();
         for (size_t k = 0; k < kSteps; ++k) ours->step(k);
     }
-    counters(st, N);
+    bench::setParticleStepCounters(st, N, static_cast<int64_t>(kSteps));
 }
 
 void BM_LaserMrpt(benchmark::State& st)
 {
     const int64_t N = st.range(0);
     const auto& j = job();
-    const auto pf = mrptFilter();
+    const auto pf = bench::mrptStandardFilter();
     mrpt::slam::CMonteCarloLocalization2D pdf;
     mrpt::random::getRandomGenerator().randomize(1);
     uint64_t seed = 1;
@@ -185,7 +168,7 @@ void BM_LaserMrpt(benchmark::State& st)
         for (size_t k = 0; k < kSteps; ++k) pf.executeOn(pdf, &j.actions[k], &j.frames[k]);
         benchmark::ClobberMemory();
     }
-    counters(st, N);
+    bench::setParticleStepCounters(st, N, static_cast<int64_t>(kSteps));
 }
 
 /// The floor: MRPT's likelihood at N poses spread around each step's truth.
@@ -212,7 +195,7 @@ void BM_LaserLikelihood(benchmark::State& st)
         }
         benchmark::DoNotOptimize(sum);
     }
-    counters(st, N);
+    bench::setParticleStepCounters(st, N, static_cast<int64_t>(kSteps));
 }
 
 bool registered = [] {
