@@ -5,8 +5,9 @@
 // number of threads: the filter draws each chunk's motion noise from the
 // chunk's own random stream (Stream::FilterMotion, index c), and every
 // reduction over particles is either per chunk then over the chunks in chunk
-// order (the weights' sum) or on one thread in particle order (ESS, estimate),
-// so the outputs are byte-identical for every thread count.
+// order (the weights' sums, the estimate, the ESS, systematic resampling) or
+// on one thread in particle order (the other resampling schemes), so the
+// outputs are byte-identical for every thread count.
 // With N ≤ kChunk there is one chunk, whose stream is the filter's single
 // motion stream of before chunking: small filters draw exactly what they drew.
 //

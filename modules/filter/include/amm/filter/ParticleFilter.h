@@ -20,10 +20,12 @@
 // chunks of ChunkPool::kChunk; chunk c draws its motion noise from its own
 // stream (Stream::FilterMotion, index c; chunk 0's is the stream the whole set
 // drew from before chunking, so N <= kChunk draws as it did), the chunks run
-// on the filter's threads; the weights' normalisation sums within each chunk
-// and then over the chunks in chunk order (one chunk: the serial sum), and the
-// estimate, ESS and resampling run on the calling thread in particle order:
-// the outputs do not depend on the number of threads. A motion
+// on the filter's threads; every sum over the particles (the predictive
+// weights', the normalisation's, the estimate's, the ESS's, the systematic
+// resampling's CDF) is taken within each chunk and then over the chunks in
+// chunk order (one chunk: the serial sum); multinomial, residual and stratified
+// resampling run on the calling thread in particle order: the outputs do not
+// depend on the number of threads. A motion
 // model without M::kConcurrentSampling = true (e.g. one that draws from MRPT's
 // global generator) samples on the calling thread.
 #pragma once
