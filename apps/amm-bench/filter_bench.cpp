@@ -145,8 +145,6 @@ const MatchedNoise& matchedNoise()
     return m;
 }
 
-mrpt::obs::CActionRobotMovement2D::TMotionModelOptions mrptMotionOptions() { return matchedNoise().options; }
-
 const MrptInputs& mrptInputs()
 {
     static const MrptInputs in = [] {
@@ -164,7 +162,7 @@ const MrptInputs& mrptInputs()
         }
         r.map->likelihoodOptions.rangeStd = kRangeStd_m;
 
-        const mrpt::obs::CActionRobotMovement2D::TMotionModelOptions mm = mrptMotionOptions();
+        const auto& mm = matchedNoise().options;
         for (size_t k = 0; k < w.dataset.steps.size(); ++k)
         {
             // The odometry MRPT reads is the command's own arc: what our filter is given.
@@ -243,10 +241,10 @@ struct Ours
 };
 
 // --------------------------------------------------------------- benchmarks
-void runOurs(benchmark::State& st, bool bootstrap)
+/// Runs ours with `cfg` on the benchmark's N (range 0) for `steps` (range 1) per iteration.
+void runOurs(benchmark::State& st, const filter::FilterConfig& cfg)
 {
     const int64_t N = st.range(0), T = st.range(1);
-    const filter::FilterConfig cfg = oursConfig(static_cast<size_t>(N), 1, bootstrap);
     Ours ours(cfg, 1);  // one filter, as in a run: its buffers and threads persist
     for (auto _ : st)
     {
@@ -258,23 +256,17 @@ void runOurs(benchmark::State& st, bool bootstrap)
     bench::setParticleStepCounters(st, N, T);
 }
 /// Ours with [filter]'s default proposal (the defensive mixture).
-void BM_FilterOurs(benchmark::State& st) { runOurs(st, false); }
+void BM_FilterOurs(benchmark::State& st) { runOurs(st, oursConfig(static_cast<size_t>(st.range(0)))); }
 /// Ours with the bootstrap proposal (proposal_mixture = 0), MRPT's pfStandardProposal.
-void BM_FilterOursBootstrap(benchmark::State& st) { runOurs(st, true); }
+void BM_FilterOursBootstrap(benchmark::State& st)
+{
+    runOurs(st, oursConfig(static_cast<size_t>(st.range(0)), 1, true));
+}
 
 void BM_FilterOursThreads(benchmark::State& st)
 {
-    const int64_t N = st.range(0), T = st.range(1);
     const size_t threads = static_cast<size_t>(st.range(2));
-    Ours ours(oursConfig(static_cast<size_t>(N), threads), 1);
-    for (auto _ : st)
-    {
-        st.PauseTiming();
-        ours.pf.initialize();
-        st.ResumeTiming();
-        for (int64_t k = 0; k < T; ++k) benchmark::DoNotOptimize(ours.step(static_cast<size_t>(k)));
-    }
-    bench::setParticleStepCounters(st, N, T);
+    runOurs(st, oursConfig(static_cast<size_t>(st.range(0)), threads));
     st.counters["threads"] = static_cast<double>(threads);
 }
 

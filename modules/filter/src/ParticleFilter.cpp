@@ -224,17 +224,9 @@ void FilterCore::summariseAndResample()
         // resampling; here they are reset explicitly.
         const double logw0 = -std::log(static_cast<double>(N)), w0 = 1.0 / static_cast<double>(N);
         pool_->forChunks(N, [&](size_t, size_t b, size_t e) {
-            for (size_t i = b; i < e; ++i)
-            {
-                logw_[i] = logw0;
-                w_[i] = w0;
-                const size_t j = ancestors_[i];
-                scratch_.x[i] = particles_.x[j];
-                scratch_.y[i] = particles_.y[j];
-                scratch_.yaw[i] = particles_.yaw[j];
-                scratch_.cos_yaw[i] = particles_.cos_yaw[j];
-                scratch_.sin_yaw[i] = particles_.sin_yaw[j];
-            }
+            std::fill(logw_.begin() + static_cast<long>(b), logw_.begin() + static_cast<long>(e), logw0);
+            std::fill(w_.begin() + static_cast<long>(b), w_.begin() + static_cast<long>(e), w0);
+            particles_.gather(ancestors_, scratch_, b, e);
         });
         std::swap(particles_, scratch_);
         stats_.resampled = true;

@@ -284,17 +284,12 @@ class OnlineEm
         for (size_t j = 0; j < alts.size(); ++j)
         {
             const typename Motion::Density pa(cur.u, alts[j]);
-            double mx = -std::numeric_limits<double>::infinity();
             for (size_t i = 0; i < N; ++i)
             {
                 terms[i] = std::isfinite(base[i]) ? base[i] + pa(x0[i], x1[i]) : base[i];
                 if (std::isnan(terms[i])) terms[i] = -std::numeric_limits<double>::infinity();
-                mx = std::max(mx, terms[i]);
             }
-            if (!std::isfinite(mx)) continue;
-            double sum = 0;
-            for (double v : terms) sum += std::exp(v - mx);
-            out[j] = mx + std::log(sum);
+            out[j] = logSumExpOrZero(terms);
         }
         return out;
     }
@@ -334,18 +329,23 @@ class OnlineEm
         for (size_t j = 0; j < factors.size(); ++j)
         {
             const double f = factors[j], lf = std::log(f);
-            double mx = -std::numeric_limits<double>::infinity();
             for (size_t i = 0; i < N; ++i)
-            {
                 terms[i] = cur.logw[i] - 0.5 * static_cast<double>(n[i]) * lf - 0.5 * ss[i] * inv_var * (1.0 / f - 1.0);
-                mx = std::max(mx, terms[i]);
-            }
-            if (!std::isfinite(mx)) continue;
-            double sum = 0;
-            for (const double v : terms) sum += std::exp(v - mx);
-            out[j] = mx + std::log(sum);
+            out[j] = logSumExpOrZero(terms);
         }
         return out;
+    }
+
+    /// log Σ exp(terms) (the CUSUMs' log predictive ratio); 0 when no term is
+    /// finite (that step says nothing: the CUSUM does not move).
+    static double logSumExpOrZero(const std::vector<double>& terms)
+    {
+        double mx = -std::numeric_limits<double>::infinity();
+        for (const double v : terms) mx = std::max(mx, v);
+        if (!std::isfinite(mx)) return 0.0;
+        double sum = 0;
+        for (const double v : terms) sum += std::exp(v - mx);
+        return mx + std::log(sum);
     }
 
     /// One step of the CUSUMs: per learned channel c, direction and level

@@ -30,7 +30,6 @@
 // global generator) samples on the calling thread.
 #pragma once
 
-#include <algorithm>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -187,8 +186,7 @@ class ParticleFilter : public FilterCore
         {
             Motion::sample(particles_, u, noise_, q, motion_rngs_[0].rng, logw_.data(), 0, static_cast<size_t>(-1),
                            ratio_.data());
-            for (size_t c = 0; c < pred_part_.size(); ++c)
-                predictivePart(c, c * ChunkPool::kChunk, std::min(N, (c + 1) * ChunkPool::kChunk));
+            pool_->forChunks(N, [&](size_t c, size_t b, size_t e) { predictivePart(c, b, e); });
         }
         weigh(sensors);
         if (cfg_.keep_history) history_.push_back({particles_, logw_, ancestors_, u});

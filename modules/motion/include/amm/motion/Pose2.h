@@ -75,7 +75,14 @@ struct PoseArray
     void gather(const std::vector<Index>& a, PoseArray& out) const
     {
         out.resize(a.size());
-        for (size_t i = 0; i < a.size(); ++i)
+        gather(a, out, 0, a.size());
+    }
+    /// out[i] = this[a[i]] for i in [begin, end) only (out already sized;
+    /// disjoint ranges may run at once).
+    template <class Index>
+    void gather(const std::vector<Index>& a, PoseArray& out, size_t begin, size_t end) const
+    {
+        for (size_t i = begin; i < end; ++i)
         {
             const size_t j = a[i];
             out.x[i] = x[j];

@@ -25,7 +25,7 @@ struct Proposal
 
 /// Moves the poses [begin, end) of `ps` (end = npos: to the last) with channel
 /// values m_c + sd_c·z_c, z drawn from the proposal, through
-/// move(pose, cos yaw, sin yaw, {values}) → Pose2; adds log p/q to logw[i]
+/// move(ps, i, {values}), which moves pose i in place; adds log p/q to logw[i]
 /// (when the proposal is not the model itself) and, when `ratio` is given, writes
 /// p/q itself to ratio[i] (1 for the model itself: the filter's predictive sum
 /// Σ w_i·(p/q)_i then needs no exponential); move() keeps the poses' cos/sin
