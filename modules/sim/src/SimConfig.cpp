@@ -37,6 +37,7 @@ const char* profileName(ControlProfile p)
         case ControlProfile::Constant: return "constant";
         case ControlProfile::Piecewise: return "piecewise";
         case ControlProfile::Sinusoidal: return "sinusoidal";
+        case ControlProfile::Survey: return "survey";
     }
     return "?";
 }
@@ -158,6 +159,9 @@ motion::VelocityControl ControlsConfig::at(int k, double dt) const
             u.v = v + amp_v * std::sin(2 * kPi * k / period_v);
             u.w = w + amp_w * std::sin(2 * kPi * k / period_w);
             break;
+        case ControlProfile::Survey:
+            if (!survey_path) throw std::logic_error("ControlsConfig: profile = survey without a plan (setSurvey)");
+            return survey_path->control(k, dt);
     }
     return u;
 }
@@ -254,7 +258,8 @@ void SimConfig::readControls(config::IniReader& ini)
     c.profile = ini.getEnum<ControlProfile>(kControls, "profile", c.profile,
                                             {{"constant", ControlProfile::Constant},
                                              {"piecewise", ControlProfile::Piecewise},
-                                             {"sinusoidal", ControlProfile::Sinusoidal}});
+                                             {"sinusoidal", ControlProfile::Sinusoidal},
+                                             {"survey", ControlProfile::Survey}});
     auto onlyFor = [&](const char* key, ControlProfile p) {
         if (c.profile != p && ini.has(kControls, key))
             ini.fail(kControls, key, ini.raw(kControls, key),
@@ -263,11 +268,16 @@ void SimConfig::readControls(config::IniReader& ini)
     };
     for (const char* k : {"amp_v", "amp_w", "period_v", "period_w"}) onlyFor(k, ControlProfile::Sinusoidal);
     onlyFor("segments", ControlProfile::Piecewise);
+    for (const char* k : {"survey_lines", "survey_line_length_m", "survey_spacing_m", "survey_turn_radius_m",
+                          "survey_passes", "survey_pass_offset_m", "survey_tie_lines"})
+        onlyFor(k, ControlProfile::Survey);
     if (c.profile == ControlProfile::Piecewise)
         for (const char* k : {"v", "w"})
             if (ini.has(kControls, k))
                 ini.fail(kControls, k, ini.raw(kControls, k),
                          "not used with profile = piecewise (give (v, w) in segments)");
+    if (c.profile == ControlProfile::Survey && ini.has(kControls, "w"))
+        ini.fail(kControls, "w", ini.raw(kControls, "w"), "not used with profile = survey (the line plan turns)");
     c.v = ini.getDouble(kControls, "v", c.v);
     c.w = ini.getDouble(kControls, "w", c.w);
     c.amp_v = ini.getDouble(kControls, "amp_v", c.amp_v);
@@ -298,6 +308,40 @@ void SimConfig::readControls(config::IniReader& ini)
             c.segments.push_back({static_cast<int>(s), list[i + 1], list[i + 2]});
         }
     }
+    if (c.profile == ControlProfile::Survey) readSurvey(ini);
+}
+
+void SimConfig::readSurvey(config::IniReader& ini)
+{
+    auto& p = controls.survey;
+    using config::Bounds;
+    p.v = ini.getDouble(kControls, "v", controls.v, Bounds::gt(0.0));
+    p.lines = ini.getInt32(kControls, "survey_lines", p.lines, 1, 1000);
+    p.line_length_m = ini.getDouble(kControls, "survey_line_length_m", p.line_length_m, Bounds::gt(0.0));
+    p.spacing_m = ini.getDouble(kControls, "survey_spacing_m", p.spacing_m, Bounds::gt(0.0));
+    p.turn_radius_m = ini.getDouble(kControls, "survey_turn_radius_m", p.turn_radius_m, Bounds::ge(0.0));
+    p.passes = ini.getInt32(kControls, "survey_passes", p.passes, 1, 100);
+    p.pass_offset_m = ini.getDouble(kControls, "survey_pass_offset_m", p.pass_offset_m);
+    p.tie_lines = ini.getInt32(kControls, "survey_tie_lines", p.tie_lines, 0, 100);
+    controls.v = p.v;
+    // One step may turn at most 90°, so each step's heading change is unambiguous.
+    const double min_r = p.v * dt * 2 / kPi;
+    if (p.radius() < min_r)
+        ini.fail(kControls, ini.has(kControls, "survey_turn_radius_m") ? "survey_turn_radius_m" : "survey_spacing_m",
+                 ini.raw(kControls, ini.has(kControls, "survey_turn_radius_m") ? "survey_turn_radius_m" : "survey_spacing_m"),
+                 "the turn radius must be >= 2·v·dt/π = " + config::formatDouble(min_r) + " m");
+    setSurvey();
+    const int need = controls.survey_path->steps(dt);
+    if (steps < need)
+        ini.fail(kSimulation, "steps", ini.raw(kSimulation, "steps"),
+                 "the survey plan of [controls] takes " + std::to_string(need) + " steps of dt = " +
+                     config::formatDouble(dt) + " s; give steps >= " + std::to_string(need));
+}
+
+void SimConfig::setSurvey()
+{
+    const motion::Pose2 start{initial_x, initial_y, initial_yaw_deg * kPi / 180};
+    controls.survey_path = std::make_shared<const SurveyPath>(controls.survey, start);
 }
 
 void SimConfig::validate() const
@@ -337,6 +381,13 @@ void SimConfig::validate() const
         bad("[controls] segments: the first segment must start at STEP 1");
     if (controls.profile == ControlProfile::Sinusoidal && (!(controls.period_v > 0) || !(controls.period_w > 0)))
         bad("[controls] period_v, period_w: must be > 0");
+    if (controls.profile == ControlProfile::Survey)
+    {
+        if (!controls.survey_path) bad("[controls] profile = survey: no plan (call setSurvey())");
+        if (steps < controls.survey_path->steps(dt))
+            bad("[simulation] steps = " + std::to_string(steps) + ": the survey plan takes " +
+                std::to_string(controls.survey_path->steps(dt)) + " steps");
+    }
 }
 
 void SimConfig::toIni(config::IniWriter& out) const
@@ -391,6 +442,19 @@ void SimConfig::toIni(config::IniWriter& out) const
             out.set(kControls, "amp_w", controls.amp_w);
             out.set(kControls, "period_w", controls.period_w);
             break;
+        case ControlProfile::Survey:
+        {
+            const auto& p = controls.survey;
+            out.set(kControls, "v", p.v);
+            out.set(kControls, "survey_lines", p.lines);
+            out.set(kControls, "survey_line_length_m", p.line_length_m);
+            out.set(kControls, "survey_spacing_m", p.spacing_m);
+            out.set(kControls, "survey_turn_radius_m", p.turn_radius_m);
+            out.set(kControls, "survey_passes", p.passes);
+            out.set(kControls, "survey_pass_offset_m", p.pass_offset_m);
+            out.set(kControls, "survey_tie_lines", p.tie_lines);
+            break;
+        }
     }
 }
 

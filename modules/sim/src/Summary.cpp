@@ -24,6 +24,23 @@ nlohmann::json summaryJson(const SimConfig& cfg, const SimResult& r, double wall
     json ch = json::array();
     for (const auto& c : cfg.changes) ch.push_back({{"key", c.key}, {"step", c.step}, {"change", c.text()}});
     j["changes"] = ch;
+    if (cfg.controls.profile == ControlProfile::Survey && cfg.controls.survey_path)
+    {
+        const auto& path = *cfg.controls.survey_path;
+        json lines = json::array();
+        for (const auto& l : path.lines())
+            lines.push_back({{"kind", l.kind == SurveyLine::Kind::Tie ? "tie" : "survey"},
+                             {"pass", l.pass},
+                             {"index", l.index},
+                             {"t_start", l.t_start},
+                             {"t_end", l.t_end},
+                             {"from", {l.from.x, l.from.y}},
+                             {"to", {l.to.x, l.to.y}}});
+        j["survey"] = {{"steps", path.steps(cfg.dt)},
+                       {"duration_s", path.duration()},
+                       {"pass_start_steps", path.passStartSteps(cfg.dt)},
+                       {"lines", lines}};
+    }
     j["outputs"] = {"simulation.rawlog", "ground_truth.tum", "map.ini", "true_params.csv", "config.ini"};
     j["wall_seconds"] = wall_seconds;
     j["versions"] = {{"mrpt", MRPT_version_str}, {"amm", projectVersion()}};

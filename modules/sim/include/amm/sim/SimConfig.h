@@ -13,11 +13,13 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "amm/motion/OdometryModel.h"
 #include "amm/motion/VelocityModel.h"
+#include "amm/sim/SurveyPlan.h"
 
 namespace amm::config
 {
@@ -68,7 +70,8 @@ enum class ControlProfile
 {
     Constant,    ///< v, w at every step
     Piecewise,   ///< segments = STEP v w STEP v w …: (v, w) from STEP on
-    Sinusoidal   ///< v_k = v + amp_v·sin(2πk/period_v), w_k = w + amp_w·sin(2πk/period_w)
+    Sinusoidal,  ///< v_k = v + amp_v·sin(2πk/period_v), w_k = w + amp_w·sin(2πk/period_w)
+    Survey       ///< a line plan (survey_* keys, amm/sim/SurveyPlan.h) from the initial pose
 };
 
 /// [controls]: the commanded velocities u_k.
@@ -85,6 +88,9 @@ struct ControlsConfig
     std::vector<Segment> segments;  ///< piecewise only; first step must be 1, steps increasing
     double amp_v = 0, amp_w = 0;         ///< sinusoidal amplitudes [m/s, rad/s]
     double period_v = 100, period_w = 100;  ///< sinusoidal periods [steps], > 0
+    SurveyPlan survey;                      ///< survey only (its v is `v`)
+    /// survey only: the plan flown from the initial pose (set by readControls / setSurvey).
+    std::shared_ptr<const SurveyPath> survey_path;
 
     /// Commanded (v, w) at step k (1-based); dt from the caller.
     motion::VelocityControl at(int k, double dt) const;
@@ -147,6 +153,10 @@ struct SimConfig
     void readSimulation(config::IniReader& ini);
     void readChanges(config::IniReader& ini);
     void readControls(config::IniReader& ini);
+    /// [controls] profile = survey: the survey_* keys (needs steps, dt and the initial pose).
+    void readSurvey(config::IniReader& ini);
+    /// Builds controls.survey_path from controls.survey and the initial pose.
+    void setSurvey();
     /// Checks a configuration built in code (fromIni already checks everything
     /// it reads): steps, dt, landmarks, noise, change steps and names, segments.
     /// Throws InputError naming `source` and the offending field.
