@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -203,6 +204,29 @@ TEST(SonarApps, ExperimentOnTheCircleLocalisesOnLandmarksAlone)
     EXPECT_EQ(j["change_step"], 200);
     EXPECT_LE(ad, 0.7 * dr);
     EXPECT_LE(m["oracle"]["rmse_xy"].get<double>(), 0.5 * dr);
+}
+
+TEST(SonarApps, SurveyExperimentDrawsTheMapAndCountsPairsBySide)
+{
+    // The shipped 200 % survey cut down to two short lines and the tie line.
+    const fs::path out = freshDir("exp_survey");
+    const Result r = run(kBin + "amm-experiment " + std::string(AMM_SOURCE_DIR) + "/ini/sonar_survey_200.ini --out " +
+                         out.string() +
+                         " --seeds 1 --seed 2 --set controls.survey_lines=2 --set controls.survey_passes=1"
+                         " --set controls.survey_line_length_m=45 --set simulation.steps=130"
+                         " --set sonar.dvl_changes=60,0.3,0.03 --set filter.particles=200");
+    ASSERT_EQ(r.code, 0) << r.err;
+    for (const char* f : {"map.png", "trajectory.png", "landmarks_adaptive.csv"})
+        EXPECT_TRUE(fs::exists(out / "seed_2" / f)) << f;
+    const auto seed = nlohmann::json::parse(read(out / "seed_2" / "summary.json"));
+    const auto& pairs = seed["modes"]["adaptive"]["sonar"]["pairs"];
+    // Two neighbouring lines: their overlap is seen from opposite sides.
+    EXPECT_GT(pairs["opposite_side"].get<size_t>(), 0u) << pairs.dump();
+    const auto j = nlohmann::json::parse(read(out / "summary.json"));
+    EXPECT_TRUE(j["ratio_to_dead_reckoning"]["adaptive"]["ratio"].contains("median")) << j.dump(1);
+    const auto csv = read(out / "seed_2" / "landmarks_adaptive.csv");
+    EXPECT_EQ(csv.rfind("x,y,var,created_step,observations\n", 0), 0u);
+    EXPECT_GT(std::count(csv.begin(), csv.end(), '\n'), 10);
 }
 
 TEST(SonarApps, DvlChangeCountsAsTheChangeStep)

@@ -11,6 +11,9 @@ SPEC is a JSON object whose "kind" picks the figure set:
       beacons: [[x, y], ...], title: str, out: {name: path},
       channels: ["V", "W"], coefficients: ["v", "w", "1"]  (optional; the odometry
       model of the laser world: X, Y, P and t, r, 1, with params_X/Y/P.png)
+      With side-scan landmarks also map.png: landmarks: csv (the adaptive
+      filter's map: x, y, created_step, observations), swath_m: float (ground
+      swath per side)
   "run"         amm-localize / amm-calibrate: trajectory.png (and error.png with truth)
       steps: csv, dead_reckoning: csv|null, beacons, title, out
   "em_trace"    amm-calibrate: em_trace.png (log-evidence and parameters per filter pass)
@@ -189,6 +192,45 @@ def trajectory_figure(estimates, dr, beacons, title, path):
     save(fig, path)
 
 
+def map_figure(runs, dr, landmarks, swath, title, path):
+    """True path with the seabed each side images (port blue, starboard orange:
+    darker where imaged more than once), dead reckoning, the adaptive estimate
+    and the adaptive filter's landmarks (filled: measured again after they were made)."""
+    from matplotlib.collections import PolyCollection
+    r = runs["adaptive"]
+    x, y, yaw = r["true_x"], r["true_y"], r["true_yaw"]
+    fig, ax = plt.subplots(figsize=(8, 8))
+    for side, color, label in ((1.0, "tab:blue", "port swath"), (-1.0, "tab:orange", "starboard swath")):
+        quads = []
+        for k in range(1, len(x)):
+            n0 = (-math.sin(yaw[k - 1]) * side, math.cos(yaw[k - 1]) * side)
+            n1 = (-math.sin(yaw[k]) * side, math.cos(yaw[k]) * side)
+            quads.append([(x[k - 1], y[k - 1]), (x[k], y[k]), (x[k] + swath * n1[0], y[k] + swath * n1[1]),
+                          (x[k - 1] + swath * n0[0], y[k - 1] + swath * n0[1])])
+        ax.add_collection(PolyCollection(quads, facecolors=color, edgecolors="none", alpha=0.06))
+        ax.plot([], [], "s", color=color, alpha=0.4, label=label)
+    ax.plot(x, y, color=COLORS["truth"], linewidth=1.3, label="truth")
+    if dr:
+        ax.plot(dr["est_x"], dr["est_y"], color=COLORS["dead reckoning"], linestyle="--", linewidth=0.9,
+                label="dead reckoning")
+    ax.plot(r["est_x"], r["est_y"], color=COLORS["adaptive"], linewidth=0.9, label="adaptive")
+    if landmarks and landmarks.get("x"):
+        seen = [i for i, o in enumerate(landmarks["observations"]) if o > 0]
+        once = [i for i, o in enumerate(landmarks["observations"]) if o == 0]
+        ax.plot([landmarks["x"][i] for i in once], [landmarks["y"][i] for i in once], ".", color="tab:purple",
+                markersize=2, alpha=0.5, label="landmarks (%d)" % len(once))
+        ax.plot([landmarks["x"][i] for i in seen], [landmarks["y"][i] for i in seen], "o", color="tab:red",
+                markersize=3, label="landmarks measured again (%d)" % len(seen))
+    ax.plot(x[:1], y[:1], "o", color="black", markersize=4, label="start")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.autoscale_view()
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title("Map - " + title)
+    ax.legend(fontsize=7, loc="best")
+    save(fig, path)
+
+
 def em_trace_figure(trace, best, a_min, title, path):
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     it = trace["iteration"]
@@ -287,6 +329,9 @@ def main():
                           out["params_%s.png" % ch])
         ess_figure(runs, change, title, out["weights.png"])
         trajectory_figure(runs, dr, spec.get("beacons"), title, out["trajectory.png"])
+        if "map.png" in out:
+            lm = read(spec["landmarks"]) if spec.get("landmarks") else None
+            map_figure(runs, dr, lm, spec.get("swath_m", 0), title, out["map.png"])
     elif kind == "run":
         r = read(spec["steps"])
         dr = read(spec["dead_reckoning"]) if spec.get("dead_reckoning") else None

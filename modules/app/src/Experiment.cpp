@@ -230,6 +230,14 @@ void plotSeed(const ProjectConfig& cfg, const sim::SimResult& sim, uint64_t seed
     spec["coefficients"] = {names.coefficient[0], names.coefficient[1], names.coefficient[2]};
     std::vector<std::string> pngs = {"error.png", "weights.png", "trajectory.png"};
     for (const auto& ch : channels) pngs.push_back("params_" + ch + ".png");
+    if (cfg.sonar_landmarks)
+    {
+        spec["landmarks"] = out.stagedPath(dir + "landmarks_adaptive.csv");
+        if (cfg.sonar)
+            spec["swath_m"] = std::sqrt(std::max(0.0, cfg.sonar->slant_range_m * cfg.sonar->slant_range_m -
+                                                          cfg.sonar->altitude_m * cfg.sonar->altitude_m));
+        pngs.push_back("map.png");
+    }
     runPlots(spec, pngs, dir, out);
 }
 
@@ -261,9 +269,17 @@ nlohmann::json runSeed(const ProjectConfig& cfg, const ExperimentOptions& opt, u
         js["modes"][mn] = errorJson(r, truth, afterFrom, T, mn, agg);
         js["modes"][mn]["wall_seconds"] = r.wall_seconds;
         js["modes"][mn]["log_evidence"] = r.log_evidence;
-        if (cfg.sonar_landmarks) js["modes"][mn]["sonar"] = sonarJson(r);
+        if (cfg.sonar_landmarks)
+        {
+            js["modes"][mn]["sonar"] = sonarJson(r);
+            auto& m = agg.metric[mn];
+            m["sonar_matched"].push_back(static_cast<double>(r.sonar_matched));
+            m["sonar_pairs_same_side"].push_back(static_cast<double>(r.sonar_pairs_same_side));
+            m["sonar_pairs_opposite_side"].push_back(static_cast<double>(r.sonar_pairs_opposite_side));
+        }
         agg.wall_per_step[mn].push_back(r.wall_seconds / static_cast<double>(T));
         out.write(dir + "steps_" + mn + ".csv", formatStepsCsv(r, truth, true));
+        if (cfg.sonar_landmarks && m == Mode::Adaptive) out.write(dir + "landmarks_adaptive.csv", formatLandmarksCsv(r));
         runs.emplace(m, std::move(r));
     }
     // The controls (the DVL's velocities on a sonar run) integrated from the
@@ -340,6 +356,7 @@ nlohmann::json runLaserSeed(const ProjectConfig& cfg, const ExperimentOptions& o
         js["modes"][mn]["log_evidence"] = r.log_evidence;
         agg.wall_per_step[mn].push_back(r.wall_seconds / static_cast<double>(T));
         out.write(dir + "steps_" + mn + ".csv", formatStepsCsv(r, truth, true));
+        if (cfg.sonar_landmarks && m == Mode::Adaptive) out.write(dir + "landmarks_adaptive.csv", formatLandmarksCsv(r));
         runs.emplace(m, std::move(r));
     }
     const RunTrace dr = odometryDeadReckoning(sim, start);
@@ -371,6 +388,23 @@ nlohmann::json runLaserSeed(const ProjectConfig& cfg, const ExperimentOptions& o
 }
 
 /// The top-level summary: medians and quartiles over the seeds.
+/// Per seed, each filter's RMSE over the mission ÷ dead reckoning's:
+/// ratio_to_dead_reckoning.<mode> {median, quartiles} and the seeds below 0.5.
+void deadReckoningRatios(const Aggregates& agg, nlohmann::json& j)
+{
+    const auto dr = agg.metric.find("dead_reckoning");
+    if (dr == agg.metric.end() || !dr->second.count("rmse_xy")) return;
+    const auto& base = dr->second.at("rmse_xy");
+    for (const auto& [mode, ms] : agg.metric)
+    {
+        if (mode == "dead_reckoning" || !ms.count("rmse_xy") || ms.at("rmse_xy").size() != base.size()) continue;
+        std::vector<double> ratio;
+        for (size_t i = 0; i < base.size(); ++i) ratio.push_back(ms.at("rmse_xy")[i] / base[i]);
+        const auto below = std::count_if(ratio.begin(), ratio.end(), [](double r) { return r < 0.5; });
+        j["ratio_to_dead_reckoning"][mode] = {{"ratio", stat(ratio)}, {"seeds_below_half", static_cast<size_t>(below)}};
+    }
+}
+
 nlohmann::json summaryJson(const ProjectConfig& cfg, const ExperimentOptions& opt, const Aggregates& agg)
 {
     const size_t T = static_cast<size_t>(cfg.sim.steps);
@@ -424,6 +458,7 @@ nlohmann::json summaryJson(const ProjectConfig& cfg, const ExperimentOptions& op
     }
     for (const auto& [mode, vals] : agg.wall_per_step)
         if (mode != "oracle") j["wall_seconds_per_step"][mode] = median(vals);
+    deadReckoningRatios(agg, j);
     return j;
 }
 }  // namespace

@@ -172,6 +172,9 @@ RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const RunM
         run.sonar_keypoints = lm->keypoints();
         run.sonar_matched = lm->matched();
         run.sonar_landmarks = lm->landmarks().size();
+        run.sonar_pairs_same_side = lm->pairs().same_side;
+        run.sonar_pairs_opposite_side = lm->pairs().opposite_side;
+        run.sonar_map = lm->landmarks();
     }
     run.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return run;
@@ -513,9 +516,21 @@ nlohmann::json laserSimSummary(const ProjectConfig& project, const sim::SimConfi
     return j;
 }
 
+std::string formatLandmarksCsv(const RunTrace& run)
+{
+    std::string s = "x,y,var,created_step,observations\n";
+    for (const auto& L : run.sonar_map)
+        s += config::formatDouble(L.x) + "," + config::formatDouble(L.y) + "," + config::formatDouble(L.var) + "," +
+             std::to_string(L.created_step) + "," + std::to_string(L.observations) + "\n";
+    return s;
+}
+
 nlohmann::json sonarJson(const RunTrace& run)
 {
-    return {{"keypoints", run.sonar_keypoints}, {"matched", run.sonar_matched}, {"landmarks", run.sonar_landmarks}};
+    return {{"keypoints", run.sonar_keypoints},
+            {"matched", run.sonar_matched},
+            {"landmarks", run.sonar_landmarks},
+            {"pairs", {{"same_side", run.sonar_pairs_same_side}, {"opposite_side", run.sonar_pairs_opposite_side}}}};
 }
 
 nlohmann::json sonarJson(const sonar::SonarSimStats& st)

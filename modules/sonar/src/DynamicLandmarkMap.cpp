@@ -28,6 +28,7 @@ void LandmarkConfig::fromIni(config::IniReader& ini, const std::string& s)
         descriptor_scale = ini.getDouble(s, "descriptor_scale", descriptor_scale);
         association_margin = ini.getDouble(s, "association_margin", association_margin);
         context_blocks = ini.getInt32(s, "context_blocks", context_blocks);
+        max_look_angle_deg = ini.getDouble(s, "max_look_angle_deg", max_look_angle_deg);
         validate(ini.name(), s, &ini);
     }
     catch (...)
@@ -51,6 +52,7 @@ void LandmarkConfig::validate(const std::string& where, const std::string& s, co
     check.range("max_landmarks", max_landmarks, 0, 100000000);
     check.range("min_age_steps", min_age_steps, 0, 100000000);
     check.range("context_blocks", context_blocks, 0, 10);
+    check.range("max_look_angle_deg", max_look_angle_deg, Bounds::closed(0, 180));
 }
 
 void LandmarkConfig::toIni(config::IniWriter& out, const std::string& s) const
@@ -67,6 +69,7 @@ void LandmarkConfig::toIni(config::IniWriter& out, const std::string& s) const
     out.set(s, "descriptor_scale", descriptor_scale);
     out.set(s, "association_margin", association_margin);
     out.set(s, "context_blocks", context_blocks);
+    out.set(s, "max_look_angle_deg", max_look_angle_deg);
 }
 
 const BlockFeatures& FeatureCache::get(const std::shared_ptr<mrpt::obs::CObservation>& obs)
@@ -265,9 +268,13 @@ void DynamicLandmarkMap::predict(const SeabedLandmark& kp, double t, const filte
     pr.Rxx = a2 * ct * ct + r2 * st * st;
     pr.Ryy = a2 * st * st + r2 * ct * ct;
     pr.Rxy = (a2 - r2) * ct * st;
+    // Port (y > 0) looks to the left of the heading, starboard to the right.
+    const double side = kp.y_m > 0 ? 1.0 : -1.0;
+    pr.look_x = -side * st;
+    pr.look_y = side * ct;
 }
 
-DynamicLandmarkMap::Association DynamicLandmarkMap::associate(const SeabedLandmark& kp, const Prediction& pr) const
+DynamicLandmarkMap::Association DynamicLandmarkMap::associate(const SeabedLandmark& kp, const Prediction& pr)
 {
     // Candidates: old landmarks near the prediction; young ones within
     // same_point_m (this pass) only stop the keypoint from being stored twice.
@@ -275,6 +282,7 @@ DynamicLandmarkMap::Association DynamicLandmarkMap::associate(const SeabedLandma
     std::vector<std::pair<double, int>> score;  // (association score, index)
     const size_t N = pr.zx.size();
     const double pre = cfg_.gate_m + 3 * std::sqrt(pr.qvar) + 1;
+    const double min_look_cos = std::cos(cfg_.max_look_angle_deg * kPi / 180) - 1e-12;
     for (size_t j = 0; j < map_.size(); ++j)
     {
         const auto& L = map_[j];
@@ -296,7 +304,13 @@ DynamicLandmarkMap::Association DynamicLandmarkMap::associate(const SeabedLandma
         }
         const double v = 0.5 * (L.pxx + L.pyy + pr.Rxx + pr.Ryy) + std::max(0.0, 0.5 * ((nxx - nx * nx) + (nyy - ny * ny)));
         if (g > cfg_.gate_m || g * g > cfg_.gate_sigma * cfg_.gate_sigma * v) continue;
-        const double dd = std::min(descDist(L.descriptor, kp.descriptor), descDist(L.descriptor, kp.descriptor_turned));
+        if (L.look_x * pr.look_x + L.look_y * pr.look_y < min_look_cos)
+        {
+            ++pairs_.opposite_side;
+            continue;
+        }
+        ++pairs_.same_side;
+        const double dd = descDist(L.descriptor, georeferenced(kp));
         as.candidates.push_back({dd, static_cast<int>(j)});
         if (dd >= cfg_.max_descriptor_distance) continue;
         const double sdd = dd / cfg_.descriptor_scale;
@@ -325,7 +339,8 @@ void DynamicLandmarkMap::createLandmark(const SeabedLandmark& kp, const Predicti
     L.x = pr.qx, L.y = pr.qy;
     L.pxx = pr.Rxx, L.pxy = pr.Rxy, L.pyy = pr.Ryy;
     L.var = 0.5 * (pr.Rxx + pr.Ryy);
-    L.descriptor = kp.descriptor;
+    L.descriptor = georeferenced(kp);
+    L.look_x = pr.look_x, L.look_y = pr.look_y;
     L.created_step = step_;
     map_.push_back(L);
     lx_.emplace_back(pr.zx.begin(), pr.zx.end());

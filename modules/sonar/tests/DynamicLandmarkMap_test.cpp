@@ -108,3 +108,68 @@ TEST(DynamicLandmarkMap, GeometryConsistentWithAnAccurateDvl)
 // reckoning, adaptive better than static after the DVL change) are checked end
 // to end on ini/sonar_circle.ini: tests/sonar_e2e_test.cpp,
 // SonarApps.ExperimentOnTheCircleMeetsTheTargets.
+
+namespace
+{
+/// A short survey from the line plan ([controls] profile = survey), the
+/// filter with the true DVL noise on the sonar landmarks alone.
+SidePairs surveyPairs(int lines, int passes, double max_look_angle_deg, size_t* matched)
+{
+    sim::SimConfig s;
+    s.true_motion = motion::VelocityNoise{};
+    s.true_motion.a[0] = {0.0, 0.0, 1e-3};
+    s.true_motion.a[1] = {0.0, 0.0, 1e-5};
+    s.true_motion.a[2] = {0.0, 0.0, 1e-8};
+    s.controls.profile = sim::ControlProfile::Survey;
+    s.controls.survey.lines = lines, s.controls.survey.passes = passes;
+    s.controls.survey.line_length_m = 60, s.controls.survey.spacing_m = 30.6;
+    s.setSurvey();
+    s.steps = s.controls.survey_path->steps(s.dt);
+    auto r = sim::simulate(s, 3);
+    SonarSimConfig sc;
+    addSonar(r, sc, 3);
+    filter::FilterConfig fc;
+    fc.particles = 100;
+    fc.init = filter::FilterConfig::Init::Gaussian;
+    fc.init_x_m = r.truth[0].x, fc.init_y_m = r.truth[0].y, fc.init_yaw_deg = 0;
+    fc.init_std_xy_m = 0.5, fc.init_std_yaw_deg = 0.5;
+    fc.keep_history = false;
+    filter::ParticleFilter<motion::VelocityModel> pf(fc, r.true_params[0], 3);
+    pf.initialize();
+    LandmarkConfig lc;
+    lc.max_look_angle_deg = max_look_angle_deg;
+    DynamicLandmarkMap lm(lc, std::make_shared<FeatureCache>(ProcessingParams{}));
+    const auto u = data::velocityControls(r.dataset);
+    for (int k = 1; k <= s.steps; ++k)
+    {
+        lm.setObservation(r.dataset.steps[k - 1].t, u[k - 1], r.dataset.steps[k - 1].other);
+        pf.step(u[k - 1], {&lm});
+    }
+    *matched = lm.matched();
+    return lm.pairs();
+}
+}  // namespace
+
+TEST(DynamicLandmarkMap, NeighbouringLinesAreOppositeSidesAndARepeatPassIsTheSameSide)
+{
+    // Two neighbouring lines flown in opposite directions share their overlap
+    // only from opposite sides: no same-side pair, nothing associated.
+    size_t matched = 0;
+    const SidePairs lawn = surveyPairs(2, 1, 60, &matched);
+    EXPECT_GT(lawn.opposite_side, 20u);
+    EXPECT_LT(lawn.same_side * 10, lawn.opposite_side) << lawn.same_side << " same-side pairs";
+    const size_t matched_lawn = matched;
+    // Without the side gate the same pairs are compared (and some associated).
+    const SidePairs any = surveyPairs(2, 1, 180, &matched);
+    EXPECT_EQ(any.opposite_side, 0u);
+    EXPECT_GT(any.same_side, 10u);
+    EXPECT_GE(matched, matched_lawn);
+    // One line flown twice in the same direction: the second pass sees the
+    // first one's landmarks from the same side (the turn back between the
+    // passes sees some of them from the other side).
+    const SidePairs rep = surveyPairs(1, 2, 60, &matched);
+    EXPECT_GT(rep.same_side, 20u) << rep.opposite_side << " opposite-side pairs";
+    std::printf("pairs (same, opposite): lawnmower %zu %zu, any side %zu %zu, repeat %zu %zu (matched %zu, %zu)\n",
+                lawn.same_side, lawn.opposite_side, any.same_side, any.opposite_side, rep.same_side,
+                rep.opposite_side, matched_lawn, matched);
+}

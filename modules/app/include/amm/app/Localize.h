@@ -43,6 +43,9 @@ struct RunTrace
     /// With [sonar_landmarks]: keypoints seen, keypoints associated with a
     /// stored landmark, landmarks in the map at the end.
     size_t sonar_keypoints = 0, sonar_matched = 0, sonar_landmarks = 0;
+    size_t sonar_pairs_same_side = 0, sonar_pairs_opposite_side = 0;  ///< keypoint-landmark pairs in the gate
+    /// The landmark map at the end (weighted means over the particles).
+    std::vector<sonar::Landmark> sonar_map;
     /// With [MetricMap]: observations MRPT's maps weighed with.
     size_t map_observations = 0;
     /// With [em] learn_range_noise (adaptive mode): the range std the filter
@@ -136,7 +139,10 @@ nlohmann::json versionsJson();
 nlohmann::json laserSimSummary(const ProjectConfig& project, const sim::SimConfig& cfg, const sim::SimResult& r,
                                const sim::LaserSimStats& st, const maps::MetricMap& map, double wall_seconds);
 
-/// summary.json's "sonar" of a run with [sonar_landmarks]: {keypoints, matched, landmarks}.
+/// landmarks.csv: x,y,var,created_step,observations of a run's side-scan landmark map.
+std::string formatLandmarksCsv(const RunTrace& run);
+/// summary.json's "sonar" of a run with [sonar_landmarks]: {keypoints, matched, landmarks,
+/// pairs {same_side, opposite_side}}.
 nlohmann::json sonarJson(const RunTrace& run);
 /// summary.json's "sonar" of a simulated mission: {blocks, pings, noise_lines, seabed_features}.
 nlohmann::json sonarJson(const sonar::SonarSimStats& st);

@@ -36,12 +36,23 @@
 // then each particle's landmark is updated: L_j^i += K ν_i, K = P_j S_j⁻¹,
 // P_j ← (I − K) P_j. A new landmark starts at L^i = z_i, P = R.
 //
+// Side-aware, georeferenced. A keypoint's look direction ℓ is the world
+// direction from the sonar to it (the mean sensor heading turned +90° for port,
+// −90° for starboard), and its descriptor is taken in the frame (across track
+// away from the sonar, along track = ℓ turned +90°): the upright descriptor
+// for starboard, the one of the image turned by 180° for port (the ground
+// image's port columns run towards nadir). Two views of a patch from the same
+// side then describe it in the same orientation whichever way each line was
+// flown; from opposite sides a rock's highlight and shadow swap and no
+// orientation matches, so a landmark is only a candidate for a keypoint whose
+// look direction is within max_look_angle_deg of the landmark's. pairs()
+// counts the keypoint-landmark pairs in the position gate by side.
+//
 // Association, position first. For landmark j the innovations' weighted
 // mean ν̄ and spread s² (trace/2) give the normalised distance
 // m² = |ν̄|²/v, v = tr(S_j)/2 + s²; candidates are landmarks at least
-// min_age_steps old with m < gate_sigma and |ν̄| < gate_m whose descriptor
-// (the nearer of the keypoint's upright and turned ones) is below
-// max_descriptor_distance. Each is scored m² + (d/descriptor_scale)² + log v
+// min_age_steps old with m < gate_sigma and |ν̄| < gate_m, seen from the same
+// side, whose georeferenced descriptor is below max_descriptor_distance. Each is scored m² + (d/descriptor_scale)² + log v
 // (a Gaussian in position and in descriptor distance); the best is taken
 // alone when every other seabed point (farther than same_point_m from it)
 // scores at least association_margin worse, otherwise all within the margin
@@ -100,6 +111,9 @@ struct LandmarkConfig
     double same_point_m = 1.0;
     /// C: blocks of context on each side of the block whose keypoints are used.
     int context_blocks = 1;
+    /// Largest angle between the look directions of a landmark and a keypoint
+    /// for them to be compared [deg]; 180 = compare views from any side.
+    double max_look_angle_deg = 60;
 
     /// Reads [section] and validates it.
     void fromIni(config::IniReader& ini, const std::string& section = kSection);
@@ -141,8 +155,15 @@ struct Landmark
     double x = 0, y = 0;
     double var = 0;  ///< tr(P)/2 [m²]
     double pxx = 0, pxy = 0, pyy = 0;  ///< P, shared by the particles [m²]
-    std::array<float, 128> descriptor{};
+    std::array<float, 128> descriptor{};  ///< georeferenced (see the file comment)
+    double look_x = 0, look_y = 0;        ///< look direction when it was made (unit)
     size_t created_step = 0, observations = 0;
+};
+
+/// Keypoint-landmark pairs in the position gate, by the side they were seen from.
+struct SidePairs
+{
+    size_t same_side = 0, opposite_side = 0;
 };
 
 /// The landmarks as a sensor model of the filter (filter::SensorModel): the
@@ -169,6 +190,12 @@ class DynamicLandmarkMap : public filter::SensorModel
     size_t keypoints() const { return keypoints_; }
     /// Keypoints associated with more than one landmark (soft association).
     size_t ambiguous() const { return ambiguous_; }
+    const SidePairs& pairs() const { return pairs_; }
+    /// The keypoint's descriptor in the georeferenced frame (port: turned by 180°).
+    static const std::array<float, 128>& georeferenced(const SeabedLandmark& kp)
+    {
+        return kp.y_m > 0 ? kp.descriptor_turned : kp.descriptor;
+    }
 
     /// What the map did with one keypoint, for tests and diagnostics.
     struct Event
@@ -193,6 +220,7 @@ class DynamicLandmarkMap : public filter::SensorModel
         std::vector<double> zx, zy;       ///< z_i per particle
         double qx = 0, qy = 0, qvar = 0;  ///< weighted mean and spread of z
         double Rxx = 0, Rxy = 0, Ryy = 0; ///< keypoint noise in the world frame
+        double look_x = 0, look_y = 0;    ///< look direction (unit, world)
     };
     /// The landmarks a keypoint is associated with (empty: none), its gate candidates, and
     /// whether a young landmark of this pass is at the same point.
@@ -212,7 +240,7 @@ class DynamicLandmarkMap : public filter::SensorModel
     /// The features of the middle block of the window, once C blocks follow it; null before.
     const BlockFeatures* windowFeatures();
     void predict(const SeabedLandmark& kp, double t, const filter::ParticleSet& ps, Prediction& pr) const;
-    Association associate(const SeabedLandmark& kp, const Prediction& pr) const;
+    Association associate(const SeabedLandmark& kp, const Prediction& pr);
     void createLandmark(const SeabedLandmark& kp, const Prediction& pr);
     /// Adds the robust mixture likelihood over the associated landmarks; false if it is zero everywhere.
     bool addMixtureLikelihood(const std::vector<int>& use, const Prediction& pr, double* loglik);
@@ -231,6 +259,7 @@ class DynamicLandmarkMap : public filter::SensorModel
     std::vector<double> lls_;    ///< per associated landmark, one particle's terms
     Prediction pred_;
     size_t step_ = 0, matched_ = 0, keypoints_ = 0, ambiguous_ = 0;
+    SidePairs pairs_;
     std::function<void(const Event&)> observer_;
 };
 
