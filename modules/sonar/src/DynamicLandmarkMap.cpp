@@ -304,13 +304,12 @@ DynamicLandmarkMap::Association DynamicLandmarkMap::associate(const SeabedLandma
         }
         const double v = 0.5 * (L.pxx + L.pyy + pr.Rxx + pr.Ryy) + std::max(0.0, 0.5 * ((nxx - nx * nx) + (nyy - ny * ny)));
         if (g > cfg_.gate_m || g * g > cfg_.gate_sigma * cfg_.gate_sigma * v) continue;
-        if (L.look_x * pr.look_x + L.look_y * pr.look_y < min_look_cos)
-        {
-            ++pairs_.opposite_side;
-            continue;
-        }
-        ++pairs_.same_side;
-        const double dd = descDist(L.descriptor, georeferenced(kp));
+        const double look_cos = L.look_x * pr.look_x + L.look_y * pr.look_y;
+        ++(look_cos >= 0 ? pairs_.same_side : pairs_.opposite_side);
+        if (look_cos < min_look_cos) continue;
+        // From the opposite side (allowed by max_look_angle_deg > 90) a flat
+        // patch is seen turned by 180° in the frame away from the sonar.
+        const double dd = descDist(L.descriptor, look_cos >= 0 ? georeferenced(kp) : otherSide(kp));
         as.candidates.push_back({dd, static_cast<int>(j)});
         if (dd >= cfg_.max_descriptor_distance) continue;
         const double sdd = dd / cfg_.descriptor_scale;

@@ -161,8 +161,7 @@ TEST(DynamicLandmarkMap, NeighbouringLinesAreOppositeSidesAndARepeatPassIsTheSam
     const size_t matched_lawn = matched;
     // Without the side gate the same pairs are compared (and some associated).
     const SidePairs any = surveyPairs(2, 1, 180, &matched);
-    EXPECT_EQ(any.opposite_side, 0u);
-    EXPECT_GT(any.same_side, 10u);
+    EXPECT_GT(any.opposite_side, 20u);
     EXPECT_GE(matched, matched_lawn);
     // One line flown twice in the same direction: the second pass sees the
     // first one's landmarks from the same side (the turn back between the

@@ -196,6 +196,11 @@ class DynamicLandmarkMap : public filter::SensorModel
     {
         return kp.y_m > 0 ? kp.descriptor_turned : kp.descriptor;
     }
+    /// The other one: the keypoint as a view from the opposite side would describe it.
+    static const std::array<float, 128>& otherSide(const SeabedLandmark& kp)
+    {
+        return kp.y_m > 0 ? kp.descriptor : kp.descriptor_turned;
+    }
 
     /// What the map did with one keypoint, for tests and diagnostics.
     struct Event
