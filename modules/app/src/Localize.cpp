@@ -176,6 +176,11 @@ RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const RunM
         run.sonar_pairs_opposite_side = lm->pairs().opposite_side;
         run.sonar_map = lm->landmarks();
     }
+    if (const auto* rv = sensors.revisits())
+    {
+        run.sonar_revisit_windows = rv->windows();
+        run.sonar_revisit_fits = rv->fits();
+    }
     run.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return run;
 }
@@ -530,7 +535,8 @@ nlohmann::json sonarJson(const RunTrace& run)
     return {{"keypoints", run.sonar_keypoints},
             {"matched", run.sonar_matched},
             {"landmarks", run.sonar_landmarks},
-            {"pairs", {{"same_side", run.sonar_pairs_same_side}, {"opposite_side", run.sonar_pairs_opposite_side}}}};
+            {"pairs", {{"same_side", run.sonar_pairs_same_side}, {"opposite_side", run.sonar_pairs_opposite_side}}},
+            {"revisit", {{"windows", run.sonar_revisit_windows}, {"fits", run.sonar_revisit_fits}}}};
 }
 
 nlohmann::json sonarJson(const sonar::SonarSimStats& st)

@@ -98,6 +98,11 @@ StepSensors::StepSensors(const ProjectConfig& cfg, const RunMaps& maps, std::sha
     if (cfg.sonar_landmarks)
     {
         if (!features) features = std::make_shared<sonar::FeatureCache>(cfg.sonar_processing);
+        if (cfg.sonar_landmarks->revisit_fits)
+        {
+            revisits_.emplace(*cfg.sonar_landmarks, cfg.sonar_revisit, features);
+            all_.push_back(&*revisits_);
+        }
         landmarks_.emplace(*cfg.sonar_landmarks, std::move(features));
         all_.push_back(&*landmarks_);
     }
@@ -114,6 +119,7 @@ const std::vector<filter::SensorModel*>& StepSensors::bind(const data::Step& s)
         // ([sonar_landmarks] needs [motion] model = velocity: ProjectConfig.cpp).
         const auto* u = std::get_if<motion::VelocityControl>(&s.u);
         landmarks_->setObservation(s.t, u ? *u : motion::VelocityControl{}, s.other);
+        if (revisits_) revisits_->setObservation(s.t, u ? *u : motion::VelocityControl{}, s.other);
     }
     return all_;
 }

@@ -29,6 +29,10 @@ void LandmarkConfig::fromIni(config::IniReader& ini, const std::string& s)
         association_margin = ini.getDouble(s, "association_margin", association_margin);
         context_blocks = ini.getInt32(s, "context_blocks", context_blocks);
         max_look_angle_deg = ini.getDouble(s, "max_look_angle_deg", max_look_angle_deg);
+        revisit_fits = ini.getBool(s, "revisit_fits", revisit_fits);
+        revisit_std_m = ini.getDouble(s, "revisit_std_m", revisit_std_m);
+        revisit_std_deg = ini.getDouble(s, "revisit_std_deg", revisit_std_deg);
+        revisit_max_fits = ini.getInt32(s, "revisit_max_fits", revisit_max_fits);
         validate(ini.name(), s, &ini);
     }
     catch (...)
@@ -53,6 +57,9 @@ void LandmarkConfig::validate(const std::string& where, const std::string& s, co
     check.range("min_age_steps", min_age_steps, 0, 100000000);
     check.range("context_blocks", context_blocks, 0, 10);
     check.range("max_look_angle_deg", max_look_angle_deg, Bounds::closed(0, 180));
+    check.range("revisit_std_m", revisit_std_m, Bounds::gt(0));
+    check.range("revisit_std_deg", revisit_std_deg, Bounds::gt(0));
+    check.range("revisit_max_fits", revisit_max_fits, 1, 1000);
 }
 
 void LandmarkConfig::toIni(config::IniWriter& out, const std::string& s) const
@@ -70,6 +77,10 @@ void LandmarkConfig::toIni(config::IniWriter& out, const std::string& s) const
     out.set(s, "association_margin", association_margin);
     out.set(s, "context_blocks", context_blocks);
     out.set(s, "max_look_angle_deg", max_look_angle_deg);
+    out.set(s, "revisit_fits", revisit_fits);
+    out.set(s, "revisit_std_m", revisit_std_m);
+    out.set(s, "revisit_std_deg", revisit_std_deg);
+    out.set(s, "revisit_max_fits", revisit_max_fits);
 }
 
 const BlockFeatures& FeatureCache::get(const std::shared_ptr<mrpt::obs::CObservation>& obs)

@@ -44,6 +44,7 @@ struct RunTrace
     /// stored landmark, landmarks in the map at the end.
     size_t sonar_keypoints = 0, sonar_matched = 0, sonar_landmarks = 0;
     size_t sonar_pairs_same_side = 0, sonar_pairs_opposite_side = 0;  ///< keypoint-landmark pairs in the gate
+    size_t sonar_revisit_windows = 0, sonar_revisit_fits = 0;  ///< [sonar_landmarks] revisit_fits
     /// The landmark map at the end (weighted means over the particles).
     std::vector<sonar::Landmark> sonar_map;
     /// With [MetricMap]: observations MRPT's maps weighed with.

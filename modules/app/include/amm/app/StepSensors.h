@@ -16,6 +16,7 @@
 #include "amm/sensors/MetricMapSensor.h"
 #include "amm/sensors/RangeSensors.h"
 #include "amm/sonar/DynamicLandmarkMap.h"
+#include "amm/sonar/RevisitSensor.h"
 
 namespace amm::app
 {
@@ -54,6 +55,8 @@ class StepSensors
     size_t rejected() const;
     size_t unknownIds() const;
     const sonar::DynamicLandmarkMap* landmarks() const { return landmarks_ ? &*landmarks_ : nullptr; }
+    /// The revisit fits ([sonar_landmarks] revisit_fits; null without).
+    const sonar::RevisitSensor* revisits() const { return revisits_ ? &*revisits_ : nullptr; }
     /// The beacon-range model (null when the map has no beacons).
     sensors::BeaconRangeSensor* ranges() { return ranges_ ? &*ranges_ : nullptr; }
     /// Observations the metric maps weighed with (0 without [MetricMap]).
@@ -63,6 +66,7 @@ class StepSensors
     std::optional<sensors::BeaconRangeSensor> ranges_;
     std::optional<sensors::RangeBearingSensor> bearings_;
     std::optional<sonar::DynamicLandmarkMap> landmarks_;
+    std::optional<sonar::RevisitSensor> revisits_;
     std::optional<sensors::MetricMapSensor> metric_;
     std::vector<filter::SensorModel*> all_;
 };

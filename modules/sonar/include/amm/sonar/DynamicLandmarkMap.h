@@ -114,6 +114,12 @@ struct LandmarkConfig
     /// Largest angle between the look directions of a landmark and a keypoint
     /// for them to be compared [deg]; 180 = compare views from any side.
     double max_look_angle_deg = 60;
+    /// Revisits in the filter (RevisitSensor.h): windows of [sonar_revisit]
+    /// fitted against earlier ones weigh the particles.
+    bool revisit_fits = false;
+    double revisit_std_m = 0.5;    ///< σ_t of a fit's translation [m], > 0
+    double revisit_std_deg = 1.5;  ///< σ_θ of its heading [deg], > 0
+    int revisit_max_fits = 5;      ///< earlier windows fitted per new window, ≥ 1
 
     /// Reads [section] and validates it.
     void fromIni(config::IniReader& ini, const std::string& section = kSection);
@@ -143,10 +149,21 @@ class FeatureCache
     const BlockFeatures& get(const std::vector<std::shared_ptr<mrpt::obs::CObservation>>& window, size_t middle);
     size_t blocks() const { return cache_.size(); }
     const ProcessingParams& params() const { return params_; }
+    /// Whole windows of RevisitSensor, keyed by their first block: null if not stored yet.
+    const BlockFeatures* window(const mrpt::obs::CObservation* first) const
+    {
+        const auto it = windows_.find(first);
+        return it == windows_.end() ? nullptr : &it->second.second;
+    }
+    const BlockFeatures& storeWindow(const std::shared_ptr<mrpt::obs::CObservation>& first, BlockFeatures f)
+    {
+        return windows_.emplace(first.get(), std::make_pair(first, std::move(f))).first->second.second;
+    }
 
    private:
+    using Cache = std::map<const mrpt::obs::CObservation*, std::pair<std::shared_ptr<mrpt::obs::CObservation>, BlockFeatures>>;
     ProcessingParams params_;
-    std::map<const mrpt::obs::CObservation*, std::pair<std::shared_ptr<mrpt::obs::CObservation>, BlockFeatures>> cache_;
+    Cache cache_, windows_;
 };
 
 /// A landmark as the map reports it: the weighted mean over the particles.
