@@ -660,3 +660,58 @@ TEST(ChangeDetection, ARangeChangeIsBlamedOnTheRange)
         EXPECT_LT(r.sV, 3.0 * 0.50);
     }
 }
+
+namespace
+{
+/// The thesis world with the beacons seen only in steps 1–`seen`; θ after every step.
+std::vector<VelocityNoise> blindAfter(size_t seen, size_t min_observed, size_t* uninformed)
+{
+    const sim::SimResult s = sim::simulate(thesisWorld(0.05), 7);
+    filter::FilterConfig fc;
+    VelocityNoise start = sim::SimConfig::defaultTrueMotion();
+    filter::ParticleFilter<VelocityModel> pf(fc, start, 7);
+    pf.initialize();
+    em::EmConfig ec;
+    ec.min_observed_steps = min_observed;
+    em::OnlineEm<VelocityModel> online(ec, {}, {}, 7);
+    sensors::BeaconRangeSensor ranges(s.map, sensors::RangeSensorConfig{});
+    std::vector<VelocityNoise> theta;
+    for (size_t k = 0; k < 200; ++k)
+    {
+        const data::Step& st = s.dataset.steps[k];
+        ranges.setObservation(st.ranges, st.range_std_m);
+        std::vector<filter::SensorModel*> sensors;
+        if (k < seen) sensors.push_back(&ranges);
+        pf.step(data::controlOf<motion::VelocityControl>(st, k, s.dataset.source), sensors);
+        online.afterStep(pf);
+        theta.push_back(pf.noise());
+    }
+    *uninformed = online.uninformedUpdates();
+    return theta;
+}
+}  // namespace
+
+// A window that observed nothing says nothing about the motion noise: with
+// [em] min_observed_steps the online update leaves θ exactly as it was once
+// the last observed step has left the window (window 60 + lag 10), and only
+// then. Without it, Monte-Carlo EM keeps moving θ on the unobserved steps
+// (the drift of the sonar missions between revisits).
+TEST(OnlineEm, AWindowWithoutObservationsLeavesTheNoiseUnchanged)
+{
+    const size_t seen = 80, span = em::EmConfig{}.window + em::EmConfig{}.lag;
+    size_t uninformed = 0;
+    const auto guarded = blindAfter(seen, 5, &uninformed);
+    EXPECT_GT(uninformed, 50u);
+    // Still learning while the window holds observed steps ...
+    EXPECT_FALSE(guarded[seen - 1] == guarded[40]);
+    // ... frozen once it holds fewer than 5.
+    const size_t frozen = seen + span - 5;
+    for (size_t k = frozen; k < guarded.size(); ++k) ASSERT_TRUE(guarded[k] == guarded[frozen]) << "step " << k + 1;
+    size_t none = 0;
+    const auto plain = blindAfter(seen, 0, &none);
+    EXPECT_EQ(none, 0u);
+    EXPECT_FALSE(plain.back() == plain[frozen]) << "without the condition θ should keep moving";
+    const double s0 = guarded[frozen].variance(VelocityModel::V, kOp);
+    std::printf("s_V at step %zu: %.3f; at step 200 %.3f with the condition, %.3f without\n", frozen + 1, s0,
+                guarded.back().variance(VelocityModel::V, kOp), plain.back().variance(VelocityModel::V, kOp));
+}

@@ -173,6 +173,7 @@ void FilterCore::weigh(const std::vector<SensorModel*>& sensors)
     // Normalise: log w_i − log Σ_j w_j; the log-sum is the log predictive
     // likelihood of this observation (relative to the normalised prediction).
     if (!any || zero_likelihood) lse = normaliseInChunks(*pool_, logw_, nullptr, w_, part);
+    stats_.observed = any && !zero_likelihood;
     if (!zero_likelihood && std::isfinite(lse) && std::isfinite(lsePred))
     {
         stats_.log_predictive = lsePred + lse;

@@ -80,6 +80,11 @@ struct EmConfig
     size_t start_step = 20;
     /// Online: committed steps needed before the first M-step.
     size_t min_steps = 10;
+    /// Online: steps of the window at which some sensor weighed the particles
+    /// needed for an M-step; with fewer the window says nothing about the
+    /// noise and θ is left as it is (0 = no such condition). Sparse sensors
+    /// (sonar landmarks between revisits) otherwise let Monte-Carlo EM drift.
+    size_t min_observed_steps = 0;
 
     /// Batch: maximum EM iterations and the stopping rule on the per-step
     /// log-evidence change.
@@ -186,6 +191,8 @@ class OnlineEm
     bool afterStep(Filter& pf)
     {
         const size_t t = pf.stepCount();
+        if (!pf.history().empty()) observed_.push_back(pf.history().back().observed);
+        while (observed_.size() > window_cap_ + cfg_.lag) observed_.pop_front();
         pf.trimHistory((cfg_.resmooth_every ? std::max(cfg_.lag, cfg_.window) : cfg_.lag) + 1);
         if (cfg_.change_detection && t >= cfg_.start_step) detectChange(pf);
         if (window_cap_ < cfg_.window) ++window_cap_;  // the window grows back after an alarm
@@ -219,6 +226,11 @@ class OnlineEm
         const size_t first_recent = std::max({committed_upto_ + 1, t0 + 1, cfg_.start_step, regime_start_});
         const size_t recent = regime_start_ && first_recent <= t ? t + 1 - first_recent : 0;
         if (window_.size() + recent < cfg_.min_steps) return false;
+        if (cfg_.min_observed_steps && observedInWindow() < cfg_.min_observed_steps)
+        {
+            ++uninformed_;
+            return false;
+        }
         for (size_t it = 0; it < cfg_.iterations; ++it)
         {
             if (it > 0 && !smoothLag(pf, t0, t, theta, sm)) break;
@@ -302,6 +314,8 @@ class OnlineEm
     }
     /// Updates skipped because the smoother found no trajectory (counted warnings).
     size_t failedUpdates() const { return failed_; }
+    /// Updates skipped because the window had fewer than min_observed_steps observed steps.
+    size_t uninformedUpdates() const { return uninformed_; }
 
    private:
     /// log p̂(y_t | y_1:t−1) under σ_r²·f against σ_r², for each variance
@@ -524,7 +538,9 @@ class OnlineEm
     RangeResiduals residuals_;  ///< set by learnRangeNoise
     double range_std_ = 0;
     std::vector<UpdateReport> reports_;  ///< last few only
-    size_t updates_ = 0, failed_ = 0;
+    size_t updates_ = 0, failed_ = 0, uninformed_ = 0;
+    std::deque<bool> observed_;  ///< StepRecord::observed of the last window + lag steps
+    size_t observedInWindow() const { return static_cast<size_t>(std::count(observed_.begin(), observed_.end(), true)); }
 };
 
 /// Per-iteration record of batch EM.

@@ -61,6 +61,7 @@ struct StepRecord
     std::vector<double> logw;        ///< normalised log filtering weights log w_t^i
     std::vector<uint32_t> ancestors; ///< a_t^i into step t−1 (empty at t = 0)
     Control u{};                     ///< u_t (unused at t = 0)
+    bool observed = false;           ///< some sensor model weighed step t (StepStats::observed)
 };
 
 /// Per-step summary of the filter.
@@ -72,6 +73,8 @@ struct StepStats
     bool resampled = false;
     /// Every particle had zero likelihood: the observation was skipped.
     bool observation_rejected = false;
+    /// Some sensor model weighed the particles at this step (not rejected).
+    bool observed = false;
     /// log p̂(y_t | y_1:t−1) = log Σ_i w_{t−1}^i (p/q)(x_t^i) g(y_t | x_t^i), this
     /// step's term of logEvidence() (0 when the observation was skipped).
     double log_predictive = 0;
@@ -189,7 +192,7 @@ class ParticleFilter : public FilterCore
             pool_->forChunks(N, [&](size_t c, size_t b, size_t e) { predictivePart(c, b, e); });
         }
         weigh(sensors);
-        if (cfg_.keep_history) history_.push_back({particles_, logw_, ancestors_, u});
+        if (cfg_.keep_history) history_.push_back({particles_, logw_, ancestors_, u, stats_.observed});
         summariseAndResample();
         return stats_;
     }
