@@ -298,6 +298,7 @@ nlohmann::json runSeed(const ProjectConfig& cfg, const ExperimentOptions& opt, u
                    afterFrom, T, js, agg);
     rangeStdJson(runs.at(Mode::Adaptive), sim, js, agg);
     js["em_updates"] = runs.at(Mode::Adaptive).em_updates;
+    js["em_uninformed_updates"] = runs.at(Mode::Adaptive).em_uninformed_updates;
     js["em_change_alarms"] = runs.at(Mode::Adaptive).em_change_alarms;
     out.write(dir + "true_params.csv", sim::formatTrueParamsCsv(sim));
     out.write(dir + "summary.json", js.dump(2) + "\n");

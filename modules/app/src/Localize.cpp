@@ -115,6 +115,7 @@ struct Adapter<Motion, true>
         if (!online) return;
         run.em_updates = online->updates();
         run.em_failed_updates = online->failedUpdates();
+        run.em_uninformed_updates = online->uninformedUpdates();
         run.em_change_alarms = online->changeAlarms();
     }
 };
@@ -180,6 +181,8 @@ RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const RunM
     {
         run.sonar_revisit_windows = rv->windows();
         run.sonar_revisit_fits = rv->fits();
+        run.sonar_revisit_attempts = rv->attempts();
+        run.sonar_revisit_rejected_side = rv->rejectedSide();
     }
     run.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return run;
@@ -212,6 +215,7 @@ nlohmann::json localizeSummary(const RawlogRun& in, Mode mode, const RunTrace& r
     j["model"] = in.cfg.motion.modelName();
     j["log_evidence"] = run.log_evidence;
     j["em_updates"] = run.em_updates;
+    j["em_uninformed_updates"] = run.em_uninformed_updates;
     j["em_change_alarms"] = run.em_change_alarms;
     // [em] learn_range_noise: the range std the last step was weighed with.
     j["range_std_learned"] = run.range_std.empty() ? nlohmann::json(nullptr) : nlohmann::json(run.range_std.back());
@@ -536,7 +540,11 @@ nlohmann::json sonarJson(const RunTrace& run)
             {"matched", run.sonar_matched},
             {"landmarks", run.sonar_landmarks},
             {"pairs", {{"same_side", run.sonar_pairs_same_side}, {"opposite_side", run.sonar_pairs_opposite_side}}},
-            {"revisit", {{"windows", run.sonar_revisit_windows}, {"fits", run.sonar_revisit_fits}}}};
+            {"revisit",
+             {{"windows", run.sonar_revisit_windows},
+              {"fits", run.sonar_revisit_fits},
+              {"attempts", run.sonar_revisit_attempts},
+              {"rejected_side", run.sonar_revisit_rejected_side}}}};
 }
 
 nlohmann::json sonarJson(const sonar::SonarSimStats& st)

@@ -103,8 +103,11 @@ StepSensors::StepSensors(const ProjectConfig& cfg, const RunMaps& maps, std::sha
             revisits_.emplace(*cfg.sonar_landmarks, cfg.sonar_revisit, features);
             all_.push_back(&*revisits_);
         }
-        landmarks_.emplace(*cfg.sonar_landmarks, std::move(features));
-        all_.push_back(&*landmarks_);
+        if (cfg.sonar_landmarks->associate_keypoints)
+        {
+            landmarks_.emplace(*cfg.sonar_landmarks, std::move(features));
+            all_.push_back(&*landmarks_);
+        }
     }
 }
 
@@ -113,14 +116,11 @@ const std::vector<filter::SensorModel*>& StepSensors::bind(const data::Step& s)
     if (ranges_) ranges_->setObservation(s.ranges, s.range_std_m);
     if (bearings_) bearings_->setObservation(s.bearings);
     if (metric_) metric_->setObservation(s.observations);
-    if (landmarks_)
-    {
-        // The DVL's velocities place each keypoint on the arc of its ping time
-        // ([sonar_landmarks] needs [motion] model = velocity: ProjectConfig.cpp).
-        const auto* u = std::get_if<motion::VelocityControl>(&s.u);
-        landmarks_->setObservation(s.t, u ? *u : motion::VelocityControl{}, s.other);
-        if (revisits_) revisits_->setObservation(s.t, u ? *u : motion::VelocityControl{}, s.other);
-    }
+    // The DVL's velocities place each keypoint on the arc of its ping time
+    // ([sonar_landmarks] needs [motion] model = velocity: ProjectConfig.cpp).
+    const auto* u = std::get_if<motion::VelocityControl>(&s.u);
+    if (landmarks_) landmarks_->setObservation(s.t, u ? *u : motion::VelocityControl{}, s.other);
+    if (revisits_) revisits_->setObservation(s.t, u ? *u : motion::VelocityControl{}, s.other);
     return all_;
 }
 

@@ -30,6 +30,7 @@ void LandmarkConfig::fromIni(config::IniReader& ini, const std::string& s)
         context_blocks = ini.getInt32(s, "context_blocks", context_blocks);
         max_look_angle_deg = ini.getDouble(s, "max_look_angle_deg", max_look_angle_deg);
         revisit_fits = ini.getBool(s, "revisit_fits", revisit_fits);
+        associate_keypoints = ini.getBool(s, "associate_keypoints", associate_keypoints);
         revisit_std_m = ini.getDouble(s, "revisit_std_m", revisit_std_m);
         revisit_std_deg = ini.getDouble(s, "revisit_std_deg", revisit_std_deg);
         revisit_max_fits = ini.getInt32(s, "revisit_max_fits", revisit_max_fits);
@@ -60,6 +61,8 @@ void LandmarkConfig::validate(const std::string& where, const std::string& s, co
     check.range("revisit_std_m", revisit_std_m, Bounds::gt(0));
     check.range("revisit_std_deg", revisit_std_deg, Bounds::gt(0));
     check.range("revisit_max_fits", revisit_max_fits, 1, 1000);
+    check.that(associate_keypoints || revisit_fits, "associate_keypoints", "false",
+               "needs revisit_fits = true (otherwise nothing weighs the particles)");
 }
 
 void LandmarkConfig::toIni(config::IniWriter& out, const std::string& s) const
@@ -78,6 +81,7 @@ void LandmarkConfig::toIni(config::IniWriter& out, const std::string& s) const
     out.set(s, "context_blocks", context_blocks);
     out.set(s, "max_look_angle_deg", max_look_angle_deg);
     out.set(s, "revisit_fits", revisit_fits);
+    out.set(s, "associate_keypoints", associate_keypoints);
     out.set(s, "revisit_std_m", revisit_std_m);
     out.set(s, "revisit_std_deg", revisit_std_deg);
     out.set(s, "revisit_max_fits", revisit_max_fits);

@@ -115,6 +115,23 @@ void RevisitSensor::store(const filter::ParticleView& view, const BlockFeatures&
     windows_.push_back(std::move(win));
 }
 
+bool RevisitSensor::sameSide(const Window& a, const std::vector<SeabedLandmark>& b, const BlockMotion& m,
+                             bool opposite_headings)
+{
+    // Same side: the seabed on the same side of both sonars when the headings
+    // agree, on opposite sides of them when they are opposite (a fit between
+    // views from opposite sides matched highlights with shadows).
+    size_t agree = 0, n = 0;
+    for (const auto& mt : m.matches)
+        if (mt.inlier)
+        {
+            const bool same_sign = (a.landmarks[static_cast<size_t>(mt.a)].y_m > 0) == (b[static_cast<size_t>(mt.b)].y_m > 0);
+            agree += same_sign != opposite_headings;
+            ++n;
+        }
+    return n > 0 && 2 * agree > n;
+}
+
 std::pair<BlockMotion, size_t> RevisitSensor::bestFit(double cloud_std)
 {
     const Window& c = windows_.back();
@@ -137,13 +154,19 @@ std::pair<BlockMotion, size_t> RevisitSensor::bestFit(double cloud_std)
     for (const auto& [d, p] : cand)
     {
         const Window& a = windows_[p];
-        const double turn = std::abs(motion::wrapToPi(c.mean.yaw - a.mean.yaw));
+        const bool opposite = std::abs(motion::wrapToPi(c.mean.yaw - a.mean.yaw)) > maxTurn;
         std::vector<SeabedLandmark> b = c.landmarks;
-        if (turn > maxTurn)  // opposite headings: B's image of the seabed is A's turned by 180°
+        if (opposite)  // B's image of the seabed is A's turned by 180°
             for (auto& L : b) L.descriptor = L.descriptor_turned;
         BlockMotion m = estimateBlockMotion(a.landmarks, b, rcfg_.match);
         ++attempts_;
-        if (m.ok && (!best.ok || m.inliers > best.inliers)) best = std::move(m), best_p = p;
+        if (!m.ok) continue;
+        if (!sameSide(a, b, m, opposite))
+        {
+            ++rejected_side_;
+            continue;
+        }
+        if (!best.ok || m.inliers > best.inliers) best = std::move(m), best_p = p;
     }
     return {best, best_p};
 }

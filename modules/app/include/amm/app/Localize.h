@@ -37,6 +37,7 @@ struct RunTrace
     double wall_seconds = 0;
     double log_evidence = 0;
     size_t em_updates = 0, em_failed_updates = 0;
+    size_t em_uninformed_updates = 0;  ///< skipped by [em] min_observed_steps
     /// Steps at which [em] change_detection raised an alarm.
     std::vector<size_t> em_change_alarms;
     size_t rejected_observations = 0, unknown_beacon_measurements = 0;
@@ -45,6 +46,7 @@ struct RunTrace
     size_t sonar_keypoints = 0, sonar_matched = 0, sonar_landmarks = 0;
     size_t sonar_pairs_same_side = 0, sonar_pairs_opposite_side = 0;  ///< keypoint-landmark pairs in the gate
     size_t sonar_revisit_windows = 0, sonar_revisit_fits = 0;  ///< [sonar_landmarks] revisit_fits
+    size_t sonar_revisit_attempts = 0, sonar_revisit_rejected_side = 0;
     /// The landmark map at the end (weighted means over the particles).
     std::vector<sonar::Landmark> sonar_map;
     /// With [MetricMap]: observations MRPT's maps weighed with.

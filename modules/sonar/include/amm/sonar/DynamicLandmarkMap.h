@@ -117,6 +117,9 @@ struct LandmarkConfig
     /// Revisits in the filter (RevisitSensor.h): windows of [sonar_revisit]
     /// fitted against earlier ones weigh the particles.
     bool revisit_fits = false;
+    /// Keypoints associated one by one with the landmark map (this class);
+    /// false leaves only the revisit fits (needs revisit_fits).
+    bool associate_keypoints = true;
     double revisit_std_m = 0.5;    ///< σ_t of a fit's translation [m], > 0
     double revisit_std_deg = 1.5;  ///< σ_θ of its heading [deg], > 0
     int revisit_max_fits = 5;      ///< earlier windows fitted per new window, ≥ 1

@@ -27,7 +27,12 @@
 // three standard deviations of the current particle cloud, with headings
 // within max_heading_difference_deg (or opposite, with opposite_headings: the
 // turned descriptors are matched); the nearest revisit_max_fits are fitted and
-// the one with the most inliers weighs the particles. The likelihood depends on
+// the one with the most inliers weighs the particles, provided its inliers lie on
+// the same side of both sonars (a fit between views from opposite sides matched
+// highlights with shadows). A fit far outside the cloud is not rejected: it is
+// what corrects a filter whose noise is too small (measured: a χ² gate on the
+// cloud's spread of x_p^i ⊖ x_c^i refused every fit of the static filter after
+// the DVL change, 28 of 28 on seed 101 of the repeat survey). The likelihood depends on
 // a particle's past, like the landmark map's (the genealogy smoother is the
 // formally consistent one; docs/sonar.md).
 #pragma once
@@ -57,6 +62,7 @@ class RevisitSensor : public filter::SensorModel
     size_t windows() const { return windows_.size(); }
     size_t fits() const { return fits_; }        ///< windows weighed by a fit
     size_t attempts() const { return attempts_; }  ///< pairs fitted (successful or not)
+    size_t rejectedSide() const { return rejected_side_; }    ///< fits between views from opposite sides
 
     /// What one fit said, for tests and diagnostics.
     struct Fit
@@ -83,6 +89,10 @@ class RevisitSensor : public filter::SensorModel
     void store(const filter::ParticleView& view, const BlockFeatures& f, size_t ref, const std::vector<double>& w);
     /// The best fit of the newest window against the earlier candidates (ok = false if none).
     std::pair<BlockMotion, size_t> bestFit(double cloud_std);
+    /// The fit's inliers lie on the same side of both sonars (opposite_headings: opposite signs of y).
+    static bool sameSide(const Window& a, const std::vector<SeabedLandmark>& b, const BlockMotion& m,
+                         bool opposite_headings);
+
 
     LandmarkConfig lcfg_;
     RevisitConfig rcfg_;
@@ -93,7 +103,7 @@ class RevisitSensor : public filter::SensorModel
     std::vector<motion::Pose2> dr_{motion::Pose2{}};
     std::vector<std::shared_ptr<mrpt::obs::CObservation>> blocks_;  ///< per step (null: none)
     std::vector<Window> windows_;
-    size_t step_ = 0, fits_ = 0, attempts_ = 0;
+    size_t step_ = 0, fits_ = 0, attempts_ = 0, rejected_side_ = 0;
     std::function<void(const Fit&)> observer_;
 };
 
