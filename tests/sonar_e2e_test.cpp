@@ -214,14 +214,17 @@ TEST(SonarApps, SurveyExperimentDrawsTheMapAndCountsPairsBySide)
                          out.string() +
                          " --seeds 1 --seed 2 --set controls.survey_lines=2 --set controls.survey_passes=1"
                          " --set controls.survey_line_length_m=45 --set simulation.steps=130"
-                         " --set sonar.dvl_changes=60,0.3,0.03 --set filter.particles=200");
+                         " --set sonar.dvl_changes=60,0.3,0.03 --set filter.particles=200"
+                         " --set sonar_landmarks.associate_keypoints=true");
     ASSERT_EQ(r.code, 0) << r.err;
-    for (const char* f : {"map.png", "trajectory.png", "landmarks_adaptive.csv"})
+    for (const char* f : {"map.png", "trajectory.png", "landmarks_adaptive.csv", "revisits_adaptive.csv"})
         EXPECT_TRUE(fs::exists(out / "seed_2" / f)) << f;
     const auto seed = nlohmann::json::parse(read(out / "seed_2" / "summary.json"));
     const auto& pairs = seed["modes"]["adaptive"]["sonar"]["pairs"];
     // Two neighbouring lines: their overlap is seen from opposite sides.
     EXPECT_GT(pairs["opposite_side"].get<size_t>(), 0u) << pairs.dump();
+    // The revisit fits ran on windows of 5 blocks.
+    EXPECT_GT(seed["modes"]["adaptive"]["sonar"]["revisit"]["windows"].get<size_t>(), 10u);
     const auto j = nlohmann::json::parse(read(out / "summary.json"));
     EXPECT_TRUE(j["ratio_to_dead_reckoning"]["adaptive"]["ratio"].contains("median")) << j.dump(1);
     const auto csv = read(out / "seed_2" / "landmarks_adaptive.csv");

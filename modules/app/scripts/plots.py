@@ -12,8 +12,8 @@ SPEC is a JSON object whose "kind" picks the figure set:
       channels: ["V", "W"], coefficients: ["v", "w", "1"]  (optional; the odometry
       model of the laser world: X, Y, P and t, r, 1, with params_X/Y/P.png)
       With side-scan landmarks also map.png: landmarks: csv (the adaptive
-      filter's map: x, y, created_step, observations), swath_m: float (ground
-      swath per side)
+      filter's map: x, y, created_step, observations), revisits: csv (its revisit
+      fits: step, earlier_step, inliers), swath_m: float (ground swath per side)
   "run"         amm-localize / amm-calibrate: trajectory.png (and error.png with truth)
       steps: csv, dead_reckoning: csv|null, beacons, title, out
   "em_trace"    amm-calibrate: em_trace.png (log-evidence and parameters per filter pass)
@@ -192,14 +192,16 @@ def trajectory_figure(estimates, dr, beacons, title, path):
     save(fig, path)
 
 
-def map_figure(runs, dr, landmarks, swath, title, path):
+def map_figure(runs, dr, landmarks, revisits, swath, title, path):
     """True path with the seabed each side images (port blue, starboard orange:
-    darker where imaged more than once), dead reckoning, the adaptive estimate
-    and the adaptive filter's landmarks (filled: measured again after they were made)."""
+    darker where imaged more than once), dead reckoning, the adaptive estimate,
+    the adaptive filter's landmarks (filled: measured again after they were made)
+    and its revisit fits (a segment from the true position at the earlier window
+    to the one at the new window: where the track was tied back)."""
     from matplotlib.collections import PolyCollection
     r = runs["adaptive"]
     x, y, yaw = r["true_x"], r["true_y"], r["true_yaw"]
-    fig, ax = plt.subplots(figsize=(8, 8))
+    fig, ax = plt.subplots(figsize=(10, 8))
     for side, color, label in ((1.0, "tab:blue", "port swath"), (-1.0, "tab:orange", "starboard swath")):
         quads = []
         for k in range(1, len(x)):
@@ -221,13 +223,20 @@ def map_figure(runs, dr, landmarks, swath, title, path):
                 markersize=2, alpha=0.5, label="landmarks (%d)" % len(once))
         ax.plot([landmarks["x"][i] for i in seen], [landmarks["y"][i] for i in seen], "o", color="tab:red",
                 markersize=3, label="landmarks measured again (%d)" % len(seen))
+    if revisits and revisits.get("step"):
+        for k, (s, e) in enumerate(zip(revisits["step"], revisits["earlier_step"])):
+            s, e = int(s) - 1, int(e) - 1  # rows hold steps 1, 2, ...
+            if 0 <= e and s < len(x):
+                ax.plot([x[e], x[s]], [y[e], y[s]], "-", color="tab:green", linewidth=2.5, alpha=0.8,
+                        label="revisit fits (%d)" % len(revisits["step"]) if k == 0 else None)
+                ax.plot([x[s]], [y[s]], "x", color="tab:green", markersize=6)
     ax.plot(x[:1], y[:1], "o", color="black", markersize=4, label="start")
     ax.set_aspect("equal", adjustable="datalim")
     ax.autoscale_view()
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_title("Map - " + title)
-    ax.legend(fontsize=7, loc="best")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     save(fig, path)
 
 
@@ -331,7 +340,8 @@ def main():
         trajectory_figure(runs, dr, spec.get("beacons"), title, out["trajectory.png"])
         if "map.png" in out:
             lm = read(spec["landmarks"]) if spec.get("landmarks") else None
-            map_figure(runs, dr, lm, spec.get("swath_m", 0), title, out["map.png"])
+            rv = read(spec["revisits"]) if spec.get("revisits") else None
+            map_figure(runs, dr, lm, rv, spec.get("swath_m", 0), title, out["map.png"])
     elif kind == "run":
         r = read(spec["steps"])
         dr = read(spec["dead_reckoning"]) if spec.get("dead_reckoning") else None

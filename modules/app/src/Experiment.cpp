@@ -233,6 +233,7 @@ void plotSeed(const ProjectConfig& cfg, const sim::SimResult& sim, uint64_t seed
     if (cfg.sonar_landmarks)
     {
         spec["landmarks"] = out.stagedPath(dir + "landmarks_adaptive.csv");
+        spec["revisits"] = out.stagedPath(dir + "revisits_adaptive.csv");
         if (cfg.sonar)
             spec["swath_m"] = std::sqrt(std::max(0.0, cfg.sonar->slant_range_m * cfg.sonar->slant_range_m -
                                                           cfg.sonar->altitude_m * cfg.sonar->altitude_m));
@@ -279,7 +280,11 @@ nlohmann::json runSeed(const ProjectConfig& cfg, const ExperimentOptions& opt, u
         }
         agg.wall_per_step[mn].push_back(r.wall_seconds / static_cast<double>(T));
         out.write(dir + "steps_" + mn + ".csv", formatStepsCsv(r, truth, true));
-        if (cfg.sonar_landmarks && m == Mode::Adaptive) out.write(dir + "landmarks_adaptive.csv", formatLandmarksCsv(r));
+        if (cfg.sonar_landmarks && m == Mode::Adaptive)
+        {
+            out.write(dir + "landmarks_adaptive.csv", formatLandmarksCsv(r));
+            out.write(dir + "revisits_adaptive.csv", formatRevisitsCsv(r));
+        }
         runs.emplace(m, std::move(r));
     }
     // The controls (the DVL's velocities on a sonar run) integrated from the
@@ -357,7 +362,11 @@ nlohmann::json runLaserSeed(const ProjectConfig& cfg, const ExperimentOptions& o
         js["modes"][mn]["log_evidence"] = r.log_evidence;
         agg.wall_per_step[mn].push_back(r.wall_seconds / static_cast<double>(T));
         out.write(dir + "steps_" + mn + ".csv", formatStepsCsv(r, truth, true));
-        if (cfg.sonar_landmarks && m == Mode::Adaptive) out.write(dir + "landmarks_adaptive.csv", formatLandmarksCsv(r));
+        if (cfg.sonar_landmarks && m == Mode::Adaptive)
+        {
+            out.write(dir + "landmarks_adaptive.csv", formatLandmarksCsv(r));
+            out.write(dir + "revisits_adaptive.csv", formatRevisitsCsv(r));
+        }
         runs.emplace(m, std::move(r));
     }
     const RunTrace dr = odometryDeadReckoning(sim, start);

@@ -183,6 +183,7 @@ RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const RunM
         run.sonar_revisit_fits = rv->fits();
         run.sonar_revisit_attempts = rv->attempts();
         run.sonar_revisit_rejected_side = rv->rejectedSide();
+        run.sonar_revisit_log = rv->fitLog();
     }
     run.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return run;
@@ -531,6 +532,14 @@ std::string formatLandmarksCsv(const RunTrace& run)
     for (const auto& L : run.sonar_map)
         s += config::formatDouble(L.x) + "," + config::formatDouble(L.y) + "," + config::formatDouble(L.var) + "," +
              std::to_string(L.created_step) + "," + std::to_string(L.observations) + "\n";
+    return s;
+}
+
+std::string formatRevisitsCsv(const RunTrace& run)
+{
+    std::string s = "step,earlier_step,inliers\n";
+    for (const auto& f : run.sonar_revisit_log)
+        s += std::to_string(f[0]) + "," + std::to_string(f[1]) + "," + std::to_string(f[2]) + "\n";
     return s;
 }
 

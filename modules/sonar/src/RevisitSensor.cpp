@@ -203,6 +203,7 @@ bool RevisitSensor::addLogLikelihood(const filter::ParticleView& view, double* l
     ++fits_;
     const Window& a = windows_[p];
     const Window& c = windows_.back();
+    fit_log_.push_back({c.ref_step, a.ref_step, fit.inliers});
     const double st2 = lcfg_.revisit_std_m * lcfg_.revisit_std_m;
     const double sh = lcfg_.revisit_std_deg * kDegToRad, sh2 = sh * sh;
     std::vector<double> ll(N);

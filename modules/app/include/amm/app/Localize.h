@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <array>
 #include <optional>
 #include <string>
 #include <vector>
@@ -47,6 +48,8 @@ struct RunTrace
     size_t sonar_pairs_same_side = 0, sonar_pairs_opposite_side = 0;  ///< keypoint-landmark pairs in the gate
     size_t sonar_revisit_windows = 0, sonar_revisit_fits = 0;  ///< [sonar_landmarks] revisit_fits
     size_t sonar_revisit_attempts = 0, sonar_revisit_rejected_side = 0;
+    /// The revisit fits that weighed: (step, earlier step, inliers).
+    std::vector<std::array<size_t, 3>> sonar_revisit_log;
     /// The landmark map at the end (weighted means over the particles).
     std::vector<sonar::Landmark> sonar_map;
     /// With [MetricMap]: observations MRPT's maps weighed with.
@@ -144,6 +147,8 @@ nlohmann::json laserSimSummary(const ProjectConfig& project, const sim::SimConfi
 
 /// landmarks.csv: x,y,var,created_step,observations of a run's side-scan landmark map.
 std::string formatLandmarksCsv(const RunTrace& run);
+/// revisits.csv: step,earlier_step,inliers of the revisit fits that weighed the particles.
+std::string formatRevisitsCsv(const RunTrace& run);
 /// summary.json's "sonar" of a run with [sonar_landmarks]: {keypoints, matched, landmarks,
 /// pairs {same_side, opposite_side}}.
 nlohmann::json sonarJson(const RunTrace& run);

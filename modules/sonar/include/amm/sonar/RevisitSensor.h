@@ -37,6 +37,7 @@
 // formally consistent one; docs/sonar.md).
 #pragma once
 
+#include <array>
 #include <functional>
 #include <memory>
 #include <vector>
@@ -63,6 +64,8 @@ class RevisitSensor : public filter::SensorModel
     size_t fits() const { return fits_; }        ///< windows weighed by a fit
     size_t attempts() const { return attempts_; }  ///< pairs fitted (successful or not)
     size_t rejectedSide() const { return rejected_side_; }    ///< fits between views from opposite sides
+    /// Every fit that weighed: (reference step of the new window, of the earlier one, inliers).
+    const std::vector<std::array<size_t, 3>>& fitLog() const { return fit_log_; }
 
     /// What one fit said, for tests and diagnostics.
     struct Fit
@@ -103,6 +106,7 @@ class RevisitSensor : public filter::SensorModel
     std::vector<motion::Pose2> dr_{motion::Pose2{}};
     std::vector<std::shared_ptr<mrpt::obs::CObservation>> blocks_;  ///< per step (null: none)
     std::vector<Window> windows_;
+    std::vector<std::array<size_t, 3>> fit_log_;
     size_t step_ = 0, fits_ = 0, attempts_ = 0, rejected_side_ = 0;
     std::function<void(const Fit&)> observer_;
 };
