@@ -138,8 +138,10 @@ struct SeabedLandmark
     /// keypoint (orientation 180°). Two passes in opposite directions that see
     /// a point on the same side image it turned by 180° (rows run the other
     /// way along track, columns away from nadir on the other side of it), with
-    /// the shadows still pointing away from nadir; compare a stored
-    /// descriptor with both. Without sift_upright, equal to `descriptor`.
+    /// the shadows still pointing away from nadir. DynamicLandmarkMap takes the
+    /// turned one for port keypoints (its georeferenced frame), RevisitMotion
+    /// and RevisitSensor for windows of opposite headings. Without
+    /// sift_upright, equal to `descriptor`.
     std::array<float, 128> descriptor_turned{};
 };
 
