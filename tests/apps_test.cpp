@@ -193,6 +193,21 @@ TEST(Apps, CalibrateSaysWhetherItHelpedAndWhenItDidNotConverge)
     EXPECT_NE(read(out / "learned_motion.ini").find("iterate " + std::to_string(bestRow) + " kept"), std::string::npos);
     for (const char* f : {"trajectory.png", "error.png", "em_trace.png"})
         EXPECT_EQ(read(out / f).substr(1, 3), "PNG") << f;
+    // The thesis world's controls are constant (v = 3, w = 0.1): no single
+    // coefficient is determined, the variance at the operating point is, and
+    // the summary says which motion would determine the others.
+    for (const char* ch : {"V", "W"})
+    {
+        const auto& id = j["identifiability"][ch];
+        ASSERT_TRUE(id.is_object()) << j["identifiability"].dump(1);
+        EXPECT_EQ(id["undetermined"].size(), 3u) << id.dump(1);
+        EXPECT_TRUE(id["operating_point"]["determined"].get<bool>()) << id.dump(1);
+        EXPECT_TRUE(id["operating_point"]["std_error"].is_number()) << id.dump(1);
+        const std::string advice = id["advice"];
+        for (const char* what : {"several speeds", "several turn rates", "little motion"})
+            EXPECT_NE(advice.find(what), std::string::npos) << advice;
+    }
+    EXPECT_NE(read(out / "learned_motion.ini").find("(not determined by this log)"), std::string::npos);
 }
 
 TEST(Apps, SameSeedGivesByteIdenticalOutputs)

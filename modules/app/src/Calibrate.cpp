@@ -172,6 +172,77 @@ nlohmann::json effectiveVarianceJson(const std::vector<typename Motion::Control>
     return ev;
 }
 
+/// What motion would determine coefficient k of a channel (its regressor r_k,
+/// r = (r₁, r₂, 1) of the model: v, w for velocity; d, dphi for odometry).
+std::string motionFor(const motion::NoiseNames& n, int k)
+{
+    if (k == 2) return "steps with little motion (slow, straight, or stopped)";
+    const bool velocity = std::string(n.model) == "velocity";
+    if (k == 0) return velocity ? "several speeds (v)" : "steps of several lengths (d)";
+    return velocity ? "several turn rates (w), turning both ways and driving straight"
+                    : "steps with several rotations (dphi), turning both ways and driving straight";
+}
+
+/// identifiability.<channel> of summary.json from the last M-step: per learned
+/// coefficient its value, standard error and whether the log determines it;
+/// the variance at the operating point; the undetermined coefficients and what
+/// motion would determine them. The standard errors come from the
+/// complete-data information of the smoothed trajectories (Identifiability.h),
+/// which ignores what the smoothing leaves uncertain: they are lower bounds.
+nlohmann::json identifiabilityJson(const em::MStepResult& m)
+{
+    nlohmann::json out = nlohmann::json::object();
+    const auto se = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); };
+    for (const auto& c : m.channels)
+    {
+        if (!c.learned) continue;
+        const auto& id = c.identifiability;
+        nlohmann::json j;
+        std::vector<std::string> undetermined;
+        std::string advice;
+        for (int k = 0; k < 3; ++k)
+        {
+            const std::string name = m.names.coefficientName(c.channel, k);
+            j["coefficients"][name] = {{"value", id.a[k]}, {"std_error", se(id.a_std_error[k])},
+                                       {"determined", id.a_determined[k]}, {"at_floor", id.a_at_floor[k]}};
+            if (!id.a_determined[k])
+            {
+                undetermined.push_back(name);
+                advice += (advice.empty() ? "" : "; ") + name + ": " + motionFor(m.names, k);
+            }
+        }
+        j["operating_point"] = {{m.names.regressor[0], id.op.r1}, {m.names.regressor[1], id.op.r2},
+                                {"variance", id.op_variance}, {"std_error", se(id.op_variance_std_error)},
+                                {"determined", id.op_variance_determined}};
+        j["undetermined"] = undetermined;
+        j["advice"] = undetermined.empty() ? "every coefficient is determined by this log"
+                                           : "not determined by this log; to determine them record " + advice;
+        j["standard_errors"] = "the last M-step's, from the complete-data information of the smoothed trajectories: lower bounds";
+        out[m.names.channel[c.channel]] = j;
+    }
+    return out;
+}
+
+/// Comment lines for learned_motion.ini: each learned coefficient ± its standard error.
+std::string identifiabilityComments(const em::MStepResult& m)
+{
+    std::string s = "# Standard errors (complete-data information of the smoothed trajectories, lower bounds;\n"
+                    "# summary.json identifiability says what motion would determine the undetermined ones):\n";
+    for (const auto& c : m.channels)
+    {
+        if (!c.learned) continue;
+        const auto& id = c.identifiability;
+        for (int k = 0; k < 3; ++k)
+        {
+            char line[160];
+            std::snprintf(line, sizeof line, "#   %s = %.3g ± %.2g%s\n", m.names.coefficientName(c.channel, k).c_str(),
+                          id.a[k], id.a_std_error[k], id.a_determined[k] ? "" : "  (not determined by this log)");
+            s += line;
+        }
+    }
+    return s;
+}
+
 /// learned_motion.ini, em_trace.csv, mstep_report.txt, steps.csv, trajectory.tum.
 template <class Motion>
 void writeCalibrationFilesImpl(const em::BatchResult<typename Motion::Noise>& br, const std::vector<std::string>& names,
@@ -186,8 +257,8 @@ void writeCalibrationFilesImpl(const em::BatchResult<typename Motion::Noise>& br
                             (br.converged ? "converged" : "NOT converged") + ", iterate " +
                             std::to_string(br.best_iteration) + " kept (highest log-evidence)";
     out.write("learned_motion.ini", "# Motion noise learned by amm-calibrate from " + rawlog + " (" + how +
-                                        ").\n# Paste this section into your configuration.\n" + pasted.str() +
-                                        mrpt_sections);
+                                        ").\n" + identifiabilityComments(br.last_mstep) +
+                                        "# Paste this section into your configuration.\n" + pasted.str() + mrpt_sections);
     out.write("em_trace.csv", traceCsv(br, names));
     out.write("mstep_report.txt", br.last_mstep.summary() + "\n");
     out.write("steps.csv", formatStepsCsv(learned, truth));
@@ -224,6 +295,7 @@ nlohmann::json calibrationSummary(const RawlogRun& in, const em::BatchResult<typ
     std::vector<typename Motion::Control> us;
     for (size_t k = 0; k < ds.steps.size(); ++k) us.push_back(data::controlOf<typename Motion::Control>(ds.steps[k], k, ds.source));
     j["effective_variance"] = effectiveVarianceJson<Motion>(us, br.params, initial, names);
+    j["identifiability"] = identifiabilityJson(br.last_mstep);
     const auto eL = errorFigures(learned, truth);
     j["rmse_xy"] = numOrNull(eL.steps_with_truth > 0, eL.rmse_xy);
     j["rmse_yaw"] = numOrNull(eL.steps_with_truth > 0, eL.rmse_yaw);
