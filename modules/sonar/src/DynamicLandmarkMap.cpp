@@ -191,19 +191,30 @@ motion::Pose2 DynamicLandmarkMap::relativePose(double t) const
     return p;
 }
 
-void DynamicLandmarkMap::reindex(const std::vector<uint32_t>& a)
+void followAncestors(const std::vector<uint32_t>& a, const std::vector<std::vector<float>*>& columns)
 {
     const size_t N = a.size();
     bool identity = true;
     for (size_t i = 0; i < N && identity; ++i) identity = a[i] == i;
     if (identity) return;
     std::vector<float> tmp(N);
-    for (auto* v : {&lx_, &ly_})
-        for (auto& col : *v)
-        {
-            for (size_t i = 0; i < N; ++i) tmp[i] = col[a[i]];
-            col.swap(tmp);
-        }
+    for (auto* col : columns)
+    {
+        for (size_t i = 0; i < N; ++i) tmp[i] = (*col)[a[i]];
+        col->swap(tmp);
+    }
+}
+
+void normalisedWeights(const filter::ParticleView& view, std::vector<double>& w)
+{
+    const size_t N = view.particles.size();
+    w.assign(N, 1.0 / static_cast<double>(N));
+    if (view.logw.size() != N) return;
+    double mx = -std::numeric_limits<double>::infinity(), sum = 0;
+    for (double l : view.logw) mx = std::max(mx, l);
+    if (!std::isfinite(mx)) return;
+    for (size_t i = 0; i < N; ++i) sum += (w[i] = std::exp(view.logw[i] - mx));
+    for (auto& x : w) x /= sum;
 }
 
 void DynamicLandmarkMap::refreshMean(size_t j, const std::vector<double>& w)
@@ -227,18 +238,6 @@ double descDist(const std::array<float, 128>& a, const std::array<float, 128>& b
     return std::sqrt(s);
 }
 }  // namespace
-
-void DynamicLandmarkMap::normalisedWeights(const filter::ParticleView& view)
-{
-    const size_t N = view.particles.size();
-    w_.assign(N, 1.0 / static_cast<double>(N));
-    if (view.logw.size() != N) return;
-    double mx = -std::numeric_limits<double>::infinity(), sum = 0;
-    for (double l : view.logw) mx = std::max(mx, l);
-    if (!std::isfinite(mx)) return;
-    for (size_t i = 0; i < N; ++i) sum += (w_[i] = std::exp(view.logw[i] - mx));
-    for (auto& x : w_) x /= sum;
-}
 
 const BlockFeatures* DynamicLandmarkMap::windowFeatures()
 {
@@ -432,8 +431,14 @@ bool DynamicLandmarkMap::addLogLikelihood(const filter::ParticleView& view, doub
     if (N == 0) return false;
     if (!lx_.empty() && lx_.front().size() != N)
         throw std::logic_error("DynamicLandmarkMap: the number of particles changed");
-    if (view.ancestors.size() == N) reindex(view.ancestors);
-    normalisedWeights(view);
+    if (view.ancestors.size() == N)
+    {
+        std::vector<std::vector<float>*> cols;
+        for (auto* v : {&lx_, &ly_})
+            for (auto& col : *v) cols.push_back(&col);
+        followAncestors(view.ancestors, cols);
+    }
+    normalisedWeights(view, w_);
     const BlockFeatures* f = windowFeatures();
     if (!f) return false;
     bool any = false;

@@ -77,21 +77,6 @@ const BlockFeatures& RevisitSensor::process(size_t first, size_t ref)
     return cache_->storeWindow(key, std::move(f));
 }
 
-void RevisitSensor::reindex(const std::vector<uint32_t>& a)
-{
-    const size_t N = a.size();
-    bool identity = true;
-    for (size_t i = 0; i < N && identity; ++i) identity = a[i] == i;
-    if (identity) return;
-    std::vector<float> tmp(N);
-    for (auto& w : windows_)
-        for (auto* v : {&w.x, &w.y, &w.yaw})
-        {
-            for (size_t i = 0; i < N; ++i) tmp[i] = (*v)[a[i]];
-            v->swap(tmp);
-        }
-}
-
 void RevisitSensor::store(const filter::ParticleView& view, const BlockFeatures& f, size_t ref,
                           const std::vector<double>& w)
 {
@@ -179,21 +164,21 @@ bool RevisitSensor::addLogLikelihood(const filter::ParticleView& view, double* l
     if (N == 0 || step_ > t_.size()) return false;
     if (!windows_.empty() && windows_.front().x.size() != N)
         throw std::logic_error("RevisitSensor: the number of particles changed");
-    if (view.ancestors.size() == N) reindex(view.ancestors);
+    if (view.ancestors.size() == N)
+    {
+        std::vector<std::vector<float>*> cols;
+        for (auto& w : windows_)
+            for (auto* v : {&w.x, &w.y, &w.yaw}) cols.push_back(v);
+        followAncestors(view.ancestors, cols);
+    }
     const size_t W = static_cast<size_t>(rcfg_.window_blocks), S = static_cast<size_t>(rcfg_.window_stride_blocks);
     if (step_ < W || (step_ - W) % S != 0) return false;
     const size_t first = step_ - W + 1, ref = first - 1 + W / 2;
     const BlockFeatures& f = process(first, ref);
     if (!f.ok || f.landmarks.empty()) return false;
     // The previous posterior's weights and the cloud's spread.
-    std::vector<double> w(N, 1.0 / static_cast<double>(N));
-    if (view.logw.size() == N)
-    {
-        const double mx = *std::max_element(view.logw.begin(), view.logw.end());
-        double sum = 0;
-        for (size_t i = 0; i < N; ++i) sum += (w[i] = std::exp(view.logw[i] - mx));
-        for (auto& x : w) x /= sum;
-    }
+    std::vector<double> w;
+    normalisedWeights(view, w);
     store(view, f, ref, w);
     double mx = 0, my = 0, vxx = 0;
     for (size_t i = 0; i < N; ++i) mx += w[i] * ps.x[i], my += w[i] * ps.y[i];

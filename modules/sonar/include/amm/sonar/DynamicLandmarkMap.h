@@ -169,6 +169,13 @@ class FeatureCache
     Cache cache_, windows_;
 };
 
+/// The predicted particles' normalised weights (the previous posterior's) into w;
+/// uniform when the view has no log-weights or none is finite.
+void normalisedWeights(const filter::ParticleView& view, std::vector<double>& w);
+/// Per-particle columns after a resampling: col[i] ← col[a[i]]; nothing when a
+/// is the identity. Sensor models that keep state per particle call it.
+void followAncestors(const std::vector<uint32_t>& a, const std::vector<std::vector<float>*>& columns);
+
 /// A landmark as the map reports it: the weighted mean over the particles.
 struct Landmark
 {
@@ -258,10 +265,7 @@ class DynamicLandmarkMap : public filter::SensorModel
 
     /// Δ: pose at time t relative to the pose at the newest recorded step.
     motion::Pose2 relativePose(double t) const;
-    void reindex(const std::vector<uint32_t>& ancestors);
     void refreshMean(size_t j, const std::vector<double>& w);
-    /// Normalised weights of the predicted particles (the previous posterior's).
-    void normalisedWeights(const filter::ParticleView& view);
     /// The features of the middle block of the window, once C blocks follow it; null before.
     const BlockFeatures* windowFeatures();
     void predict(const SeabedLandmark& kp, double t, const filter::ParticleSet& ps, Prediction& pr) const;

@@ -87,7 +87,6 @@ class RevisitSensor : public filter::SensorModel
     };
     /// The processed keypoints of the window of the last W blocks (cached).
     const BlockFeatures& process(size_t first, size_t ref);
-    void reindex(const std::vector<uint32_t>& ancestors);
     /// Stores the new window with every particle's reference pose.
     void store(const filter::ParticleView& view, const BlockFeatures& f, size_t ref, const std::vector<double>& w);
     /// The best fit of the newest window against the earlier candidates (ok = false if none).
