@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 
+#include "ParseSimConfig.h"
 #include "amm/config/IniReader.h"
 #include "amm/config/InputError.h"
 #include "amm/motion/MotionConfig.h"
@@ -19,28 +20,8 @@ double trueParam(const sim::SimConfig& c, const std::string& name)
     return motion::parameter(c.true_motion, motion::VelocityNoise::names(), name);
 }
 
-sim::SimConfig parse(const std::string& text)
-{
-    auto ini = config::IniReader::fromText(text, "test.ini");
-    sim::SimConfig c;
-    c.fromIni(ini);
-    ini.checkUnknown();
-    return c;
-}
-
-/// The InputError message of parsing `text`, or "" if it parses.
-std::string errorOf(const std::string& text)
-{
-    try
-    {
-        parse(text);
-    }
-    catch (const InputError& e)
-    {
-        return e.what();
-    }
-    return "";
-}
+using sim::test::errorOf;
+using sim::test::parse;
 }  // namespace
 
 TEST(SimConfig, DefaultsAreTheThesisWorld)

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <random>
 
+#include "ParseSimConfig.h"
 #include "amm/config/IniReader.h"
 #include "amm/config/InputError.h"
 #include "amm/sim/SimConfig.h"
@@ -38,27 +39,8 @@ std::vector<motion::Pose2> flyControls(const sim::SurveyPath& path, const motion
     return x;
 }
 
-sim::SimConfig parse(const std::string& text)
-{
-    auto ini = config::IniReader::fromText(text, "survey.ini");
-    sim::SimConfig c;
-    c.fromIni(ini);
-    ini.checkUnknown();
-    return c;
-}
-
-std::string errorOf(const std::string& text)
-{
-    try
-    {
-        parse(text);
-    }
-    catch (const InputError& e)
-    {
-        return e.what();
-    }
-    return "";
-}
+using sim::test::errorOf;
+using sim::test::parse;
 }  // namespace
 
 TEST(SurveyPlan, DubinsPathsReachTheGoalAndAreShortest)

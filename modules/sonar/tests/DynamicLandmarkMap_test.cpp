@@ -28,12 +28,7 @@ struct Run
 Run circleRun(uint64_t seed, int steps, double along_std, double dvl_v = 0.1, double dvl_w = 0.01)
 {
     const auto r = test::circleMission(seed, steps, dvl_v, dvl_w);
-    filter::FilterConfig fc;
-    fc.particles = 300;
-    fc.init = filter::FilterConfig::Init::Gaussian;
-    fc.init_x_m = r.truth[0].x, fc.init_y_m = r.truth[0].y, fc.init_yaw_deg = 0;  // the true start, heading 0
-    fc.init_std_xy_m = 0.5, fc.init_std_yaw_deg = 0.5;
-    fc.keep_history = false;
+    const auto fc = test::startAtTheTruth(r, 300);  // the true start, heading 0
     filter::ParticleFilter<motion::VelocityModel> pf(fc, r.true_params[0], seed);
     pf.initialize();
     LandmarkConfig lc;
@@ -115,25 +110,11 @@ namespace
 /// filter with the true DVL noise on the sonar landmarks alone.
 SidePairs surveyPairs(int lines, int passes, double max_look_angle_deg, size_t* matched)
 {
+    sim::SurveyPlan plan;
+    plan.lines = lines, plan.passes = passes, plan.line_length_m = 60, plan.spacing_m = 30.6;
     sim::SimConfig s;
-    s.true_motion = motion::VelocityNoise{};
-    s.true_motion.a[0] = {0.0, 0.0, 1e-3};
-    s.true_motion.a[1] = {0.0, 0.0, 1e-5};
-    s.true_motion.a[2] = {0.0, 0.0, 1e-8};
-    s.controls.profile = sim::ControlProfile::Survey;
-    s.controls.survey.lines = lines, s.controls.survey.passes = passes;
-    s.controls.survey.line_length_m = 60, s.controls.survey.spacing_m = 30.6;
-    s.setSurvey();
-    s.steps = s.controls.survey_path->steps(s.dt);
-    auto r = sim::simulate(s, 3);
-    SonarSimConfig sc;
-    addSonar(r, sc, 3);
-    filter::FilterConfig fc;
-    fc.particles = 100;
-    fc.init = filter::FilterConfig::Init::Gaussian;
-    fc.init_x_m = r.truth[0].x, fc.init_y_m = r.truth[0].y, fc.init_yaw_deg = 0;
-    fc.init_std_xy_m = 0.5, fc.init_std_yaw_deg = 0.5;
-    fc.keep_history = false;
+    const auto r = test::surveyMission(plan, 3, 0.1, 0.01, &s);
+    const auto fc = test::startAtTheTruth(r, 100);
     filter::ParticleFilter<motion::VelocityModel> pf(fc, r.true_params[0], 3);
     pf.initialize();
     LandmarkConfig lc;

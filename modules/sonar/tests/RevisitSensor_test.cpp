@@ -9,6 +9,7 @@
 #include "amm/filter/ParticleFilter.h"
 #include "amm/sim/Simulator.h"
 #include "amm/sonar/SonarSimulator.h"
+#include "CircleMission.h"
 
 using namespace amm;
 using namespace amm::sonar;
@@ -26,25 +27,11 @@ struct RepeatRun
 /// filter weighs with the revisit fits only (no landmark map).
 RepeatRun repeatLine(bool revisits, uint64_t seed)
 {
+    sim::SurveyPlan plan;
+    plan.lines = 1, plan.passes = 2, plan.line_length_m = 90;
     sim::SimConfig s;
-    s.true_motion = motion::VelocityNoise{};
-    s.true_motion.a[0] = {0.0, 0.0, 1e-3};
-    s.true_motion.a[1] = {0.0, 0.0, 1e-5};
-    s.true_motion.a[2] = {0.0, 0.0, 1e-8};
-    s.controls.profile = sim::ControlProfile::Survey;
-    s.controls.survey.lines = 1, s.controls.survey.passes = 2, s.controls.survey.line_length_m = 90;
-    s.setSurvey();
-    s.steps = s.controls.survey_path->steps(s.dt);
-    auto r = sim::simulate(s, seed);
-    SonarSimConfig sc;
-    sc.dvl_std_v = 0.2, sc.dvl_std_w = 0.02;
-    addSonar(r, sc, seed);
-    filter::FilterConfig fc;
-    fc.particles = 500;
-    fc.init = filter::FilterConfig::Init::Gaussian;
-    fc.init_x_m = r.truth[0].x, fc.init_y_m = r.truth[0].y, fc.init_yaw_deg = 0;
-    fc.init_std_xy_m = 0.5, fc.init_std_yaw_deg = 0.5;
-    fc.keep_history = false;
+    const auto r = test::surveyMission(plan, seed, 0.2, 0.02, &s);
+    const auto fc = test::startAtTheTruth(r, 500);
     filter::ParticleFilter<motion::VelocityModel> pf(fc, r.true_params[0], seed);
     pf.initialize();
     LandmarkConfig lc;
