@@ -43,12 +43,25 @@ std::vector<filter::StepStats> stepThrough(const RawlogRun& in, filter::Particle
     return stats;
 }
 
-/// em_trace.csv: per iteration the log-evidence, M-step objective, RMSE and parameters.
+/// Standard error of parameter `name` in `u` (NaN if it is not a learned one; inf if undetermined).
+double stdErrorOf(const em::Uncertainty& u, const motion::NoiseNames& names, const std::string& name)
+{
+    const auto idx = names.indexOf(name);
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    if (!idx) return nan;
+    const size_t c = *idx < 9 ? *idx / 3 : *idx - 9;
+    if (!u.channels[c]) return nan;
+    return *idx < 9 ? u.channels[c]->a_std_error[*idx % 3] : u.channels[c]->b_std_error;
+}
+
+/// em_trace.csv: per iteration the log-evidence, M-step objective, RMSE, the
+/// parameters and their standard errors (se_<name>, from that pass's trajectories).
 template <class Noise>
 std::string traceCsv(const em::BatchResult<Noise>& br, const std::vector<std::string>& names)
 {
     std::string trace = "iteration,log_evidence,mstep_objective,rmse_xy";
     for (const auto& n : names) trace += "," + n;
+    for (const auto& n : names) trace += ",se_" + n;
     trace += "\n";
     for (size_t i = 0; i < br.trace.size(); ++i)
     {
@@ -56,6 +69,7 @@ std::string traceCsv(const em::BatchResult<Noise>& br, const std::vector<std::st
         trace += std::to_string(i) + "," + config::formatDouble(it.log_evidence) + "," +
                  config::formatDouble(it.mstep_objective) + "," + config::formatDouble(it.rmse_xy);
         for (const auto& n : names) trace += "," + config::formatDouble(motion::parameter(it.params, Noise::names(), n));
+        for (const auto& n : names) trace += "," + config::formatDouble(stdErrorOf(it.uncertainty, Noise::names(), n));
         trace += "\n";
     }
     return trace;
@@ -183,60 +197,67 @@ std::string motionFor(const motion::NoiseNames& n, int k)
                     : "steps with several rotations (dphi), turning both ways and driving straight";
 }
 
-/// identifiability.<channel> of summary.json from the last M-step: per learned
+/// identifiability.<channel> of summary.json for the kept estimate: per learned
 /// coefficient its value, standard error and whether the log determines it;
 /// the variance at the operating point; the undetermined coefficients and what
-/// motion would determine them. The standard errors come from the
-/// complete-data information of the smoothed trajectories (Identifiability.h),
-/// which ignores what the smoothing leaves uncertain: they are lower bounds.
-nlohmann::json identifiabilityJson(const em::MStepResult& m)
+/// motion would determine them. The standard errors come from the observed
+/// information (Louis' identity) of the kept iterate's smoothed trajectories;
+/// the complete-data ones beside them ignore what the smoothing leaves uncertain.
+nlohmann::json identifiabilityJson(const em::Uncertainty& u, const motion::NoiseNames& names)
 {
     nlohmann::json out = nlohmann::json::object();
     const auto se = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); };
-    for (const auto& c : m.channels)
+    for (int c = 0; c < motion::kChannels; ++c)
     {
-        if (!c.learned) continue;
-        const auto& id = c.identifiability;
+        if (!u.channels[c]) continue;
+        const auto& id = *u.channels[c];
+        const auto& cd = *u.complete_data[c];
         nlohmann::json j;
         std::vector<std::string> undetermined;
         std::string advice;
         for (int k = 0; k < 3; ++k)
         {
-            const std::string name = m.names.coefficientName(c.channel, k);
-            j["coefficients"][name] = {{"value", id.a[k]}, {"std_error", se(id.a_std_error[k])},
-                                       {"determined", id.a_determined[k]}, {"at_floor", id.a_at_floor[k]}};
+            const std::string name = names.coefficientName(c, k);
+            j["coefficients"][name] = {{"value", id.a[k]},
+                                       {"std_error", se(id.a_std_error[k])},
+                                       {"complete_data_std_error", se(cd.a_std_error[k])},
+                                       {"determined", id.a_determined[k]},
+                                       {"at_floor", id.a_at_floor[k]}};
             if (!id.a_determined[k])
             {
                 undetermined.push_back(name);
-                advice += (advice.empty() ? "" : "; ") + name + ": " + motionFor(m.names, k);
+                advice += (advice.empty() ? "" : "; ") + name + ": " + motionFor(names, k);
             }
         }
-        j["operating_point"] = {{m.names.regressor[0], id.op.r1}, {m.names.regressor[1], id.op.r2},
+        j["operating_point"] = {{names.regressor[0], id.op.r1}, {names.regressor[1], id.op.r2},
                                 {"variance", id.op_variance}, {"std_error", se(id.op_variance_std_error)},
+                                {"complete_data_std_error", se(cd.op_variance_std_error)},
                                 {"determined", id.op_variance_determined}};
         j["undetermined"] = undetermined;
         j["advice"] = undetermined.empty() ? "every coefficient is determined by this log"
                                            : "not determined by this log; to determine them record " + advice;
-        j["standard_errors"] = "the last M-step's, from the complete-data information of the smoothed trajectories: lower bounds";
-        out[m.names.channel[c.channel]] = j;
+        j["standard_errors"] = u.method + " information of the kept iterate's " + std::to_string(u.trajectories) +
+                               " smoothed trajectories";
+        out[names.channel[c]] = j;
     }
     return out;
 }
 
 /// Comment lines for learned_motion.ini: each learned coefficient ± its standard error.
-std::string identifiabilityComments(const em::MStepResult& m)
+std::string identifiabilityComments(const em::Uncertainty& u, const motion::NoiseNames& names)
 {
-    std::string s = "# Standard errors (complete-data information of the smoothed trajectories, lower bounds;\n"
+    std::string s = "# Standard errors (" + u.method + " information of " + std::to_string(u.trajectories) +
+                    " smoothed trajectories;\n"
                     "# summary.json identifiability says what motion would determine the undetermined ones):\n";
-    for (const auto& c : m.channels)
+    for (int c = 0; c < motion::kChannels; ++c)
     {
-        if (!c.learned) continue;
-        const auto& id = c.identifiability;
+        if (!u.channels[c]) continue;
+        const auto& id = *u.channels[c];
         for (int k = 0; k < 3; ++k)
         {
             char line[160];
-            std::snprintf(line, sizeof line, "#   %s = %.3g ± %.2g%s\n", m.names.coefficientName(c.channel, k).c_str(),
-                          id.a[k], id.a_std_error[k], id.a_determined[k] ? "" : "  (not determined by this log)");
+            std::snprintf(line, sizeof line, "#   %s = %.3g ± %.2g%s\n", names.coefficientName(c, k).c_str(), id.a[k],
+                          id.a_std_error[k], id.a_determined[k] ? "" : "  (not determined by this log)");
             s += line;
         }
     }
@@ -257,10 +278,16 @@ void writeCalibrationFilesImpl(const em::BatchResult<typename Motion::Noise>& br
                             (br.converged ? "converged" : "NOT converged") + ", iterate " +
                             std::to_string(br.best_iteration) + " kept (highest log-evidence)";
     out.write("learned_motion.ini", "# Motion noise learned by amm-calibrate from " + rawlog + " (" + how +
-                                        ").\n" + identifiabilityComments(br.last_mstep) +
+                                        ").\n" + identifiabilityComments(br.uncertainty(), Motion::Noise::names()) +
                                         "# Paste this section into your configuration.\n" + pasted.str() + mrpt_sections);
     out.write("em_trace.csv", traceCsv(br, names));
-    out.write("mstep_report.txt", br.last_mstep.summary() + "\n");
+    std::string kept = "Standard errors of the kept estimate (iterate " + std::to_string(br.best_iteration) + ", " +
+                       br.uncertainty().method + " information of " + std::to_string(br.uncertainty().trajectories) +
+                       " smoothed trajectories):\n";
+    for (const auto& id : br.uncertainty().channels)
+        if (id) kept += id->summary() + "\n";
+    out.write("mstep_report.txt", kept + "\nThe last M-step (complete-data information per trajectory):\n" +
+                                      br.last_mstep.summary() + "\n");
     out.write("steps.csv", formatStepsCsv(learned, truth));
     out.write("trajectory.tum", formatTrajectory(learned));
 }
@@ -295,7 +322,7 @@ nlohmann::json calibrationSummary(const RawlogRun& in, const em::BatchResult<typ
     std::vector<typename Motion::Control> us;
     for (size_t k = 0; k < ds.steps.size(); ++k) us.push_back(data::controlOf<typename Motion::Control>(ds.steps[k], k, ds.source));
     j["effective_variance"] = effectiveVarianceJson<Motion>(us, br.params, initial, names);
-    j["identifiability"] = identifiabilityJson(br.last_mstep);
+    j["identifiability"] = identifiabilityJson(br.uncertainty(), names);
     const auto eL = errorFigures(learned, truth);
     j["rmse_xy"] = numOrNull(eL.steps_with_truth > 0, eL.rmse_xy);
     j["rmse_yaw"] = numOrNull(eL.steps_with_truth > 0, eL.rmse_yaw);

@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <limits>
+#include <stdexcept>
+#include <string>
 
 #include "amm/core/Math.h"
 
@@ -97,6 +99,46 @@ Eigen::Vector3d ChannelLikelihood::meanRegressor() const
     Eigen::Vector3d m = Eigen::Vector3d::Zero();
     for (const auto& row : rows_) m += row.r;
     return rows_.empty() ? m : Eigen::Vector3d(m / static_cast<double>(rows_.size()));
+}
+
+Eigen::Matrix<double, 4, Eigen::Dynamic> ChannelLikelihood::groupScores(const Eigen::Vector3d& a, double b,
+                                                                        const std::vector<uint32_t>& group,
+                                                                        size_t groups) const
+{
+    if (group.size() != rows_.size())
+        throw std::invalid_argument("ChannelLikelihood::groupScores: " + std::to_string(group.size()) +
+                                    " group indices for " + std::to_string(rows_.size()) + " rows");
+    Eigen::Matrix<double, 4, Eigen::Dynamic> S = Eigen::Matrix<double, 4, Eigen::Dynamic>::Zero(4, groups);
+    for (size_t i = 0; i < rows_.size(); ++i)
+    {
+        const auto& row = rows_[i];
+        if (group[i] >= groups)
+            throw std::invalid_argument("ChannelLikelihood::groupScores: row " + std::to_string(i) + " in group " +
+                                        std::to_string(group[i]) + " of " + std::to_string(groups));
+        const double s = row.r.dot(a);
+        if (!(s > 0)) throw std::invalid_argument("ChannelLikelihood::groupScores: variance not positive");
+        const double is = 1.0 / s;
+        const double q = row.m2 - 2.0 * b * row.m1 + b * b;
+        S.col(group[i]).head<3>() -= (0.5 * (is - q * is * is)) * row.r;
+        S(3, group[i]) += (row.m1 - b) * is;
+    }
+    return S;
+}
+
+Eigen::Matrix4d ChannelLikelihood::louisInformation(const Eigen::Vector3d& a, double b,
+                                                    const std::vector<uint32_t>& group, size_t groups) const
+{
+    if (groups < 2)
+        throw std::invalid_argument("ChannelLikelihood::louisInformation: needs at least 2 trajectories, got " +
+                                    std::to_string(groups));
+    const Eval ev = evaluate(a, b);
+    if (!std::isfinite(ev.value))
+        throw std::invalid_argument("ChannelLikelihood::louisInformation: variance not positive");
+    const Eigen::Matrix<double, 4, Eigen::Dynamic> S = groupScores(a, b, group, groups);
+    const double J = static_cast<double>(groups);
+    const Eigen::Matrix<double, 4, Eigen::Dynamic> centred = S.colwise() - S.rowwise().mean();
+    const Eigen::Matrix4d cov = centred * centred.transpose() / (J - 1.0);
+    return -ev.hess / J - cov;
 }
 
 Eigen::Matrix4d ChannelLikelihood::expectedFisher(const Eigen::Vector3d& a) const

@@ -204,7 +204,8 @@ void MStepOptions::validate(const std::string& where, const std::string& section
 MStep::MStep(const MStepOptions& opt) : opt_(opt) { opt_.validate(); }
 
 ChannelReport MStep::runChannel(const ChannelRows& rows, int c, const motion::NoiseTable& previous, bool learn_bias,
-                                const motion::Regressor& op, const motion::NoiseNames& names) const
+                                const motion::Regressor& op, const motion::NoiseNames& names,
+                                size_t trajectories) const
 {
     const ChannelLikelihood L(rows);
     const double n = static_cast<double>(std::max<size_t>(L.size(), 1));
@@ -244,7 +245,8 @@ ChannelReport MStep::runChannel(const ChannelRows& rows, int c, const motion::No
     if (!std::isfinite(rep.log_likelihood))
         throw std::runtime_error("MStep: channel " + name + ": log-likelihood not finite at the optimum");
     const int dim = learn_bias ? 4 : 3;
-    const Eigen::MatrixXd fisher = -at_opt.hess.topLeftCorner(dim, dim);
+    const double per_set = static_cast<double>(std::max<size_t>(trajectories, 1));
+    const Eigen::MatrixXd fisher = -at_opt.hess.topLeftCorner(dim, dim) / per_set;
     rep.identifiability = Identifiability::analyse(c, names, fisher, rep.a, rep.b, learn_bias, L.size(), op,
                                                    opt_.determined_rel_se, at_floor);
     return rep;
@@ -269,12 +271,46 @@ MStepResult MStep::run(const MStepInput& in, const motion::NoiseTable& previous,
             rep.b = previous.b[c];
             continue;
         }
-        rep = runChannel(in.rows[c], c, previous, previous.learn_bias, opr, names);
+        rep = runChannel(in.rows[c], c, previous, previous.learn_bias, opr, names, in.groups);
         res.params.a[c] = rep.a;
         res.params.b[c] = rep.b;
     }
     res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return res;
+}
+
+Uncertainty MStep::observedUncertainty(const MStepInput& in, const motion::NoiseTable& theta,
+                                       const motion::NoiseNames& names, std::optional<motion::Regressor> op) const
+{
+    if (in.empty()) throw std::invalid_argument("MStep::observedUncertainty: no transition samples");
+    const motion::Regressor opr = op ? *op : in.mean_regressor;
+    Uncertainty u;
+    u.trajectories = in.groups;
+    const bool louis = in.groups >= 2 && in.group.size() == in.size();
+    u.method = louis ? "observed (Louis)" : "complete-data";
+    const int dim = theta.learn_bias ? 4 : 3;
+    for (int c = 0; c < motion::kChannels; ++c)
+    {
+        if (!theta.learn[c]) continue;
+        const ChannelLikelihood L(in.rows[c]);
+        const Eigen::Vector3d a(theta.a[c][0], theta.a[c][1], theta.a[c][2]);
+        const double b = theta.b[c];
+        const ChannelLikelihood::Eval ev = L.evaluate(a, b);
+        if (!std::isfinite(ev.value))
+            throw std::invalid_argument("MStep::observedUncertainty: channel " + std::string(names.channel[c]) +
+                                        ": a variance is not positive under θ");
+        const Eigen::Matrix4d complete = -ev.hess / static_cast<double>(std::max<size_t>(in.groups, 1));
+        const Eigen::Matrix4d info = louis ? L.louisInformation(a, b, in.group, in.groups) : complete;
+        std::array<bool, 3> at_floor{};
+        for (int k = 0; k < 3; ++k) at_floor[k] = theta.a[c][k] <= opt_.a_min * (1.0 + 1e-9);
+        const auto report = [&](const Eigen::Matrix4d& I) {
+            return Identifiability::analyse(c, names, I.topLeftCorner(dim, dim), theta.a[c], b, theta.learn_bias,
+                                            L.size(), opr, opt_.determined_rel_se, at_floor);
+        };
+        u.channels[c] = report(info);
+        u.complete_data[c] = report(complete);
+    }
+    return u;
 }
 
 bool MStepResult::converged() const

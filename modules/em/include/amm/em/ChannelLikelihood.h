@@ -18,9 +18,18 @@
 //                ∂²L/∂η_k∂b = a_k ∂²L/∂a_k∂b.
 // Given a, L is quadratic in b with maximiser b*(a) = Σ (m1_t/s_t) / Σ (1/s_t)
 // (weighted least squares).
+//
+// Observed information by Louis' identity (docs/em.md#standard-errors): with the
+// rows grouped by the J smoothed trajectories they come from, L = Σ_j L_j, and
+//   I_obs(θ) = E[−∂²ℓ_c | y] − Cov[∂ℓ_c | y] ≈ −∂²L/J − Cov_j(∂L_j)
+// (sample covariance over the trajectories, divisor J − 1). The first term is
+// the complete-data information of one data set; the second is the information
+// the smoothing leaves missing. Within a trajectory the two velocity branches
+// are averaged (their own variance is not subtracted).
 #pragma once
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <vector>
 
 #include "amm/em/MStepData.h"
@@ -55,6 +64,15 @@ class ChannelLikelihood
     double meanSquaredError(double b) const;
     /// Mean regressor (1/n) Σ r_t.
     Eigen::Vector3d meanRegressor() const;
+
+    /// Score of each group in (a, b): column g = ∂L_g/∂(a, b), where L_g sums
+    /// the rows i with group[i] == g (g < groups; group.size() == size()).
+    Eigen::Matrix<double, 4, Eigen::Dynamic> groupScores(const Eigen::Vector3d& a, double b,
+                                                         const std::vector<uint32_t>& group, size_t groups) const;
+    /// Louis' identity in (a, b) at (a, b) from `groups` ≥ 2 trajectories:
+    /// −∂²L/J − Cov_j(∂L_j). Throws std::invalid_argument on a bad grouping.
+    Eigen::Matrix4d louisInformation(const Eigen::Vector3d& a, double b, const std::vector<uint32_t>& group,
+                                     size_t groups) const;
 
     /// Expected Fisher information in (a, b) at (a, b): ½ Σ r rᵀ/s² and Σ 1/s,
     /// zero cross terms. (The M-step's report uses the observed one, −Hessian.)

@@ -512,13 +512,18 @@ class OnlineEm
     /// The committed window plus the not-yet-committed recent steps of `lag`.
     MStepData<Motion> windowData(const Result& lag) const
     {
+        // Each step holds one sample per trajectory; the k-th of every step is
+        // counted as trajectory k, so the information is per data set.
         MStepData<Motion> data;
         for (const auto& ss : window_)
-            for (const auto& ts : ss.samples) data.add(ts);
+            for (size_t k = 0; k < ss.samples.size(); ++k) data.add(ss.samples[k], static_cast<uint32_t>(k));
         std::vector<typename MStepData<Motion>::Sample> recent;
         for (size_t s = std::max({committed_upto_ + 1, lag.t0 + 1, cfg_.start_step, regime_start_}); s <= lag.t1; ++s)
+        {
+            recent.clear();
             movesInto(lag, s, recent);
-        for (const auto& ts : recent) data.add(ts);
+            for (size_t k = 0; k < recent.size(); ++k) data.add(recent[k], static_cast<uint32_t>(k));
+        }
         return data;
     }
 
@@ -553,6 +558,9 @@ struct BatchIteration
     /// evaluation-only record of a run that hit batch_iterations).
     double mstep_objective = 0;
     double rmse_xy = -1;         ///< of the filter with θ, when truth is known
+    /// Standard errors of θ from the observed information of this pass's
+    /// smoothed trajectories (MStep::observedUncertainty).
+    Uncertainty uncertainty;
 };
 
 template <class Noise>
@@ -567,6 +575,8 @@ struct BatchResult
     std::vector<BatchIteration<Noise>> trace;
     /// The per-step log-evidence change fell below batch_tolerance.
     bool converged = false;
+    /// Standard errors of `params` (from its own pass's trajectories).
+    const Uncertainty& uncertainty() const { return trace.at(best_iteration).uncertainty; }
 };
 
 /// Batch EM over a whole run: filter with θ (`runFilter` steps the filter
@@ -596,8 +606,20 @@ BatchResult<typename Motion::Noise> batchEm(
         pf.initialize();
         const std::vector<filter::StepStats> stats = runFilter(pf);
         res.trace.push_back({th, pf.logEvidence(), std::numeric_limits<double>::quiet_NaN(),
-                             rmseOfRun ? rmseOfRun(stats) : -1.0});
+                             rmseOfRun ? rmseOfRun(stats) : -1.0, Uncertainty{}});
         return pf.stepCount();
+    };
+    // Smooths the pass just evaluated under θ with `trajectories` trajectories
+    // and records the standard errors of θ from them.
+    auto smoothAndMeasure = [&](const filter::ParticleFilter<Motion>& pf, size_t T, const Noise& th,
+                                size_t trajectories) {
+        filter::BackwardSmootherConfig sc = smoother;
+        sc.trajectories = trajectories;
+        const auto sm = filter::smoothWindow(pf, 0, T, sc, th, rng);
+        MStepData<Motion> data;
+        addSmoothed<Motion>(sm, std::min(cfg.batch_burn_in, T > 2 ? T - 2 : 0), data);
+        res.trace.back().uncertainty = mstep.observedUncertainty(data.input(th), th, th.names());
+        return data;
     };
     for (size_t it = 0; it < cfg.batch_iterations; ++it)
     {
@@ -605,11 +627,7 @@ BatchResult<typename Motion::Noise> batchEm(
         const size_t T = evaluate(theta, pf);
         // More trajectories as the iterations proceed (docs/em.md#why-em-is-slow-here:
         // EM is slow along the V/W ridge and the Monte Carlo E-step is noisy).
-        filter::BackwardSmootherConfig sc = smoother;
-        sc.trajectories = std::min<size_t>(smoother.trajectories * (it + 1), 64);
-        const auto sm = filter::smoothWindow(pf, 0, T, sc, theta, rng);
-        MStepData<Motion> data;
-        addSmoothed<Motion>(sm, std::min(cfg.batch_burn_in, T > 2 ? T - 2 : 0), data);
+        const MStepData<Motion> data = smoothAndMeasure(pf, T, theta, std::min<size_t>(smoother.trajectories * (it + 1), 64));
         res.last_mstep = mstep.run(data, theta);
         res.trace.back().mstep_objective = res.last_mstep.objective();
         Noise next = theta;
@@ -632,7 +650,8 @@ BatchResult<typename Motion::Noise> batchEm(
     {
         // The last M-step's θ has not been run through the filter yet.
         filter::ParticleFilter<Motion> pf(fc, theta, seed);
-        evaluate(theta, pf);
+        const size_t T = evaluate(theta, pf);
+        smoothAndMeasure(pf, T, theta, std::min<size_t>(smoother.trajectories * cfg.batch_iterations, 64));
         log::info("EM iterate " + std::to_string(res.trace.size() - 1) + "/" + std::to_string(cfg.batch_iterations) +
                   " (the last M-step's noise): log-evidence " + config::formatDouble(res.trace.back().log_evidence));
     }

@@ -114,6 +114,20 @@ struct MStepResult
     }
 };
 
+/// Standard errors of a NoiseTable from the observed information of the
+/// trajectories it was smoothed with (MStep::observedUncertainty).
+struct Uncertainty
+{
+    /// One report per learned channel, at θ itself (no M-step is run).
+    std::array<std::optional<Identifiability>, motion::kChannels> channels;
+    /// The same from the complete-data information per trajectory (−∂²L/J),
+    /// which ignores what the smoothing leaves uncertain: a lower bound.
+    std::array<std::optional<Identifiability>, motion::kChannels> complete_data;
+    size_t trajectories = 0;  ///< smoothed trajectories the information comes from
+    /// "observed (Louis)" or, with fewer than 2 trajectories, "complete-data".
+    std::string method;
+};
+
 class MStep
 {
    public:
@@ -136,8 +150,20 @@ class MStep
     }
 
     /// One channel (exposed for tests and for EM loops that learn one channel).
+    /// Its report's information is the complete-data one per data set: −∂²L
+    /// divided by the number of `trajectories` the rows come from.
     ChannelReport runChannel(const ChannelRows& rows, int c, const motion::NoiseTable& previous, bool learn_bias,
-                             const motion::Regressor& op, const motion::NoiseNames& names) const;
+                             const motion::Regressor& op, const motion::NoiseNames& names,
+                             size_t trajectories = 1) const;
+
+    /// Standard errors of θ itself from the observed information (Louis'
+    /// identity, ChannelLikelihood::louisInformation) of the trajectories in
+    /// `in`, which must have been smoothed under θ (branch posteriors too).
+    /// With fewer than 2 trajectories the complete-data information is used and
+    /// `method` says so. The operating point is `op` or the mean regressor.
+    Uncertainty observedUncertainty(const MStepInput& in, const motion::NoiseTable& theta,
+                                    const motion::NoiseNames& names,
+                                    std::optional<motion::Regressor> op = std::nullopt) const;
 
    private:
     MStepOptions opt_;

@@ -17,7 +17,9 @@
 #pragma once
 
 #include <array>
+#include <algorithm>
 #include <cstddef>
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -40,6 +42,11 @@ struct MStepInput
 {
     std::array<ChannelRows, motion::kChannels> rows;
     motion::Regressor mean_regressor;
+    /// The trajectory each row was drawn with (the same for every channel) and
+    /// how many there are: the complete-data information is per trajectory, and
+    /// Louis' identity needs each trajectory's score (ChannelLikelihood.h).
+    std::vector<uint32_t> group;
+    size_t groups = 1;
     size_t size() const { return rows[0].size(); }
     bool empty() const { return rows[0].empty(); }
 };
@@ -60,27 +67,43 @@ class MStepData
 
     /// Adds the move x → x' under u. Throws std::invalid_argument if the
     /// transition is not finite (a programming error upstream).
-    void add(const Control& u, const State& x, const State& xn) { add({u, Motion::transition(x, xn, u)}); }
-    void add(const Sample& s)
+    void add(const Control& u, const State& x, const State& xn, uint32_t trajectory = 0)
+    {
+        add({u, Motion::transition(x, xn, u)}, trajectory);
+    }
+    /// Adds one sample, drawn with trajectory `trajectory` (0 when they are not told apart).
+    void add(const Sample& s, uint32_t trajectory = 0)
     {
         if (!Motion::finite(s.transition))
             throw std::invalid_argument("MStepData::add (sample " + std::to_string(samples_.size()) +
                                         "): transition not finite");
         samples_.push_back(s);
+        group_.push_back(trajectory);
+        groups_ = std::max<size_t>(groups_, size_t{trajectory} + 1);
     }
-    /// Adds the transitions of one trajectory: controls[t] moves poses[t] to
+    /// Adds the transitions of one more trajectory: controls[t] moves poses[t] to
     /// poses[t+1] (poses.size() == controls.size() + 1), steps t ≥ first_step only.
     void addTrajectory(const std::vector<State>& poses, const std::vector<Control>& controls, size_t first_step = 0)
     {
         if (poses.size() != controls.size() + 1)
             throw std::invalid_argument("MStepData::addTrajectory: " + std::to_string(poses.size()) + " poses for " +
                                         std::to_string(controls.size()) + " controls (expected controls + 1)");
-        for (size_t t = first_step; t < controls.size(); ++t) add(controls[t], poses[t], poses[t + 1]);
+        const auto id = static_cast<uint32_t>(groups_);
+        if (first_step >= controls.size()) return;
+        for (size_t t = first_step; t < controls.size(); ++t) add(controls[t], poses[t], poses[t + 1], id);
     }
 
     size_t size() const { return samples_.size(); }
     bool empty() const { return samples_.empty(); }
-    void clear() { samples_.clear(); }
+    /// Number of trajectories the samples were drawn with (1 if not told apart).
+    size_t trajectories() const { return std::max<size_t>(groups_, 1); }
+    const std::vector<uint32_t>& trajectoryOfSample() const { return group_; }
+    void clear()
+    {
+        samples_.clear();
+        group_.clear();
+        groups_ = 0;
+    }
     void reserve(size_t n) { samples_.reserve(n); }
     const std::vector<Sample>& samples() const { return samples_; }
     const Sample& operator[](size_t i) const { return samples_[i]; }
@@ -98,6 +121,8 @@ class MStepData
                 in.rows[c].push_back({r.r1 * r.r1, r.r2 * r.r2, m[c].m1, m[c].m2});
         }
         in.mean_regressor = meanRegressor();
+        in.group = group_;
+        in.groups = trajectories();
         return in;
     }
 
@@ -118,6 +143,8 @@ class MStepData
 
    private:
     std::vector<Sample> samples_;
+    std::vector<uint32_t> group_;  ///< trajectory of each sample
+    size_t groups_ = 0;            ///< 1 + the largest trajectory index
 };
 
 }  // namespace amm::em
