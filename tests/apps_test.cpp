@@ -206,7 +206,17 @@ TEST(Apps, CalibrateSaysWhetherItHelpedAndWhenItDidNotConverge)
         const std::string advice = id["advice"];
         for (const char* what : {"several speeds", "several turn rates", "little motion"})
             EXPECT_NE(advice.find(what), std::string::npos) << advice;
+        // Observed information of the extra pass's trajectories; the complete-data
+        // standard error beside it ignores what the smoothing leaves uncertain.
+        EXPECT_NE(id["standard_errors"].get<std::string>().find("observed (Louis) information of 200 trajectories"),
+                  std::string::npos)
+            << id.dump(1);
+        const auto& op = id["operating_point"];
+        EXPECT_GT(op["std_error"].get<double>(), op["complete_data_std_error"].get<double>()) << id.dump(1);
+        EXPECT_EQ(id["information"].size(), 3u) << id.dump(1);
     }
+    // Every pass's standard errors in the trace, one column per parameter.
+    EXPECT_NE(read(out / "em_trace.csv").find(",se_a_Vv,"), std::string::npos);
     EXPECT_NE(read(out / "learned_motion.ini").find("(not determined by this log)"), std::string::npos);
 }
 

@@ -236,8 +236,18 @@ nlohmann::json identifiabilityJson(const em::Uncertainty& u, const motion::Noise
         j["undetermined"] = undetermined;
         j["advice"] = undetermined.empty() ? "every coefficient is determined by this log"
                                            : "not determined by this log; to determine them record " + advice;
-        j["standard_errors"] = u.method + " information of the kept iterate's " + std::to_string(u.trajectories) +
-                               " smoothed trajectories";
+        j["standard_errors"] = u.method + " information of " + std::to_string(u.trajectories) +
+                               " trajectories smoothed under the learned noise";
+        j["information_band_steps"] = u.band_steps[c];
+        // The information matrix itself, in (a_c·[, b_c]) (for pooling over logs, e.g. a Cramér–Rao bound).
+        nlohmann::json info = nlohmann::json::array();
+        for (Eigen::Index r = 0; r < id.fisher.rows(); ++r)
+        {
+            nlohmann::json row = nlohmann::json::array();
+            for (Eigen::Index k = 0; k < id.fisher.cols(); ++k) row.push_back(id.fisher(r, k));
+            info.push_back(row);
+        }
+        j["information"] = info;
         out[names.channel[c]] = j;
     }
     return out;
@@ -247,7 +257,7 @@ nlohmann::json identifiabilityJson(const em::Uncertainty& u, const motion::Noise
 std::string identifiabilityComments(const em::Uncertainty& u, const motion::NoiseNames& names)
 {
     std::string s = "# Standard errors (" + u.method + " information of " + std::to_string(u.trajectories) +
-                    " smoothed trajectories;\n"
+                    " trajectories smoothed under this noise;\n"
                     "# summary.json identifiability says what motion would determine the undetermined ones):\n";
     for (int c = 0; c < motion::kChannels; ++c)
     {
@@ -283,9 +293,11 @@ void writeCalibrationFilesImpl(const em::BatchResult<typename Motion::Noise>& br
     out.write("em_trace.csv", traceCsv(br, names));
     std::string kept = "Standard errors of the kept estimate (iterate " + std::to_string(br.best_iteration) + ", " +
                        br.uncertainty().method + " information of " + std::to_string(br.uncertainty().trajectories) +
-                       " smoothed trajectories):\n";
-    for (const auto& id : br.uncertainty().channels)
-        if (id) kept += id->summary() + "\n";
+                       " trajectories smoothed under it):\n";
+    for (int c = 0; c < motion::kChannels; ++c)
+        if (const auto& id = br.uncertainty().channels[c])
+            kept += id->summary() + "\n  (score covariance banded at " + std::to_string(br.uncertainty().band_steps[c]) +
+                    " steps)\n";
     out.write("mstep_report.txt", kept + "\nThe last M-step (complete-data information per trajectory):\n" +
                                       br.last_mstep.summary() + "\n");
     out.write("steps.csv", formatStepsCsv(learned, truth));

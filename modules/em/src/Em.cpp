@@ -30,6 +30,7 @@ void EmConfig::fromIni(config::IniReader& ini, const std::string& s)
         batch_iterations = getSize("batch_iterations", batch_iterations);
         batch_tolerance = ini.getDouble(s, "batch_tolerance", batch_tolerance);
         batch_burn_in = getSize("batch_burn_in", batch_burn_in);
+        batch_information_trajectories = getSize("batch_information_trajectories", batch_information_trajectories);
         step_size = ini.getDouble(s, "step_size", step_size);
         change_detection = ini.getBool(s, "change_detection", change_detection);
         change_inflation = ini.getDouble(s, "change_inflation", change_inflation);
@@ -70,6 +71,7 @@ void EmConfig::validate(const std::string& where, const std::string& s, const co
     size("batch_iterations", batch_iterations, 1, 10'000);
     check.range("batch_tolerance", batch_tolerance, config::Bounds::gt(0));
     size("batch_burn_in", batch_burn_in, 0, 100'000'000);
+    size("batch_information_trajectories", batch_information_trajectories, 0, 100'000);
     check.range("step_size", step_size, config::Bounds::closed(1.0, 3.0));
     check.range("change_inflation", change_inflation, config::Bounds::closed(1.1, 100.0));
     check.range("change_threshold", change_threshold, config::Bounds::gt(0));
@@ -96,6 +98,7 @@ void EmConfig::toIni(config::IniWriter& o, const std::string& s) const
     o.set(s, "batch_iterations", batch_iterations);
     o.set(s, "batch_tolerance", batch_tolerance);
     o.set(s, "batch_burn_in", batch_burn_in);
+    o.set(s, "batch_information_trajectories", batch_information_trajectories);
     o.set(s, "step_size", step_size);
     o.set(s, "change_detection", change_detection);
     o.set(s, "change_inflation", change_inflation);

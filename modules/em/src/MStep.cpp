@@ -172,6 +172,10 @@ void MStepOptions::fromIni(config::IniReader& ini, const std::string& section)
         max_iterations = ini.getInt32(section, "max_iterations", max_iterations);
         tolerance = ini.getDouble(section, "tolerance", tolerance);
         determined_rel_se = ini.getDouble(section, "determined_rel_se", determined_rel_se);
+        if (ini.getString(section, "information_band_steps", "") == "auto")
+            information_band_steps = kAutoBand;
+        else
+            information_band_steps = ini.getInt32(section, "information_band_steps", information_band_steps);
         validate(ini.name(), section, &ini);
     }
     catch (...)
@@ -188,6 +192,10 @@ void MStepOptions::toIni(config::IniWriter& out, const std::string& section) con
     out.set(section, "max_iterations", max_iterations);
     out.set(section, "tolerance", tolerance);
     out.set(section, "determined_rel_se", determined_rel_se);
+    if (information_band_steps == kAutoBand)
+        out.set(section, "information_band_steps", std::string("auto"));
+    else
+        out.set(section, "information_band_steps", information_band_steps);
 }
 
 void MStepOptions::validate(const std::string& where, const std::string& section, const config::IniReader* ini) const
@@ -199,6 +207,8 @@ void MStepOptions::validate(const std::string& where, const std::string& section
     check.range("max_iterations", max_iterations, 1, 100000);
     check.range("tolerance", tolerance, Bounds::gt(0));
     check.range("determined_rel_se", determined_rel_se, Bounds::gt(0));
+    if (information_band_steps != kAutoBand)
+        check.range("information_band_steps", information_band_steps, 0, 1000000000);
 }
 
 MStep::MStep(const MStepOptions& opt) : opt_(opt) { opt_.validate(); }
@@ -289,6 +299,9 @@ Uncertainty MStep::observedUncertainty(const MStepInput& in, const motion::Noise
     const bool louis = in.groups >= 2 && in.group.size() == in.size();
     u.method = louis ? "observed (Louis)" : "complete-data";
     const int dim = theta.learn_bias ? 4 : 3;
+    const size_t band = opt_.information_band_steps == MStepOptions::kAutoBand
+                            ? ChannelLikelihood::kAutoBand
+                            : static_cast<size_t>(opt_.information_band_steps);
     for (int c = 0; c < motion::kChannels; ++c)
     {
         if (!theta.learn[c]) continue;
@@ -300,7 +313,7 @@ Uncertainty MStep::observedUncertainty(const MStepInput& in, const motion::Noise
             throw std::invalid_argument("MStep::observedUncertainty: channel " + std::string(names.channel[c]) +
                                         ": a variance is not positive under θ");
         const Eigen::Matrix4d complete = -ev.hess / static_cast<double>(std::max<size_t>(in.groups, 1));
-        const Eigen::Matrix4d info = louis ? L.louisInformation(a, b, in.group, in.groups) : complete;
+        const Eigen::Matrix4d info = louis ? L.louisInformation(a, b, in.group, in.groups, band, &u.band_steps[c]) : complete;
         std::array<bool, 3> at_floor{};
         for (int k = 0; k < 3; ++k) at_floor[k] = theta.a[c][k] <= opt_.a_min * (1.0 + 1e-9);
         const auto report = [&](const Eigen::Matrix4d& I) {

@@ -229,7 +229,7 @@ TEST(BatchEm, DrivesTheFilterThroughTheCallback)
     };
     const auto br = em::batchEm<VelocityModel>(run, fc, VelocityNoise{}, ec, {}, {}, 7, rmse);
     ASSERT_EQ(br.trace.size(), 4u);
-    ASSERT_EQ(seen.size(), 4u);
+    ASSERT_EQ(seen.size(), 5u);  // + the kept estimate's pass again, for its standard errors
     EXPECT_FALSE(br.converged);
     EXPECT_EQ(rmse_calls, 4u);
     for (size_t i = 0; i < 4; ++i)
@@ -246,6 +246,13 @@ TEST(BatchEm, DrivesTheFilterThroughTheCallback)
     const size_t best = static_cast<size_t>(std::max_element(evidence.begin(), evidence.end()) - evidence.begin());
     EXPECT_EQ(br.best_iteration, best);
     EXPECT_EQ(br.params, seen[best]);  // the estimate is the iterate with the highest log-evidence
+    // The extra pass is the kept one again (same noise, same seed: the same log-evidence),
+    // smoothed with batch_information_trajectories trajectories.
+    EXPECT_EQ(seen[4], seen[best]);
+    EXPECT_EQ(evidence[4], evidence[best]);
+    EXPECT_EQ(br.uncertainty().trajectories, ec.batch_information_trajectories);
+    EXPECT_EQ(br.uncertainty().method, "observed (Louis)");
+    for (size_t i = 0; i < 4; ++i) EXPECT_GE(br.trace[i].uncertainty.trajectories, 3u) << i;
 
     // Without rmseOfRun the trace says -1; a large tolerance stops after the second iteration.
     ec.batch_tolerance = 1e9;

@@ -11,6 +11,8 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/LU>
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <vector>
@@ -149,14 +151,23 @@ TEST(ObservedInformation, GroupScoresSumToTheGradientAndLouisSubtractsTheirCovar
     em::MStepInput same = in;
     for (size_t i = 0; i < same.rows[0].size(); ++i) same.rows[0][i] = in.rows[0][i % wd.T()];
     const em::ChannelLikelihood Ls(same.rows[0]);
-    const Eigen::Matrix4d louis = Ls.louisInformation(kTruth, 0.0, same.group, same.groups);
+    const Eigen::Matrix4d louis = Ls.louisInformation(kTruth, 0.0, same.group, same.groups, em::ChannelLikelihood::kAutoBand);
     const Eigen::Matrix4d complete = -Ls.evaluate(kTruth, 0.0).hess / 5.0;
     EXPECT_LT((louis - complete).norm(), 1e-9 * complete.norm());
+    // Unbanded, it is −∂²L/J minus the sample covariance of the group scores.
+    const Eigen::Matrix<double, 4, Eigen::Dynamic> centred = S.colwise() - S.rowwise().mean();
+    const Eigen::Matrix4d plain = -ev.hess / 5.0 - centred * centred.transpose() / 4.0;
+    const Eigen::Matrix4d unbanded = L.louisInformation(kTruth, 0.0, in.group, in.groups, 1000000);
+    EXPECT_LT((unbanded - plain).norm(), 1e-9 * plain.norm());
+    EXPECT_LT((L.louisInformation(kTruth, 0.0, in.group, in.groups, wd.T()) - plain).norm(), 1e-9 * plain.norm());
+    // Band 0 keeps the same-step covariances only: less subtracted (their sum is the trace).
+    const Eigen::Matrix4d band0 = L.louisInformation(kTruth, 0.0, in.group, in.groups, 0);
+    EXPECT_NE((band0 - plain).norm(), 0.0);
     // Different trajectories: strictly less information than the complete data.
-    const Eigen::Matrix4d louis_in = L.louisInformation(kTruth, 0.0, in.group, in.groups);
+    const Eigen::Matrix4d louis_in = L.louisInformation(kTruth, 0.0, in.group, in.groups, em::ChannelLikelihood::kAutoBand);
     const Eigen::Matrix4d complete_in = -ev.hess / 5.0;
     EXPECT_LT(louis_in(2, 2), complete_in(2, 2));
-    EXPECT_THROW(L.louisInformation(kTruth, 0.0, in.group, 1), std::invalid_argument);
+    EXPECT_THROW(L.louisInformation(kTruth, 0.0, in.group, 1, 3), std::invalid_argument);
     std::vector<uint32_t> short_group(in.group.begin(), in.group.end() - 1);
     EXPECT_THROW(L.groupScores(kTruth, 0.0, short_group, 5), std::invalid_argument);
 }
@@ -187,6 +198,43 @@ TEST(ObservedInformation, LouisMatchesTheKalmanObservedInformation)
     }
 }
 
+TEST(ObservedInformation, TheBandedCovarianceNeedsTensOfTrajectoriesNotThousands)
+{
+    // 40 trajectories, as many as batch EM smooths, drawn 9 times: with the
+    // automatic band the median standard error is within −10 %/+20 % of the
+    // exact one (the inverse of a noisy information errs high); the unbanded
+    // estimate is printed beside it.
+    const World wd = simulate(300, 11);
+    const Eigen::Vector3d exact = stdErrors(exactInformation(wd, kTruth));
+    em::MStepOptions wide;
+    wide.information_band_steps = 1000000;
+    std::array<std::vector<double>, 3> banded, unbanded;
+    for (uint64_t draw = 0; draw < 9; ++draw)
+    {
+        Rng rng = Rng::stream(20 + draw, Stream::Test);
+        const em::MStepInput in = smoothedRows(wd, kTruth, 40, rng);
+        const em::Uncertainty u = em::MStep().observedUncertainty(in, channelZero(kTruth), names());
+        const em::Uncertainty v = em::MStep(wide).observedUncertainty(in, channelZero(kTruth), names());
+        EXPECT_LE(u.band_steps[0], 10u);
+        for (int k = 0; k < 3; ++k)
+        {
+            banded[k].push_back(u.channels[0]->a_std_error[k] / exact(k));
+            unbanded[k].push_back(v.channels[0]->a_std_error[k] / exact(k));
+        }
+    }
+    const auto median = [](std::vector<double> x) {
+        std::nth_element(x.begin(), x.begin() + 4, x.end());
+        return x[4];
+    };
+    for (int k = 0; k < 3; ++k)
+    {
+        std::printf("a_%d: se ÷ exact over 9 draws of 40 trajectories, median: banded %.3f, unbanded %.3f\n", k,
+                    median(banded[k]), median(unbanded[k]));
+        EXPECT_GT(median(banded[k]), 0.9) << "coefficient " << k;
+        EXPECT_LT(median(banded[k]), 1.2) << "coefficient " << k;
+    }
+}
+
 TEST(ObservedInformation, NinetyPercentIntervalsCoverTheTruthInNinetyPercentOfSeeds)
 {
     // Monte Carlo EM to the maximum-likelihood estimate on each of 100 seeds,
@@ -212,7 +260,7 @@ TEST(ObservedInformation, NinetyPercentIntervalsCoverTheTruthInNinetyPercentOfSe
             th.a[0] = mstep.runChannel(in.rows[0], 0, th, false, op, names(), in.groups).a;
         }
         const Eigen::Vector3d est(th.a[0][0], th.a[0][1], th.a[0][2]);
-        const em::Uncertainty u = mstep.observedUncertainty(smoothedRows(wd, est, 400, rng), th, names(), op);
+        const em::Uncertainty u = mstep.observedUncertainty(smoothedRows(wd, est, 40, rng), th, names(), op);
         const double s_true = op.r1 * op.r1 * kTruth(0) + kTruth(2);
         for (int k = 0; k < 4; ++k)
         {

@@ -26,10 +26,24 @@
 // the complete-data information of one data set; the second is the information
 // the smoothing leaves missing. Within a trajectory the two velocity branches
 // are averaged (their own variance is not subtracted).
+//
+// Banded covariance: with c_jt = ∂ℓ_jt − mean_j ∂ℓ_jt the centred score of
+// trajectory j's t-th row, Cov_j(∂L_j) = 1/(J−1) Σ_j Σ_t Σ_t' c_jt c_jt'ᵀ. Steps
+// far apart are nearly independent under the smoothing distribution, but each
+// of their T² terms adds Monte Carlo noise: with few trajectories (tens) and most
+// of the information missing, the difference of the two terms is then noise.
+// Keeping |t − t'| ≤ band only (a lag window, as in spectral variance
+// estimators) removes that noise at the price of the correlations beyond the
+// band; band ≥ T gives the plain sample covariance. The automatic band is
+// Geyer's (1992) initial positive sequence on the lag sums
+// γ(ℓ) = tr(D⁻¹ C(ℓ) D⁻¹), C(ℓ) = 1/(J−1) Σ_j Σ_t c_jt c_j,t+ℓᵀ (symmetrised),
+// D² = diag of the complete-data information on a: pairs Γ_m = γ(2m) + γ(2m+1) are
+// added while they stay positive, so the band is 2m + 1 at the first Γ_m ≤ 0.
 #pragma once
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "amm/em/MStepData.h"
@@ -70,15 +84,21 @@ class ChannelLikelihood
     Eigen::Matrix<double, 4, Eigen::Dynamic> groupScores(const Eigen::Vector3d& a, double b,
                                                          const std::vector<uint32_t>& group, size_t groups) const;
     /// Louis' identity in (a, b) at (a, b) from `groups` ≥ 2 trajectories:
-    /// −∂²L/J − Cov_j(∂L_j). Throws std::invalid_argument on a bad grouping.
+    /// −∂²L/J − Cov_j(∂L_j), the covariance banded at `band` rows (the t-th row
+    /// of every group is taken to be the same step; kAutoBand: Geyer's rule
+    /// above). The band used goes to *band_used if given. Throws
+    /// std::invalid_argument on a bad grouping.
+    static constexpr size_t kAutoBand = std::numeric_limits<size_t>::max();
     Eigen::Matrix4d louisInformation(const Eigen::Vector3d& a, double b, const std::vector<uint32_t>& group,
-                                     size_t groups) const;
+                                     size_t groups, size_t band, size_t* band_used = nullptr) const;
 
     /// Expected Fisher information in (a, b) at (a, b): ½ Σ r rᵀ/s² and Σ 1/s,
     /// zero cross terms. (The M-step's report uses the observed one, −Hessian.)
     Eigen::Matrix4d expectedFisher(const Eigen::Vector3d& a) const;
 
    private:
+    Eigen::Vector4d rowScore(size_t i, const Eigen::Vector3d& a, double b) const;
+    void checkGroups(const std::vector<uint32_t>& group, size_t groups) const;
     struct Row
     {
         Eigen::Vector3d r;

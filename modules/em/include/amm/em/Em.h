@@ -92,6 +92,12 @@ struct EmConfig
     double batch_tolerance = 1e-3;
     /// Batch: steps at the start of the mission left out of the M-step.
     size_t batch_burn_in = 20;
+    /// Batch: smoothed trajectories the standard errors of the kept estimate
+    /// come from (one more filter pass with it, then this many trajectories;
+    /// 0 = the kept pass's own, at most 64). The observed information is a
+    /// difference of two Monte Carlo averages: with tens of trajectories it is
+    /// often not positive definite, and a coefficient is then reported undetermined.
+    size_t batch_information_trajectories = 200;
 
     /// Online: step size ω of each online update in log a (stochastic
     /// approximation with over-relaxation, docs/em.md#online-em):
@@ -575,8 +581,13 @@ struct BatchResult
     std::vector<BatchIteration<Noise>> trace;
     /// The per-step log-evidence change fell below batch_tolerance.
     bool converged = false;
-    /// Standard errors of `params` (from its own pass's trajectories).
-    const Uncertainty& uncertainty() const { return trace.at(best_iteration).uncertainty; }
+    /// Standard errors of `params`: from batch_information_trajectories
+    /// trajectories of one more pass with it, or (0) from its own pass's.
+    Uncertainty information;
+    const Uncertainty& uncertainty() const
+    {
+        return information.trajectories > 0 ? information : trace.at(best_iteration).uncertainty;
+    }
 };
 
 /// Batch EM over a whole run: filter with θ (`runFilter` steps the filter
@@ -621,6 +632,20 @@ BatchResult<typename Motion::Noise> batchEm(
         res.trace.back().uncertainty = mstep.observedUncertainty(data.input(th), th, th.names());
         return data;
     };
+    // The kept estimate's own filter pass again (same seed), smoothed with more trajectories.
+    auto measureKept = [&]() {
+        if (cfg.batch_information_trajectories == 0) return;
+        filter::ParticleFilter<Motion> pf(fc, res.params, seed);
+        pf.initialize();
+        runFilter(pf);
+        const size_t T = pf.stepCount();
+        filter::BackwardSmootherConfig sc = smoother;
+        sc.trajectories = cfg.batch_information_trajectories;
+        const auto sm = filter::smoothWindow(pf, 0, T, sc, res.params, rng);
+        MStepData<Motion> data;
+        addSmoothed<Motion>(sm, std::min(cfg.batch_burn_in, T > 2 ? T - 2 : 0), data);
+        res.information = mstep.observedUncertainty(data.input(res.params), res.params, res.params.names());
+    };
     for (size_t it = 0; it < cfg.batch_iterations; ++it)
     {
         filter::ParticleFilter<Motion> pf(fc, theta, seed);
@@ -658,6 +683,7 @@ BatchResult<typename Motion::Noise> batchEm(
     for (size_t i = 0; i < res.trace.size(); ++i)
         if (res.trace[i].log_evidence > res.trace[res.best_iteration].log_evidence) res.best_iteration = i;
     res.params = res.trace[res.best_iteration].params;
+    measureKept();
     if (!res.converged)
         log::warn("batch EM did not converge after " + std::to_string(cfg.batch_iterations) +
                   " iterations (the per-step log-evidence change stayed above [em] batch_tolerance = " +

@@ -68,6 +68,12 @@ struct MStepOptions
     /// A coefficient is "determined by the data" when its standard error is
     /// below this fraction of its value (0.3: ≥ 3.3 standard errors from zero).
     double determined_rel_se = 0.3;
+    /// Observed information (standard errors): the covariance of the
+    /// trajectories' scores keeps pairs of steps at most this far apart
+    /// (ChannelLikelihood.h, banded covariance). kAutoBand (INI "auto", the
+    /// default) chooses it from the scores; otherwise ≥ 0, large = unbanded.
+    static constexpr int kAutoBand = -1;
+    int information_band_steps = kAutoBand;
 
     /// Reads [section] and validates it.
     void fromIni(config::IniReader& ini, const std::string& section = kSection);
@@ -126,6 +132,8 @@ struct Uncertainty
     size_t trajectories = 0;  ///< smoothed trajectories the information comes from
     /// "observed (Louis)" or, with fewer than 2 trajectories, "complete-data".
     std::string method;
+    /// Per channel, the band of the score covariance used (steps).
+    std::array<size_t, motion::kChannels> band_steps{};
 };
 
 class MStep
