@@ -248,6 +248,10 @@ nlohmann::json identifiabilityJson(const em::Uncertainty& u, const motion::Noise
             info.push_back(row);
         }
         j["information"] = info;
+        nlohmann::json order = nlohmann::json::array();
+        for (int k = 0; k < 3; ++k) order.push_back(names.coefficientName(c, k));
+        if (id.has_bias) order.push_back(names.biasName(c));
+        j["information_order"] = order;
         out[names.channel[c]] = j;
     }
     return out;

@@ -19,7 +19,7 @@
 // Given a, L is quadratic in b with maximiser b*(a) = Σ (m1_t/s_t) / Σ (1/s_t)
 // (weighted least squares).
 //
-// Observed information by Louis' identity (docs/em.md#standard-errors): with the
+// Observed information by Louis' identity (docs/em.md#observed-information): with the
 // rows grouped by the J smoothed trajectories they come from, L = Σ_j L_j, and
 //   I_obs(θ) = E[−∂²ℓ_c | y] − Cov[∂ℓ_c | y] ≈ −∂²L/J − Cov_j(∂L_j)
 // (sample covariance over the trajectories, divisor J − 1). The first term is
