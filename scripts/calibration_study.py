@@ -74,6 +74,28 @@ def quartiles(x):
     return [float(v) for v in q]
 
 
+def cramer_rao(mean_info, r, rel_tol=1e-6):
+    """√diag of the inverse information for (a_v, a_w, a_1) and √(rᵀ I⁺ r) for the
+    variance at regressor r; NaN for what the pooled information does not determine
+    (eigenvalues of the unit-diagonal form below rel_tol: e.g. constant controls,
+    where only the variance at the operating point is determined)."""
+    d = np.sqrt(np.clip(np.diag(mean_info), 0, None))
+    if np.any(d <= 0):
+        return [math.nan] * 4
+    scaled = mean_info / np.outer(d, d)
+    lam, U = np.linalg.eigh(scaled)
+    keep = lam > rel_tol * lam.max()
+    pinv = (U[:, keep] / lam[keep]) @ U[:, keep].T
+    cov = pinv / np.outer(d, d)
+    out = []
+    for f in list(np.eye(3)) + [r]:
+        fs = f / d
+        null = U[:, ~keep]
+        determined = null.shape[1] == 0 or np.linalg.norm(null.T @ fs) <= 1e-6 * np.linalg.norm(fs)
+        out.append(float(np.sqrt(f @ cov @ f)) if determined else math.nan)
+    return out
+
+
 def analyse(results):
     table = []
     channels = results[0][1]["identifiability"].keys()
@@ -103,13 +125,7 @@ def analyse(results):
             p["se"].append(op["std_error"])
             p["cse"].append(op["complete_data_std_error"])
             p["det"].append(op["determined"])
-        mean_info = np.mean(info, axis=0)
-        eig = np.linalg.eigvalsh(mean_info)
-        crb = [math.nan] * 4
-        if eig[0] > 0:
-            cov = np.linalg.inv(mean_info)
-            r = np.median(np.array(ops), axis=0)  # the variance's regressor (r1², r2², 1) at the median op
-            crb = list(np.sqrt(np.diag(cov))) + [float(np.sqrt(r @ cov @ r))]
+        crb = cramer_rao(np.mean(info, axis=0), np.median(np.array(ops), axis=0))
         for k, n in enumerate(coeffs + ["s_" + ch]):
             p = per[n]
             err = [e - t for e, t in p["est"]]
