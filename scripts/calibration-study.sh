@@ -15,7 +15,7 @@
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(dirname "$here")
-ini=ini/exciting_controls.ini
+ini="$root/ini/exciting_controls.ini"
 build=build
 out=out/calibration-study
 args=()
