@@ -250,17 +250,33 @@ def em_trace_figure(trace, best, a_min, title, path):
     ax1.set_ylabel("log-evidence")
     ax1.set_title("Batch EM - " + title)
     names = [n for n in trace if n.startswith(("a_", "b_"))]
-    for n in names:
+    coeffs = [n for n in names if n.startswith("a_")]
+    shown_vals = [x for n in coeffs for x in finite(trace[n]) if x > 0]
+    bottom = min(shown_vals) / 3 if shown_vals else None
+    for j, n in enumerate(coeffs):
         vals = trace[n]
-        if n.startswith("a_"):
-            ax2.plot(it, vals, "o-", markersize=3, label=n)
+        line, = ax2.plot(it, vals, "o-", markersize=3, label=n)
+        # 90 % intervals where the pass's standard error is finite (se_<name>, the
+        # observed information), side by side; on the log scale an interval reaching
+        # below zero is drawn down to the bottom of the plot.
+        se = trace.get("se_" + n)
+        if se and bottom:
+            pts = [(i, v, s) for i, v, s in zip(it, vals, se) if s == s and not math.isinf(s) and v == v]
+            if pts:
+                dx = 0.08 * (j - (len(coeffs) - 1) / 2)
+                xs = [i + dx for i, _, _ in pts]
+                lo = [max(v - 1.645 * s, bottom) for _, v, s in pts]
+                hi = [min(v + 1.645 * s, 30 * max(shown_vals)) for _, v, s in pts]
+                ax2.vlines(xs, lo, hi, color=line.get_color(), alpha=0.45, linewidth=1.5)
+    if bottom:
+        ax2.set_ylim(bottom=bottom)
     shown = [x for n in names if n.startswith("a_") for x in finite(trace[n])]
     if a_min and shown and min(shown) < 100 * a_min:
         ax2.axhline(a_min, color="tab:red", linestyle="-.", linewidth=0.8, label="floor a_min")
     ax2.set_yscale("log")
     ax2.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
     ax2.set_xlabel("filter pass")
-    ax2.set_ylabel("variance coefficient (log)")
+    ax2.set_ylabel("variance coefficient (log)\nbars: 90 % interval")
     ax2.legend(fontsize=7, ncol=3)
     save(fig, path)
 
