@@ -620,17 +620,21 @@ BatchResult<typename Motion::Noise> batchEm(
                              rmseOfRun ? rmseOfRun(stats) : -1.0, Uncertainty{}});
         return pf.stepCount();
     };
-    // Smooths the pass just evaluated under θ with `trajectories` trajectories
-    // and records the standard errors of θ from them.
-    auto smoothAndMeasure = [&](const filter::ParticleFilter<Motion>& pf, size_t T, const Noise& th,
-                                size_t trajectories) {
+    // The transitions of `trajectories` trajectories smoothed under θ over the
+    // pass just run, and the standard errors of θ from them.
+    auto smoothed = [&](const filter::ParticleFilter<Motion>& pf, const Noise& th, size_t trajectories,
+                        Uncertainty& u) {
+        const size_t T = pf.stepCount();
         filter::BackwardSmootherConfig sc = smoother;
         sc.trajectories = trajectories;
         const auto sm = filter::smoothWindow(pf, 0, T, sc, th, rng);
         MStepData<Motion> data;
         addSmoothed<Motion>(sm, std::min(cfg.batch_burn_in, T > 2 ? T - 2 : 0), data);
-        res.trace.back().uncertainty = mstep.observedUncertainty(data.input(th), th, th.names());
+        u = mstep.observedUncertainty(data.input(th), th, th.names());
         return data;
+    };
+    auto smoothAndMeasure = [&](const filter::ParticleFilter<Motion>& pf, const Noise& th, size_t trajectories) {
+        return smoothed(pf, th, trajectories, res.trace.back().uncertainty);
     };
     // The kept estimate's own filter pass again (same seed), smoothed with more trajectories.
     auto measureKept = [&]() {
@@ -638,13 +642,7 @@ BatchResult<typename Motion::Noise> batchEm(
         filter::ParticleFilter<Motion> pf(fc, res.params, seed);
         pf.initialize();
         runFilter(pf);
-        const size_t T = pf.stepCount();
-        filter::BackwardSmootherConfig sc = smoother;
-        sc.trajectories = cfg.batch_information_trajectories;
-        const auto sm = filter::smoothWindow(pf, 0, T, sc, res.params, rng);
-        MStepData<Motion> data;
-        addSmoothed<Motion>(sm, std::min(cfg.batch_burn_in, T > 2 ? T - 2 : 0), data);
-        res.information = mstep.observedUncertainty(data.input(res.params), res.params, res.params.names());
+        smoothed(pf, res.params, cfg.batch_information_trajectories, res.information);
     };
     for (size_t it = 0; it < cfg.batch_iterations; ++it)
     {
@@ -652,7 +650,8 @@ BatchResult<typename Motion::Noise> batchEm(
         const size_t T = evaluate(theta, pf);
         // More trajectories as the iterations proceed (docs/em.md#why-em-is-slow-here:
         // EM is slow along the V/W ridge and the Monte Carlo E-step is noisy).
-        const MStepData<Motion> data = smoothAndMeasure(pf, T, theta, std::min<size_t>(smoother.trajectories * (it + 1), 64));
+        const MStepData<Motion> data =
+            smoothAndMeasure(pf, theta, std::min<size_t>(smoother.trajectories * (it + 1), 64));
         res.last_mstep = mstep.run(data, theta);
         res.trace.back().mstep_objective = res.last_mstep.objective();
         Noise next = theta;
@@ -675,8 +674,8 @@ BatchResult<typename Motion::Noise> batchEm(
     {
         // The last M-step's θ has not been run through the filter yet.
         filter::ParticleFilter<Motion> pf(fc, theta, seed);
-        const size_t T = evaluate(theta, pf);
-        smoothAndMeasure(pf, T, theta, std::min<size_t>(smoother.trajectories * cfg.batch_iterations, 64));
+        evaluate(theta, pf);
+        smoothAndMeasure(pf, theta, std::min<size_t>(smoother.trajectories * cfg.batch_iterations, 64));
         log::info("EM iterate " + std::to_string(res.trace.size() - 1) + "/" + std::to_string(cfg.batch_iterations) +
                   " (the last M-step's noise): log-evidence " + config::formatDouble(res.trace.back().log_evidence));
     }
