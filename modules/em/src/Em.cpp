@@ -72,6 +72,8 @@ void EmConfig::validate(const std::string& where, const std::string& s, const co
     check.range("batch_tolerance", batch_tolerance, config::Bounds::gt(0));
     size("batch_burn_in", batch_burn_in, 0, 100'000'000);
     size("batch_information_trajectories", batch_information_trajectories, 0, 100'000);
+    check.that(batch_information_trajectories != 1, "batch_information_trajectories", "1",
+               "must be 0 (the kept pass's own trajectories) or >= 2 (a covariance over trajectories)");
     check.range("step_size", step_size, config::Bounds::closed(1.0, 3.0));
     check.range("change_inflation", change_inflation, config::Bounds::closed(1.1, 100.0));
     check.range("change_threshold", change_threshold, config::Bounds::gt(0));

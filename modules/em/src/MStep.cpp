@@ -172,8 +172,11 @@ void MStepOptions::fromIni(config::IniReader& ini, const std::string& section)
         max_iterations = ini.getInt32(section, "max_iterations", max_iterations);
         tolerance = ini.getDouble(section, "tolerance", tolerance);
         determined_rel_se = ini.getDouble(section, "determined_rel_se", determined_rel_se);
-        if (ini.getString(section, "information_band_steps", "") == "auto")
+        const std::string band = ini.getString(section, "information_band_steps", "");
+        if (band == "auto")
             information_band_steps = kAutoBand;
+        else if (!band.empty() && band.find_first_not_of("0123456789") != std::string::npos)
+            ini.fail(section, "information_band_steps", band, "must be auto or an integer >= 0");
         else
             information_band_steps = ini.getInt32(section, "information_band_steps", information_band_steps);
         validate(ini.name(), section, &ini);

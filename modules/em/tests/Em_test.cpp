@@ -374,8 +374,13 @@ TEST(EmConfig, ValidateNamesWhereSectionKeyValueAndBound)
     c.change_window = 61;
     EXPECT_EQ(validateError(c), "EmConfig: [em] change_window = 61: must be <= window (60)");
     c = {};
+    c.batch_information_trajectories = 1;
+    EXPECT_EQ(validateError(c), "EmConfig: [em] batch_information_trajectories = 1: must be 0 (the kept pass's own "
+                                "trajectories) or >= 2 (a covariance over trajectories)");
+    c = {};
     c.resmooth_every = 0;  // 0 = never: allowed
     c.batch_burn_in = 0;
+    c.batch_information_trajectories = 0;
     EXPECT_EQ(validateError(c), "");
 
     // From an INI, the value is quoted as written there.
@@ -402,6 +407,7 @@ TEST(EmConfig, IniRoundTrip)
     a.batch_iterations = 9;
     a.batch_tolerance = 2.5e-4;
     a.batch_burn_in = 11;
+    a.batch_information_trajectories = 77;
     a.step_size = 1.75;
     a.change_detection = !a.change_detection;
     a.change_inflation = 2.5;
@@ -428,6 +434,7 @@ TEST(EmConfig, IniRoundTrip)
     EXPECT_EQ(b.batch_iterations, 9u);
     EXPECT_EQ(b.batch_tolerance, 2.5e-4);
     EXPECT_EQ(b.batch_burn_in, 11u);
+    EXPECT_EQ(b.batch_information_trajectories, 77u);
     EXPECT_EQ(b.step_size, 1.75);
     EXPECT_EQ(b.change_detection, a.change_detection);
     EXPECT_EQ(b.change_inflation, 2.5);

@@ -362,6 +362,43 @@ TEST(MStepOptions, IniRoundTripAndStrictErrors)
     EXPECT_THROW(em::MStep{v}, InputError);
 }
 
+// information_band_steps is "auto" or an integer; both survive the round trip,
+// anything else names the key and what it may be.
+TEST(MStepOptions, InformationBandIsAutoOrAnInteger)
+{
+    for (int band : {em::MStepOptions::kAutoBand, 0, 7})
+    {
+        em::MStepOptions o;
+        o.information_band_steps = band;
+        config::IniWriter w;
+        o.toIni(w);
+        EXPECT_EQ(w.str().find("information_band_steps = auto") != std::string::npos, band < 0) << w.str();
+        auto ini = config::IniReader::fromText(w.str(), "mem.ini");
+        em::MStepOptions q;
+        q.fromIni(ini);
+        EXPECT_EQ(q.information_band_steps, band);
+    }
+    for (const char* bad : {"abc", "-3", "2.5"})
+    {
+        auto ini = config::IniReader::fromText(std::string("[em_mstep]\ninformation_band_steps = ") + bad + "\n",
+                                               "ini/em.ini");
+        em::MStepOptions q;
+        try
+        {
+            q.fromIni(ini);
+            ADD_FAILURE() << bad << " accepted";
+        }
+        catch (const InputError& e)
+        {
+            const std::string m = e.what();
+            EXPECT_NE(m.find("ini/em.ini"), std::string::npos) << m;
+            EXPECT_NE(m.find("information_band_steps"), std::string::npos) << m;
+            EXPECT_NE(m.find("auto"), std::string::npos) << m;
+        }
+        EXPECT_EQ(q.information_band_steps, em::MStepOptions::kAutoBand);
+    }
+}
+
 // A fromIni that throws leaves the options as they were (found while porting
 // the tests: it used to keep the rejected a_min = -1).
 TEST(MStepOptions, FailedFromIniLeavesTheOptionsAsTheyWere)
