@@ -17,7 +17,9 @@ and per channel's variance at the operating point:
                   estimate); ratio = rms error ÷ CRB; `wide` when the bound is
                   wider than ±30 % of the truth
 
-Run by scripts/calibration-study.sh (see there for the options).
+Writes study.json, study.md (the table) and study.png (each seed's estimate
+and interval against the truth). Run by scripts/calibration-study.sh (see
+there for the options).
 """
 import argparse
 import concurrent.futures
@@ -150,6 +152,58 @@ def analyse(results):
     return table
 
 
+def figure(results, table, path):
+    """study.png: per coefficient and variance, each seed's estimate with its 90 %
+    interval (grey where the interval misses the truth; a red × where there is no
+    finite standard error) against the truth."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    rows = [r["name"] for r in table]
+    cols = 2
+    fig, axes = plt.subplots((len(rows) + cols - 1) // cols, cols, figsize=(11, 2.3 * ((len(rows) + 1) // cols)),
+                             squeeze=False)
+    by_name = {r["name"]: r for r in table}
+    for ax, name in zip(axes.flat, rows):
+        ch = name[2] if name.startswith("a_") else name[2:]
+        seeds, est, se = [], [], []
+        for seed, summary, _ in results:
+            idf = summary["identifiability"][ch]
+            if name.startswith("a_"):
+                c = idf["coefficients"][name]
+                v, s = c["value"], c["std_error"]
+            else:
+                v, s = idf["operating_point"]["variance"], idf["operating_point"]["std_error"]
+            seeds.append(seed)
+            est.append(v)
+            se.append(s)
+        truth = by_name[name]["truth"]
+        for x, v, s in zip(seeds, est, se):
+            if s is None:
+                ax.plot([x], [v], "x", color="tab:red", markersize=5)
+            else:
+                hit = abs(v - truth) <= Z90 * s
+                ax.errorbar([x], [v], yerr=[[Z90 * s]], fmt="o", markersize=3,
+                            color="tab:blue" if hit else "tab:gray", elinewidth=1)
+        ax.axhline(truth, color="black", linewidth=1)
+        r = by_name[name]
+        ax.set_title(f"{name}: {r['cover']}/{r['seeds_with_std_error']} intervals hold the truth, "
+                     f"{r['seeds'] - r['seeds_with_std_error']} without se", fontsize=9)
+        lo, hi = min(est + [truth]), max(est + [truth])
+        pad = 0.5 * (hi - lo) if hi > lo else abs(truth) * 0.5 + 1e-9
+        ax.set_ylim(lo - pad, hi + pad)
+        ax.tick_params(labelsize=8)
+    for ax in list(axes.flat)[len(rows):]:
+        ax.set_visible(False)
+    for ax in axes[-1]:
+        ax.set_xlabel("seed", fontsize=8)
+    fig.suptitle("amm-calibrate: estimates and 90 % intervals per seed (black: truth; red ×: no finite se)",
+                 fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
 def fmt(x, digits=3):
     if x is None or (isinstance(x, float) and not math.isfinite(x)):
         return "—"
@@ -195,6 +249,7 @@ def main():
         md = markdown(table)
         with open(os.path.join(work, "study.md"), "w") as f:
             f.write(md + "\n")
+        figure(results, table, os.path.join(work, "study.png"))
     except Exception as e:
         shutil.rmtree(work, ignore_errors=True)
         print(f"calibration-study: error: {e}", file=sys.stderr)
@@ -203,7 +258,7 @@ def main():
         shutil.rmtree(a.out)
     os.rename(work, a.out)
     print(md)
-    print(f"calibration-study: {len(seeds)} seeds; per-seed outputs, study.json and study.md in {a.out}")
+    print(f"calibration-study: {len(seeds)} seeds; per-seed outputs, study.json, study.md and study.png in {a.out}")
     return 0
 
 
