@@ -159,6 +159,7 @@ def figure(results, table, path):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
     rows = [r["name"] for r in table]
     cols = 2
     fig, axes = plt.subplots((len(rows) + cols - 1) // cols, cols, figsize=(11, 2.3 * ((len(rows) + 1) // cols)),
@@ -193,6 +194,7 @@ def figure(results, table, path):
         pad = 0.5 * (hi - lo) if hi > lo else abs(truth) * 0.5 + 1e-9
         ax.set_ylim(lo - pad, hi + pad)
         ax.tick_params(labelsize=8)
+        ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
     for ax in list(axes.flat)[len(rows):]:
         ax.set_visible(False)
     for ax in axes[-1]:
