@@ -636,13 +636,23 @@ BatchResult<typename Motion::Noise> batchEm(
     auto smoothAndMeasure = [&](const filter::ParticleFilter<Motion>& pf, const Noise& th, size_t trajectories) {
         return smoothed(pf, th, trajectories, res.trace.back().uncertainty);
     };
-    // The kept estimate's own filter pass again (same seed), smoothed with more trajectories.
+    // The kept estimate's own filter pass again (same seed), smoothed with more
+    // trajectories. If that fails, the kept pass's own standard errors stand.
     auto measureKept = [&]() {
         if (cfg.batch_information_trajectories == 0) return;
-        filter::ParticleFilter<Motion> pf(fc, res.params, seed);
-        pf.initialize();
-        runFilter(pf);
-        smoothed(pf, res.params, cfg.batch_information_trajectories, res.information);
+        try
+        {
+            filter::ParticleFilter<Motion> pf(fc, res.params, seed);
+            pf.initialize();
+            runFilter(pf);
+            smoothed(pf, res.params, cfg.batch_information_trajectories, res.information);
+        }
+        catch (const std::exception& e)
+        {
+            res.information = Uncertainty{};
+            log::warn(std::string("standard errors from the kept pass's own trajectories: smoothing ") +
+                      std::to_string(cfg.batch_information_trajectories) + " failed: " + e.what());
+        }
     };
     for (size_t it = 0; it < cfg.batch_iterations; ++it)
     {
