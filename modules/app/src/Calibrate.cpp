@@ -43,17 +43,6 @@ std::vector<filter::StepStats> stepThrough(const RawlogRun& in, filter::Particle
     return stats;
 }
 
-/// Standard error of parameter `name` in `u` (NaN if it is not a learned one; inf if undetermined).
-double stdErrorOf(const em::Uncertainty& u, const motion::NoiseNames& names, const std::string& name)
-{
-    const auto idx = names.indexOf(name);
-    const double nan = std::numeric_limits<double>::quiet_NaN();
-    if (!idx) return nan;
-    const size_t c = *idx < 9 ? *idx / 3 : *idx - 9;
-    if (!u.channels[c]) return nan;
-    return *idx < 9 ? u.channels[c]->a_std_error[*idx % 3] : u.channels[c]->b_std_error;
-}
-
 /// em_trace.csv: per iteration the log-evidence, M-step objective, RMSE, the
 /// parameters and their standard errors (se_<name>, from that pass's trajectories).
 template <class Noise>
@@ -69,7 +58,8 @@ std::string traceCsv(const em::BatchResult<Noise>& br, const std::vector<std::st
         trace += std::to_string(i) + "," + config::formatDouble(it.log_evidence) + "," +
                  config::formatDouble(it.mstep_objective) + "," + config::formatDouble(it.rmse_xy);
         for (const auto& n : names) trace += "," + config::formatDouble(motion::parameter(it.params, Noise::names(), n));
-        for (const auto& n : names) trace += "," + config::formatDouble(stdErrorOf(it.uncertainty, Noise::names(), n));
+        const motion::NoiseTable se = it.uncertainty.stdErrors();
+        for (const auto& n : names) trace += "," + config::formatDouble(motion::parameter(se, Noise::names(), n));
         trace += "\n";
     }
     return trace;

@@ -329,6 +329,18 @@ Uncertainty MStep::observedUncertainty(const MStepInput& in, const motion::Noise
     return u;
 }
 
+motion::NoiseTable Uncertainty::stdErrors() const
+{
+    motion::NoiseTable se;
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    for (int c = 0; c < motion::kChannels; ++c)
+    {
+        se.a[c] = channels[c] ? channels[c]->a_std_error : std::array<double, 3>{nan, nan, nan};
+        se.b[c] = channels[c] ? channels[c]->b_std_error : nan;
+    }
+    return se;
+}
+
 bool MStepResult::converged() const
 {
     for (const auto& c : channels)

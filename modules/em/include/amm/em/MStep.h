@@ -134,6 +134,10 @@ struct Uncertainty
     std::string method;
     /// Per channel, the band of the score covariance used (steps).
     std::array<size_t, motion::kChannels> band_steps{};
+    /// The standard errors laid out as a NoiseTable (a and b of each channel;
+    /// NaN for channels not learned, ∞ where not determined), so that they are
+    /// looked up by name like the parameters (motion::parameter).
+    motion::NoiseTable stdErrors() const;
 };
 
 class MStep

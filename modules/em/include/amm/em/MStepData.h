@@ -88,8 +88,8 @@ class MStepData
         if (poses.size() != controls.size() + 1)
             throw std::invalid_argument("MStepData::addTrajectory: " + std::to_string(poses.size()) + " poses for " +
                                         std::to_string(controls.size()) + " controls (expected controls + 1)");
-        const auto id = static_cast<uint32_t>(groups_);
         if (first_step >= controls.size()) return;
+        const auto id = static_cast<uint32_t>(groups_);
         for (size_t t = first_step; t < controls.size(); ++t) add(controls[t], poses[t], poses[t + 1], id);
     }
 
@@ -97,7 +97,6 @@ class MStepData
     bool empty() const { return samples_.empty(); }
     /// Number of trajectories the samples were drawn with (1 if not told apart).
     size_t trajectories() const { return std::max<size_t>(groups_, 1); }
-    const std::vector<uint32_t>& trajectoryOfSample() const { return group_; }
     void clear()
     {
         samples_.clear();
