@@ -99,12 +99,17 @@ def cramer_rao(mean_info, r, rel_tol=1e-6):
 
 
 def analyse(results):
-    table = []
+    """The table rows, and per row name its per-seed series: seeds, (estimate,
+    truth) pairs, standard errors (None: not finite), complete-data ones and
+    determined flags."""
+    table, series = [], {}
     channels = results[0][1]["identifiability"].keys()
     for ch in channels:
         coeffs = results[0][1]["identifiability"][ch]["information_order"][:3]  # (a_cv, a_cw, a_c1)
         info, ops = [], []
-        per = {n: {"est": [], "se": [], "cse": [], "truth": None, "det": []} for n in coeffs + ["s_" + ch]}
+        per = {n: {"seed": [s for s, _, _ in results], "est": [], "se": [], "cse": [], "det": []}
+               for n in coeffs + ["s_" + ch]}
+        series.update(per)
         for seed, summary, rows in results:
             idf = summary["identifiability"][ch]
             truth = true_noise(seed, rows, coeffs)
@@ -112,7 +117,6 @@ def analyse(results):
             for n in coeffs:
                 c = idf["coefficients"][n]
                 p = per[n]
-                p["truth"] = truth[n]
                 p["est"].append((c["value"], truth[n]))
                 p["se"].append(c["std_error"])
                 p["cse"].append(c["complete_data_std_error"])
@@ -149,10 +153,10 @@ def analyse(results):
                 row["rms_over_crb"] = rms / float(crb[k])
                 row["crb_wider_than_30_percent"] = bool(crb[k] > 0.3 * truth_k)
             table.append(row)
-    return table
+    return table, series
 
 
-def figure(results, table, path):
+def figure(series, table, path):
     """study.png: per coefficient and variance, each seed's estimate with its 90 %
     interval (grey where the interval misses the truth; a red × where there is no
     finite standard error) against the truth."""
@@ -166,24 +170,14 @@ def figure(results, table, path):
                              squeeze=False)
     by_name = {r["name"]: r for r in table}
     for ax, name in zip(axes.flat, rows):
-        ch = name[2] if name.startswith("a_") else name[2:]
-        seeds, est, se = [], [], []
-        for seed, summary, _ in results:
-            idf = summary["identifiability"][ch]
-            if name.startswith("a_"):
-                c = idf["coefficients"][name]
-                v, s = c["value"], c["std_error"]
-            else:
-                v, s = idf["operating_point"]["variance"], idf["operating_point"]["std_error"]
-            seeds.append(seed)
-            est.append(v)
-            se.append(s)
-        truth = by_name[name]["truth"]
-        for x, v, s in zip(seeds, est, se):
+        p = series[name]
+        est = [e for e, _ in p["est"]]
+        truth = by_name[name]["truth"]  # the line drawn: the median over seeds of each seed's truth
+        for x, (v, t), s in zip(p["seed"], p["est"], p["se"]):
             if s is None:
                 ax.plot([x], [v], "x", color="tab:red", markersize=5)
             else:
-                hit = abs(v - truth) <= Z90 * s
+                hit = abs(v - t) <= Z90 * s  # against the seed's own truth, as the table counts
                 ax.errorbar([x], [v], yerr=[[Z90 * s]], fmt="o", markersize=3,
                             color="tab:blue" if hit else "tab:gray", elinewidth=1)
         ax.axhline(truth, color="black", linewidth=1)
@@ -243,7 +237,7 @@ def main():
     try:
         with concurrent.futures.ThreadPoolExecutor(max_workers=a.jobs) as ex:
             results = sorted(ex.map(lambda s: run_seed(a, s, work), seeds), key=lambda r: r[0])
-        table = analyse(results)
+        table, series = analyse(results)
         study = {"ini": a.ini, "seeds": seeds, "set_sim": a.set_sim, "set_cal": a.set_cal, "interval": 0.9,
                  "table": table}
         with open(os.path.join(work, "study.json"), "w") as f:
@@ -251,7 +245,7 @@ def main():
         md = markdown(table)
         with open(os.path.join(work, "study.md"), "w") as f:
             f.write(md + "\n")
-        figure(results, table, os.path.join(work, "study.png"))
+        figure(series, table, os.path.join(work, "study.png"))
     except Exception as e:
         shutil.rmtree(work, ignore_errors=True)
         print(f"calibration-study: error: {e}", file=sys.stderr)
