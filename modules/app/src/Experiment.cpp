@@ -85,8 +85,9 @@ struct Aggregates
 {
     std::map<std::string, std::map<std::string, std::vector<double>>> metric;
     std::map<std::string, std::vector<double>> learned, truth_final, wall_per_step, eff_true, eff_learned;
-    /// [em] learn_range_noise: the learned and true range std at the end, per seed.
-    std::vector<double> range_std_learned, range_std_true;
+    /// [em] learn_range_noise / learn_bearing_noise: the learned and true
+    /// std at the end, per seed, under "range_std" / "bearing_std".
+    std::map<std::string, std::vector<double>> sensor_std_learned, sensor_std_true;
     /// [channel][rise_steps|settled_error|rise_missed] per seed.
     std::map<std::string, std::map<std::string, std::vector<double>>> adaptation;
 
@@ -103,15 +104,14 @@ struct Aggregates
         cat(wall_per_step, o.wall_per_step);
         cat(eff_true, o.eff_true);
         cat(eff_learned, o.eff_learned);
-        range_std_learned.insert(range_std_learned.end(), o.range_std_learned.begin(), o.range_std_learned.end());
-        range_std_true.insert(range_std_true.end(), o.range_std_true.begin(), o.range_std_true.end());
+        cat(sensor_std_learned, o.sensor_std_learned);
+        cat(sensor_std_true, o.sensor_std_true);
         for (const auto& [channel, ms] : o.adaptation) cat(adaptation[channel], ms);
     }
 };
 // A field added to Aggregates must be appended in append() too, or --jobs
 // would drop it: this fails to compile until both are updated.
-static_assert(sizeof(Aggregates) == 2 * sizeof(Aggregates::metric) + 5 * sizeof(Aggregates::learned) +
-                                        2 * sizeof(Aggregates::range_std_learned),
+static_assert(sizeof(Aggregates) == 2 * sizeof(Aggregates::metric) + 7 * sizeof(Aggregates::learned),
               "Aggregates has a field that Aggregates::append does not merge");
 
 /// How fast and how well the adaptive run's effective variance s_c (at the
@@ -195,15 +195,20 @@ void paramsJson(const RunTrace& adaptive, const motion::NoiseTable& truth_final,
     js["operating_point"] = {{vn.regressor[0], op.r1}, {vn.regressor[1], op.r2}};
 }
 
-/// [em] learn_range_noise: the range std the adaptive filter weighed the last
-/// step with against the simulator's, into the seed's JSON and the aggregates.
-void rangeStdJson(const RunTrace& adaptive, const sim::SimResult& sim, nlohmann::json& js, Aggregates& agg)
+/// [em] learn_range_noise / learn_bearing_noise: the range std [m] and bearing
+/// std [deg] the adaptive filter weighed the last step with against the
+/// simulator's, into the seed's JSON and the aggregates.
+void sensorStdJson(const RunTrace& adaptive, const sim::SimResult& sim, nlohmann::json& js, Aggregates& agg)
 {
-    if (adaptive.range_std.empty() || sim.true_range_std.empty()) return;
-    const double l = adaptive.range_std.back(), t = sim.true_range_std.back();
-    js["range_std"] = {{"learned", l}, {"true", t}, {"ratio", l / t}};
-    agg.range_std_learned.push_back(l);
-    agg.range_std_true.push_back(t);
+    for (const auto& [name, learned, truth] : {std::tuple{"range_std", &adaptive.range_std, &sim.true_range_std},
+                                               std::tuple{"bearing_std", &adaptive.bearing_std, &sim.true_bearing_std}})
+    {
+        if (learned->empty() || truth->empty()) continue;
+        const double l = learned->back(), t = truth->back();
+        js[name] = {{"learned", l}, {"true", t}, {"ratio", l / t}};
+        agg.sensor_std_learned[name].push_back(l);
+        agg.sensor_std_true[name].push_back(t);
+    }
 }
 
 /// error.png, params_V.png, params_W.png, weights.png, trajectory.png of one
@@ -301,7 +306,7 @@ nlohmann::json runSeed(const ProjectConfig& cfg, const ExperimentOptions& opt, u
     adaptationJson(runs.at(Mode::Adaptive), [&](size_t k) -> const motion::NoiseTable& { return oracle.at(k); },
                    motion::VelocityNoise::names(), {motion::VelocityModel::V, motion::VelocityModel::W}, op,
                    afterFrom, T, js, agg);
-    rangeStdJson(runs.at(Mode::Adaptive), sim, js, agg);
+    sensorStdJson(runs.at(Mode::Adaptive), sim, js, agg);
     js["em_updates"] = runs.at(Mode::Adaptive).em_updates;
     js["em_uninformed_updates"] = runs.at(Mode::Adaptive).em_uninformed_updates;
     js["em_change_alarms"] = runs.at(Mode::Adaptive).em_change_alarms;
@@ -447,16 +452,16 @@ nlohmann::json summaryJson(const ProjectConfig& cfg, const ExperimentOptions& op
         j["effective_variance"][cn] = {
             {"true", median(vals)}, {"learned", median(agg.eff_learned.at(cn))}, {"ratio", stat(ratio)}};
     }
-    if (!agg.range_std_learned.empty())
+    for (const auto& [name, learned] : agg.sensor_std_learned)
     {
+        const auto& truth = agg.sensor_std_true.at(name);
         std::vector<double> ratio;
-        for (size_t i = 0; i < agg.range_std_learned.size(); ++i)
-            ratio.push_back(agg.range_std_learned[i] / agg.range_std_true[i]);
+        for (size_t i = 0; i < learned.size(); ++i) ratio.push_back(learned[i] / truth[i]);
         const auto within = std::count_if(ratio.begin(), ratio.end(), [](double r) { return std::abs(r - 1) <= 0.15; });
-        j["range_std"] = {{"true", median(agg.range_std_true)},
-                          {"learned", median(agg.range_std_learned)},
-                          {"ratio", stat(ratio)},
-                          {"seeds_within_15pct", static_cast<size_t>(within)}};
+        j[name] = {{"true", median(truth)},
+                   {"learned", median(learned)},
+                   {"ratio", stat(ratio)},
+                   {"seeds_within_15pct", static_cast<size_t>(within)}};
     }
     for (const auto& [cn, ms] : agg.adaptation)
     {
@@ -576,12 +581,14 @@ std::vector<std::string> closingTable(const nlohmann::json& j)
         ev += b;
     }
     lines.push_back(ev);
-    if (j.contains("range_std"))
+    for (const char* name : {"range_std", "bearing_std"})
     {
-        const auto& r = j["range_std"]["ratio"];
-        std::snprintf(b, sizeof b, "learned / true range std at the end, median (quartiles): %.3f (%.3f - %.3f), %d seeds within 15 %%",
-                      r["median"].get<double>(), r["q25"].get<double>(), r["q75"].get<double>(),
-                      j["range_std"]["seeds_within_15pct"].get<int>());
+        if (!j.contains(name)) continue;
+        const auto& r = j[name]["ratio"];
+        std::snprintf(b, sizeof b,
+                      "learned / true %s std at the end, median (quartiles): %.3f (%.3f - %.3f), %d seeds within 15 %%",
+                      name[0] == 'r' ? "range" : "bearing", r["median"].get<double>(), r["q25"].get<double>(),
+                      r["q75"].get<double>(), j[name]["seeds_within_15pct"].get<int>());
         lines.push_back(b);
     }
     if (j.contains("adaptation"))

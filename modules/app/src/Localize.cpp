@@ -87,28 +87,72 @@ template <class Motion>
 struct Adapter<Motion, true>
 {
     std::optional<em::OnlineEm<Motion>> online;
-    sensors::BeaconRangeSensor* ranges = nullptr;  ///< learn_range_noise: the model whose std EM learns
+    /// learn_range_noise / learn_bearing_noise: the models whose stds EM learns.
+    sensors::BeaconRangeSensor* ranges = nullptr;
+    sensors::RangeBearingSensor* bearings = nullptr;
+    std::optional<size_t> range_k, bearing_k;  ///< their index in OnlineEm's sensor noises
     Adapter(const ProjectConfig& cfg, uint64_t seed, Mode mode, const data::Dataset& ds, StepSensors& sensors)
     {
         if (mode != Mode::Adaptive) return;
         online.emplace(cfg.em, cfg.smoother, cfg.mstep, seed);
-        if (!cfg.em.learn_range_noise) return;
+        if (!cfg.em.learn_range_noise && !cfg.em.learn_bearing_noise) return;
         ranges = sensors.ranges();
-        if (!ranges)
-            throw InputError(cfg.path + ": [em] learn_range_noise = true, but the map has no beacons to range to");
+        bearings = sensors.bearings();
+        if (!ranges || !bearings)
+            throw InputError(cfg.path + ": [em] learn_" + (cfg.em.learn_range_noise ? "range" : "bearing") +
+                             "_noise = true, but the map has no beacons or landmarks to range to");
+        size_t n_ranges = 0, n_bearings = 0;
+        for (const auto& s : ds.steps)
+        {
+            n_ranges += s.ranges.size();
+            n_bearings += s.bearings.size();
+        }
         // Filter step t observed ds.steps[t − 1].
-        online->learnRangeNoise(
-            [&ds, r = ranges](size_t t, const motion::Pose2& x, double& ss, size_t& n) {
-                if (t >= 1 && t <= ds.steps.size()) r->addSquaredResiduals(ds.steps[t - 1].ranges, x.x, x.y, ss, n);
-            },
-            ranges->rangeStd());
+        if (cfg.em.learn_range_noise)
+        {
+            if (n_ranges + n_bearings == 0)
+                throw InputError(cfg.path + ": [em] learn_range_noise = true, but " + ds.source +
+                                 " has no range or range-bearing measurements");
+            // Beacon ranges and the ranges of range-bearing measurements share [sensors] range_std_m.
+            range_k = online->learnSensorNoise(
+                "range",
+                [&ds, r = ranges, b = bearings](size_t t, const motion::Pose2& x, double& ss, size_t& n) {
+                    if (t < 1 || t > ds.steps.size()) return;
+                    const data::Step& s = ds.steps[t - 1];
+                    r->addSquaredResiduals(s.ranges, x.x, x.y, ss, n);
+                    double unused = 0;
+                    b->addSquaredResiduals(s.bearings, x.x, x.y, x.yaw, ss, unused, n);
+                },
+                ranges->rangeStd(), cfg.em.range_std_min_m);
+        }
+        if (cfg.em.learn_bearing_noise)
+        {
+            if (n_bearings == 0)
+                throw InputError(cfg.path + ": [em] learn_bearing_noise = true, but " + ds.source +
+                                 " has no range-bearing measurements (CObservationBearingRange)");
+            bearing_k = online->learnSensorNoise(
+                "bearing",
+                [&ds, b = bearings](size_t t, const motion::Pose2& x, double& ss, size_t& n) {
+                    if (t < 1 || t > ds.steps.size()) return;
+                    double unused = 0;
+                    b->addSquaredResiduals(ds.steps[t - 1].bearings, x.x, x.y, x.yaw, unused, ss, n);
+                },
+                bearings->bearingStd(), cfg.em.bearing_std_min_deg);
+        }
     }
     void afterStep(filter::ParticleFilter<Motion>& pf, RunTrace& run)
     {
         if (!online) return;
-        if (ranges) run.range_std.push_back(ranges->rangeStd());  // what this step was weighed with
-        online->afterStep(pf);  // the new θ (and σ_r) are used from the next step on
-        if (ranges) ranges->setRangeStd(online->rangeStd());
+        // What this step was weighed with; the new θ (and stds) are used from the next step on.
+        if (range_k) run.range_std.push_back(ranges->rangeStd());
+        if (bearing_k) run.bearing_std.push_back(bearings->bearingStd());
+        online->afterStep(pf);
+        if (range_k)
+        {
+            ranges->setRangeStd(online->sensorStd(*range_k));
+            bearings->setRangeStd(online->sensorStd(*range_k));
+        }
+        if (bearing_k) bearings->setBearingStd(online->sensorStd(*bearing_k));
     }
     void report(RunTrace& run) const
     {
@@ -220,6 +264,9 @@ nlohmann::json localizeSummary(const RawlogRun& in, Mode mode, const RunTrace& r
     j["em_change_alarms"] = run.em_change_alarms;
     // [em] learn_range_noise: the range std the last step was weighed with.
     j["range_std_learned"] = run.range_std.empty() ? nlohmann::json(nullptr) : nlohmann::json(run.range_std.back());
+    // [em] learn_bearing_noise: the bearing std [deg] the last step was weighed with.
+    j["bearing_std_learned"] =
+        run.bearing_std.empty() ? nlohmann::json(nullptr) : nlohmann::json(run.bearing_std.back());
     j["seed"] = in.seed;
     j["steps"] = in.ds.steps.size();
     j["particles"] = in.cfg.filter.particles;

@@ -40,6 +40,8 @@ void EmConfig::fromIni(config::IniReader& ini, const std::string& s)
         change_jump = ini.getBool(s, "change_jump", change_jump);
         learn_range_noise = ini.getBool(s, "learn_range_noise", learn_range_noise);
         range_std_min_m = ini.getDouble(s, "range_std_min_m", range_std_min_m);
+        learn_bearing_noise = ini.getBool(s, "learn_bearing_noise", learn_bearing_noise);
+        bearing_std_min_deg = ini.getDouble(s, "bearing_std_min_deg", bearing_std_min_deg);
         validate(ini.name(), s, &ini);
     }
     catch (...)
@@ -80,6 +82,7 @@ void EmConfig::validate(const std::string& where, const std::string& s, const co
     size("change_levels", change_levels, 1, 10);
     size("change_window", change_window, 1, 1'000'000);
     check.range("range_std_min_m", range_std_min_m, config::Bounds::gt(0));
+    check.range("bearing_std_min_deg", bearing_std_min_deg, config::Bounds::gt(0));
     check.that(change_window >= min_steps, "change_window", std::to_string(change_window),
                "must be >= min_steps (" + std::to_string(min_steps) + ")");
     check.that(change_window <= window, "change_window", std::to_string(change_window),
@@ -110,6 +113,8 @@ void EmConfig::toIni(config::IniWriter& o, const std::string& s) const
     o.set(s, "change_jump", change_jump);
     o.set(s, "learn_range_noise", learn_range_noise);
     o.set(s, "range_std_min_m", range_std_min_m);
+    o.set(s, "learn_bearing_noise", learn_bearing_noise);
+    o.set(s, "bearing_std_min_deg", bearing_std_min_deg);
 }
 
 motion::NoiseTable overRelax(const motion::NoiseTable& prev, const motion::NoiseTable& next, double omega,

@@ -677,6 +677,106 @@ TEST(ChangeDetection, ARangeChangeIsBlamedOnTheRange)
 
 namespace
 {
+/// The thesis world observed by range and bearing (ini/thesis_bearing_noise_change.ini):
+/// range std 2 m throughout, bearing std 2° → 6° at step 100.
+sim::SimConfig bearingChangeWorld()
+{
+    sim::SimConfig c;
+    c.sensor = sim::SimConfig::Sensor::RangeBearing;
+    c.bearing_std_deg = 2.0;
+    sim::Change ch;
+    ch.key = "change_1";
+    ch.index = 1;
+    ch.step = 100;
+    ch.kind = sim::Change::Kind::BearingStd;
+    ch.a = 6.0;
+    c.changes.push_back(ch);
+    return c;
+}
+
+struct BearingRun
+{
+    double range_std = 0, bearing_std = 0, sV = 0;
+    std::vector<double> bearing_std_steps;  ///< after step k + 1
+};
+
+/// Online EM learning the range and bearing stds of a range-bearing sensor with
+/// the motion noise, as amm-experiment's adaptive mode does.
+BearingRun runLearningBearing(uint64_t seed, bool learn_bearing)
+{
+    const sim::SimResult s = sim::simulate(bearingChangeWorld(), seed);
+    filter::ParticleFilter<VelocityModel> pf(filter::FilterConfig{}, VelocityNoise{}, seed);
+    pf.initialize();
+    em::EmConfig ec;
+    ec.learn_range_noise = true;
+    ec.learn_bearing_noise = learn_bearing;
+    em::OnlineEm<VelocityModel> online(ec, {}, {}, seed);
+    sensors::RangeBearingSensor rb(s.map, sensors::RangeSensorConfig{});
+    const auto& steps = s.dataset.steps;
+    const size_t kr = online.learnSensorNoise(
+        "range",
+        [&](size_t t, const motion::Pose2& x, double& ss, size_t& n) {
+            double unused = 0;
+            if (t >= 1 && t <= steps.size()) rb.addSquaredResiduals(steps[t - 1].bearings, x.x, x.y, x.yaw, ss, unused, n);
+        },
+        rb.rangeStd(), ec.range_std_min_m);
+    size_t kb = 0;
+    if (learn_bearing)
+        kb = online.learnSensorNoise(
+            "bearing",
+            [&](size_t t, const motion::Pose2& x, double& ss, size_t& n) {
+                double unused = 0;
+                if (t >= 1 && t <= steps.size()) rb.addSquaredResiduals(steps[t - 1].bearings, x.x, x.y, x.yaw, unused, ss, n);
+            },
+            rb.bearingStd(), ec.bearing_std_min_deg);
+    EXPECT_EQ(online.sensorNoises(), learn_bearing ? 2u : 1u);
+    EXPECT_EQ(online.sensorNoiseName(kr), "range");
+    BearingRun r;
+    std::vector<filter::SensorModel*> sensors{&rb};
+    for (size_t k = 0; k < steps.size(); ++k)
+    {
+        rb.setObservation(steps[k].bearings);
+        pf.step(std::get<motion::VelocityControl>(steps[k].u), sensors);
+        online.afterStep(pf);
+        rb.setRangeStd(online.sensorStd(kr));
+        if (learn_bearing) rb.setBearingStd(online.sensorStd(kb));
+        r.bearing_std_steps.push_back(rb.bearingStd());
+    }
+    r.range_std = rb.rangeStd();
+    r.bearing_std = rb.bearingStd();
+    r.sV = pf.noise().variance(VelocityModel::V, kOp);
+    return r;
+}
+}  // namespace
+
+// [em] learn_bearing_noise: the bearing std 2° → 6° at step 100 is learned with
+// the motion noise and the range std. Bounds, per seed of 3 (tuned on none of
+// them; amm-experiment's figures are in the README): σ_b below 3° before the
+// change and within ±15 % of 6° at the end; σ_r within ±15 % of 2 m; s_V below
+// 3× its true 0.50. Without learning the bearing, EM puts the bearing errors
+// into the motion noise: s_V ends above 1.5× the truth on every seed (the
+// check that the test can tell the two apart).
+TEST(OnlineEm, LearnsTheBearingStdWithTheMotionNoise)
+{
+    for (uint64_t seed : {51, 52, 53})
+    {
+        const BearingRun r = runLearningBearing(seed, true);
+        const BearingRun fixed = runLearningBearing(seed, false);
+        std::printf("seed %lu: bearing std %.2f deg at step 90, %.2f at the end (true 2 then 6); range std %.2f "
+                    "(true 2); s_V %.2f (true 0.50; %.2f with the bearing std fixed at 2)\n",
+                    static_cast<unsigned long>(seed), r.bearing_std_steps.at(89), r.bearing_std, r.range_std, r.sV,
+                    fixed.sV);
+        EXPECT_LT(r.bearing_std_steps.at(89), 3.0);
+        EXPECT_NEAR(r.bearing_std, 6.0, 0.15 * 6.0);
+        EXPECT_NEAR(r.range_std, 2.0, 0.15 * 2.0);
+        EXPECT_LT(r.sV, 3.0 * 0.50);
+        EXPECT_GT(fixed.sV, 1.5 * 0.50);
+        EXPECT_EQ(fixed.bearing_std, 2.0);
+    }
+}
+
+namespace
+{
 /// The thesis world with the beacons seen only in steps 1–`seen`; θ after every step.
 std::vector<VelocityNoise> blindAfter(size_t seen, size_t min_observed, size_t* uninformed)
 {

@@ -171,6 +171,37 @@ RangeBearingSensor::RangeBearingSensor(io::BeaconMap map, RangeSensorConfig cfg)
     cfg_.validate();
 }
 
+void RangeBearingSensor::setRangeStd(double std_m)
+{
+    if (!(std_m > 0) || !std::isfinite(std_m))
+        throw std::invalid_argument("RangeBearingSensor::setRangeStd: " + std::to_string(std_m) + " is not > 0");
+    cfg_.range_std_m = std_m;
+}
+
+void RangeBearingSensor::setBearingStd(double std_deg)
+{
+    if (!(std_deg > 0) || !std::isfinite(std_deg))
+        throw std::invalid_argument("RangeBearingSensor::setBearingStd: " + std::to_string(std_deg) + " is not > 0");
+    cfg_.bearing_std_deg = std_deg;
+}
+
+void RangeBearingSensor::addSquaredResiduals(const std::vector<data::BearingRangeMeasurement>& ms, double x, double y,
+                                             double yaw, double& range_sq, double& bearing_sq, size_t& count) const
+{
+    for (const auto& m : ms)
+    {
+        const int li = m.landmark_id >= 0 ? map_.indexOf(m.landmark_id) : -1;
+        if (li < 0) continue;
+        const auto& b = map_.beacons[li];
+        const double dx = b.x - x, dy = b.y - y;
+        const double er = std::hypot(dx, dy) - m.range_m;
+        const double eb = motion::wrapToPi(std::atan2(dy, dx) - yaw - m.yaw_rad) / kDegToRad;
+        range_sq += er * er;
+        bearing_sq += eb * eb;
+        ++count;
+    }
+}
+
 bool RangeBearingSensor::addLogLikelihood(const filter::ParticleView& view, double* ll)
 {
     const size_t N = view.particles.size();

@@ -155,6 +155,55 @@ TEST(BeaconRangeSensor, ResidualsAreTheThreeDimensionalRangesAndALearnedStdIsUse
     EXPECT_THROW(s.setRangeStd(std::nan("")), std::invalid_argument);
 }
 
+TEST(RangeBearingSensor, ResidualsAreRangeAndWrappedBearingAndLearnedStdsAreUsed)
+{
+    // What [em] learn_range_noise / learn_bearing_noise learn from with
+    // range-bearing data: the planar range residual [m²] and the bearing
+    // residual in the robot's frame, wrapped, in degrees² (one count each).
+    io::BeaconMap m;
+    m.beacons.push_back({3, 10.0, 0.0, 5.0});  // planar: z is not counted
+    m.beacons.push_back({4, -10.0, 0.1, 0.0});  // just left of straight behind: bearing ≈ ±180°
+    sensors::RangeSensorConfig rc;
+    rc.range_std_m = 0.5;
+    rc.bearing_std_deg = 2.0;
+    sensors::RangeBearingSensor s(m, rc);
+    const double yaw = 30 * kDegToRad;
+    double rs = 1.0, bs = 2.0;  // added to, not overwritten
+    size_t n = 3;
+    // Facing 30°, landmark 3 is predicted at −30° in the robot's frame; measured −28° → −2°.
+    s.addSquaredResiduals({{3, 10.3, -28.0 * kDegToRad}, {99, 1.0, 0.0}}, 0.0, 0.0, yaw, rs, bs, n);
+    const double er3 = 10.0 - 10.3, eb3 = -2.0;
+    EXPECT_NEAR(rs, 1.0 + er3 * er3, 1e-12);
+    EXPECT_NEAR(bs, 2.0 + eb3 * eb3, 1e-9);
+    EXPECT_EQ(n, 4u);  // landmark 99 unknown: skipped
+    // Facing 0°, landmark 4 is predicted at 179.43°; measured −179° (= 181°): the
+    // residual wraps to −1.57°, not 358.4°.
+    const double p4 = std::atan2(0.1, -10.0) / kDegToRad;
+    s.addSquaredResiduals({{4, 10.0, -179.0 * kDegToRad}}, 0.0, 0.0, 0.0, rs, bs, n);
+    const double er4 = std::hypot(10.0, 0.1) - 10.0, eb4 = p4 - 181.0;
+    EXPECT_NEAR(rs, 1.0 + er3 * er3 + er4 * er4, 1e-12);
+    EXPECT_NEAR(bs, 2.0 + eb3 * eb3 + eb4 * eb4, 1e-9);
+    EXPECT_EQ(n, 5u);
+
+    // New stds change the likelihood from the next observation on.
+    s.setRangeStd(0.25);
+    s.setBearingStd(1.0);
+    EXPECT_EQ(s.rangeStd(), 0.25);
+    EXPECT_EQ(s.bearingStd(), 1.0);
+    filter::ParticleSet ps;
+    ps.resize(1);
+    ps.set(0, {0, 0, yaw});
+    const std::vector<double> logw(1, 0.0);
+    const std::vector<uint32_t> anc{0};
+    std::vector<double> ll(1, 0.0);
+    s.setObservation({{3, 10.3, -28.0 * kDegToRad}});
+    ASSERT_TRUE(s.addLogLikelihood({ps, logw, anc, 1}, ll.data()));
+    EXPECT_NEAR(ll[0], -0.5 * 0.3 * 0.3 / 0.0625 - 0.5 * 4.0, 1e-9);
+    EXPECT_THROW(s.setRangeStd(0.0), std::invalid_argument);
+    EXPECT_THROW(s.setBearingStd(-1.0), std::invalid_argument);
+    EXPECT_THROW(s.setBearingStd(std::nan("")), std::invalid_argument);
+}
+
 TEST(BeaconRangeSensor, UnknownBeaconsAreCountedAndFarOutliersAreGatedWithAWarning)
 {
     sensors::BeaconRangeSensor s(fourBeacons(), rangeConfig(0.0));

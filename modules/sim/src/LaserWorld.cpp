@@ -184,6 +184,8 @@ SimResult simulateLaser(const SimConfig& sim, const LaserWorldConfig& laser, std
     const std::string where = sim.source.empty() ? std::string("simulation config") : sim.source;
     if (!sim.odometryTruth())
         throw InputError(where + ": [laser] needs [true_motion] model = odometry (the laser world's robot is driven by its odometry)");
+    if (sim.sensor != SimConfig::Sensor::Ranges)
+        throw InputError(where + ": [simulation] sensor = range_bearing: the laser world observes laser scans, not landmarks");
     const auto* grid = map ? map->grid() : nullptr;
     if (!grid) throw InputError(where + ": [laser] map_file: the laser world needs an occupancy grid ([MetricMap] occupancyGrid_count = 1)");
     LaserSimStats st;

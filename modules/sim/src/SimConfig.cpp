@@ -67,8 +67,8 @@ Change parseChange(config::IniReader& ini, const std::string& key, int steps, co
     }
     const auto t = tokens(raw);
     const std::string grammar =
-        "expected 'STEP set PARAM VALUE', 'STEP range_std VALUE', 'STEP drift_additive A B' or "
-        "'STEP drift_multiplicative A B'";
+        "expected 'STEP set PARAM VALUE', 'STEP range_std VALUE', 'STEP bearing_std VALUE', "
+        "'STEP drift_additive A B' or 'STEP drift_multiplicative A B'";
     if (t.size() < 2) bad(grammar);
     long long step = 0;
     if (!config::parseInt(t[0], step)) bad("STEP '" + t[0] + "' is not an integer; " + grammar);
@@ -103,6 +103,12 @@ Change parseChange(config::IniReader& ini, const std::string& key, int steps, co
         c.kind = Change::Kind::RangeStd;
         c.a = number(2, "range_std", config::Bounds::gt(0.0));
     }
+    else if (action == "bearing_std")
+    {
+        if (t.size() != 3) bad("expected 'STEP bearing_std VALUE' (degrees)");
+        c.kind = Change::Kind::BearingStd;
+        c.a = number(2, "bearing_std", config::Bounds::gt(0.0));
+    }
     else if (action == "drift_additive" || action == "drift_multiplicative")
     {
         if (std::string(names.model) != "velocity")
@@ -127,6 +133,7 @@ std::string Change::text() const
     {
         case Kind::Set: return s + "set " + param + " " + config::formatDouble(a);
         case Kind::RangeStd: return s + "range_std " + config::formatDouble(a);
+        case Kind::BearingStd: return s + "bearing_std " + config::formatDouble(a);
         case Kind::DriftAdditive:
             return s + "drift_additive " + config::formatDouble(a) + " " + config::formatDouble(b);
         case Kind::DriftMultiplicative:
@@ -202,6 +209,9 @@ void SimConfig::fromIni(config::IniReader& ini)
     else
         true_motion.fromIni(ini, kTrueMotion);
     readChanges(ini);
+    for (const auto& c : changes)
+        if (c.kind == Change::Kind::BearingStd && sensor != Sensor::RangeBearing)
+            ini.fail(kChanges, c.key, ini.raw(kChanges, c.key), "a bearing change needs [simulation] sensor = range_bearing");
     readControls(ini);
 }
 
@@ -238,6 +248,12 @@ void SimConfig::readSimulation(config::IniReader& ini)
                          "only used with initial_pose = fixed (initial_pose = uniform draws the pose)");
     range_std = ini.getDouble(kSimulation, "range_std", range_std, config::Bounds::gt(0.0));
     max_range = ini.getDouble(kSimulation, "max_range", max_range, config::Bounds::gt(0.0));
+    sensor = ini.getEnum<Sensor>(kSimulation, "sensor", sensor,
+                                 {{"ranges", Sensor::Ranges}, {"range_bearing", Sensor::RangeBearing}});
+    bearing_std_deg = ini.getDouble(kSimulation, "bearing_std_deg", bearing_std_deg, config::Bounds::gt(0.0));
+    if (sensor == Sensor::Ranges && ini.has(kSimulation, "bearing_std_deg"))
+        ini.fail(kSimulation, "bearing_std_deg", ini.raw(kSimulation, "bearing_std_deg"),
+                 "only used with sensor = range_bearing");
     seed = static_cast<uint64_t>(ini.getInt(kSimulation, "seed", static_cast<long long>(seed), 0));
 }
 
@@ -357,6 +373,8 @@ void SimConfig::validate() const
         if (!std::isfinite(x)) bad("[simulation] landmarks: expected finite numbers");
     if (!(range_std > 0) || !std::isfinite(range_std))
         bad("[simulation] range_std = " + config::formatDouble(range_std) + ": must be > 0");
+    if (!(bearing_std_deg > 0) || !std::isfinite(bearing_std_deg))
+        bad("[simulation] bearing_std_deg = " + config::formatDouble(bearing_std_deg) + ": must be > 0");
     const auto names = trueNames().all();
     const motion::NoiseTable& truth = odometryTruth() ? static_cast<const motion::NoiseTable&>(true_odometry) : true_motion;
     for (size_t i = 0; i < names.size(); ++i)
@@ -374,6 +392,9 @@ void SimConfig::validate() const
             (std::find(names.begin(), names.end(), c.param) == names.end() || !paramBounds(c.param).contains(c.a)))
             bad(what + "unknown parameter or value out of bounds");
         if (c.kind == Change::Kind::RangeStd && !(c.a > 0)) bad(what + "range_std must be > 0");
+        if (c.kind == Change::Kind::BearingStd && !(c.a > 0)) bad(what + "bearing_std must be > 0");
+        if (c.kind == Change::Kind::BearingStd && sensor != Sensor::RangeBearing)
+            bad(what + "a bearing change needs [simulation] sensor = range_bearing");
         if (odometryTruth() && (c.kind == Change::Kind::DriftAdditive || c.kind == Change::Kind::DriftMultiplicative))
             bad(what + "drifts are velocity-model changes ([true_motion] model = odometry)");
     }
@@ -408,6 +429,11 @@ void SimConfig::toIni(config::IniWriter& out) const
     }
     out.set(kSimulation, "range_std", range_std);
     out.set(kSimulation, "max_range", max_range);
+    if (sensor == Sensor::RangeBearing)
+    {
+        out.set(kSimulation, "sensor", "range_bearing");
+        out.set(kSimulation, "bearing_std_deg", bearing_std_deg);
+    }
     out.set(kSimulation, "seed", static_cast<long long>(seed));
 
     out.set(kTrueMotion, "model", odometryTruth() ? "odometry" : "velocity");

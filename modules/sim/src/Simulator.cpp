@@ -2,6 +2,7 @@
 
 #include <mrpt/obs/CActionCollection.h>
 #include <mrpt/obs/CObservationBeaconRanges.h>
+#include <mrpt/obs/CObservationBearingRange.h>
 #include <mrpt/obs/CSensoryFrame.h>
 
 #include <cmath>
@@ -17,12 +18,23 @@ namespace amm::sim
 {
 namespace
 {
-void applyChange(const Change& c, motion::VelocityNoise& p, Drift& d, double& range_std)
+/// x at the rawlog's float precision. Through a volatile: GCC 12.2 (Debian 12)
+/// at -O2/-O3 drops the rounding when two static_cast<double>(static_cast<float>(…))
+/// initialise adjacent fields (its SLP vectorizer: no cvtsd2ss is emitted;
+/// -fno-tree-slp-vectorize keeps it), and the loaded rawlog then differs from the dataset.
+double asStored(double x)
+{
+    const volatile float f = static_cast<float>(x);
+    return f;
+}
+
+void applyChange(const Change& c, motion::VelocityNoise& p, Drift& d, double& range_std, double& bearing_std)
 {
     switch (c.kind)
     {
         case Change::Kind::Set: p.setValue(*motion::VelocityNoise::names().indexOf(c.param), c.a); break;
         case Change::Kind::RangeStd: range_std = c.a; break;
+        case Change::Kind::BearingStd: bearing_std = c.a; break;
         case Change::Kind::DriftAdditive:
             d.add_V = c.a;
             d.add_W = c.b;
@@ -72,12 +84,13 @@ SimResult simulate(const SimConfig& cfg, uint64_t seed)
 
     motion::VelocityNoise params = cfg.true_motion;
     Drift drift;
-    double range_std = cfg.range_std;
+    double range_std = cfg.range_std, bearing_std = cfg.bearing_std_deg;
+    const bool bearings = cfg.sensor == SimConfig::Sensor::RangeBearing;
     size_t next = 0;
     for (int k = 1; k <= cfg.steps; ++k)
     {
         while (next < cfg.changes.size() && cfg.changes[next].step <= k)
-            applyChange(cfg.changes[next++], params, drift, range_std);
+            applyChange(cfg.changes[next++], params, drift, range_std, bearing_std);
 
         const motion::VelocityControl u = cfg.controls.at(k, cfg.dt);
         // Drift moves the mean, the variance stays that of the commanded control:
@@ -93,11 +106,19 @@ SimResult simulate(const SimConfig& cfg, uint64_t seed)
         s.u = u;
         // Stored at the rawlog's float precision, so loading simulation.rawlog
         // gives exactly this dataset.
-        s.range_std_m = static_cast<float>(range_std);
+        if (!bearings) s.range_std_m = static_cast<float>(range_std);
         for (const auto& b : r.map.beacons)
         {
             const double d = std::hypot(b.x - x.x, b.y - x.y) + rng.gaussian(0.0, range_std);
-            s.ranges.push_back({b.id, static_cast<double>(static_cast<float>(d))});
+            if (!bearings)
+            {
+                s.ranges.push_back({b.id, asStored(d)});
+                continue;
+            }
+            // The bearing in the robot's frame, in (−π, π], as MRPT stores it (float).
+            const double yaw =
+                motion::wrapToPi(std::atan2(b.y - x.y, b.x - x.x) - x.yaw + rng.gaussian(0.0, bearing_std * kPi / 180));
+            s.bearings.push_back({b.id, asStored(d), asStored(yaw)});
         }
 
         r.truth.push_back(x);
@@ -105,21 +126,23 @@ SimResult simulate(const SimConfig& cfg, uint64_t seed)
         r.true_params.push_back(params);
         r.true_drift.push_back(drift);
         r.true_range_std.push_back(range_std);
+        if (bearings) r.true_bearing_std.push_back(bearing_std);
         r.true_velocities.push_back(vel);
     }
     return r;
 }
 
-std::string trueParamsCsvHeader()
+std::string trueParamsCsvHeader(bool bearings)
 {
     std::string h = "step";
     for (const auto& n : motion::VelocityNoise::names().all()) h += "," + n;
-    return h + ",drift_add_V,drift_add_W,drift_mul_V,drift_mul_W,range_std";
+    return h + ",drift_add_V,drift_add_W,drift_mul_V,drift_mul_W,range_std" + (bearings ? ",bearing_std" : "");
 }
 
 std::string formatTrueParamsCsv(const SimResult& r)
 {
-    std::string out = trueParamsCsvHeader() + "\n";
+    const bool bearings = !r.true_bearing_std.empty();
+    std::string out = trueParamsCsvHeader(bearings) + "\n";
     for (size_t i = 0; i < r.true_params.size(); ++i)
     {
         out += std::to_string(i + 1);
@@ -128,6 +151,7 @@ std::string formatTrueParamsCsv(const SimResult& r)
         const Drift& d = r.true_drift[i];
         for (double x : {d.add_V, d.add_W, d.mul_V, d.mul_W, r.true_range_std[i]})
             out += "," + config::formatDouble(x);
+        if (bearings) out += "," + config::formatDouble(r.true_bearing_std[i]);
         out += "\n";
     }
     return out;
@@ -137,8 +161,9 @@ void writeOutputs(const SimConfig& cfg, const SimResult& r, io::OutputDir& out)
 {
     {
         io::RawlogWriter w(out.stage("simulation.rawlog"));
-        for (const auto& s : r.dataset.steps)
+        for (size_t k = 0; k < r.dataset.steps.size(); ++k)
         {
+            const data::Step& s = r.dataset.steps[k];
             const auto ts = mrpt::Clock::fromDouble(s.t);
             mrpt::obs::CActionCollection acts;
             const auto& u = std::get<motion::VelocityControl>(s.u);
@@ -151,7 +176,30 @@ void writeOutputs(const SimConfig& cfg, const SimResult& r, io::OutputDir& out)
             // Other observations (the side-scan blocks of a [sonar] run) first;
             // a step without ranges that has them gets no empty range observation.
             for (const auto& o : s.other) sf.insert(o);
-            if (!s.ranges.empty() || s.other.empty())
+            if (!s.bearings.empty())
+            {
+                auto obs = mrpt::obs::CObservationBearingRange::Create();
+                obs->timestamp = ts;
+                obs->sensorLabel = "LANDMARKS";
+                obs->minSensorDistance = 0;
+                obs->maxSensorDistance = static_cast<float>(cfg.max_range);
+                obs->fieldOfView_yaw = static_cast<float>(2 * kPi);
+                obs->fieldOfView_pitch = static_cast<float>(kPi);
+                obs->sensor_std_range = static_cast<float>(r.true_range_std[k]);
+                obs->sensor_std_yaw = static_cast<float>(r.true_bearing_std[k] * kPi / 180);
+                obs->validCovariances = false;
+                for (const auto& m : s.bearings)
+                {
+                    mrpt::obs::CObservationBearingRange::TMeasurement meas;
+                    meas.landmarkID = m.landmark_id;
+                    meas.range = static_cast<float>(m.range_m);
+                    meas.yaw = static_cast<float>(m.yaw_rad);
+                    meas.pitch = 0;
+                    obs->sensedData.push_back(meas);
+                }
+                sf.insert(obs);
+            }
+            else if (!s.ranges.empty() || s.other.empty())
             {
                 auto obs = mrpt::obs::CObservationBeaconRanges::Create();
                 obs->timestamp = ts;

@@ -128,6 +128,29 @@ TEST(SimConfig, UnknownKeysAndProfilesAreRejected)
               std::string::npos);
 }
 
+TEST(SimConfig, BearingKeysNeedTheRangeBearingSensor)
+{
+    EXPECT_NE(errorOf("[simulation]\nsensor = bearings\n").find("[simulation] sensor = bearings: must be one of: ranges, range_bearing"),
+              std::string::npos);
+    EXPECT_NE(errorOf("[simulation]\nbearing_std_deg = 3\n").find("[simulation] bearing_std_deg = 3: only used with sensor = range_bearing"),
+              std::string::npos);
+    EXPECT_NE(errorOf("[simulation]\nsensor = range_bearing\nbearing_std_deg = 0\n").find("bearing_std_deg = 0: must be > 0"),
+              std::string::npos);
+    const std::string no_sensor = errorOf("[changes]\nchange_1 = 60 bearing_std 3\n");
+    EXPECT_NE(no_sensor.find("change_1 = 60 bearing_std 3: a bearing change needs [simulation] sensor = range_bearing"),
+              std::string::npos)
+        << no_sensor;
+    EXPECT_NE(errorOf("[simulation]\nsensor = range_bearing\n[changes]\nchange_1 = 60 bearing_std -1\n").find("must be > 0"),
+              std::string::npos);
+    const auto c = parse("[simulation]\nsensor = range_bearing\nbearing_std_deg = 1.5\n[changes]\nchange_1 = 60 bearing_std 3\n");
+    EXPECT_EQ(c.sensor, sim::SimConfig::Sensor::RangeBearing);
+    EXPECT_EQ(c.bearing_std_deg, 1.5);
+    ASSERT_EQ(c.changes.size(), 1u);
+    EXPECT_EQ(c.changes[0].kind, sim::Change::Kind::BearingStd);
+    EXPECT_EQ(c.changes[0].text(), "60 bearing_std 3");
+    EXPECT_EQ(parse("").sensor, sim::SimConfig::Sensor::Ranges);
+}
+
 TEST(SimConfig, ControlProfiles)
 {
     const auto pw = parse("[controls]\nprofile = piecewise\nsegments = 1 0.5 0  10 3 0.2  20 1 -0.3\n");
@@ -151,7 +174,8 @@ TEST(SimConfig, ToIniRoundTrips)
          {std::string("[simulation]\nsteps = 77\ninitial_yaw_deg = 30\nrange_std = 1.5\n[true_motion]\na_Vv = 0.2\n"
                       "[changes]\nchange_1 = 10 set a_Ww 0.3\nchange_2 = 5 drift_multiplicative 1.2 0.9\n"),
           std::string("[simulation]\ninitial_pose = uniform\n[controls]\nprofile = piecewise\nsegments = 1 1 0 5 2 0.1\n"),
-          std::string("[controls]\nprofile = sinusoidal\namp_v = 1\nperiod_w = 33\n")})
+          std::string("[controls]\nprofile = sinusoidal\namp_v = 1\nperiod_w = 33\n"),
+          std::string("[simulation]\nsensor = range_bearing\nbearing_std_deg = 0.7\n[changes]\nchange_1 = 9 bearing_std 2\n")})
     {
         const auto a = parse(text);
         config::IniWriter w;
@@ -167,6 +191,8 @@ TEST(SimConfig, ToIniRoundTrips)
         for (size_t i = 0; i < motion::VelocityNoise::names().all().size(); ++i)
             EXPECT_EQ(a.true_motion.value(i), b.true_motion.value(i));
         EXPECT_EQ(a.true_motion, b.true_motion);
+        EXPECT_EQ(a.sensor, b.sensor);
+        EXPECT_EQ(a.bearing_std_deg, b.bearing_std_deg);
     }
 }
 

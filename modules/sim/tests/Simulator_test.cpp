@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <mrpt/obs/CActionCollection.h>
 #include <mrpt/obs/CObservationBeaconRanges.h>
+#include <mrpt/obs/CObservationBearingRange.h>
 #include <mrpt/obs/CSensoryFrame.h>
 #include <unistd.h>
 
@@ -218,6 +219,102 @@ TEST(Simulator, RangeNoiseHasTheConfiguredStd)
         EXPECT_NEAR(s / n, 0.0, 4.5 * sd / std::sqrt(n));
         EXPECT_NEAR(s2 / n / (sd * sd), 1.0, chi2RelTol(n));
     }
+}
+
+// sensor = range_bearing: every beacon's range and bearing (robot frame) at
+// every step, with the configured stds and a bearing change from its step on.
+// A bearing measured from the world frame (yaw not subtracted) or with the
+// wrong sign gives residuals of tens of degrees and fails the χ² bound.
+TEST(Simulator, RangeBearingNoiseHasTheConfiguredStds)
+{
+    const auto r = sim::simulate(simConfig("[simulation]\nsteps = 10000\nsensor = range_bearing\nbearing_std_deg = 2\n"
+                                           "[changes]\nchange_1 = 5001 bearing_std 5\n"
+                                           "[controls]\nprofile = sinusoidal\namp_w = 0.3\n"),
+                                 12);
+    ASSERT_EQ(r.true_bearing_std.size(), 10000u);
+    EXPECT_EQ(r.true_bearing_std[4999], 2.0);
+    EXPECT_EQ(r.true_bearing_std[5000], 5.0);
+    for (const auto& [k0, k1, sd_deg] : {std::tuple{1, 5000, 2.0}, std::tuple{5001, 10000, 5.0}})
+    {
+        double sb = 0, sb2 = 0, sr2 = 0;
+        size_t n = 0;
+        for (int k = k0; k <= k1; ++k)
+        {
+            const auto& st = r.dataset.steps[k - 1];
+            EXPECT_TRUE(st.ranges.empty());
+            ASSERT_EQ(st.bearings.size(), 4u);
+            for (const auto& m : st.bearings)
+            {
+                const auto& b = r.map.beacons[r.map.indexOf(m.landmark_id)];
+                const auto& x = r.truth[k];
+                const double er = m.range_m - std::hypot(b.x - x.x, b.y - x.y);
+                const double eb = motion::wrapToPi(m.yaw_rad - (std::atan2(b.y - x.y, b.x - x.x) - x.yaw)) * 180 / kPi;
+                sb += eb;
+                sb2 += eb * eb;
+                sr2 += er * er;
+                ++n;
+            }
+        }
+        EXPECT_NEAR(sb / n, 0.0, 4.5 * sd_deg / std::sqrt(n));
+        EXPECT_NEAR(sb2 / n / (sd_deg * sd_deg), 1.0, chi2RelTol(n));
+        EXPECT_NEAR(sr2 / n / 4.0, 1.0, chi2RelTol(n));  // range std 2 m throughout
+    }
+}
+
+// The rawlog of a range-bearing world holds one CObservationBearingRange per
+// step with the stated stds, reads back as the dataset, and true_params.csv
+// gains the bearing_std column.
+TEST(Simulator, RangeBearingRawlogReadsBackAsTheDataset)
+{
+    motion::registerClasses();
+    const auto cfg = simConfig("[simulation]\nsteps = 30\nsensor = range_bearing\nbearing_std_deg = 1.5\n"
+                               "[changes]\nchange_1 = 20 bearing_std 4\n");
+    const auto r = sim::simulate(cfg, 6);
+    const fs::path d = tempDir("rawlog_bearing");
+    {
+        io::OutputDir out(d.string());
+        sim::writeOutputs(cfg, r, out);
+        out.commit();
+    }
+    const auto objs = io::readRawlog((d / "simulation.rawlog").string());
+    ASSERT_EQ(objs.size(), 60u);
+    for (size_t i = 1; i < objs.size(); i += 2)
+    {
+        auto sf = std::dynamic_pointer_cast<mrpt::obs::CSensoryFrame>(objs[i]);
+        ASSERT_TRUE(sf);
+        ASSERT_EQ(sf->size(), 1u);
+        auto o = sf->getObservationByClass<mrpt::obs::CObservationBearingRange>();
+        ASSERT_TRUE(o);
+        EXPECT_EQ(o->sensorLabel, "LANDMARKS");
+        EXPECT_EQ(o->sensedData.size(), 4u);
+        EXPECT_FLOAT_EQ(o->sensor_std_range, 2.0f);
+        EXPECT_FLOAT_EQ(o->sensor_std_yaw, static_cast<float>((i / 2 + 1 < 20 ? 1.5 : 4.0) * kPi / 180));
+    }
+    const auto loaded = data::loadRawlog((d / "simulation.rawlog").string());
+    ASSERT_EQ(loaded.steps.size(), r.dataset.steps.size());
+    for (size_t k = 0; k < loaded.steps.size(); ++k)
+    {
+        const auto &x = loaded.steps[k], &y = r.dataset.steps[k];
+        EXPECT_TRUE(x.ranges.empty());
+        ASSERT_EQ(x.bearings.size(), y.bearings.size());
+        for (size_t j = 0; j < x.bearings.size(); ++j)
+        {
+            EXPECT_EQ(x.bearings[j].landmark_id, y.bearings[j].landmark_id);
+            EXPECT_EQ(x.bearings[j].range_m, y.bearings[j].range_m);
+            EXPECT_EQ(x.bearings[j].yaw_rad, y.bearings[j].yaw_rad);
+        }
+    }
+    const std::string csv = slurp(d / "true_params.csv");
+    EXPECT_NE(csv.find(",range_std,bearing_std\n"), std::string::npos);
+    EXPECT_NE(csv.find("\n19,"), std::string::npos);
+    const auto row = [&](int k) {
+        const size_t a = csv.find("\n" + std::to_string(k) + ",") + 1;
+        const std::string line = csv.substr(a, csv.find('\n', a) - a);
+        return line.substr(line.rfind(',') + 1);
+    };
+    EXPECT_EQ(row(19), "1.5");
+    EXPECT_EQ(row(20), "4");
+    fs::remove_all(d);
 }
 
 TEST(Simulator, UniformInitialPoseIsInsideTheWorldAndSeeded)

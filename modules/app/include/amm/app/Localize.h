@@ -54,9 +54,11 @@ struct RunTrace
     std::vector<sonar::Landmark> sonar_map;
     /// With [MetricMap]: observations MRPT's maps weighed with.
     size_t map_observations = 0;
-    /// With [em] learn_range_noise (adaptive mode): the range std the filter
+    /// With [em] learn_range_noise (adaptive mode): the range std [m] the filter
     /// weighed step k with (empty otherwise).
     std::vector<double> range_std;
+    /// With [em] learn_bearing_noise: the same for the bearing std [deg].
+    std::vector<double> bearing_std;
 };
 
 enum class Mode

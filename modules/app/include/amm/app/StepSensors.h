@@ -59,6 +59,8 @@ class StepSensors
     const sonar::RevisitSensor* revisits() const { return revisits_ ? &*revisits_ : nullptr; }
     /// The beacon-range model (null when the map has no beacons).
     sensors::BeaconRangeSensor* ranges() { return ranges_ ? &*ranges_ : nullptr; }
+    /// The range-bearing model (null when the map has no beacons).
+    sensors::RangeBearingSensor* bearings() { return bearings_ ? &*bearings_ : nullptr; }
     /// Observations the metric maps weighed with (0 without [MetricMap]).
     size_t mapObservations() const { return metric_ ? metric_->counts().scored : 0; }
 

@@ -124,10 +124,16 @@ struct EmConfig
     /// squared range residual of the smoothed poses over the window (the M-step
     /// of the Gaussian range model; the poses carry the motion noise, the
     /// residuals the sensor's), and the filter weighs with the new σ_r from the
-    /// next step on. Needs a beacon-range sensor with the Gaussian model.
+    /// next step on. Needs beacon ranges with the Gaussian model, or
+    /// range–bearing measurements (their range std).
     bool learn_range_noise = false;
     /// Lower bound of the learned range std [m] (> 0).
     double range_std_min_m = 0.05;
+    /// Online: learn the bearing std of range–bearing measurements the same
+    /// way (σ_b² = mean squared wrapped bearing residual over the window).
+    bool learn_bearing_noise = false;
+    /// Lower bound of the learned bearing std [deg] (> 0).
+    double bearing_std_min_deg = 0.05;
 
     /// Reads [section] and validates it.
     void fromIni(config::IniReader& ini, const std::string& section = kSection);
@@ -170,9 +176,10 @@ class OnlineEm
     using Noise = typename Motion::Noise;
     using Result = filter::SmootherResultOf<Motion>;
     using State = typename Motion::State;
-    /// Adds to (sum_sq, count) the squared residuals of filter step t's range
-    /// measurements seen from pose x (what EmConfig::learn_range_noise learns from).
-    using RangeResiduals = std::function<void(size_t t, const State& x, double& sum_sq, size_t& count)>;
+    /// Adds to (sum_sq, count) the squared residuals of one observation-noise
+    /// std's measurements of filter step t seen from pose x, in that std's unit
+    /// squared (what EmConfig::learn_range_noise and learn_bearing_noise learn from).
+    using Residuals = std::function<void(size_t t, const State& x, double& sum_sq, size_t& count)>;
 
     /// Smoothing draws from the OnlineEm stream of `seed`.
     OnlineEm(EmConfig cfg, filter::BackwardSmootherConfig smoother, MStepOptions mstep, uint64_t seed)
@@ -182,15 +189,33 @@ class OnlineEm
         smoother_.validate();  // a bad smoother config is an InputError here, not skipped updates later
     }
 
-    /// With [em] learn_range_noise: the residuals of the range sensor and the
-    /// std it starts with. Call before the first step.
-    void learnRangeNoise(RangeResiduals residuals, double initial_std_m)
+    /// An observation-noise std learned with the motion noise ([em]
+    /// learn_range_noise, learn_bearing_noise): at every update σ² is the mean
+    /// squared residual of the smoothed poses over the window, floored at
+    /// min_std; with change detection it gets its own CUSUMs. `name` is for
+    /// reports ("range", "bearing"). Call before the first step; returns its index.
+    size_t learnSensorNoise(std::string name, Residuals residuals, double initial_std, double min_std)
     {
-        residuals_ = std::move(residuals);
-        range_std_ = initial_std_m;
+        noises_.push_back({std::move(name), std::move(residuals), initial_std, min_std});
+        return noises_.size() - 1;
     }
-    /// The range std the filter should weigh with (the initial one until learned).
-    double rangeStd() const { return range_std_; }
+    /// learnSensorNoise("range", …) with the floor [em] range_std_min_m.
+    void learnRangeNoise(Residuals residuals, double initial_std_m)
+    {
+        learnSensorNoise("range", std::move(residuals), initial_std_m, cfg_.range_std_min_m);
+    }
+    /// The learned observation-noise stds, in learnSensorNoise order.
+    size_t sensorNoises() const { return noises_.size(); }
+    const std::string& sensorNoiseName(size_t k) const { return noises_.at(k).name; }
+    /// The std the filter should weigh with (the initial one until learned).
+    double sensorStd(size_t k) const { return noises_.at(k).std; }
+    /// sensorStd of "range" (0 if it is not learned).
+    double rangeStd() const
+    {
+        for (const auto& n : noises_)
+            if (n.name == "range") return n.std;
+        return 0;
+    }
 
     /// Call after every ParticleFilter::step; may change pf's noise.
     /// Returns true if an update ran.
@@ -251,7 +276,7 @@ class OnlineEm
             theta = next;
         }
         rep.window_first = window_.empty() ? first_recent : window_.front().step;
-        if (residuals_) updateRangeStd(sm, first_recent);
+        for (size_t k = 0; k < noises_.size(); ++k) updateSensorStd(k, sm, first_recent);
         pf.setNoise(theta);
         ++updates_;
         reports_.push_back(std::move(rep));
@@ -264,11 +289,11 @@ class OnlineEm
     size_t updates() const { return updates_; }
     /// Steps at which the change detector raised an alarm.
     const std::vector<size_t>& changeAlarms() const { return alarms_; }
-    /// For each alarm, the channel whose CUSUM raised it (motion::kChannels: the range std).
+    /// For each alarm, the channel whose CUSUM raised it (motion::kChannels + k: sensor noise k).
     const std::vector<int>& changeAlarmChannels() const { return alarm_channels_; }
     /// The CUSUM statistics after the last step: [2L·c + 2(j−1)] toward s_c·κ^j,
-    /// [2L·c + 2(j−1) + 1] toward s_c/κ^j (L = change_levels); with
-    /// learnRangeNoise, then [2L·kChannels + …] the same for σ_r².
+    /// [2L·c + 2(j−1) + 1] toward s_c/κ^j (L = change_levels); then
+    /// [2L·(kChannels + k) + …] the same for the variance of sensor noise k.
     const std::vector<double>& cusum() const { return cusum_; }
     /// log of the one-step predictive likelihood ratio p̂(y_t | y_1:t−1; θ')/p̂(y_t | y_1:t−1; θ) of the
     /// last record of `pf`'s history, from the filter's own particles:
@@ -324,12 +349,13 @@ class OnlineEm
     size_t uninformedUpdates() const { return uninformed_; }
 
    private:
-    /// log p̂(y_t | y_1:t−1) under σ_r²·f against σ_r², for each variance
-    /// factor f of `factors`, from the filter's weights at t (they contain the
-    /// range likelihood under σ_r): log Σ_i w_t^i · g'(y_t | x_t^i)/g(y_t | x_t^i),
-    /// log g'/g = −½ n log f − ½ Σe²·(1/f − 1)/σ_r² for n residuals e at x_t^i.
-    std::vector<double> rangeLogPredictiveRatios(const Filter& pf, const std::vector<double>& factors) const
+    /// log p̂(y_t | y_1:t−1) under σ_k²·f against σ_k² (sensor noise k), for each
+    /// variance factor f of `factors`, from the filter's weights at t (they
+    /// contain the sensor's likelihood under σ_k): log Σ_i w_t^i · g'(y_t | x_t^i)/g(y_t | x_t^i),
+    /// log g'/g = −½ n log f − ½ Σe²·(1/f − 1)/σ_k² for n residuals e at x_t^i.
+    std::vector<double> sensorLogPredictiveRatios(const Filter& pf, size_t k, const std::vector<double>& factors) const
     {
+        const SensorNoise& sn = noises_[k];
         std::vector<double> out(factors.size(), 0.0);
         const auto& h = pf.history();
         if (h.empty()) return out;
@@ -340,11 +366,11 @@ class OnlineEm
         bool any = false;
         for (size_t i = 0; i < N; ++i)
         {
-            residuals_(pf.stepCount(), cur.particles.pose(i), ss[i], n[i]);
+            sn.residuals(pf.stepCount(), cur.particles.pose(i), ss[i], n[i]);
             any = any || n[i] > 0;
         }
         if (!any) return out;
-        const double inv_var = 1.0 / (range_std_ * range_std_);
+        const double inv_var = 1.0 / (sn.std * sn.std);
         std::vector<double> terms(N);
         for (size_t j = 0; j < factors.size(); ++j)
         {
@@ -369,15 +395,15 @@ class OnlineEm
     }
 
     /// One step of the CUSUMs: per learned channel c, direction and level
-    /// j = 1..change_levels, θ with s_c·κ^j and s_c/κ^j against θ (and with
-    /// learnRangeNoise σ_r²·κ^j and σ_r²/κ^j against σ_r²). When one exceeds h:
-    /// restart the window short and (change_jump) move θ or σ_r to the
+    /// j = 1..change_levels, θ with s_c·κ^j and s_c/κ^j against θ (and per
+    /// learned sensor noise σ_k²·κ^j and σ_k²/κ^j against σ_k²). When one exceeds h:
+    /// restart the window short and (change_jump) move θ or σ_k to the
     /// alternative whose CUSUM is the largest (the likeliest size of the change).
     void detectChange(Filter& pf)
     {
         const Noise theta = pf.noise();
         const size_t L = cfg_.change_levels;
-        const size_t groups = motion::kChannels + (residuals_ ? 1 : 0);
+        const size_t groups = motion::kChannels + noises_.size();
         if (cusum_.size() != 2 * groups * L)
         {
             cusum_.assign(2 * groups * L, 0.0);
@@ -395,15 +421,12 @@ class OnlineEm
             }
         }
         std::vector<double> llr = logPredictiveRatios(pf, theta, alts);
-        if (residuals_)
+        std::vector<double> factors;
+        for (size_t i = 0; i < 2 * L; ++i) factors.push_back(level(i));
+        for (size_t k = 0; k < noises_.size(); ++k)
         {
-            std::vector<double> factors;
-            for (size_t i = 0; i < 2 * L; ++i)
-            {
-                factors.push_back(level(i));
-                index.push_back(2 * L * motion::kChannels + i);
-            }
-            const std::vector<double> r = rangeLogPredictiveRatios(pf, factors);
+            for (size_t i = 0; i < 2 * L; ++i) index.push_back(2 * L * (motion::kChannels + k) + i);
+            const std::vector<double> r = sensorLogPredictiveRatios(pf, k, factors);
             llr.insert(llr.end(), r.begin(), r.end());
         }
         for (size_t k = 0; k < llr.size(); ++k)
@@ -431,7 +454,10 @@ class OnlineEm
             if (group < static_cast<size_t>(motion::kChannels))
                 pf.setNoise(scaled(theta, static_cast<int>(group), level(i % (2 * L))));
             else
-                range_std_ = std::max(cfg_.range_std_min_m, range_std_ * std::sqrt(level(i % (2 * L))));
+            {
+                SensorNoise& sn = noises_[group - motion::kChannels];
+                sn.std = std::max(sn.min_std, sn.std * std::sqrt(level(i % (2 * L))));
+            }
         }
         force_full_ = true;  // re-smooth the short window under the new θ now
     }
@@ -447,31 +473,40 @@ class OnlineEm
     {
         size_t step = 0;  ///< the move into x_step
         std::vector<typename MStepData<Motion>::Sample> samples;
-        /// learn_range_noise: squared range residuals at x_step, summed over the trajectories.
-        double range_sum_sq = 0;
-        size_t range_count = 0;
+        /// Per learned sensor noise: squared residuals at x_step, summed over the trajectories.
+        std::vector<double> noise_sum_sq;
+        std::vector<size_t> noise_count;
     };
 
-    /// Range residuals at step s of every trajectory of a smoothing result.
-    void residualsAt(const Result& sm, size_t s, double& sum_sq, size_t& count) const
+    /// An observation-noise std learned with the motion noise (learnSensorNoise).
+    struct SensorNoise
     {
-        const size_t k = s - sm.t0;
-        for (const auto& tr : sm.trajectories) residuals_(s, tr.pose[k], sum_sq, count);
+        std::string name;
+        Residuals residuals;
+        double std = 0;
+        double min_std = 0;
+    };
+
+    /// Residuals of sensor noise k at step s of every trajectory of a smoothing result.
+    void residualsAt(size_t k, const Result& sm, size_t s, double& sum_sq, size_t& count) const
+    {
+        const size_t i = s - sm.t0;
+        for (const auto& tr : sm.trajectories) noises_[k].residuals(s, tr.pose[i], sum_sq, count);
     }
 
-    /// σ_r² = mean squared residual over the window and the recent smoothed steps.
-    void updateRangeStd(const Result& sm, size_t first_recent)
+    /// σ_k² = mean squared residual over the window and the recent smoothed steps.
+    void updateSensorStd(size_t k, const Result& sm, size_t first_recent)
     {
         double ss = 0;
         size_t n = 0;
         for (const auto& w : window_)
         {
-            ss += w.range_sum_sq;
-            n += w.range_count;
+            ss += w.noise_sum_sq[k];
+            n += w.noise_count[k];
         }
         for (size_t s = std::max({committed_upto_ + 1, sm.t0 + 1, first_recent}); s <= sm.t1; ++s)
-            residualsAt(sm, s, ss, n);
-        if (n > 0) range_std_ = std::max(cfg_.range_std_min_m, std::sqrt(ss / static_cast<double>(n)));
+            residualsAt(k, sm, s, ss, n);
+        if (n > 0) noises_[k].std = std::max(noises_[k].min_std, std::sqrt(ss / static_cast<double>(n)));
     }
 
     /// Smooths [t0, t1] under θ; false (counted warning) if the smoother fails.
@@ -508,7 +543,9 @@ class OnlineEm
             StepSamples ss;
             ss.step = s;
             movesInto(sm, s, ss.samples);
-            if (residuals_) residualsAt(sm, s, ss.range_sum_sq, ss.range_count);
+            ss.noise_sum_sq.assign(noises_.size(), 0.0);
+            ss.noise_count.assign(noises_.size(), 0);
+            for (size_t k = 0; k < noises_.size(); ++k) residualsAt(k, sm, s, ss.noise_sum_sq[k], ss.noise_count[k]);
             window_.push_back(std::move(ss));
             committed_upto_ = s;
         }
@@ -546,8 +583,7 @@ class OnlineEm
     bool force_full_ = false;
     std::vector<size_t> alarms_;
     std::vector<int> alarm_channels_;
-    RangeResiduals residuals_;  ///< set by learnRangeNoise
-    double range_std_ = 0;
+    std::vector<SensorNoise> noises_;  ///< learnSensorNoise
     std::vector<UpdateReport> reports_;  ///< last few only
     size_t updates_ = 0, failed_ = 0, uninformed_ = 0;
     std::deque<bool> observed_;  ///< StepRecord::observed of the last window + lag steps

@@ -102,6 +102,18 @@ class RangeBearingSensor : public filter::SensorModel
     void setObservation(const std::vector<data::BearingRangeMeasurement>& m) { meas_ = m; }
     bool addLogLikelihood(const filter::ParticleView& view, double* loglik) override;
     const SensorCounts& counts() const { return counts_; }
+    /// The range std [m] and bearing std [deg] to weigh with from now on
+    /// ([em] learn_range_noise, learn_bearing_noise); > 0.
+    void setRangeStd(double std_m);
+    void setBearingStd(double std_deg);
+    double rangeStd() const { return cfg_.range_std_m; }
+    double bearingStd() const { return cfg_.bearing_std_deg; }
+    /// Adds the squared residuals of the measurements `m` seen from pose
+    /// (x, y, yaw): r − |landmark − (x, y)| [m²] to range_sq and the wrapped
+    /// bearing residual [deg²] to bearing_sq, one count per measurement (each
+    /// has both); measurements to unknown landmarks are skipped.
+    void addSquaredResiduals(const std::vector<data::BearingRangeMeasurement>& m, double x, double y, double yaw,
+                             double& range_sq, double& bearing_sq, size_t& count) const;
 
    private:
     io::BeaconMap map_;

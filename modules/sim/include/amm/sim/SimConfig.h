@@ -42,6 +42,7 @@ struct Change
     {
         Set,                 ///< STEP set PARAM VALUE: a true motion coefficient (of the [true_motion] model)
         RangeStd,            ///< STEP range_std VALUE
+        BearingStd,          ///< STEP bearing_std VALUE [deg] (sensor = range_bearing)
         DriftAdditive,       ///< STEP drift_additive A B:      V ~ N(v − A, s_V), W ~ N(w − B, s_W)
         DriftMultiplicative  ///< STEP drift_multiplicative A B: V ~ N(v·A, s_V),   W ~ N(w·B, s_W)
     };
@@ -114,6 +115,15 @@ struct SimConfig
     /// run exactly; the simulator uses initial_yaw_deg·π/180 [rad].
     double initial_yaw_deg = 0;
     double range_std = 2.0;  ///< std of the range noise [m] (reference prototype: 2)
+    /// What the robot observes of each landmark at every step: its range
+    /// (CObservationBeaconRanges, the thesis) or its range and bearing
+    /// (CObservationBearingRange, as MRPT's kf-slam demo).
+    enum class Sensor
+    {
+        Ranges,
+        RangeBearing
+    } sensor = Sensor::Ranges;
+    double bearing_std_deg = 2.0;  ///< std of the bearing noise [deg] (sensor = range_bearing)
     double max_range = 1e4;  ///< CObservationBeaconRanges::maxSensorDistance [m]
     uint64_t seed = 1;       ///< default seed; the command line may override it
 
