@@ -291,6 +291,39 @@ TEST(BadInput, LearnRangeNoiseNeedsTheGaussianRangeModelAndBeacons)
         const fs::path out = freshDir("bad_learn_range");
         expectCleanFailure(run(localizeCmd(rawlog, out, set + " --mode adaptive")), out, {msg});
     }
+    // A bearing std cannot be learned from ranges alone.
+    const fs::path out = freshDir("bad_learn_bearing");
+    expectCleanFailure(run(localizeCmd(rawlog, out, "--set em.learn_bearing_noise=true --mode adaptive")), out,
+                       {"[em] learn_bearing_noise = true, but", "has no range-bearing measurements (CObservationBearingRange)"});
+}
+
+// ini/thesis_bearing_noise_change.ini end to end: amm-simulate names the
+// sensor, the rawlog holds bearings, and amm-experiment learns the bearing std
+// (2° → 6° at step 100) into summary.json beside the range std. Bound (seed 3,
+// 200 steps, not a seed the INI was chosen on): the learned bearing std within
+// ±25 % of 6°, the range std within ±25 % of 2 m.
+TEST(Apps, ExperimentLearnsTheBearingStdOfRangeBearingData)
+{
+    const std::string ini = std::string(AMM_SOURCE_DIR) + "/ini/thesis_bearing_noise_change.ini";
+    const fs::path sim = freshDir("bearing_sim");
+    const Result s = run(kBin + "amm-simulate " + ini + " --out " + sim.string() + " --set simulation.steps=120");
+    ASSERT_EQ(s.code, 0) << s.err;
+    EXPECT_NE(s.err.find("120 steps, sensor: 4 landmarks (range and bearing), changes: 100 bearing_std 6"),
+              std::string::npos)
+        << s.err;
+    EXPECT_NE(read(sim / "true_params.csv").find(",range_std,bearing_std\n"), std::string::npos);
+
+    const fs::path out = freshDir("bearing_exp");
+    const Result r = run(kBin + "amm-experiment " + ini + " --out " + out.string() +
+                         " --seeds 1 --seed 3 --no-plots --set simulation.steps=200");
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto top = nlohmann::json::parse(read(out / "summary.json"));
+    const auto js = nlohmann::json::parse(read(out / "seed_3" / "summary.json"));
+    EXPECT_EQ(js["bearing_std"]["true"].get<double>(), 6.0);
+    EXPECT_NEAR(js["bearing_std"]["learned"].get<double>(), 6.0, 0.25 * 6.0);
+    EXPECT_NEAR(js["range_std"]["learned"].get<double>(), 2.0, 0.25 * 2.0);
+    EXPECT_EQ(top["bearing_std"]["learned"].get<double>(), js["bearing_std"]["learned"].get<double>());
+    EXPECT_NE(r.err.find("learned / true bearing std at the end, median (quartiles): "), std::string::npos) << r.err;
 }
 
 TEST(BadInput, TruncatedRawlog)

@@ -77,7 +77,9 @@ int main(int argc, char** argv)
         }
         std::cerr << "amm-simulate: " << cfg.steps << " steps, sensor: "
                   << (project.sonar ? std::string("side-scan sonar (no beacon ranges)")
-                                    : std::to_string(cfg.numLandmarks()) + " beacons (ranges)")
+                     : cfg.sensor == sim::SimConfig::Sensor::RangeBearing
+                         ? std::to_string(cfg.numLandmarks()) + " landmarks (range and bearing)"
+                         : std::to_string(cfg.numLandmarks()) + " beacons (ranges)")
                   << ", changes: " << (changes.empty() ? std::string("none") : changes) << ", seed " << cfg.seed
                   << std::endl;
         sim::SimResult result = sim::simulate(cfg, cfg.seed);

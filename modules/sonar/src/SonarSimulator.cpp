@@ -448,6 +448,7 @@ SonarSimStats addSonar(sim::SimResult& sim, const SonarSimConfig& cfg, uint64_t 
         obs->updateTimestamp();
         step.other.push_back(obs);
         step.ranges.clear();
+        step.bearings.clear();
         step.range_std_m = 0;
         // DVL reading as the control.
         const auto [sv, sw] = cfg.dvlStd(static_cast<int>(k));

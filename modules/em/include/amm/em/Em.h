@@ -120,7 +120,7 @@ struct EmConfig
     /// After an alarm θ also jumps to the alternative with the largest CUSUM.
     bool change_jump = true;
     /// Online: learn the range sensor's noise with the motion noise
-    /// (docs/em.md#learning-the-range-noise): at every update σ_r² is the mean
+    /// (docs/em.md#learning-the-sensor-noise): at every update σ_r² is the mean
     /// squared range residual of the smoothed poses over the window (the M-step
     /// of the Gaussian range model; the poses carry the motion noise, the
     /// residuals the sensor's), and the filter weighs with the new σ_r from the
