@@ -487,6 +487,10 @@ TEST(Experiment, AdaptationFiguresFollowFromTheStepsCsv)
         EXPECT_EQ(top["adaptation"][c]["seeds_never_within_25pct"].get<int>(), reached ? 0 : 1) << c;
     }
     EXPECT_TRUE(top["modes"]["adaptive"].contains("rmse_before_change"));
+    // Each change alarm names the channel it blamed.
+    ASSERT_EQ(js["em_change_alarm_channels"].size(), js["em_change_alarms"].size());
+    for (const auto& c : js["em_change_alarm_channels"])
+        EXPECT_TRUE(c == "V" || c == "W") << c;
 }
 
 TEST(Apps, ExperimentSaysWhenEachSeedIsFinalAndClosesWithATable)

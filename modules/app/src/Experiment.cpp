@@ -310,6 +310,7 @@ nlohmann::json runSeed(const ProjectConfig& cfg, const ExperimentOptions& opt, u
     js["em_updates"] = runs.at(Mode::Adaptive).em_updates;
     js["em_uninformed_updates"] = runs.at(Mode::Adaptive).em_uninformed_updates;
     js["em_change_alarms"] = runs.at(Mode::Adaptive).em_change_alarms;
+    js["em_change_alarm_channels"] = runs.at(Mode::Adaptive).em_change_alarm_channels;
     out.write(dir + "true_params.csv", sim::formatTrueParamsCsv(sim));
     out.write(dir + "summary.json", js.dump(2) + "\n");
     if (opt.plots) plotSeed(cfg, sim, seed, change, T, op, dir, out);
@@ -394,6 +395,7 @@ nlohmann::json runLaserSeed(const ProjectConfig& cfg, const ExperimentOptions& o
                    agg);
     js["em_updates"] = runs.at(Mode::Adaptive).em_updates;
     js["em_change_alarms"] = runs.at(Mode::Adaptive).em_change_alarms;
+    js["em_change_alarm_channels"] = runs.at(Mode::Adaptive).em_change_alarm_channels;
     js["laser"] = {{"laps", st.laps}, {"off_free_steps", st.off_free}, {"valid_rays", st.valid_rays}, {"rays", st.rays}};
     out.write(dir + "true_params.csv", sim::formatLaserTrueParamsCsv(sim));
     out.write(dir + "summary.json", js.dump(2) + "\n");

@@ -161,6 +161,11 @@ struct Adapter<Motion, true>
         run.em_failed_updates = online->failedUpdates();
         run.em_uninformed_updates = online->uninformedUpdates();
         run.em_change_alarms = online->changeAlarms();
+        const auto names = Motion::Noise::names();
+        for (const int g : online->changeAlarmChannels())
+            run.em_change_alarm_channels.push_back(g < motion::kChannels
+                                                       ? std::string(names.channel[static_cast<size_t>(g)])
+                                                       : online->sensorNoiseName(static_cast<size_t>(g - motion::kChannels)));
     }
 };
 
@@ -262,6 +267,7 @@ nlohmann::json localizeSummary(const RawlogRun& in, Mode mode, const RunTrace& r
     j["em_updates"] = run.em_updates;
     j["em_uninformed_updates"] = run.em_uninformed_updates;
     j["em_change_alarms"] = run.em_change_alarms;
+    j["em_change_alarm_channels"] = run.em_change_alarm_channels;
     // [em] learn_range_noise: the range std the last step was weighed with.
     j["range_std_learned"] = run.range_std.empty() ? nlohmann::json(nullptr) : nlohmann::json(run.range_std.back());
     // [em] learn_bearing_noise: the bearing std [deg] the last step was weighed with.

@@ -41,6 +41,9 @@ struct RunTrace
     size_t em_uninformed_updates = 0;  ///< skipped by [em] min_observed_steps
     /// Steps at which [em] change_detection raised an alarm.
     std::vector<size_t> em_change_alarms;
+    /// For each alarm, what it blamed: a motion channel ("V", "W", "G"; "X", "Y",
+    /// "P") or a learned sensor std ("range", "bearing").
+    std::vector<std::string> em_change_alarm_channels;
     size_t rejected_observations = 0, unknown_beacon_measurements = 0;
     /// With [sonar_landmarks]: keypoints seen, keypoints associated with a
     /// stored landmark, landmarks in the map at the end.
