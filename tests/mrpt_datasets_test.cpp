@@ -127,6 +127,31 @@ TEST(MrptDatasets, KfSlamDemoLearnsTheSimulatorsOdometryNoise)
     EXPECT_GT(j["mrpt"]["mmGaussian"]["minStdXY"].get<double>(), 0.0);
 }
 
+// [em] learn_range_noise + learn_bearing_noise on MRPT's kf-slam_demo: its
+// CObservationBearingRange states the simulator's σ_r = 0.01 m and σ_b = 0.1°
+// (simul-landmarks' stdRange, stdYaw_deg). Started at twice both, online EM
+// learned 0.0102–0.0105 m and 0.117–0.131° over seeds 1–8 (README). Bounds:
+// σ_r within ±15 %, σ_b within −20 % / +40 % of the truth; a bearing residual
+// taken in the world frame (yaw not subtracted) gives tens of degrees.
+TEST(MrptDatasets, KfSlamDemoLearnsTheStatedRangeAndBearingStd)
+{
+    if (!haveDatasets()) GTEST_SKIP() << "mrpt-common datasets not installed";
+    const fs::path out = outDir("kf_sensor");
+    const Result r = run(kBin + "amm-localize " + kSrc + "/ini/mrpt_kf_slam_demo.ini --rawlog " + kData +
+                         "/kf-slam_demo.rawlog --ground-truth " + kData +
+                         "/kf-slam_demo_ground_truth_robot_path.txt --out " + out.string() +
+                         " --mode adaptive --seed 1 --no-plots --set em.learn_range_noise=true"
+                         " --set em.learn_bearing_noise=true --set em.range_std_min_m=0.001"
+                         " --set em.bearing_std_min_deg=0.001");
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto j = summary(out);
+    std::printf("learned range std %.4f m, bearing std %.3f deg (stated 0.01, 0.1)\n",
+                j["range_std_learned"].get<double>(), j["bearing_std_learned"].get<double>());
+    EXPECT_NEAR(j["range_std_learned"].get<double>(), 0.01, 0.15 * 0.01);
+    EXPECT_GT(j["bearing_std_learned"].get<double>(), 0.08);
+    EXPECT_LT(j["bearing_std_learned"].get<double>(), 0.14);
+}
+
 TEST(MrptDatasets, UwbRealRobotLearnedNoiseBeatsMrptsDefault)
 {
     if (!haveDatasets()) GTEST_SKIP() << "mrpt-common datasets not installed";
