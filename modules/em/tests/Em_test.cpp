@@ -577,17 +577,23 @@ TEST(OnlineEm, AdaptsWithinTensOfStepsAfterAChange)
 
 namespace
 {
+/// change_1 = STEP (range_std | bearing_std) VALUE.
+sim::Change sensorChange(int step, sim::Change::Kind kind, double value)
+{
+    sim::Change ch;
+    ch.key = "change_1";
+    ch.index = 1;
+    ch.step = step;
+    ch.kind = kind;
+    ch.a = value;
+    return ch;
+}
+
 /// The thesis world with the range std 2 → 5 m at step 100 (ini/thesis_sensor_noise_change.ini).
 sim::SimConfig rangeChangeWorld()
 {
     sim::SimConfig c;
-    sim::Change ch;
-    ch.key = "change_1";
-    ch.index = 1;
-    ch.step = 100;
-    ch.kind = sim::Change::Kind::RangeStd;
-    ch.a = 5.0;
-    c.changes.push_back(ch);
+    c.changes.push_back(sensorChange(100, sim::Change::Kind::RangeStd, 5.0));
     return c;
 }
 
@@ -684,13 +690,7 @@ sim::SimConfig bearingChangeWorld()
     sim::SimConfig c;
     c.sensor = sim::SimConfig::Sensor::RangeBearing;
     c.bearing_std_deg = 2.0;
-    sim::Change ch;
-    ch.key = "change_1";
-    ch.index = 1;
-    ch.step = 100;
-    ch.kind = sim::Change::Kind::BearingStd;
-    ch.a = 6.0;
-    c.changes.push_back(ch);
+    c.changes.push_back(sensorChange(100, sim::Change::Kind::BearingStd, 6.0));
     return c;
 }
 
@@ -698,16 +698,17 @@ struct BearingRun
 {
     double range_std = 0, bearing_std = 0, sV = 0;
     std::vector<double> bearing_std_steps;  ///< after step k + 1
+    std::vector<size_t> alarms;
+    std::vector<int> alarm_channels;
 };
 
 /// Online EM learning the range and bearing stds of a range-bearing sensor with
 /// the motion noise, as amm-experiment's adaptive mode does.
-BearingRun runLearningBearing(uint64_t seed, bool learn_bearing)
+BearingRun runLearningBearing(uint64_t seed, bool learn_bearing, em::EmConfig ec = {})
 {
     const sim::SimResult s = sim::simulate(bearingChangeWorld(), seed);
     filter::ParticleFilter<VelocityModel> pf(filter::FilterConfig{}, VelocityNoise{}, seed);
     pf.initialize();
-    em::EmConfig ec;
     ec.learn_range_noise = true;
     ec.learn_bearing_noise = learn_bearing;
     em::OnlineEm<VelocityModel> online(ec, {}, {}, seed);
@@ -745,6 +746,8 @@ BearingRun runLearningBearing(uint64_t seed, bool learn_bearing)
     r.range_std = rb.rangeStd();
     r.bearing_std = rb.bearingStd();
     r.sV = pf.noise().variance(VelocityModel::V, kOp);
+    r.alarms = online.changeAlarms();
+    r.alarm_channels = online.changeAlarmChannels();
     return r;
 }
 }  // namespace
@@ -773,6 +776,47 @@ TEST(OnlineEm, LearnsTheBearingStdWithTheMotionNoise)
         EXPECT_GT(fixed.sV, 1.5 * 0.50);
         EXPECT_EQ(fixed.bearing_std, 2.0);
     }
+}
+
+// With change detection the second learned std (the bearing, k = 1, after the
+// range) has CUSUMs of its own: the bearing change at step 100 raises an alarm
+// of group kChannels + 1 within 25 steps, and σ_b ends within ±20 % of 6°.
+// Bounds per seed of 2 (amm-experiment on seeds 100–119: a bearing alarm in
+// steps 100–125 in 20 of 20 seeds, but a median of 18 alarms per seed, most of
+// them false, which is why ini/thesis_bearing_noise_change.ini runs plain EM).
+TEST(ChangeDetection, ABearingChangeIsBlamedOnTheBearing)
+{
+    em::EmConfig ec;
+    ec.change_detection = true;
+    ec.step_size = 1.5;
+    for (uint64_t seed : {44, 45})
+    {
+        const BearingRun r = runLearningBearing(seed, true, ec);
+        bool bearing_alarm = false;
+        std::printf("seed %lu: alarms (channel)", static_cast<unsigned long>(seed));
+        for (size_t k = 0; k < r.alarms.size(); ++k)
+        {
+            std::printf(" %zu (%d)", r.alarms[k], r.alarm_channels[k]);
+            bearing_alarm = bearing_alarm ||
+                            (r.alarms[k] >= 100 && r.alarms[k] <= 125 && r.alarm_channels[k] == motion::kChannels + 1);
+        }
+        std::printf("; bearing std %.2f deg at the end\n", r.bearing_std);
+        EXPECT_TRUE(bearing_alarm) << "seed " << seed;
+        EXPECT_NEAR(r.bearing_std, 6.0, 0.2 * 6.0);
+    }
+}
+
+TEST(OnlineEm, SensorNoisesAreDeclaredBeforeTheFirstStepWithPositiveStds)
+{
+    em::OnlineEm<VelocityModel> online(em::EmConfig{}, {}, {}, 1);
+    const auto none = [](size_t, const motion::Pose2&, double&, size_t&) {};
+    EXPECT_THROW(online.learnSensorNoise("range", none, 0.0, 0.05), std::invalid_argument);
+    EXPECT_THROW(online.learnSensorNoise("range", none, 2.0, 0.0), std::invalid_argument);
+    EXPECT_EQ(online.learnSensorNoise("range", none, 2.0, 0.05), 0u);
+    EXPECT_EQ(online.learnSensorNoise("bearing", none, 1.0, 0.05), 1u);
+    EXPECT_EQ(online.sensorNoiseName(1), "bearing");
+    EXPECT_EQ(online.sensorStd(1), 1.0);
+    EXPECT_EQ(online.rangeStd(), 2.0);
 }
 
 namespace

@@ -416,6 +416,9 @@ SonarSimStats addSonar(sim::SimResult& sim, const SonarSimConfig& cfg, uint64_t 
     const size_t T = sim.dataset.steps.size();
     if (sim.truth.size() != T + 1 || sim.true_velocities.size() != T)
         throw InputError("addSonar: simulation result with inconsistent sizes");
+    if (!sim.true_bearing_std.empty())
+        throw InputError("[simulation] sensor = range_bearing: a [sonar] mission sees sonar landmarks, not "
+                         "range-bearing beacons (set sensor = ranges)");
     // Seabed region: the path's bounding box grown by the swath.
     const double swath = std::sqrt(cfg.slant_range_m * cfg.slant_range_m - cfg.altitude_m * cfg.altitude_m) + 5;
     double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;

@@ -196,6 +196,10 @@ class OnlineEm
     /// reports ("range", "bearing"). Call before the first step; returns its index.
     size_t learnSensorNoise(std::string name, Residuals residuals, double initial_std, double min_std)
     {
+        if (!window_.empty() || !cusum_.empty() || updates_ > 0)
+            throw std::logic_error("OnlineEm::learnSensorNoise(" + name + "): call it before the first step");
+        if (!(initial_std > 0) || !(min_std > 0) || !std::isfinite(initial_std))
+            throw std::invalid_argument("OnlineEm::learnSensorNoise(" + name + "): the stds must be > 0");
         noises_.push_back({std::move(name), std::move(residuals), initial_std, min_std});
         return noises_.size() - 1;
     }

@@ -111,7 +111,9 @@ class RangeBearingSensor : public filter::SensorModel
     /// Adds the squared residuals of the measurements `m` seen from pose
     /// (x, y, yaw): r − |landmark − (x, y)| [m²] to range_sq and the wrapped
     /// bearing residual [deg²] to bearing_sq, one count per measurement (each
-    /// has both); measurements to unknown landmarks are skipped.
+    /// has both); measurements to unknown landmarks are skipped. The outlier
+    /// gate of addLogLikelihood (1000 σ) is not applied: a gated measurement
+    /// would count here, which at that distance never happens in practice.
     void addSquaredResiduals(const std::vector<data::BearingRangeMeasurement>& m, double x, double y, double yaw,
                              double& range_sq, double& bearing_sq, size_t& count) const;
 
