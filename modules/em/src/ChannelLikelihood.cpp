@@ -13,7 +13,13 @@ namespace amm::em
 ChannelLikelihood::ChannelLikelihood(const ChannelRows& rows)
 {
     rows_.reserve(rows.size());
-    for (const auto& r : rows) rows_.push_back({Eigen::Vector3d(r.r1sq, r.r2sq, 1.0), r.m1, r.m2});
+    for (const auto& r : rows)
+    {
+        if (!(r.w > 0) || !std::isfinite(r.w))
+            throw std::invalid_argument("ChannelLikelihood: row weight " + std::to_string(r.w) + " is not > 0");
+        rows_.push_back({Eigen::Vector3d(r.r1sq, r.r2sq, 1.0), r.m1, r.m2, r.w});
+        weight_ += r.w;
+    }
 }
 
 double ChannelLikelihood::value(const Eigen::Vector3d& a, double b) const
@@ -24,7 +30,7 @@ double ChannelLikelihood::value(const Eigen::Vector3d& a, double b) const
         const double s = row.r.dot(a);
         if (!(s > 0)) return -std::numeric_limits<double>::infinity();
         const double q = row.m2 - 2.0 * b * row.m1 + b * b;
-        L -= 0.5 * (kLog2Pi + std::log(s) + q / s);
+        L -= 0.5 * row.w * (kLog2Pi + std::log(s) + q / s);
     }
     return L;
 }
@@ -43,15 +49,15 @@ ChannelLikelihood::Eval ChannelLikelihood::evaluate(const Eigen::Vector3d& a, do
             ev.value = -std::numeric_limits<double>::infinity();
             return ev;
         }
-        const double is = 1.0 / s, is2 = is * is;
+        const double is = 1.0 / s, is2 = is * is, w = row.w;
         const double q = row.m2 - 2.0 * b * row.m1 + b * b;
         const double res = row.m1 - b;
-        ev.value -= 0.5 * (kLog2Pi + std::log(s) + q * is);
-        ga -= 0.5 * (is - q * is2) * row.r;
-        haa.noalias() += (0.5 * (is2 - 2.0 * q * is2 * is)) * (row.r * row.r.transpose());
-        gb += res * is;
-        hbb -= is;
-        hab -= (res * is2) * row.r;
+        ev.value -= 0.5 * w * (kLog2Pi + std::log(s) + q * is);
+        ga -= (0.5 * w * (is - q * is2)) * row.r;
+        haa.noalias() += (0.5 * w * (is2 - 2.0 * q * is2 * is)) * (row.r * row.r.transpose());
+        gb += w * res * is;
+        hbb -= w * is;
+        hab -= (w * res * is2) * row.r;
     }
     ev.grad << ga, gb;
     ev.hess.topLeftCorner<3, 3>() = haa;
@@ -80,7 +86,7 @@ double ChannelLikelihood::optimalBias(const Eigen::Vector3d& a) const
     double num = 0, den = 0;
     for (const auto& row : rows_)
     {
-        const double is = 1.0 / row.r.dot(a);
+        const double is = row.w / row.r.dot(a);
         num += row.m1 * is;
         den += is;
     }
@@ -91,15 +97,15 @@ double ChannelLikelihood::meanSquaredError(double b) const
 {
     if (rows_.empty()) return 0.0;
     double sum = 0;
-    for (const auto& row : rows_) sum += row.m2 - 2.0 * b * row.m1 + b * b;
-    return sum / static_cast<double>(rows_.size());
+    for (const auto& row : rows_) sum += row.w * (row.m2 - 2.0 * b * row.m1 + b * b);
+    return sum / weight_;
 }
 
 Eigen::Vector3d ChannelLikelihood::meanRegressor() const
 {
     Eigen::Vector3d m = Eigen::Vector3d::Zero();
-    for (const auto& row : rows_) m += row.r;
-    return rows_.empty() ? m : Eigen::Vector3d(m / static_cast<double>(rows_.size()));
+    for (const auto& row : rows_) m += row.w * row.r;
+    return rows_.empty() ? m : Eigen::Vector3d(m / weight_);
 }
 
 Eigen::Vector4d ChannelLikelihood::rowScore(size_t i, const Eigen::Vector3d& a, double b) const
@@ -111,7 +117,7 @@ Eigen::Vector4d ChannelLikelihood::rowScore(size_t i, const Eigen::Vector3d& a, 
     const double q = row.m2 - 2.0 * b * row.m1 + b * b;
     Eigen::Vector4d g;
     g << -(0.5 * (is - q * is * is)) * row.r, (row.m1 - b) * is;
-    return g;
+    return row.w * g;
 }
 
 void ChannelLikelihood::checkGroups(const std::vector<uint32_t>& group, size_t groups) const
@@ -219,8 +225,8 @@ Eigen::Matrix4d ChannelLikelihood::expectedFisher(const Eigen::Vector3d& a) cons
     for (const auto& row : rows_)
     {
         const double is = 1.0 / row.r.dot(a);
-        F.topLeftCorner<3, 3>().noalias() += (0.5 * is * is) * (row.r * row.r.transpose());
-        F(3, 3) += is;
+        F.topLeftCorner<3, 3>().noalias() += (0.5 * row.w * is * is) * (row.r * row.r.transpose());
+        F(3, 3) += row.w * is;
     }
     return F;
 }

@@ -27,6 +27,7 @@ void EmConfig::fromIni(config::IniReader& ini, const std::string& s)
         start_step = getSize("start_step", start_step);
         min_steps = getSize("min_steps", min_steps);
         min_observed_steps = getSize("min_observed_steps", min_observed_steps);
+        memory = ini.getDouble(s, "memory", memory);
         batch_iterations = getSize("batch_iterations", batch_iterations);
         batch_tolerance = ini.getDouble(s, "batch_tolerance", batch_tolerance);
         batch_burn_in = getSize("batch_burn_in", batch_burn_in);
@@ -68,6 +69,7 @@ void EmConfig::validate(const std::string& where, const std::string& s, const co
     check.that(min_steps <= window, "min_steps", std::to_string(min_steps),
                "must be <= window (" + std::to_string(window) + ")");
     size("min_observed_steps", min_observed_steps, 0, 1'000'000);
+    check.range("memory", memory, config::Bounds::closedOpen(0.0, 1.0));
     check.that(min_observed_steps <= window + lag, "min_observed_steps", std::to_string(min_observed_steps),
                "must be <= window + lag (" + std::to_string(window + lag) + ")");
     size("batch_iterations", batch_iterations, 1, 10'000);
@@ -100,6 +102,7 @@ void EmConfig::toIni(config::IniWriter& o, const std::string& s) const
     o.set(s, "start_step", start_step);
     o.set(s, "min_steps", min_steps);
     o.set(s, "min_observed_steps", min_observed_steps);
+    o.set(s, "memory", memory);
     o.set(s, "batch_iterations", batch_iterations);
     o.set(s, "batch_tolerance", batch_tolerance);
     o.set(s, "batch_burn_in", batch_burn_in);

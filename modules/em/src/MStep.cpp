@@ -221,7 +221,7 @@ ChannelReport MStep::runChannel(const ChannelRows& rows, int c, const motion::No
                                 size_t trajectories) const
 {
     const ChannelLikelihood L(rows);
-    const double n = static_cast<double>(std::max<size_t>(L.size(), 1));
+    const double n = std::max(L.weight(), 1.0);
     const double eta_lo = std::log(opt_.a_min);
     const std::string name = names.channel[c];
 

@@ -97,3 +97,45 @@ TEST(ChannelLikelihood, OutsideTheDomainIsMinusInfinity)
     const em::ChannelLikelihood L(d.rows[V]);
     EXPECT_EQ(L.value(Eigen::Vector3d(0, 0, -1), 0), -std::numeric_limits<double>::infinity());
 }
+
+// [em] memory's aggregated rows: a row of weight w counts as w copies. Two rows
+// with the same regressor merged into one of weight 2 with the mean moments
+// (what OnlineEm::remember does), and a row of weight 1.5, give exactly the
+// value, gradient, Hessian, Fisher information, bias and mean squared error of
+// the copies written out (a weight applied to the value only, or the mean
+// moments not weighted, would fail).
+TEST(ChannelLikelihood, AWeightedRowCountsAsThatManyCopies)
+{
+    const em::MStepInput d = mixedData();
+    em::ChannelRows copies, merged;
+    for (size_t i = 0; i + 1 < 40; i += 2)
+    {
+        const em::ChannelRow a = d.rows[V][i];
+        em::ChannelRow b = d.rows[V][i + 1];
+        b.r1sq = a.r1sq, b.r2sq = a.r2sq;  // same regressor, other moments
+        copies.insert(copies.end(), {a, b, a, a, a});  // weights 2 (a and b) and 3 (a), as copies
+        em::ChannelRow m = a;
+        m.w = 2;
+        m.m1 = 0.5 * (a.m1 + b.m1);
+        m.m2 = 0.5 * (a.m2 + b.m2);
+        em::ChannelRow a3 = a;
+        a3.w = 3;
+        merged.insert(merged.end(), {m, a3});
+    }
+    const em::ChannelLikelihood Lc(copies), Lm(merged);
+    EXPECT_EQ(Lm.weight(), static_cast<double>(copies.size()));
+    const Eigen::Vector3d a(0.04, 0.3, 0.03);
+    const double b = 0.2;
+    const auto ec = Lc.evaluate(a, b), em_ = Lm.evaluate(a, b);
+    EXPECT_NEAR(em_.value, ec.value, 1e-9 * std::abs(ec.value));
+    EXPECT_NEAR(Lm.value(a, b), Lc.value(a, b), 1e-9 * std::abs(ec.value));
+    EXPECT_TRUE(em_.grad.isApprox(ec.grad, 1e-10)) << em_.grad.transpose() << " vs " << ec.grad.transpose();
+    EXPECT_TRUE(em_.hess.isApprox(ec.hess, 1e-10));
+    EXPECT_TRUE(Lm.expectedFisher(a).isApprox(Lc.expectedFisher(a), 1e-12));
+    EXPECT_NEAR(Lm.optimalBias(a), Lc.optimalBias(a), 1e-12);
+    EXPECT_NEAR(Lm.meanSquaredError(b), Lc.meanSquaredError(b), 1e-12);
+    EXPECT_TRUE(Lm.meanRegressor().isApprox(Lc.meanRegressor(), 1e-12));
+    em::ChannelRows bad{merged[0]};
+    bad[0].w = 0;
+    EXPECT_THROW(em::ChannelLikelihood{bad}, std::invalid_argument);
+}

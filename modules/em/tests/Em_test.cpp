@@ -348,6 +348,12 @@ TEST(EmConfig, ValidateNamesWhereSectionKeyValueAndBound)
     c.range_std_min_m = 0;
     EXPECT_EQ(validateError(c), "EmConfig: [em] range_std_min_m = 0: must be > 0");
     c = {};
+    c.bearing_std_min_deg = -1;
+    EXPECT_EQ(validateError(c), "EmConfig: [em] bearing_std_min_deg = -1: must be > 0");
+    c = {};
+    c.memory = 1;
+    EXPECT_EQ(validateError(c), "EmConfig: [em] memory = 1: must be in [0, 1)");
+    c = {};
     c.start_step = 0;
     EXPECT_EQ(validateError(c), "EmConfig: [em] start_step = 0: must be >= 1 and <= 100000000");
     c = {};
@@ -417,6 +423,9 @@ TEST(EmConfig, IniRoundTrip)
     a.change_jump = !a.change_jump;
     a.learn_range_noise = !a.learn_range_noise;
     a.range_std_min_m = 0.125;
+    a.learn_bearing_noise = !a.learn_bearing_noise;
+    a.bearing_std_min_deg = 0.25;
+    a.memory = 0.975;
     config::IniWriter w;
     a.toIni(w);
     auto ini = config::IniReader::fromText(w.str(), "mem.ini");
@@ -444,6 +453,9 @@ TEST(EmConfig, IniRoundTrip)
     EXPECT_EQ(b.change_jump, a.change_jump);
     EXPECT_EQ(b.learn_range_noise, a.learn_range_noise);
     EXPECT_EQ(b.range_std_min_m, 0.125);
+    EXPECT_EQ(b.learn_bearing_noise, a.learn_bearing_noise);
+    EXPECT_EQ(b.bearing_std_min_deg, 0.25);
+    EXPECT_EQ(b.memory, 0.975);
 }
 
 // A fromIni that throws leaves the config as it was (found while porting the
@@ -872,4 +884,58 @@ TEST(OnlineEm, AWindowWithoutObservationsLeavesTheNoiseUnchanged)
     const double s0 = guarded[frozen].variance(VelocityModel::V, kOp);
     std::printf("s_V at step %zu: %.3f; at step 200 %.3f with the condition, %.3f without\n", frozen + 1, s0,
                 guarded.back().variance(VelocityModel::V, kOp), plain.back().variance(VelocityModel::V, kOp));
+}
+
+namespace
+{
+/// Median over steps 201–400 of |log(s_c learned ÷ true)| for V and W, online EM
+/// (plain, started at the truth) on the thesis world with a_Vv = 0.5 throughout.
+std::array<double, 2> settledErrors(uint64_t seed, double memory)
+{
+    sim::SimConfig c;
+    c.true_motion.a[0][0] = 0.5;
+    const sim::SimResult s = sim::simulate(c, seed);
+    VelocityNoise start;
+    start.a[0][0] = 0.5;
+    filter::ParticleFilter<VelocityModel> pf(filter::FilterConfig{}, start, seed);
+    pf.initialize();
+    em::EmConfig ec;
+    ec.memory = memory;
+    em::OnlineEm<VelocityModel> online(ec, {}, {}, seed);
+    sensors::BeaconRangeSensor ranges(s.map, sensors::RangeSensorConfig{});
+    const double tV = c.true_motion.variance(VelocityModel::V, kOp), tW = c.true_motion.variance(VelocityModel::W, kOp);
+    std::vector<double> eV, eW;
+    test::stepThrough(s.dataset, ranges, pf, 0, 0, [&](size_t k, const filter::StepStats&) {
+        online.afterStep(pf);
+        if (k < 200) return;
+        eV.push_back(std::abs(std::log(pf.noise().variance(VelocityModel::V, kOp) / tV)));
+        eW.push_back(std::abs(std::log(pf.noise().variance(VelocityModel::W, kOp) / tW)));
+    });
+    const auto med = [](std::vector<double> v) {
+        std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+        return v[v.size() / 2];
+    };
+    return {med(eV), med(eW)};
+}
+}  // namespace
+
+// [em] memory: the transitions that left the window stay in the M-step with
+// weight ρ^age, so in a regime that holds the estimate rests on ≈ ρ/(1 − ρ)
+// more steps. amm-experiment on seeds 100–119 of this world (plain EM):
+// settled_error W 0.192 → 0.066, V 0.166 → 0.150 with ρ = 0.98; on the 3 seeds
+// here V gets worse (0.49 → 0.74 summed; docs/em.md: the memory steadies the
+// weakly observed W, not V). Bound: the mean W error with memory below 0.7×
+// the one without (a memory never filled, or forgotten every step, fails).
+TEST(OnlineEm, MemoryOfPastStepsSteadiesTheEstimateWhileTheRegimeHolds)
+{
+    double v0 = 0, w0 = 0, v1 = 0, w1 = 0;
+    for (uint64_t seed : {61, 62, 63})
+    {
+        const auto without = settledErrors(seed, 0.0), with = settledErrors(seed, 0.98);
+        std::printf("seed %lu: settled |log| V %.3f -> %.3f, W %.3f -> %.3f with memory 0.98\n",
+                    static_cast<unsigned long>(seed), without[0], with[0], without[1], with[1]);
+        v0 += without[0], w0 += without[1], v1 += with[0], w1 += with[1];
+    }
+    std::printf("sums: V %.3f -> %.3f, W %.3f -> %.3f\n", v0, v1, w0, w1);
+    EXPECT_LT(w1, 0.7 * w0);
 }

@@ -36,6 +36,7 @@ struct Bounds
     static Bounds ge(double x) { return {x, std::numeric_limits<double>::infinity(), false, false}; }
     static Bounds closed(double a, double b) { return {a, b, false, false}; }
     static Bounds openClosed(double a, double b) { return {a, b, true, false}; }
+    static Bounds closedOpen(double a, double b) { return {a, b, false, true}; }
 
     bool contains(double x) const;
     /// Human-readable expectation: "must be > 0", "must be in (0, 1]".

@@ -64,6 +64,8 @@ class ChannelLikelihood
     explicit ChannelLikelihood(const ChannelRows& rows);
 
     size_t size() const { return rows_.size(); }
+    /// Σ w over the rows: the number of transitions they stand for.
+    double weight() const { return weight_; }
 
     /// L(a, b); −∞ if some s_t ≤ 0.
     double value(const Eigen::Vector3d& a, double b) const;
@@ -103,8 +105,10 @@ class ChannelLikelihood
     {
         Eigen::Vector3d r;
         double m1, m2;
+        double w;  ///< ChannelRow::w
     };
     std::vector<Row> rows_;
+    double weight_ = 0;
 };
 
 }  // namespace amm::em

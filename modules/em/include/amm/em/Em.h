@@ -85,6 +85,12 @@ struct EmConfig
     /// noise and θ is left as it is (0 = no such condition). Sparse sensors
     /// (sonar landmarks between revisits) otherwise let Monte-Carlo EM drift.
     size_t min_observed_steps = 0;
+    /// Online: forgetting factor ρ ∈ [0, 1) per step of the transitions that
+    /// have left the window (docs/em.md#memory-beyond-the-window). They stay in
+    /// the M-step, frozen as smoothed when they left, with weight ρ^age: the
+    /// information of the past as the prior of the window, ≈ ρ/(1 − ρ) more
+    /// steps. An alarm of the change detector forgets them. 0 = off.
+    double memory = 0;
 
     /// Batch: maximum EM iterations and the stopping rule on the per-step
     /// log-evidence change.
@@ -230,6 +236,7 @@ class OnlineEm
         while (observed_.size() > window_cap_ + cfg_.lag) observed_.pop_front();
         pf.trimHistory((cfg_.resmooth_every ? std::max(cfg_.lag, cfg_.window) : cfg_.lag) + 1);
         if (cfg_.change_detection && t >= cfg_.start_step) detectChange(pf);
+        if (cfg_.memory > 0) forget();
         if (window_cap_ < cfg_.window) ++window_cap_;  // the window grows back after an alarm
         if (t < cfg_.start_step || (t - cfg_.start_step) % cfg_.every != 0) return false;
         Noise theta = pf.noise();
@@ -250,11 +257,14 @@ class OnlineEm
         if (!smoothLag(pf, t0, t, theta, sm)) return false;
         if (full)
         {
+            // Steps this smoothing no longer spans leave the window (into the memory).
+            for (const auto& ss : window_)
+                if (ss.step <= sm.t0) remember(ss, theta);
             window_.clear();
             committed_upto_ = 0;
         }
         // Commit the transitions that are now `lag` steps old.
-        commit(sm, t >= cfg_.lag ? t - cfg_.lag + 1 : 0);
+        commit(sm, t >= cfg_.lag ? t - cfg_.lag + 1 : 0, theta);
         // After an alarm the steps since the change point that are smoothed but not yet
         // committed count too, so that a jump to a wrong level is corrected within
         // min_steps steps of the change point rather than min_steps + lag.
@@ -272,7 +282,7 @@ class OnlineEm
             // The window plus the not-yet-committed recent steps of this smoothing.
             const MStepData<Motion> data = windowData(sm);
             rep.transitions = data.size();
-            rep.mstep = mstep_.run(data, theta);
+            rep.mstep = mstep_.run(withMemory(data.input(theta)), theta, theta.names());
             Noise next = rep.mstep.as(theta);
             if (cfg_.step_size != 1.0)
                 static_cast<motion::NoiseTable&>(next) =
@@ -447,6 +457,8 @@ class OnlineEm
         // The change point: the last step at which the alarming CUSUM was 0.
         // The window keeps only steps after it.
         regime_start_ = cusum_zero_[i] + 1;
+        for (auto& mem : memory_) mem.clear();  // the past is another regime
+        memory_upto_ = pf.stepCount();
         std::fill(cusum_.begin(), cusum_.end(), 0.0);
         std::fill(cusum_zero_.begin(), cusum_zero_.end(), pf.stepCount());
         window_cap_ = cfg_.change_window;
@@ -538,7 +550,7 @@ class OnlineEm
     }
 
     /// Commits the transitions of steps (committed_upto_, upto] from `sm`.
-    void commit(const Result& sm, size_t upto)
+    void commit(const Result& sm, size_t upto, const Noise& theta)
     {
         // Transition into step s is pose[s−1−t0] → pose[s−t0] with control u_s = controls[s−t0].
         const size_t first = std::max({committed_upto_ + 1, cfg_.start_step, sm.t0 + 1, regime_start_});
@@ -553,7 +565,56 @@ class OnlineEm
             window_.push_back(std::move(ss));
             committed_upto_ = s;
         }
-        while (window_.size() > window_cap_) window_.pop_front();
+        while (window_.size() > window_cap_)
+        {
+            remember(window_.front(), theta);
+            window_.pop_front();
+        }
+    }
+
+    /// A committed step that leaves the window joins the memory ([em] memory):
+    /// its rows under θ, merged with the rows of the same regressor (their
+    /// log-likelihood is linear in w, w·m1, w·m2, so the merge is exact).
+    void remember(const StepSamples& ss, const Noise& theta)
+    {
+        if (cfg_.memory <= 0 || ss.step <= memory_upto_) return;
+        memory_upto_ = ss.step;
+        MStepData<Motion> d;
+        for (const auto& x : ss.samples) d.add(x);
+        const MStepInput in = d.input(theta);
+        for (int c = 0; c < motion::kChannels; ++c)
+            for (const ChannelRow& r : in.rows[c])
+            {
+                auto& mem = memory_[c];
+                auto it = std::find_if(mem.begin(), mem.end(),
+                                       [&](const ChannelRow& m) { return m.r1sq == r.r1sq && m.r2sq == r.r2sq; });
+                if (it == mem.end()) it = mem.insert(mem.end(), {r.r1sq, r.r2sq, 0.0, 0.0, 0.0});
+                const double w = it->w + 1.0;
+                it->m1 += (r.m1 - it->m1) / w;  // running means of m1, m2 over the w transitions
+                it->m2 += (r.m2 - it->m2) / w;
+                it->w = w;
+            }
+    }
+
+    /// The window's M-step input with the memory's rows appended.
+    MStepInput withMemory(MStepInput in) const
+    {
+        if (cfg_.memory <= 0) return in;
+        for (int c = 0; c < motion::kChannels; ++c)
+            in.rows[c].insert(in.rows[c].end(), memory_[c].begin(), memory_[c].end());
+        in.group.resize(in.size(), 0);  // the memory is not a trajectory of its own
+        return in;
+    }
+
+    /// One step of forgetting: every memory row's weight × ρ; rows below 10⁻³ go.
+    void forget()
+    {
+        for (auto& mem : memory_)
+        {
+            for (auto& r : mem) r.w *= cfg_.memory;
+            mem.erase(std::remove_if(mem.begin(), mem.end(), [](const ChannelRow& r) { return r.w < 1e-3; }),
+                      mem.end());
+        }
     }
 
     /// The committed window plus the not-yet-committed recent steps of `lag`.
@@ -588,6 +649,9 @@ class OnlineEm
     std::vector<size_t> alarms_;
     std::vector<int> alarm_channels_;
     std::vector<SensorNoise> noises_;  ///< learnSensorNoise
+    /// [em] memory: per channel, aggregated rows of the steps that left the window.
+    std::array<ChannelRows, motion::kChannels> memory_;
+    size_t memory_upto_ = 0;  ///< the last step absorbed (or forgotten at an alarm)
     std::vector<UpdateReport> reports_;  ///< last few only
     size_t updates_ = 0, failed_ = 0, uninformed_ = 0;
     std::deque<bool> observed_;  ///< StepRecord::observed of the last window + lag steps

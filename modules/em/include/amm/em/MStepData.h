@@ -33,6 +33,9 @@ struct ChannelRow
 {
     double r1sq = 0, r2sq = 0;  ///< r₁², r₂² of the control (the regressor is (r₁², r₂², 1))
     double m1 = 0, m2 = 0;      ///< E[d], E[d²]
+    /// How many transitions the row stands for (its log-likelihood counts w
+    /// times): 1, or the discounted count of the online memory ([em] memory).
+    double w = 1;
 };
 using ChannelRows = std::vector<ChannelRow>;
 
