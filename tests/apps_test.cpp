@@ -297,34 +297,6 @@ TEST(BadInput, LearnRangeNoiseNeedsTheGaussianRangeModelAndBeacons)
                        {"[em] learn_bearing_noise = true, but", "has no range-bearing measurements (CObservationBearingRange)"});
 }
 
-// ini/thesis_bearing_noise_change.ini end to end: amm-simulate names the
-// sensor, the rawlog holds bearings, and amm-experiment learns the bearing std
-// (2° → 6° at step 100) into summary.json beside the range std. Bound (seed 3,
-// 200 steps, not a seed the INI was chosen on): the learned bearing std within
-// ±25 % of 6°, the range std within ±25 % of 2 m.
-TEST(Apps, ExperimentLearnsTheBearingStdOfRangeBearingData)
-{
-    const std::string ini = std::string(AMM_SOURCE_DIR) + "/ini/thesis_bearing_noise_change.ini";
-    const fs::path sim = freshDir("bearing_sim");
-    const Result s = run(kBin + "amm-simulate " + ini + " --out " + sim.string() + " --set simulation.steps=120");
-    ASSERT_EQ(s.code, 0) << s.err;
-    EXPECT_NE(s.err.find("120 steps, sensor: 4 landmarks (range and bearing), changes: 100 bearing_std 6"),
-              std::string::npos)
-        << s.err;
-    EXPECT_NE(read(sim / "true_params.csv").find(",range_std,bearing_std\n"), std::string::npos);
-
-    const fs::path out = freshDir("bearing_exp");
-    const Result r = run(kBin + "amm-experiment " + ini + " --out " + out.string() +
-                         " --seeds 1 --seed 3 --no-plots --set simulation.steps=200");
-    ASSERT_EQ(r.code, 0) << r.err;
-    const auto top = nlohmann::json::parse(read(out / "summary.json"));
-    const auto js = nlohmann::json::parse(read(out / "seed_3" / "summary.json"));
-    EXPECT_EQ(js["bearing_std"]["true"].get<double>(), 6.0);
-    EXPECT_NEAR(js["bearing_std"]["learned"].get<double>(), 6.0, 0.25 * 6.0);
-    EXPECT_NEAR(js["range_std"]["learned"].get<double>(), 2.0, 0.25 * 2.0);
-    EXPECT_EQ(top["bearing_std"]["learned"].get<double>(), js["bearing_std"]["learned"].get<double>());
-    EXPECT_NE(r.err.find("learned / true bearing std at the end, median (quartiles): "), std::string::npos) << r.err;
-}
 
 TEST(BadInput, TruncatedRawlog)
 {
@@ -449,6 +421,44 @@ std::map<std::string, std::vector<double>> readCsv(const fs::path& p)
     return cols;
 }
 }  // namespace
+
+// ini/thesis_bearing_noise_change.ini end to end: amm-simulate names the
+// sensor, the rawlog holds bearings, and amm-experiment learns the bearing std
+// (2° → 6° at step 100) into summary.json beside the range std. Bound (seed 3,
+// 200 steps, not a seed the INI was chosen on): the learned bearing std within
+// ±25 % of 6°, the range std within ±25 % of 2 m.
+TEST(Apps, ExperimentLearnsTheBearingStdOfRangeBearingData)
+{
+    const std::string ini = std::string(AMM_SOURCE_DIR) + "/ini/thesis_bearing_noise_change.ini";
+    const fs::path sim = freshDir("bearing_sim");
+    const Result s = run(kBin + "amm-simulate " + ini + " --out " + sim.string() + " --set simulation.steps=120");
+    ASSERT_EQ(s.code, 0) << s.err;
+    EXPECT_NE(s.err.find("120 steps, sensor: 4 landmarks (range and bearing), changes: 100 bearing_std 6"),
+              std::string::npos)
+        << s.err;
+    EXPECT_NE(read(sim / "true_params.csv").find(",range_std,bearing_std\n"), std::string::npos);
+
+    const fs::path out = freshDir("bearing_exp");
+    const Result r = run(kBin + "amm-experiment " + ini + " --out " + out.string() +
+                         " --seeds 1 --seed 3 --no-plots --set simulation.steps=200");
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto top = nlohmann::json::parse(read(out / "summary.json"));
+    const auto js = nlohmann::json::parse(read(out / "seed_3" / "summary.json"));
+    EXPECT_EQ(js["bearing_std"]["true"].get<double>(), 6.0);
+    EXPECT_NEAR(js["bearing_std"]["learned"].get<double>(), 6.0, 0.25 * 6.0);
+    EXPECT_NEAR(js["range_std"]["learned"].get<double>(), 2.0, 0.25 * 2.0);
+    EXPECT_EQ(top["bearing_std"]["learned"].get<double>(), js["bearing_std"]["learned"].get<double>());
+    // steps_adaptive.csv: the stds each step was weighed with, 2 and 2° at the start,
+    // the learned ones at the end.
+    const auto steps = readCsv(out / "seed_3" / "steps_adaptive.csv");
+    ASSERT_EQ(steps.at("bearing_std").size(), 200u);
+    EXPECT_EQ(steps.at("bearing_std").front(), 2.0);
+    EXPECT_EQ(steps.at("range_std").front(), 2.0);
+    EXPECT_NEAR(steps.at("bearing_std").back(), js["bearing_std"]["learned"].get<double>(), 1e-6);
+    EXPECT_NEAR(steps.at("range_std").back(), js["range_std"]["learned"].get<double>(), 1e-6);
+    EXPECT_EQ(readCsv(out / "seed_3" / "steps_static.csv").count("bearing_std"), 0u);
+    EXPECT_NE(r.err.find("learned / true bearing std at the end, median (quartiles): "), std::string::npos) << r.err;
+}
 
 // amm-experiment's adaptation figures, recomputed here from the seed's CSVs
 // (docs/em.md#adaptation-metrics): rise_steps from the first step after the

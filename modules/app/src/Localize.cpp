@@ -525,6 +525,11 @@ std::string formatStepsCsv(const RunTrace& run, const std::vector<std::optional<
 {
     std::string out = "step,true_x,true_y,true_yaw,est_x,est_y,est_yaw,err_xy,ess";
     for (const auto& n : run.param_names) out += "," + n;
+    // [em] learn_range_noise / learn_bearing_noise: the stds each step was weighed with.
+    const bool ranges = run.range_std.size() == run.stats.size() && !run.range_std.empty();
+    const bool bearings = run.bearing_std.size() == run.stats.size() && !run.bearing_std.empty();
+    if (ranges) out += ",range_std";
+    if (bearings) out += ",bearing_std";
     if (weights) out += ",max_minus_mean_w";
     out += "\n";
     char buf[64];
@@ -544,6 +549,8 @@ std::string formatStepsCsv(const RunTrace& run, const std::vector<std::optional<
         out += truth[k] ? "," + num(std::hypot(e.x - truth[k]->x, e.y - truth[k]->y)) : std::string(",");
         out += "," + num(run.stats[k].ess);
         for (const auto& n : run.param_names) out += "," + num(motion::parameter(run.params[k], run.names, n));
+        if (ranges) out += "," + num(run.range_std[k]);
+        if (bearings) out += "," + num(run.bearing_std[k]);
         if (weights) out += "," + num(run.stats[k].max_minus_mean_w);
         out += "\n";
     }
