@@ -583,14 +583,14 @@ std::vector<std::string> closingTable(const nlohmann::json& j)
         ev += b;
     }
     lines.push_back(ev);
-    for (const char* name : {"range_std", "bearing_std"})
+    for (const auto& [key, label] : {std::pair{"range_std", "range"}, std::pair{"bearing_std", "bearing"}})
     {
-        if (!j.contains(name)) continue;
-        const auto& r = j[name]["ratio"];
+        if (!j.contains(key)) continue;
+        const auto& r = j[key]["ratio"];
         std::snprintf(b, sizeof b,
                       "learned / true %s std at the end, median (quartiles): %.3f (%.3f - %.3f), %d seeds within 15 %%",
-                      name[0] == 'r' ? "range" : "bearing", r["median"].get<double>(), r["q25"].get<double>(),
-                      r["q75"].get<double>(), j[name]["seeds_within_15pct"].get<int>());
+                      label, r["median"].get<double>(), r["q25"].get<double>(), r["q75"].get<double>(),
+                      j[key]["seeds_within_15pct"].get<int>());
         lines.push_back(b);
     }
     if (j.contains("adaptation"))

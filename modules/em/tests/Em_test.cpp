@@ -627,18 +627,19 @@ RangeRun runLearningRange(uint64_t seed, const em::EmConfig& base)
     ec.learn_range_noise = true;
     em::OnlineEm<VelocityModel> online(ec, {}, {}, seed);
     sensors::BeaconRangeSensor ranges(s.map, sensors::RangeSensorConfig{});
-    online.learnRangeNoise(
+    const size_t kr = online.learnSensorNoise(
+        "range",
         [&](size_t t, const motion::Pose2& x, double& ss, size_t& n) {
             if (t >= 1 && t <= s.dataset.steps.size()) ranges.addSquaredResiduals(s.dataset.steps[t - 1].ranges, x.x, x.y, ss, n);
         },
-        ranges.rangeStd());
+        ranges.rangeStd(), ec.range_std_min_m);
     RangeRun r;
     test::stepThrough(s.dataset, ranges, pf, 0, 0, [&](size_t, const filter::StepStats&) {
         online.afterStep(pf);
-        ranges.setRangeStd(online.rangeStd());
-        r.range_std_steps.push_back(online.rangeStd());
+        ranges.setRangeStd(online.sensorStd(kr));
+        r.range_std_steps.push_back(online.sensorStd(kr));
     });
-    r.range_std = online.rangeStd();
+    r.range_std = online.sensorStd(kr);
     r.sV = pf.noise().variance(VelocityModel::V, kOp);
     r.alarms = online.changeAlarms();
     r.alarm_channels = online.changeAlarmChannels();
@@ -828,7 +829,7 @@ TEST(OnlineEm, SensorNoisesAreDeclaredBeforeTheFirstStepWithPositiveStds)
     EXPECT_EQ(online.learnSensorNoise("bearing", none, 1.0, 0.05), 1u);
     EXPECT_EQ(online.sensorNoiseName(1), "bearing");
     EXPECT_EQ(online.sensorStd(1), 1.0);
-    EXPECT_EQ(online.rangeStd(), 2.0);
+    EXPECT_EQ(online.sensorStd(0), 2.0);
 }
 
 namespace

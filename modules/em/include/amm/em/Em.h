@@ -209,23 +209,11 @@ class OnlineEm
         noises_.push_back({std::move(name), std::move(residuals), initial_std, min_std});
         return noises_.size() - 1;
     }
-    /// learnSensorNoise("range", …) with the floor [em] range_std_min_m.
-    void learnRangeNoise(Residuals residuals, double initial_std_m)
-    {
-        learnSensorNoise("range", std::move(residuals), initial_std_m, cfg_.range_std_min_m);
-    }
     /// The learned observation-noise stds, in learnSensorNoise order.
     size_t sensorNoises() const { return noises_.size(); }
     const std::string& sensorNoiseName(size_t k) const { return noises_.at(k).name; }
     /// The std the filter should weigh with (the initial one until learned).
     double sensorStd(size_t k) const { return noises_.at(k).std; }
-    /// sensorStd of "range" (0 if it is not learned).
-    double rangeStd() const
-    {
-        for (const auto& n : noises_)
-            if (n.name == "range") return n.std;
-        return 0;
-    }
 
     /// Call after every ParticleFilter::step; may change pf's noise.
     /// Returns true if an update ran.
