@@ -10,6 +10,11 @@ and per channel's variance at the operating point:
                   truth, among the seeds with a finite se; `no se` counts the
                   others (the information was not positive there)
   complete cover  the same with the complete-data standard errors
+  determined      the same among the seeds whose estimate the report calls
+                  determined
+  conditional se  the same among the seeds whose variance standard error is
+                  conditional on coefficients held at their estimates (the
+                  information was indefinite; docs/em.md#observed-information)
   CRB             Cramér–Rao bound: √ of the diagonal of the inverse of the
                   mean information matrix over the seeds (summary.json
                   identifiability.<channel>.information, in the order of
@@ -107,7 +112,7 @@ def analyse(results):
     for ch in channels:
         coeffs = results[0][1]["identifiability"][ch]["information_order"][:3]  # (a_cv, a_cw, a_c1)
         info, ops = [], []
-        per = {n: {"seed": [s for s, _, _ in results], "est": [], "se": [], "cse": [], "det": []}
+        per = {n: {"seed": [s for s, _, _ in results], "est": [], "se": [], "cse": [], "det": [], "cond": []}
                for n in coeffs + ["s_" + ch]}
         series.update(per)
         for seed, summary, rows in results:
@@ -121,8 +126,10 @@ def analyse(results):
                 p["se"].append(c["std_error"])
                 p["cse"].append(c["complete_data_std_error"])
                 p["det"].append(c["determined"])
+                p["cond"].append(False)
             op = idf["operating_point"]
-            reg = [k for k in op if k not in ("variance", "std_error", "complete_data_std_error", "determined")]
+            reg = [k for k in op if k not in ("variance", "std_error", "complete_data_std_error", "determined",
+                                              "std_error_conditional_on")]
             r1, r2 = op[reg[0]], op[reg[1]]
             s_true = truth[coeffs[0]] * r1 * r1 + truth[coeffs[1]] * r2 * r2 + truth[coeffs[2]]
             ops.append([r1 * r1, r2 * r2, 1.0])
@@ -131,6 +138,7 @@ def analyse(results):
             p["se"].append(op["std_error"])
             p["cse"].append(op["complete_data_std_error"])
             p["det"].append(op["determined"])
+            p["cond"].append(bool(op.get("std_error_conditional_on")))
         crb = cramer_rao(np.mean(info, axis=0), np.median(np.array(ops), axis=0))
         for k, n in enumerate(coeffs + ["s_" + ch]):
             p = per[n]
@@ -140,6 +148,8 @@ def analyse(results):
             ccover = sum(abs(e - t) <= Z90 * s for (e, t), s in zip(p["est"], p["cse"]) if s is not None)
             det = [(e, t, s) for (e, t), s, d in zip(p["est"], p["se"], p["det"]) if d]
             dcover = sum(abs(e - t) <= Z90 * s for e, t, s in det)
+            cond = [(e, t, s) for (e, t), s, c in zip(p["est"], p["se"], p["cond"]) if c]
+            condcover = sum(abs(e - t) <= Z90 * s for e, t, s in cond)
             rms = float(np.sqrt(np.mean(np.square(err))))
             truth_k = float(np.median([t for _, t in p["est"]]))
             row = {"name": n, "truth": truth_k, "seeds": len(err),
@@ -147,7 +157,8 @@ def analyse(results):
                    "sd": float(np.std([e for e, _ in p["est"]], ddof=1)),
                    "median_std_error": float(np.median([s for *_, s in finite])) if finite else None,
                    "seeds_with_std_error": len(finite), "cover": cover, "complete_data_cover": ccover,
-                   "determined": len(det), "determined_cover": dcover}
+                   "determined": len(det), "determined_cover": dcover,
+                   "conditional": len(cond), "conditional_cover": condcover}
             if math.isfinite(crb[k]):
                 row["crb"] = float(crb[k])
                 row["rms_over_crb"] = rms / float(crb[k])
@@ -159,7 +170,7 @@ def analyse(results):
 def figure(series, table, path):
     """study.png: per coefficient and variance, each seed's estimate with its 90 %
     interval (grey where the interval misses the truth; a red × where there is no
-    finite standard error) against the truth."""
+    finite standard error; hollow where it is conditional) against the truth."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -173,17 +184,19 @@ def figure(series, table, path):
         p = series[name]
         est = [e for e, _ in p["est"]]
         truth = by_name[name]["truth"]  # the line drawn: the median over seeds of each seed's truth
-        for x, (v, t), s in zip(p["seed"], p["est"], p["se"]):
+        for x, (v, t), s, c in zip(p["seed"], p["est"], p["se"], p["cond"]):
             if s is None:
                 ax.plot([x], [v], "x", color="tab:red", markersize=5)
             else:
                 hit = abs(v - t) <= Z90 * s  # against the seed's own truth, as the table counts
-                ax.errorbar([x], [v], yerr=[[Z90 * s]], fmt="o", markersize=3,
+                ax.errorbar([x], [v], yerr=[[Z90 * s]], fmt="o", markersize=4 if c else 3,
+                            markerfacecolor="white" if c else None,
                             color="tab:blue" if hit else "tab:gray", elinewidth=1)
         ax.axhline(truth, color="black", linewidth=1)
         r = by_name[name]
+        cond = f", {r['conditional']} conditional (hollow)" if r["conditional"] else ""
         ax.set_title(f"{name}: {r['cover']}/{r['seeds_with_std_error']} intervals hold the truth, "
-                     f"{r['seeds'] - r['seeds_with_std_error']} without se", fontsize=9)
+                     f"{r['seeds'] - r['seeds_with_std_error']} without se{cond}", fontsize=9)
         lo, hi = min(est + [truth]), max(est + [truth])
         pad = 0.5 * (hi - lo) if hi > lo else abs(truth) * 0.5 + 1e-9
         ax.set_ylim(lo - pad, hi + pad)
@@ -193,7 +206,7 @@ def figure(series, table, path):
         ax.set_visible(False)
     for ax in axes[-1]:
         ax.set_xlabel("seed", fontsize=8)
-    fig.suptitle("amm-calibrate: estimates and 90 % intervals per seed (black: truth; red ×: no finite se)",
+    fig.suptitle("amm-calibrate: estimates and 90 % intervals per seed (black: truth; red ×: no finite se; hollow: conditional se)",
                  fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=90)
@@ -208,14 +221,16 @@ def fmt(x, digits=3):
 
 def markdown(table):
     out = ["| | truth | rms error | sd | median se | cover (90 %) | no se | complete-data cover | "
-           "determined: cover | CRB | rms ÷ CRB |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+           "determined: cover | conditional se: cover | CRB | rms ÷ CRB |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in table:
         n = r["seeds"]
         crb = fmt(r.get("crb")) + (" (wide)" if r.get("crb_wider_than_30_percent") else "")
         out.append(f"| {r['name']} | {fmt(r['truth'])} | {fmt(r['rms_error'])} | {fmt(r['sd'])} | "
                    f"{fmt(r['median_std_error'])} | {r['cover']}/{r['seeds_with_std_error']} | "
                    f"{n - r['seeds_with_std_error']} | {r['complete_data_cover']}/{n} | "
-                   f"{r['determined_cover']}/{r['determined']} | {crb} | {fmt(r.get('rms_over_crb'), 2)} |")
+                   f"{r['determined_cover']}/{r['determined']} | {r['conditional_cover']}/{r['conditional']} | "
+                   f"{crb} | {fmt(r.get('rms_over_crb'), 2)} |")
     return "\n".join(out)
 
 

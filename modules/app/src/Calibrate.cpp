@@ -222,7 +222,9 @@ nlohmann::json identifiabilityJson(const em::Uncertainty& u, const motion::Noise
         j["operating_point"] = {{names.regressor[0], id.op.r1}, {names.regressor[1], id.op.r2},
                                 {"variance", id.op_variance}, {"std_error", se(id.op_variance_std_error)},
                                 {"complete_data_std_error", se(cd.op_variance_std_error)},
-                                {"determined", id.op_variance_determined}};
+                                {"determined", id.op_variance_determined},
+                                {"std_error_conditional_on",
+                                 id.op_variance_conditional ? id.heldNames() : std::vector<std::string>{}}};
         j["undetermined"] = undetermined;
         j["advice"] = undetermined.empty() ? "every coefficient is determined by this log"
                                            : "not determined by this log; to determine them record " + advice;

@@ -1,6 +1,8 @@
 #include "amm/em/Identifiability.h"
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -85,9 +87,12 @@ Identifiability Identifiability::analyse(int channel, const motion::NoiseNames& 
         id.a_determined[k] = std::isfinite(id.a_std_error[k]) && !at_floor[k] &&
                              id.a_std_error[k] < rel_se_max * std::abs(a[k]);
     }
+    // Indefinite (a negative direction, or a negative diagonal entry, which the scaling zeroes).
+    if (lam(0) < -id.null_tol || (id.fisher.diagonal().array() < 0).any()) id.holdUntilPositive();
     id.op_variance = id.variance(op);
     id.op_variance_std_error = id.varianceStdError(op);
     id.op_variance_determined = id.varianceDetermined(op);
+    id.op_variance_conditional = id.varianceConditional(op);
     if (has_bias)
     {
         Eigen::VectorXd e = Eigen::VectorXd::Zero(n);
@@ -120,6 +125,81 @@ double Identifiability::linearStdError(const Eigen::VectorXd& f) const
     return std::sqrt(std::max(var, 0.0));
 }
 
+void Identifiability::holdUntilPositive()
+{
+    const int n = static_cast<int>(fisher.rows());
+    const double s = std::max(variance(op), 0.0);
+    // Information relative to each coordinate's own size: (θ_k / conditional se_k)².
+    Eigen::VectorXd rel(n);
+    for (int k = 0; k < n; ++k) rel(k) = fisher(k, k) * (k < 3 ? a[k] * a[k] : s);
+    // Is the information of the coordinates outside `mask` positive definite?
+    const auto positive = [&](unsigned mask, Eigen::MatrixXd& inv)
+    {
+        std::vector<int> kept;
+        for (int k = 0; k < n; ++k)
+            if (!(mask >> k & 1u)) kept.push_back(k);
+        const auto m = static_cast<Eigen::Index>(kept.size());
+        Eigen::MatrixXd block(m, m);
+        for (Eigen::Index i = 0; i < m; ++i)
+            for (Eigen::Index j = 0; j < m; ++j) block(i, j) = fisher(kept[size_t(i)], kept[size_t(j)]);
+        if (!(block.diagonal().array() > 0).all()) return false;
+        const Eigen::VectorXd dinv = block.diagonal().array().sqrt().inverse();
+        Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(dinv.asDiagonal() * block * dinv.asDiagonal(),
+                                                          Eigen::EigenvaluesOnly);
+        if (!(es.eigenvalues()(0) > null_tol)) return false;
+        const Eigen::MatrixXd block_inv = block.inverse();
+        inv = Eigen::MatrixXd::Zero(n, n);
+        for (Eigen::Index i = 0; i < m; ++i)
+            for (Eigen::Index j = 0; j < m; ++j) inv(kept[size_t(i)], kept[size_t(j)]) = block_inv(i, j);
+        return true;
+    };
+    // The fewest coordinates, and of those the least informed, whose holding leaves
+    // the others' information positive definite (n ≤ 4: at most 14 subsets).
+    held.clear();
+    held_covariance = Eigen::MatrixXd::Zero(n, n);
+    for (int size = 1; size < n && held.empty(); ++size)
+    {
+        double best = std::numeric_limits<double>::infinity();
+        for (unsigned mask = 1; mask < (1u << n) - 1; ++mask)
+        {
+            if (__builtin_popcount(mask) != size) continue;
+            double lost = 0;
+            for (int k = 0; k < n; ++k)
+                if (mask >> k & 1u) lost += rel(k);
+            Eigen::MatrixXd inv;
+            if (lost < best && positive(mask, inv))
+            {
+                best = lost;
+                held_covariance = inv;
+                held.clear();
+                for (int k = 0; k < n; ++k)
+                    if (mask >> k & 1u) held.push_back(k);
+            }
+        }
+    }
+    if (held.empty())  // nothing short of all is positive: every se stays ∞
+        for (int k = 0; k < n; ++k) held.push_back(k);
+}
+
+double Identifiability::conditionalStdError(const Eigen::VectorXd& f) const
+{
+    if (held.empty() || held_covariance.rows() != f.size()) return kInf;
+    if (static_cast<Eigen::Index>(held.size()) == f.size()) return kInf;
+    double held_part = 0, total = 0;
+    for (int k = 0; k < 3; ++k) total += f(k) * a[k];
+    for (const int k : held)
+        if (k < 3) held_part += f(k) * a[k];
+    if (!(total > 0) || held_part > max_held_fraction * total) return kInf;
+    return std::sqrt(std::max(f.dot(held_covariance * f), 0.0));
+}
+
+Eigen::VectorXd Identifiability::varianceFunctional(const motion::Regressor& r) const
+{
+    Eigen::VectorXd f = Eigen::VectorXd::Zero(has_bias ? 4 : 3);
+    f(0) = r.r1 * r.r1, f(1) = r.r2 * r.r2, f(2) = 1.0;
+    return f;
+}
+
 double Identifiability::variance(const motion::Regressor& r) const
 {
     return r.r1 * r.r1 * a[0] + r.r2 * r.r2 * a[1] + a[2];
@@ -127,9 +207,22 @@ double Identifiability::variance(const motion::Regressor& r) const
 
 double Identifiability::varianceStdError(const motion::Regressor& r) const
 {
-    Eigen::VectorXd f = Eigen::VectorXd::Zero(has_bias ? 4 : 3);
-    f(0) = r.r1 * r.r1, f(1) = r.r2 * r.r2, f(2) = 1.0;
-    return linearStdError(f);
+    const Eigen::VectorXd f = varianceFunctional(r);
+    const double se = linearStdError(f);
+    return std::isfinite(se) ? se : conditionalStdError(f);
+}
+
+bool Identifiability::varianceConditional(const motion::Regressor& r) const
+{
+    const Eigen::VectorXd f = varianceFunctional(r);
+    return !std::isfinite(linearStdError(f)) && std::isfinite(conditionalStdError(f));
+}
+
+std::vector<std::string> Identifiability::heldNames() const
+{
+    std::vector<std::string> out;
+    for (const int k : held) out.push_back(k < 3 ? names.coefficientName(channel, k) : names.biasName(channel));
+    return out;
 }
 
 bool Identifiability::varianceDetermined(const motion::Regressor& r) const
@@ -157,6 +250,14 @@ std::string Identifiability::summary() const
       << "=" << fmt(op.r2)
       << ") = " << fmt(op_variance) << " +- " << fmt(op_variance_std_error)
       << (op_variance_determined ? " determined by the data" : " NOT determined by the data");
+    if (op_variance_conditional)
+    {
+        const auto h = heldNames();
+        o << "\n  (its standard error is conditional on ";
+        for (size_t i = 0; i < h.size(); ++i) o << (i ? ", " : "") << h[i];
+        o << (h.size() == 1 ? " held at its estimate" : " held at their estimates")
+          << ": the estimated information is not positive definite with them)";
+    }
     const bool any_a = a_determined[0] || a_determined[1] || a_determined[2];
     if (!any_a && op_variance_determined)
         o << "\n  only the total variance at the operating point is identifiable; the three "

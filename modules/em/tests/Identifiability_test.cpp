@@ -64,3 +64,65 @@ TEST(Identifiability, SummaryUsesTheModelsNames)
     EXPECT_EQ(s.find("a_W"), std::string::npos) << s;
     EXPECT_TRUE(id.a_at_floor[2]);
 }
+
+// An indefinite estimate (Louis' identity with a negative diagonal entry, as on
+// seed 101 of exciting_controls.ini): the effective variance at the operating
+// point gets the standard error conditional on the offending coefficient held.
+TEST(Identifiability, IndefiniteInformationGivesAConditionalVarianceError)
+{
+    Eigen::MatrixXd I(3, 3);
+    I << 5214, 437, 1015, 437, -542, 125, 1015, 125, 1900;
+    const std::array<double, 3> a{0.0507, 0.0361, 0.0511};
+    const motion::Regressor op{2.458, -0.0219};
+    const auto id = em::Identifiability::analyse(motion::VelocityModel::V, motion::VelocityNoise::names(), I, a, 0,
+                                                 false, 400, op, 0.3);
+    ASSERT_LT(id.smallest_eigenvalue, 0);
+    ASSERT_EQ(id.held, std::vector<int>{1});
+    EXPECT_EQ(id.heldNames(), std::vector<std::string>{"a_Vw"});
+    // f_K = (v², 1) over K = {a_Vv, a_V1}; se² = f_Kᵀ (I_KK)⁻¹ f_K.
+    Eigen::Matrix2d IKK;
+    IKK << 5214, 1015, 1015, 1900;
+    const Eigen::Vector2d fK(op.r1 * op.r1, 1.0);
+    EXPECT_NEAR(id.op_variance_std_error, std::sqrt(fK.dot(IKK.inverse() * fK)), 1e-12);
+    EXPECT_TRUE(id.op_variance_conditional);
+    EXPECT_TRUE(id.op_variance_determined);  // se ≈ 0.087 against s ≈ 0.357
+    // The coefficients keep the unconditional rule: a_Vw itself has no standard error.
+    EXPECT_TRUE(std::isinf(id.a_std_error[1]));
+    EXPECT_FALSE(id.a_determined[1]);
+    const std::string s = id.summary();
+    EXPECT_NE(s.find("conditional on a_Vw held at its estimate"), std::string::npos) << s;
+    // Where the held a_Vw carries more than a quarter of s (fast turning), there is none.
+    const motion::Regressor turning{0.5, 1.2};  // w² a_Vw = 0.052 of s = 0.116
+    EXPECT_TRUE(std::isinf(id.varianceStdError(turning)));
+    EXPECT_FALSE(id.varianceConditional(turning));
+    EXPECT_FALSE(id.varianceDetermined(turning));
+}
+
+TEST(Identifiability, HoldsCoefficientsUntilTheRestIsPositiveDefinite)
+{
+    // Positive diagonal, but a_Vv and a_V1 together are indefinite: holding the
+    // relatively least informed of the pair (a_V1: 50·0.05² < 100·0.5²) suffices.
+    Eigen::MatrixXd I(3, 3);
+    I << 100, 1, 90, 1, 40, 0, 90, 0, 50;
+    const auto id = em::Identifiability::analyse(motion::VelocityModel::V, motion::VelocityNoise::names(), I,
+                                                 {0.5, 0.05, 0.05}, 0, false, 400, {2.0, 0.1}, 0.3);
+    ASSERT_LT(id.smallest_eigenvalue, 0);
+    EXPECT_EQ(id.held, std::vector<int>{2});
+    Eigen::Matrix2d IKK;
+    IKK << 100, 1, 1, 40;
+    const Eigen::Vector2d fK(4.0, 0.01);
+    EXPECT_NEAR(id.op_variance_std_error, std::sqrt(fK.dot(IKK.inverse() * fK)), 1e-12);
+    // s = 2.0505, the held a_V1 is 2.4 % of it.
+    EXPECT_TRUE(id.op_variance_conditional);
+}
+
+TEST(Identifiability, SingularButNotIndefiniteHoldsNothing)
+{
+    const Eigen::Vector3d r(9.0, 0.01, 1.0);
+    const auto id = em::Identifiability::analyse(motion::VelocityModel::V, motion::VelocityNoise::names(),
+                                                 100.0 * r * r.transpose(), {0.5, 0.05, 0.05}, 0, false, 400,
+                                                 {3.0, 0.1}, 0.3);
+    EXPECT_TRUE(id.held.empty());
+    EXPECT_FALSE(id.op_variance_conditional);
+    EXPECT_TRUE(std::isinf(id.varianceStdError({1.0, 0.1})));  // off the data's regressor: not determined
+}

@@ -17,12 +17,22 @@
 // coefficient is reported "determined" when se(θ_k)/|θ_k| < rel_se_max (for the
 // bias: se(b)/√s_op). With constant controls r_t ≡ r, I = r rᵀ·κ has rank one:
 // no coefficient is determined, but s = rᵀa is.
+//
+// An estimate of I that is indefinite (Louis' identity on few informative
+// steps: docs/em.md#observed-information) gives no unconditional standard
+// error along its negative directions. Effective variances then get a
+// conditional one: the coefficients least determined relative to their size
+// (smallest I_kk·a_k²) are held at their estimates until the information of
+// the others is positive definite, and se(s)² = f_Kᵀ (I_KK)⁻¹ f_K over the
+// kept set K — only while the held coefficients carry at most
+// max_held_fraction of s (otherwise ∞).
 #pragma once
 
 #include <Eigen/Core>
 #include <array>
 #include <limits>
 #include <string>
+#include <vector>
 
 #include "amm/motion/NoiseTable.h"
 
@@ -53,9 +63,16 @@ struct Identifiability
     motion::Regressor op;  ///< operating point (mean regressor unless given)
     double op_variance = 0, op_variance_std_error = std::numeric_limits<double>::infinity();
     bool op_variance_determined = false;
+    /// op_variance_std_error is conditional on the `held` coefficients.
+    bool op_variance_conditional = false;
+
+    /// Coordinates held at their estimates for conditional standard errors of
+    /// effective variances; empty unless the information is indefinite.
+    std::vector<int> held;
 
     double rel_se_max = 0.3;
     double null_tol = 1e-9;
+    double max_held_fraction = 0.25;
 
     /// Builds the report from the information matrix (3×3 or 4×4) at θ̂.
     static Identifiability analyse(int channel, const motion::NoiseNames& names, const Eigen::MatrixXd& fisher,
@@ -66,9 +83,15 @@ struct Identifiability
     /// Effective variance rᵀ a at regressor values r and its standard error (∞
     /// when the data do not determine it); `determined` tells whether r lies in
     /// the determined subspace and the relative error is below rel_se_max.
+    /// Where the information is indefinite the standard error may be the
+    /// conditional one (see the top of this file; varianceConditional says so).
     double variance(const motion::Regressor& r) const;
     double varianceStdError(const motion::Regressor& r) const;
     bool varianceDetermined(const motion::Regressor& r) const;
+    bool varianceConditional(const motion::Regressor& r) const;
+
+    /// Names of the held coefficients (and bias), e.g. {"a_Vw"}.
+    std::vector<std::string> heldNames() const;
 
     /// True iff every coefficient a_k (k = 0..2) is determined.
     bool allCoefficientsDetermined() const
@@ -83,10 +106,16 @@ struct Identifiability
     Eigen::MatrixXd covariance;
     Eigen::VectorXd scale;       ///< D
     Eigen::MatrixXd null_basis;  ///< columns span N (scaled coordinates)
+    Eigen::MatrixXd held_covariance;  ///< (I_KK)⁻¹ in place, zero rows and columns for `held`
 
    private:
     /// Standard error of fᵀθ (∞ if f has a null component).
     double linearStdError(const Eigen::VectorXd& f) const;
+    /// Chooses `held` and held_covariance when the information is indefinite.
+    void holdUntilPositive();
+    /// f's standard error conditional on `held` (∞ if they carry too much of s).
+    double conditionalStdError(const Eigen::VectorXd& f) const;
+    Eigen::VectorXd varianceFunctional(const motion::Regressor& r) const;
 };
 
 }  // namespace amm::em
