@@ -213,6 +213,11 @@ TEST(Apps, CalibrateSaysWhetherItHelpedAndWhenItDidNotConverge)
             << id.dump(1);
         const auto& op = id["operating_point"];
         EXPECT_GT(op["std_error"].get<double>(), op["complete_data_std_error"].get<double>()) << id.dump(1);
+        // A conditional standard error names the held coefficients, all undetermined.
+        ASSERT_TRUE(op["std_error_conditional_on"].is_array()) << id.dump(1);
+        for (const auto& held : op["std_error_conditional_on"])
+            EXPECT_NE(std::find(id["undetermined"].begin(), id["undetermined"].end(), held), id["undetermined"].end())
+                << id.dump(1);
         EXPECT_EQ(id["information"].size(), 3u) << id.dump(1);
     }
     // Every pass's standard errors in the trace, one column per parameter.
