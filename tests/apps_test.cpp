@@ -223,6 +223,11 @@ TEST(Apps, CalibrateSaysWhetherItHelpedAndWhenItDidNotConverge)
     // Every pass's standard errors in the trace, one column per parameter.
     EXPECT_NE(read(out / "em_trace.csv").find(",se_a_Vv,"), std::string::npos);
     EXPECT_NE(read(out / "learned_motion.ini").find("(not determined by this log)"), std::string::npos);
+    // ... and the variance at the operating point, which this log determines.
+    const std::string learned = read(out / "learned_motion.ini");
+    const auto sv = learned.find("#   s_V(v=");
+    ASSERT_NE(sv, std::string::npos) << learned;
+    EXPECT_EQ(learned.substr(sv, learned.find('\n', sv) - sv).find("not determined"), std::string::npos) << learned;
 }
 
 TEST(Apps, SameSeedGivesByteIdenticalOutputs)

@@ -249,7 +249,8 @@ nlohmann::json identifiabilityJson(const em::Uncertainty& u, const motion::Noise
     return out;
 }
 
-/// Comment lines for learned_motion.ini: each learned coefficient ± its standard error.
+/// Comment lines for learned_motion.ini: each learned coefficient ± its standard error,
+/// then the variance at the operating point ± its own.
 std::string identifiabilityComments(const em::Uncertainty& u, const motion::NoiseNames& names)
 {
     std::string s = "# Standard errors (" + u.method + " information of " + std::to_string(u.trajectories) +
@@ -266,6 +267,15 @@ std::string identifiabilityComments(const em::Uncertainty& u, const motion::Nois
                           id.a_std_error[k], id.a_determined[k] ? "" : "  (not determined by this log)");
             s += line;
         }
+        std::string held;
+        for (const auto& h : id.op_variance_conditional ? id.heldNames() : std::vector<std::string>{})
+            held += (held.empty() ? "" : ", ") + h;
+        char line[240];
+        std::snprintf(line, sizeof line, "#   s_%s(%s=%.3g, %s=%.3g) = %.3g ± %.2g%s%s%s\n", names.channel[c],
+                      names.regressor[0], id.op.r1, names.regressor[1], id.op.r2, id.op_variance,
+                      id.op_variance_std_error, id.op_variance_determined ? "" : "  (not determined by this log)",
+                      held.empty() ? "" : "  (conditional on ", held.empty() ? "" : (held + " held)").c_str());
+        s += line;
     }
     return s;
 }

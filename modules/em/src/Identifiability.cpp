@@ -255,13 +255,16 @@ std::string Identifiability::summary() const
         const auto h = heldNames();
         o << "\n  (its standard error is conditional on ";
         for (size_t i = 0; i < h.size(); ++i) o << (i ? ", " : "") << h[i];
-        o << (h.size() == 1 ? " held at its estimate" : " held at their estimates")
-          << ": the estimated information is not positive definite with them)";
+        o << (h.size() == 1 ? " held at its estimate: the estimated information is indefinite unless it is held)"
+                            : " held at their estimates: the estimated information is indefinite unless they are held)");
     }
     const bool any_a = a_determined[0] || a_determined[1] || a_determined[2];
     if (!any_a && op_variance_determined)
         o << "\n  only the total variance at the operating point is identifiable; the three "
-             "coefficients are not separately determined (controls do not vary enough)";
+             "coefficients are not separately determined "
+          << (held.empty() ? "(controls do not vary enough)"
+                           : "(the estimated information is indefinite: each step says too little; "
+                             "docs/em.md#observed-information)");
     return o.str();
 }
 

@@ -114,6 +114,11 @@ TEST(Identifiability, HoldsCoefficientsUntilTheRestIsPositiveDefinite)
     EXPECT_NEAR(id.op_variance_std_error, std::sqrt(fK.dot(IKK.inverse() * fK)), 1e-12);
     // s = 2.0505, the held a_V1 is 2.4 % of it.
     EXPECT_TRUE(id.op_variance_conditional);
+    // No coefficient is determined, and the report does not blame the controls.
+    for (int k = 0; k < 3; ++k) EXPECT_FALSE(id.a_determined[k]) << k;
+    const std::string s = id.summary();
+    EXPECT_EQ(s.find("controls do not vary enough"), std::string::npos) << s;
+    EXPECT_NE(s.find("indefinite: each step says too little"), std::string::npos) << s;
 }
 
 TEST(Identifiability, SingularButNotIndefiniteHoldsNothing)
