@@ -21,11 +21,11 @@
 // An estimate of I that is indefinite (Louis' identity on few informative
 // steps: docs/em.md#observed-information) gives no unconditional standard
 // error along its negative directions. Effective variances then get a
-// conditional one: the coefficients least determined relative to their size
-// (smallest I_kk·a_k²) are held at their estimates until the information of
-// the others is positive definite, and se(s)² = f_Kᵀ (I_KK)⁻¹ f_K over the
-// kept set K — only while the held coefficients carry at most
-// max_held_fraction of s (otherwise ∞).
+// conditional one: the fewest coefficients whose holding at their estimates
+// leaves the information of the others positive definite (of those, the least
+// informed relative to their size: smallest Σ I_kk·a_k²) are held, and
+// se(s)² = f_Kᵀ (I_KK)⁻¹ f_K over the kept set K — only while the held
+// coefficients carry at most max_held_fraction of s (otherwise ∞).
 #pragma once
 
 #include <Eigen/Core>
