@@ -12,7 +12,7 @@ and per channel's variance at the operating point:
   complete cover  the same with the complete-data standard errors
   determined      the same among the seeds whose estimate the report calls
                   determined
-  conditional se  the same among the seeds whose variance standard error is
+  conditional se  the same among the seeds whose standard error is
                   conditional on coefficients held at their estimates (the
                   information was indefinite; docs/em.md#observed-information)
   CRB             Cramér–Rao bound: √ of the diagonal of the inverse of the
@@ -126,7 +126,7 @@ def analyse(results):
                 p["se"].append(c["std_error"])
                 p["cse"].append(c["complete_data_std_error"])
                 p["det"].append(c["determined"])
-                p["cond"].append(False)
+                p["cond"].append(bool(c.get("std_error_conditional_on")))
             op = idf["operating_point"]
             reg = [k for k in op if k not in ("variance", "std_error", "complete_data_std_error", "determined",
                                               "std_error_conditional_on")]

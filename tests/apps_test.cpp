@@ -218,6 +218,16 @@ TEST(Apps, CalibrateSaysWhetherItHelpedAndWhenItDidNotConverge)
         for (const auto& held : op["std_error_conditional_on"])
             EXPECT_NE(std::find(id["undetermined"].begin(), id["undetermined"].end(), held), id["undetermined"].end())
                 << id.dump(1);
+        // So does a coefficient's; it is never conditional on itself, and held ones have none.
+        for (const auto& [name, c] : id["coefficients"].items())
+        {
+            ASSERT_TRUE(c["std_error_conditional_on"].is_array()) << id.dump(1);
+            for (const auto& held : c["std_error_conditional_on"]) EXPECT_NE(held.get<std::string>(), name);
+            if (!c["std_error_conditional_on"].empty())
+            {
+                EXPECT_TRUE(c["std_error"].is_number()) << id.dump(1);
+            }
+        }
         EXPECT_EQ(id["information"].size(), 3u) << id.dump(1);
     }
     // Every pass's standard errors in the trace, one column per parameter.

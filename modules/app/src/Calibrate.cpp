@@ -212,7 +212,9 @@ nlohmann::json identifiabilityJson(const em::Uncertainty& u, const motion::Noise
                                        {"std_error", se(id.a_std_error[k])},
                                        {"complete_data_std_error", se(cd.a_std_error[k])},
                                        {"determined", id.a_determined[k]},
-                                       {"at_floor", id.a_at_floor[k]}};
+                                       {"at_floor", id.a_at_floor[k]},
+                                       {"std_error_conditional_on",
+                                        id.a_conditional[k] ? id.heldNames() : std::vector<std::string>{}}};
             if (!id.a_determined[k])
             {
                 undetermined.push_back(name);
@@ -260,21 +262,22 @@ std::string identifiabilityComments(const em::Uncertainty& u, const motion::Nois
     {
         if (!u.channels[c]) continue;
         const auto& id = *u.channels[c];
+        std::string held;
+        for (const auto& h : id.heldNames()) held += (held.empty() ? "" : ", ") + h;
+        const std::string conditional = "  (conditional on " + held + " held)";
         for (int k = 0; k < 3; ++k)
         {
-            char line[160];
-            std::snprintf(line, sizeof line, "#   %s = %.3g ± %.2g%s\n", names.coefficientName(c, k).c_str(), id.a[k],
-                          id.a_std_error[k], id.a_determined[k] ? "" : "  (not determined by this log)");
+            char line[240];
+            std::snprintf(line, sizeof line, "#   %s = %.3g ± %.2g%s%s\n", names.coefficientName(c, k).c_str(), id.a[k],
+                          id.a_std_error[k], id.a_determined[k] ? "" : "  (not determined by this log)",
+                          id.a_conditional[k] ? conditional.c_str() : "");
             s += line;
         }
-        std::string held;
-        for (const auto& h : id.op_variance_conditional ? id.heldNames() : std::vector<std::string>{})
-            held += (held.empty() ? "" : ", ") + h;
         char line[240];
-        std::snprintf(line, sizeof line, "#   s_%s(%s=%.3g, %s=%.3g) = %.3g ± %.2g%s%s%s\n", names.channel[c],
+        std::snprintf(line, sizeof line, "#   s_%s(%s=%.3g, %s=%.3g) = %.3g ± %.2g%s%s\n", names.channel[c],
                       names.regressor[0], id.op.r1, names.regressor[1], id.op.r2, id.op_variance,
                       id.op_variance_std_error, id.op_variance_determined ? "" : "  (not determined by this log)",
-                      held.empty() ? "" : "  (conditional on ", held.empty() ? "" : (held + " held)").c_str());
+                      id.op_variance_conditional ? conditional.c_str() : "");
         s += line;
     }
     return s;

@@ -79,28 +79,35 @@ Identifiability Identifiability::analyse(int channel, const motion::NoiseNames& 
     for (int k = 0; k < n; ++k) Dinv(k) = id.scale(k) > 0 ? 1.0 / id.scale(k) : 0.0;
     id.covariance = Dinv.asDiagonal() * Ipinv * Dinv.asDiagonal();
 
-    for (int k = 0; k < 3; ++k)
+    // Indefinite (a negative direction, or a negative diagonal entry, which the scaling zeroes).
+    if (lam(0) < -id.null_tol || (id.fisher.diagonal().array() < 0).any()) id.holdUntilPositive();
+    for (int k = 0; k < n; ++k)
     {
         Eigen::VectorXd e = Eigen::VectorXd::Zero(n);
         e(k) = 1.0;
-        id.a_std_error[k] = id.linearStdError(e);
+        const double se = id.linearStdError(e);
+        const double cse = std::isfinite(se) ? kInf : id.conditionalStdError(e);
+        if (k < 3)
+        {
+            id.a_std_error[k] = std::isfinite(se) ? se : cse;
+            id.a_conditional[k] = std::isfinite(cse);
+        }
+        else
+        {
+            id.b_std_error = std::isfinite(se) ? se : cse;
+            id.b_conditional = std::isfinite(cse);
+        }
+    }
+    for (int k = 0; k < 3; ++k)
         id.a_determined[k] = std::isfinite(id.a_std_error[k]) && !at_floor[k] &&
                              id.a_std_error[k] < rel_se_max * std::abs(a[k]);
-    }
-    // Indefinite (a negative direction, or a negative diagonal entry, which the scaling zeroes).
-    if (lam(0) < -id.null_tol || (id.fisher.diagonal().array() < 0).any()) id.holdUntilPositive();
     id.op_variance = id.variance(op);
     id.op_variance_std_error = id.varianceStdError(op);
     id.op_variance_determined = id.varianceDetermined(op);
     id.op_variance_conditional = id.varianceConditional(op);
     if (has_bias)
-    {
-        Eigen::VectorXd e = Eigen::VectorXd::Zero(n);
-        e(3) = 1.0;
-        id.b_std_error = id.linearStdError(e);
         id.b_determined = std::isfinite(id.b_std_error) &&
                           id.b_std_error < rel_se_max * std::sqrt(std::max(id.op_variance, 0.0));
-    }
     return id;
 }
 
@@ -185,11 +192,23 @@ double Identifiability::conditionalStdError(const Eigen::VectorXd& f) const
 {
     if (held.empty() || held_covariance.rows() != f.size()) return kInf;
     if (static_cast<Eigen::Index>(held.size()) == f.size()) return kInf;
-    double held_part = 0, total = 0;
-    for (int k = 0; k < 3; ++k) total += f(k) * a[k];
-    for (const int k : held)
-        if (k < 3) held_part += f(k) * a[k];
-    if (!(total > 0) || held_part > max_held_fraction * total) return kInf;
+    // The held coefficients' share of rᵀa: of f's own (when f is a variance) and of
+    // the variance at the operating point, the data's own regime.
+    const Eigen::VectorXd f_op = varianceFunctional(op);
+    for (const Eigen::VectorXd* g : {&f, &f_op})
+    {
+        double held_part = 0, total = 0;
+        for (int k = 0; k < 3; ++k) total += (*g)(k) * a[k];
+        for (const int k : held)
+        {
+            if (k < 3)
+                held_part += (*g)(k) * a[k];
+            else if ((*g)(k) != 0)
+                return kInf;  // the bias itself is held
+        }
+        if (g == &f_op && !(total > 0)) return kInf;
+        if (total > 0 && held_part > max_held_fraction * total) return kInf;
+    }
     return std::sqrt(std::max(f.dot(held_covariance * f), 0.0));
 }
 
@@ -241,19 +260,22 @@ std::string Identifiability::summary() const
       << ")\n";
     for (int k = 0; k < 3; ++k)
         o << "  " << names.coefficientName(channel, k) << " = " << fmt(a[k]) << " +- " << fmt(a_std_error[k])
-          << (a_at_floor[k] ? " at floor a_min," : "")
+          << (a_conditional[k] ? " (conditional)" : "") << (a_at_floor[k] ? " at floor a_min," : "")
           << (a_determined[k] ? " determined by the data\n" : " NOT determined by the data\n");
     if (has_bias)
         o << "  " << names.biasName(channel) << " = " << fmt(b) << " +- " << fmt(b_std_error)
-          << (b_determined ? " determined by the data\n" : " NOT determined by the data\n");
+          << (b_conditional ? " (conditional)" : "") << (b_determined ? " determined by the data\n" : " NOT determined by the data\n");
     o << "  effective variance s_" << ch << "(" << names.regressor[0] << "=" << fmt(op.r1) << ", " << names.regressor[1]
       << "=" << fmt(op.r2)
       << ") = " << fmt(op_variance) << " +- " << fmt(op_variance_std_error)
+      << (op_variance_conditional ? " (conditional)" : "")
       << (op_variance_determined ? " determined by the data" : " NOT determined by the data");
-    if (op_variance_conditional)
+    const bool any_conditional =
+        op_variance_conditional || a_conditional[0] || a_conditional[1] || a_conditional[2] || b_conditional;
+    if (any_conditional)
     {
         const auto h = heldNames();
-        o << "\n  (its standard error is conditional on ";
+        o << "\n  (the standard errors marked conditional are conditional on ";
         for (size_t i = 0; i < h.size(); ++i) o << (i ? ", " : "") << h[i];
         o << (h.size() == 1 ? " held at its estimate: the estimated information is indefinite unless it is held)"
                             : " held at their estimates: the estimated information is indefinite unless they are held)");

@@ -86,7 +86,12 @@ TEST(Identifiability, IndefiniteInformationGivesAConditionalVarianceError)
     EXPECT_NEAR(id.op_variance_std_error, std::sqrt(fK.dot(IKK.inverse() * fK)), 1e-12);
     EXPECT_TRUE(id.op_variance_conditional);
     EXPECT_TRUE(id.op_variance_determined);  // se ≈ 0.087 against s ≈ 0.357
-    // The coefficients keep the unconditional rule: a_Vw itself has no standard error.
+    // The coefficients: a_Vw's negative diagonal zeroes its row in the scaled form,
+    // so a_Vv and a_V1 are determined without holding anything; a_Vw has none.
+    const Eigen::Matrix2d C = IKK.inverse();
+    EXPECT_NEAR(id.a_std_error[0], std::sqrt(C(0, 0)), 1e-12);
+    EXPECT_NEAR(id.a_std_error[2], std::sqrt(C(1, 1)), 1e-12);
+    EXPECT_FALSE(id.a_conditional[0] || id.a_conditional[1] || id.a_conditional[2]);
     EXPECT_TRUE(std::isinf(id.a_std_error[1]));
     EXPECT_FALSE(id.a_determined[1]);
     const std::string s = id.summary();
@@ -114,9 +119,33 @@ TEST(Identifiability, HoldsCoefficientsUntilTheRestIsPositiveDefinite)
     EXPECT_NEAR(id.op_variance_std_error, std::sqrt(fK.dot(IKK.inverse() * fK)), 1e-12);
     // s = 2.0505, the held a_V1 is 2.4 % of it.
     EXPECT_TRUE(id.op_variance_conditional);
-    // No coefficient is determined, and the report does not blame the controls.
-    for (int k = 0; k < 3; ++k) EXPECT_FALSE(id.a_determined[k]) << k;
-    const std::string s = id.summary();
+    // a_Vv: se = √(I_KK⁻¹)₀₀ = 0.1 against 0.5, determined; a_Vw: 0.158 against
+    // 0.05, not; the held a_V1 has no standard error.
+    const Eigen::Matrix2d C = IKK.inverse();
+    EXPECT_NEAR(id.a_std_error[0], std::sqrt(C(0, 0)), 1e-12);
+    EXPECT_NEAR(id.a_std_error[1], std::sqrt(C(1, 1)), 1e-12);
+    EXPECT_TRUE(std::isinf(id.a_std_error[2]));
+    EXPECT_TRUE(id.a_determined[0]);
+    EXPECT_FALSE(id.a_determined[1]);
+    EXPECT_FALSE(id.a_determined[2]);
+    EXPECT_TRUE(id.a_conditional[0] && id.a_conditional[1]);
+    EXPECT_FALSE(id.a_conditional[2]);
+    EXPECT_NE(id.summary().find("a_Vv = 0.5 +- 0.1 (conditional) determined by the data"), std::string::npos)
+        << id.summary();
+    EXPECT_EQ(id.summary().find("controls do not vary enough"), std::string::npos) << id.summary();
+    // Where the held a_V1 carries more than a quarter of the variance at the
+    // operating point (slow driving: 91 %), nothing gets a conditional error.
+    const auto slow = em::Identifiability::analyse(motion::VelocityModel::V, motion::VelocityNoise::names(), I,
+                                                   {0.5, 0.05, 0.05}, 0, false, 400, {0.1, 0.1}, 0.3);
+    ASSERT_EQ(slow.held, std::vector<int>{2});
+    for (int k = 0; k < 3; ++k) EXPECT_TRUE(std::isinf(slow.a_std_error[k])) << k;
+    EXPECT_TRUE(std::isinf(slow.op_variance_std_error));
+    // With a_Vv not determined either, the report says why only the total is.
+    const auto weak = em::Identifiability::analyse(motion::VelocityModel::V, motion::VelocityNoise::names(), I,
+                                                   {0.3, 0.05, 0.35}, 0, false, 400, {2.0, 0.1}, 0.3);
+    ASSERT_EQ(weak.held, std::vector<int>{2});
+    for (int k = 0; k < 3; ++k) EXPECT_FALSE(weak.a_determined[k]) << k;
+    const std::string s = weak.summary();
     EXPECT_EQ(s.find("controls do not vary enough"), std::string::npos) << s;
     EXPECT_NE(s.find("indefinite: each step says too little"), std::string::npos) << s;
 }

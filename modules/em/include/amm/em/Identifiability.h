@@ -20,12 +20,14 @@
 //
 // An estimate of I that is indefinite (Louis' identity on few informative
 // steps: docs/em.md#observed-information) gives no unconditional standard
-// error along its negative directions. Effective variances then get a
-// conditional one: the fewest coefficients whose holding at their estimates
-// leaves the information of the others positive definite (of those, the least
-// informed relative to their size: smallest Σ I_kk·a_k²) are held, and
-// se(s)² = f_Kᵀ (I_KK)⁻¹ f_K over the kept set K — only while the held
-// coefficients carry at most max_held_fraction of s (otherwise ∞).
+// error along its negative directions. Effective variances and the other
+// coefficients then get a conditional one: the fewest coefficients whose
+// holding at their estimates leaves the information of the others positive
+// definite (of those, the least informed relative to their size: smallest
+// Σ I_kk·a_k²) are held, and se(fᵀθ)² = f_Kᵀ (I_KK)⁻¹ f_K over the kept set K —
+// only while the held coefficients carry at most max_held_fraction of the
+// variance at the operating point (and of fᵀa, for a variance); otherwise ∞.
+// A held coefficient itself has no standard error.
 #pragma once
 
 #include <Eigen/Core>
@@ -57,8 +59,10 @@ struct Identifiability
     std::array<double, 3> a_std_error{};       ///< ∞ if not determined
     std::array<bool, 3> a_determined{};        ///< se/a < rel_se_max and no null component
     std::array<bool, 3> a_at_floor{};          ///< held at a_min by the bound
+    std::array<bool, 3> a_conditional{};       ///< a_std_error is conditional on `held`
     double b = 0, b_std_error = std::numeric_limits<double>::infinity();
     bool b_determined = false;
+    bool b_conditional = false;  ///< b_std_error is conditional on `held`
 
     motion::Regressor op;  ///< operating point (mean regressor unless given)
     double op_variance = 0, op_variance_std_error = std::numeric_limits<double>::infinity();
