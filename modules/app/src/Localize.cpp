@@ -107,38 +107,33 @@ struct Adapter<Motion, true>
             n_ranges += s.ranges.size();
             n_bearings += s.bearings.size();
         }
-        // Filter step t observed ds.steps[t − 1].
-        if (cfg.em.learn_range_noise)
-        {
-            if (n_ranges + n_bearings == 0)
-                throw InputError(cfg.path + ": [em] learn_range_noise = true, but " + ds.source +
-                                 " has no range or range-bearing measurements");
-            // Beacon ranges and the ranges of range-bearing measurements share [sensors] range_std_m.
-            range_k = online->learnSensorNoise(
-                "range",
-                [&ds, r = ranges, b = bearings](size_t t, const motion::Pose2& x, double& ss, size_t& n) {
-                    if (t < 1 || t > ds.steps.size()) return;
-                    const data::Step& s = ds.steps[t - 1];
-                    r->addSquaredResiduals(s.ranges, x.x, x.y, ss, n);
-                    double unused = 0;
-                    b->addSquaredResiduals(s.bearings, x.x, x.y, x.yaw, ss, unused, n);
-                },
-                ranges->rangeStd(), cfg.em.range_std_min_m);
-        }
-        if (cfg.em.learn_bearing_noise)
-        {
-            if (n_bearings == 0)
-                throw InputError(cfg.path + ": [em] learn_bearing_noise = true, but " + ds.source +
-                                 " has no range-bearing measurements (CObservationBearingRange)");
-            bearing_k = online->learnSensorNoise(
-                "bearing",
-                [&ds, b = bearings](size_t t, const motion::Pose2& x, double& ss, size_t& n) {
-                    if (t < 1 || t > ds.steps.size()) return;
-                    double unused = 0;
-                    b->addSquaredResiduals(ds.steps[t - 1].bearings, x.x, x.y, x.yaw, unused, ss, n);
-                },
-                bearings->bearingStd(), cfg.em.bearing_std_min_deg);
-        }
+        const bool lr = cfg.em.learn_range_noise, lb = cfg.em.learn_bearing_noise;
+        if (lr && n_ranges + n_bearings == 0)
+            throw InputError(cfg.path + ": [em] learn_range_noise = true, but " + ds.source +
+                             " has no range or range-bearing measurements");
+        if (lb && n_bearings == 0)
+            throw InputError(cfg.path + ": [em] learn_bearing_noise = true, but " + ds.source +
+                             " has no range-bearing measurements (CObservationBearingRange)");
+        // Beacon ranges and the ranges of range-bearing measurements share [sensors]
+        // range_std_m; one pass over a step's measurements gives both stds' residuals.
+        std::vector<typename em::OnlineEm<Motion>::SensorNoiseSpec> specs;
+        if (lr) specs.push_back({"range", ranges->rangeStd(), cfg.em.range_std_min_m});
+        if (lb) specs.push_back({"bearing", bearings->bearingStd(), cfg.em.bearing_std_min_deg});
+        const size_t first = online->learnSensorNoises(
+            std::move(specs),
+            [&ds, r = ranges, b = bearings, lr, lb](size_t t, const motion::Pose2& x, double* ss, size_t* n) {
+                if (t < 1 || t > ds.steps.size()) return;  // filter step t observed ds.steps[t − 1]
+                const data::Step& s = ds.steps[t - 1];
+                if (lr) r->addSquaredResiduals(s.ranges, x.x, x.y, ss[0], n[0]);
+                double unused = 0;
+                size_t nb = 0;
+                b->addSquaredResiduals(s.bearings, x.x, x.y, x.yaw, lr ? ss[0] : unused, lb ? ss[lr ? 1 : 0] : unused,
+                                       nb);
+                if (lr) n[0] += nb;
+                if (lb) n[lr ? 1 : 0] += nb;
+            });
+        if (lr) range_k = first;
+        if (lb) bearing_k = first + (lr ? 1 : 0);
     }
     void afterStep(filter::ParticleFilter<Motion>& pf, RunTrace& run)
     {

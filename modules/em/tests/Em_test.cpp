@@ -713,11 +713,13 @@ struct BearingRun
     std::vector<double> bearing_std_steps;  ///< after step k + 1
     std::vector<size_t> alarms;
     std::vector<int> alarm_channels;
+    size_t residual_calls = 0;  ///< of the residual callbacks
 };
 
 /// Online EM learning the range and bearing stds of a range-bearing sensor with
-/// the motion noise, as amm-experiment's adaptive mode does.
-BearingRun runLearningBearing(uint64_t seed, bool learn_bearing, em::EmConfig ec = {})
+/// the motion noise, as amm-experiment's adaptive mode does; `grouped`: both
+/// stds from one residual callback (learnSensorNoises), as amm-localize does.
+BearingRun runLearningBearing(uint64_t seed, bool learn_bearing, em::EmConfig ec = {}, bool grouped = false)
 {
     const sim::SimResult s = sim::simulate(bearingChangeWorld(), seed);
     filter::ParticleFilter<VelocityModel> pf(filter::FilterConfig{}, VelocityNoise{}, seed);
@@ -727,25 +729,42 @@ BearingRun runLearningBearing(uint64_t seed, bool learn_bearing, em::EmConfig ec
     em::OnlineEm<VelocityModel> online(ec, {}, {}, seed);
     sensors::RangeBearingSensor rb(s.map, sensors::RangeSensorConfig{});
     const auto& steps = s.dataset.steps;
-    const size_t kr = online.learnSensorNoise(
-        "range",
-        [&](size_t t, const motion::Pose2& x, double& ss, size_t& n) {
-            double unused = 0;
-            if (t >= 1 && t <= steps.size()) rb.addSquaredResiduals(steps[t - 1].bearings, x.x, x.y, x.yaw, ss, unused, n);
-        },
-        rb.rangeStd(), ec.range_std_min_m);
-    size_t kb = 0;
-    if (learn_bearing)
+    BearingRun r;
+    size_t kr = 0, kb = 1;
+    if (grouped)
+        kr = online.learnSensorNoises(
+            {{"range", rb.rangeStd(), ec.range_std_min_m}, {"bearing", rb.bearingStd(), ec.bearing_std_min_deg}},
+            [&](size_t t, const motion::Pose2& x, double* ss, size_t* n) {
+                ++r.residual_calls;
+                size_t m = 0;
+                if (t >= 1 && t <= steps.size()) rb.addSquaredResiduals(steps[t - 1].bearings, x.x, x.y, x.yaw, ss[0], ss[1], m);
+                n[0] += m;
+                n[1] += m;
+            });
+    else
+        kr = online.learnSensorNoise(
+            "range",
+            [&](size_t t, const motion::Pose2& x, double& ss, size_t& n) {
+                ++r.residual_calls;
+                double unused = 0;
+                if (t >= 1 && t <= steps.size()) rb.addSquaredResiduals(steps[t - 1].bearings, x.x, x.y, x.yaw, ss, unused, n);
+            },
+            rb.rangeStd(), ec.range_std_min_m);
+    if (learn_bearing && !grouped)
         kb = online.learnSensorNoise(
             "bearing",
             [&](size_t t, const motion::Pose2& x, double& ss, size_t& n) {
+                ++r.residual_calls;
                 double unused = 0;
                 if (t >= 1 && t <= steps.size()) rb.addSquaredResiduals(steps[t - 1].bearings, x.x, x.y, x.yaw, unused, ss, n);
             },
             rb.bearingStd(), ec.bearing_std_min_deg);
     EXPECT_EQ(online.sensorNoises(), learn_bearing ? 2u : 1u);
     EXPECT_EQ(online.sensorNoiseName(kr), "range");
-    BearingRun r;
+    if (learn_bearing)
+    {
+        EXPECT_EQ(online.sensorNoiseName(kb), "bearing");
+    }
     std::vector<filter::SensorModel*> sensors{&rb};
     for (size_t k = 0; k < steps.size(); ++k)
     {
@@ -789,6 +808,25 @@ TEST(OnlineEm, LearnsTheBearingStdWithTheMotionNoise)
         EXPECT_GT(fixed.sV, 1.5 * 0.50);
         EXPECT_EQ(fixed.bearing_std, 2.0);
     }
+}
+
+// Both stds from one residual callback (amm-localize, range-bearing data) give
+// the same run to the last bit as one callback each, with half the calls; with
+// change detection, so that the CUSUMs of both stds are exercised too.
+TEST(OnlineEm, TwoStdsFromOneResidualCallbackLearnAsFromTwo)
+{
+    em::EmConfig ec;
+    ec.change_detection = true;
+    ec.step_size = 1.5;
+    const BearingRun two = runLearningBearing(44, true, ec, false);
+    const BearingRun one = runLearningBearing(44, true, ec, true);
+    EXPECT_EQ(one.bearing_std_steps, two.bearing_std_steps);
+    EXPECT_EQ(one.range_std, two.range_std);
+    EXPECT_EQ(one.sV, two.sV);
+    EXPECT_EQ(one.alarms, two.alarms);
+    EXPECT_EQ(one.alarm_channels, two.alarm_channels);
+    EXPECT_GT(one.alarms.size(), 0u);  // the sensor CUSUMs did run
+    EXPECT_EQ(2 * one.residual_calls, two.residual_calls);
 }
 
 // With change detection the second learned std (the bearing, k = 1, after the

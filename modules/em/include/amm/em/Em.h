@@ -186,6 +186,16 @@ class OnlineEm
     /// std's measurements of filter step t seen from pose x, in that std's unit
     /// squared (what EmConfig::learn_range_noise and learn_bearing_noise learn from).
     using Residuals = std::function<void(size_t t, const State& x, double& sum_sq, size_t& count)>;
+    /// The same for several stds at once (learnSensorNoises): adds to sum_sq[j]
+    /// and count[j] for the group's j-th std.
+    using GroupResiduals = std::function<void(size_t t, const State& x, double* sum_sq, size_t* count)>;
+    /// One std of a group: its name, its initial value and its lower bound.
+    struct SensorNoiseSpec
+    {
+        std::string name;
+        double initial_std = 0;
+        double min_std = 0;
+    };
 
     /// Smoothing draws from the OnlineEm stream of `seed`.
     OnlineEm(EmConfig cfg, filter::BackwardSmootherConfig smoother, MStepOptions mstep, uint64_t seed)
@@ -202,12 +212,27 @@ class OnlineEm
     /// reports ("range", "bearing"). Call before the first step; returns its index.
     size_t learnSensorNoise(std::string name, Residuals residuals, double initial_std, double min_std)
     {
-        if (!window_.empty() || !cusum_.empty() || updates_ > 0)
-            throw std::logic_error("OnlineEm::learnSensorNoise(" + name + "): call it before the first step");
-        if (!(initial_std > 0) || !(min_std > 0) || !std::isfinite(initial_std))
-            throw std::invalid_argument("OnlineEm::learnSensorNoise(" + name + "): the stds must be > 0");
-        noises_.push_back({std::move(name), std::move(residuals), initial_std, min_std});
-        return noises_.size() - 1;
+        return learnSensorNoises({{std::move(name), initial_std, min_std}},
+                                 [r = std::move(residuals)](size_t t, const State& x, double* ss, size_t* n) {
+                                     r(t, x, ss[0], n[0]);
+                                 });
+    }
+    /// Several stds whose residuals one pass over the same measurements gives
+    /// (the range and bearing of range–bearing data), learned as learnSensorNoise
+    /// learns one. Returns the index of the first; the others follow in order.
+    size_t learnSensorNoises(std::vector<SensorNoiseSpec> specs, GroupResiduals residuals)
+    {
+        for (const auto& sp : specs)
+        {
+            if (!window_.empty() || !cusum_.empty() || updates_ > 0)
+                throw std::logic_error("OnlineEm::learnSensorNoise(" + sp.name + "): call it before the first step");
+            if (!(sp.initial_std > 0) || !(sp.min_std > 0) || !std::isfinite(sp.initial_std))
+                throw std::invalid_argument("OnlineEm::learnSensorNoise(" + sp.name + "): the stds must be > 0");
+        }
+        const size_t first = noises_.size();
+        for (auto& sp : specs) noises_.push_back({std::move(sp.name), sp.initial_std, sp.min_std});
+        sensor_groups_.push_back({std::move(residuals), first});
+        return first;
     }
     /// The learned observation-noise stds, in learnSensorNoise order.
     size_t sensorNoises() const { return noises_.size(); }
@@ -278,7 +303,7 @@ class OnlineEm
             theta = next;
         }
         rep.window_first = window_.empty() ? first_recent : window_.front().step;
-        for (size_t k = 0; k < noises_.size(); ++k) updateSensorStd(k, sm, first_recent);
+        updateSensorStds(sm, first_recent);
         pf.setNoise(theta);
         ++updates_;
         reports_.push_back(std::move(rep));
@@ -351,35 +376,37 @@ class OnlineEm
     size_t uninformedUpdates() const { return uninformed_; }
 
    private:
-    /// log p̂(y_t | y_1:t−1) under σ_k²·f against σ_k² (sensor noise k), for each
-    /// variance factor f of `factors`, from the filter's weights at t (they
-    /// contain the sensor's likelihood under σ_k): log Σ_i w_t^i · g'(y_t | x_t^i)/g(y_t | x_t^i),
+    /// log p̂(y_t | y_1:t−1) under σ_k²·f against σ_k², for every sensor noise k
+    /// and each variance factor f of `factors` (out[k·F + j]), from the filter's
+    /// weights at t (they contain the sensor's likelihood under σ_k):
+    /// log Σ_i w_t^i · g'(y_t | x_t^i)/g(y_t | x_t^i),
     /// log g'/g = −½ n log f − ½ Σe²·(1/f − 1)/σ_k² for n residuals e at x_t^i.
-    std::vector<double> sensorLogPredictiveRatios(const Filter& pf, size_t k, const std::vector<double>& factors) const
+    std::vector<double> sensorLogPredictiveRatios(const Filter& pf, const std::vector<double>& factors) const
     {
-        const SensorNoise& sn = noises_[k];
-        std::vector<double> out(factors.size(), 0.0);
+        const size_t K = noises_.size(), F = factors.size();
+        std::vector<double> out(K * F, 0.0);
         const auto& h = pf.history();
-        if (h.empty()) return out;
+        if (h.empty() || K == 0) return out;
         const auto& cur = h.back();
         const size_t N = cur.logw.size();
-        std::vector<double> ss(N, 0.0);
-        std::vector<size_t> n(N, 0);
-        bool any = false;
-        for (size_t i = 0; i < N; ++i)
-        {
-            sn.residuals(pf.stepCount(), cur.particles.pose(i), ss[i], n[i]);
-            any = any || n[i] > 0;
-        }
-        if (!any) return out;
-        const double inv_var = 1.0 / (sn.std * sn.std);
+        std::vector<double> ss(N * K, 0.0);  // particle i, noise k at i·K + k
+        std::vector<size_t> n(N * K, 0);
+        for (size_t i = 0; i < N; ++i) residualsOf(pf.stepCount(), cur.particles.pose(i), &ss[i * K], &n[i * K]);
         std::vector<double> terms(N);
-        for (size_t j = 0; j < factors.size(); ++j)
+        for (size_t k = 0; k < K; ++k)
         {
-            const double f = factors[j], lf = std::log(f);
-            for (size_t i = 0; i < N; ++i)
-                terms[i] = cur.logw[i] - 0.5 * static_cast<double>(n[i]) * lf - 0.5 * ss[i] * inv_var * (1.0 / f - 1.0);
-            out[j] = logSumExpOrZero(terms);
+            bool any = false;
+            for (size_t i = 0; i < N; ++i) any = any || n[i * K + k] > 0;
+            if (!any) continue;
+            const double inv_var = 1.0 / (noises_[k].std * noises_[k].std);
+            for (size_t j = 0; j < F; ++j)
+            {
+                const double f = factors[j], lf = std::log(f);
+                for (size_t i = 0; i < N; ++i)
+                    terms[i] = cur.logw[i] - 0.5 * static_cast<double>(n[i * K + k]) * lf -
+                               0.5 * ss[i * K + k] * inv_var * (1.0 / f - 1.0);
+                out[k * F + j] = logSumExpOrZero(terms);
+            }
         }
         return out;
     }
@@ -426,11 +453,9 @@ class OnlineEm
         std::vector<double> factors;
         for (size_t i = 0; i < 2 * L; ++i) factors.push_back(level(i));
         for (size_t k = 0; k < noises_.size(); ++k)
-        {
             for (size_t i = 0; i < 2 * L; ++i) index.push_back(2 * L * (motion::kChannels + k) + i);
-            const std::vector<double> r = sensorLogPredictiveRatios(pf, k, factors);
-            llr.insert(llr.end(), r.begin(), r.end());
-        }
+        const std::vector<double> r = sensorLogPredictiveRatios(pf, factors);
+        llr.insert(llr.end(), r.begin(), r.end());
         for (size_t k = 0; k < llr.size(); ++k)
         {
             double& C = cusum_[index[k]];
@@ -486,31 +511,45 @@ class OnlineEm
     struct SensorNoise
     {
         std::string name;
-        Residuals residuals;
         double std = 0;
         double min_std = 0;
     };
+    /// The stds noises_[first …] whose residuals one callback gives.
+    struct SensorGroup
+    {
+        GroupResiduals residuals;
+        size_t first = 0;
+    };
 
-    /// Residuals of sensor noise k at step s of every trajectory of a smoothing result.
-    void residualsAt(size_t k, const Result& sm, size_t s, double& sum_sq, size_t& count) const
+    /// Adds the residuals of every sensor noise at pose x of step s to ss[k], n[k].
+    void residualsOf(size_t s, const State& x, double* ss, size_t* n) const
+    {
+        for (const auto& g : sensor_groups_) g.residuals(s, x, ss + g.first, n + g.first);
+    }
+    /// The same at step s of every trajectory of a smoothing result.
+    void residualsAt(const Result& sm, size_t s, std::vector<double>& ss, std::vector<size_t>& n) const
     {
         const size_t i = s - sm.t0;
-        for (const auto& tr : sm.trajectories) noises_[k].residuals(s, tr.pose[i], sum_sq, count);
+        for (const auto& tr : sm.trajectories) residualsOf(s, tr.pose[i], ss.data(), n.data());
     }
 
     /// σ_k² = mean squared residual over the window and the recent smoothed steps.
-    void updateSensorStd(size_t k, const Result& sm, size_t first_recent)
+    void updateSensorStds(const Result& sm, size_t first_recent)
     {
-        double ss = 0;
-        size_t n = 0;
+        const size_t K = noises_.size();
+        if (K == 0) return;
+        std::vector<double> ss(K, 0.0);
+        std::vector<size_t> n(K, 0);
         for (const auto& w : window_)
-        {
-            ss += w.noise_sum_sq[k];
-            n += w.noise_count[k];
-        }
+            for (size_t k = 0; k < K; ++k)
+            {
+                ss[k] += w.noise_sum_sq[k];
+                n[k] += w.noise_count[k];
+            }
         for (size_t s = std::max({committed_upto_ + 1, sm.t0 + 1, first_recent}); s <= sm.t1; ++s)
-            residualsAt(k, sm, s, ss, n);
-        if (n > 0) noises_[k].std = std::max(noises_[k].min_std, std::sqrt(ss / static_cast<double>(n)));
+            residualsAt(sm, s, ss, n);
+        for (size_t k = 0; k < K; ++k)
+            if (n[k] > 0) noises_[k].std = std::max(noises_[k].min_std, std::sqrt(ss[k] / static_cast<double>(n[k])));
     }
 
     /// Smooths [t0, t1] under θ; false (counted warning) if the smoother fails.
@@ -549,7 +588,7 @@ class OnlineEm
             movesInto(sm, s, ss.samples);
             ss.noise_sum_sq.assign(noises_.size(), 0.0);
             ss.noise_count.assign(noises_.size(), 0);
-            for (size_t k = 0; k < noises_.size(); ++k) residualsAt(k, sm, s, ss.noise_sum_sq[k], ss.noise_count[k]);
+            residualsAt(sm, s, ss.noise_sum_sq, ss.noise_count);
             window_.push_back(std::move(ss));
             committed_upto_ = s;
         }
@@ -637,6 +676,7 @@ class OnlineEm
     std::vector<size_t> alarms_;
     std::vector<int> alarm_channels_;
     std::vector<SensorNoise> noises_;  ///< learnSensorNoise
+    std::vector<SensorGroup> sensor_groups_;
     /// [em] memory: per channel, aggregated rows of the steps that left the window.
     std::array<ChannelRows, motion::kChannels> memory_;
     size_t memory_upto_ = 0;  ///< the last step absorbed (or forgotten at an alarm)
