@@ -218,14 +218,15 @@ TEST(Apps, CalibrateSaysWhetherItHelpedAndWhenItDidNotConverge)
         for (const auto& held : op["std_error_conditional_on"])
             EXPECT_NE(std::find(id["undetermined"].begin(), id["undetermined"].end(), held), id["undetermined"].end())
                 << id.dump(1);
-        // So does a coefficient's; it is never conditional on itself, and held ones have none.
+        // So does a coefficient's, never itself: a held coefficient has no standard error.
+        // (The thesis world holds nothing; Identifiability_test covers the held cases.)
         for (const auto& [name, c] : id["coefficients"].items())
         {
             ASSERT_TRUE(c["std_error_conditional_on"].is_array()) << id.dump(1);
-            for (const auto& held : c["std_error_conditional_on"]) EXPECT_NE(held.get<std::string>(), name);
-            if (!c["std_error_conditional_on"].empty())
+            for (const auto& held : c["std_error_conditional_on"])
             {
-                EXPECT_TRUE(c["std_error"].is_number()) << id.dump(1);
+                EXPECT_NE(held.get<std::string>(), name) << id.dump(1);
+                EXPECT_TRUE(id["coefficients"][held.get<std::string>()]["std_error"].is_null()) << id.dump(1);
             }
         }
         EXPECT_EQ(id["information"].size(), 3u) << id.dump(1);

@@ -85,18 +85,10 @@ Identifiability Identifiability::analyse(int channel, const motion::NoiseNames& 
     {
         Eigen::VectorXd e = Eigen::VectorXd::Zero(n);
         e(k) = 1.0;
-        const double se = id.linearStdError(e);
-        const double cse = std::isfinite(se) ? kInf : id.conditionalStdError(e);
-        if (k < 3)
-        {
-            id.a_std_error[k] = std::isfinite(se) ? se : cse;
-            id.a_conditional[k] = std::isfinite(cse);
-        }
-        else
-        {
-            id.b_std_error = std::isfinite(se) ? se : cse;
-            id.b_conditional = std::isfinite(cse);
-        }
+        bool conditional = false;
+        const double se = id.stdError(e, conditional);
+        (k < 3 ? id.a_std_error[k] : id.b_std_error) = se;
+        (k < 3 ? id.a_conditional[k] : id.b_conditional) = conditional;
     }
     for (int k = 0; k < 3; ++k)
         id.a_determined[k] = std::isfinite(id.a_std_error[k]) && !at_floor[k] &&
@@ -188,10 +180,27 @@ void Identifiability::holdUntilPositive()
         for (int k = 0; k < n; ++k) held.push_back(k);
 }
 
+double Identifiability::stdError(const Eigen::VectorXd& f, bool& conditional) const
+{
+    // A negative diagonal entry zeroes its row in the scaled form, so the
+    // pseudo-inverse would silently hold that coefficient: such an error is a
+    // conditional one, and gets its guard and its mark.
+    const bool negative_diagonal = (fisher.diagonal().array() < 0).any();
+    const double se = negative_diagonal ? kInf : linearStdError(f);
+    conditional = false;
+    if (std::isfinite(se)) return se;
+    const double cse = conditionalStdError(f);
+    conditional = std::isfinite(cse);
+    return cse;
+}
+
 double Identifiability::conditionalStdError(const Eigen::VectorXd& f) const
 {
     if (held.empty() || held_covariance.rows() != f.size()) return kInf;
-    if (static_cast<Eigen::Index>(held.size()) == f.size()) return kInf;
+    bool outside_held = false;  // f that depends on held coordinates alone has no error
+    for (Eigen::Index k = 0; k < f.size(); ++k)
+        if (f(k) != 0 && std::find(held.begin(), held.end(), static_cast<int>(k)) == held.end()) outside_held = true;
+    if (!outside_held) return kInf;
     // The held coefficients' share of rᵀa: of f's own (when f is a variance) and of
     // the variance at the operating point, the data's own regime.
     const Eigen::VectorXd f_op = varianceFunctional(op);
@@ -226,15 +235,15 @@ double Identifiability::variance(const motion::Regressor& r) const
 
 double Identifiability::varianceStdError(const motion::Regressor& r) const
 {
-    const Eigen::VectorXd f = varianceFunctional(r);
-    const double se = linearStdError(f);
-    return std::isfinite(se) ? se : conditionalStdError(f);
+    bool conditional = false;
+    return stdError(varianceFunctional(r), conditional);
 }
 
 bool Identifiability::varianceConditional(const motion::Regressor& r) const
 {
-    const Eigen::VectorXd f = varianceFunctional(r);
-    return !std::isfinite(linearStdError(f)) && std::isfinite(conditionalStdError(f));
+    bool conditional = false;
+    stdError(varianceFunctional(r), conditional);
+    return conditional;
 }
 
 std::vector<std::string> Identifiability::heldNames() const

@@ -825,7 +825,10 @@ TEST(OnlineEm, TwoStdsFromOneResidualCallbackLearnAsFromTwo)
     EXPECT_EQ(one.sV, two.sV);
     EXPECT_EQ(one.alarms, two.alarms);
     EXPECT_EQ(one.alarm_channels, two.alarm_channels);
-    EXPECT_GT(one.alarms.size(), 0u);  // the sensor CUSUMs did run
+    // The sensor CUSUMs did run: some alarm is the range's or the bearing's.
+    EXPECT_NE(std::find_if(one.alarm_channels.begin(), one.alarm_channels.end(),
+                           [](int c) { return c >= motion::kChannels; }),
+              one.alarm_channels.end());
     EXPECT_EQ(2 * one.residual_calls, two.residual_calls);
 }
 
@@ -868,6 +871,14 @@ TEST(OnlineEm, SensorNoisesAreDeclaredBeforeTheFirstStepWithPositiveStds)
     EXPECT_EQ(online.sensorNoiseName(1), "bearing");
     EXPECT_EQ(online.sensorStd(1), 1.0);
     EXPECT_EQ(online.sensorStd(0), 2.0);
+    // A group needs a std and a callback, each std positive.
+    const auto group = [](size_t, const motion::Pose2&, double*, size_t*) {};
+    EXPECT_THROW(online.learnSensorNoises({}, group), std::invalid_argument);
+    EXPECT_THROW(online.learnSensorNoises({{"range", 2.0, 0.05}}, nullptr), std::invalid_argument);
+    EXPECT_THROW(online.learnSensorNoises({{"range", 2.0, 0.05}, {"bearing", -1.0, 0.05}}, group),
+                 std::invalid_argument);
+    EXPECT_EQ(online.learnSensorNoises({{"range", 2.0, 0.05}, {"bearing", 1.0, 0.05}}, group), 2u);
+    EXPECT_EQ(online.sensorNoiseName(3), "bearing");
 }
 
 namespace

@@ -87,15 +87,19 @@ TEST(Identifiability, IndefiniteInformationGivesAConditionalVarianceError)
     EXPECT_TRUE(id.op_variance_conditional);
     EXPECT_TRUE(id.op_variance_determined);  // se ≈ 0.087 against s ≈ 0.357
     // The coefficients: a_Vw's negative diagonal zeroes its row in the scaled form,
-    // so a_Vv and a_V1 are determined without holding anything; a_Vw has none.
+    // so their errors are conditional on a_Vw too, and marked so; a_Vw has none.
     const Eigen::Matrix2d C = IKK.inverse();
     EXPECT_NEAR(id.a_std_error[0], std::sqrt(C(0, 0)), 1e-12);
     EXPECT_NEAR(id.a_std_error[2], std::sqrt(C(1, 1)), 1e-12);
-    EXPECT_FALSE(id.a_conditional[0] || id.a_conditional[1] || id.a_conditional[2]);
+    EXPECT_TRUE(id.a_conditional[0] && id.a_conditional[2]);
+    EXPECT_TRUE(id.a_determined[0]);   // 0.0146 against 0.0507
+    EXPECT_FALSE(id.a_determined[2]);  // 0.0242 against 0.0511
     EXPECT_TRUE(std::isinf(id.a_std_error[1]));
+    EXPECT_FALSE(id.a_conditional[1]);
     EXPECT_FALSE(id.a_determined[1]);
     const std::string s = id.summary();
     EXPECT_NE(s.find("conditional on a_Vw held at its estimate"), std::string::npos) << s;
+    EXPECT_NE(s.find("a_Vv = 0.0507 +- 0.01463 (conditional) determined by the data"), std::string::npos) << s;
     // Where the held a_Vw carries more than a quarter of s (fast turning), there is none.
     const motion::Regressor turning{0.5, 1.2};  // w² a_Vw = 0.052 of s = 0.116
     EXPECT_TRUE(std::isinf(id.varianceStdError(turning)));
@@ -148,6 +152,26 @@ TEST(Identifiability, HoldsCoefficientsUntilTheRestIsPositiveDefinite)
     const std::string s = weak.summary();
     EXPECT_EQ(s.find("controls do not vary enough"), std::string::npos) << s;
     EXPECT_NE(s.find("indefinite: each step says too little"), std::string::npos) << s;
+}
+
+// A negative diagonal on the coefficient that carries the variance (as on seed
+// 142 of exciting_controls.ini): holding it would leave out nearly all of s, so
+// nothing gets a standard error, not even the other coefficients, which the
+// scaled pseudo-inverse alone would give one.
+TEST(Identifiability, ANegativeDiagonalOnTheMainCoefficientLeavesEveryErrorInfinite)
+{
+    Eigen::MatrixXd I(3, 3);
+    I << -100, 10, 50, 10, 40, 5, 50, 5, 60;
+    const auto id = em::Identifiability::analyse(motion::VelocityModel::V, motion::VelocityNoise::names(), I,
+                                                 {0.5, 0.05, 0.05}, 0, false, 400, {2.0, 0.1}, 0.3);
+    ASSERT_EQ(id.held, std::vector<int>{0});  // a_Vv: 97.5 % of s = 2.0505
+    for (int k = 0; k < 3; ++k)
+    {
+        EXPECT_TRUE(std::isinf(id.a_std_error[k])) << k;
+        EXPECT_FALSE(id.a_conditional[k]) << k;
+    }
+    EXPECT_TRUE(std::isinf(id.op_variance_std_error));
+    EXPECT_FALSE(id.op_variance_determined);
 }
 
 TEST(Identifiability, SingularButNotIndefiniteHoldsNothing)

@@ -222,13 +222,13 @@ class OnlineEm
     /// learns one. Returns the index of the first; the others follow in order.
     size_t learnSensorNoises(std::vector<SensorNoiseSpec> specs, GroupResiduals residuals)
     {
+        if (specs.empty() || !residuals)
+            throw std::invalid_argument("OnlineEm::learnSensorNoises: needs at least one std and a residual callback");
+        if (!window_.empty() || !cusum_.empty() || updates_ > 0)
+            throw std::logic_error("OnlineEm::learnSensorNoise(" + specs[0].name + "): call it before the first step");
         for (const auto& sp : specs)
-        {
-            if (!window_.empty() || !cusum_.empty() || updates_ > 0)
-                throw std::logic_error("OnlineEm::learnSensorNoise(" + sp.name + "): call it before the first step");
             if (!(sp.initial_std > 0) || !(sp.min_std > 0) || !std::isfinite(sp.initial_std))
                 throw std::invalid_argument("OnlineEm::learnSensorNoise(" + sp.name + "): the stds must be > 0");
-        }
         const size_t first = noises_.size();
         for (auto& sp : specs) noises_.push_back({std::move(sp.name), sp.initial_std, sp.min_std});
         sensor_groups_.push_back({std::move(residuals), first});

@@ -115,9 +115,13 @@ struct Identifiability
    private:
     /// Standard error of fᵀθ (∞ if f has a null component).
     double linearStdError(const Eigen::VectorXd& f) const;
+    /// linearStdError, or where that is ∞ or the information has a negative
+    /// diagonal entry the conditional one (`conditional` says which).
+    double stdError(const Eigen::VectorXd& f, bool& conditional) const;
     /// Chooses `held` and held_covariance when the information is indefinite.
     void holdUntilPositive();
-    /// f's standard error conditional on `held` (∞ if they carry too much of s).
+    /// f's standard error conditional on `held` (∞ if they carry too much of s,
+    /// or f depends on held coordinates alone).
     double conditionalStdError(const Eigen::VectorXd& f) const;
     Eigen::VectorXd varianceFunctional(const motion::Regressor& r) const;
 };
