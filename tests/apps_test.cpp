@@ -233,6 +233,7 @@ TEST(Apps, CalibrateSaysWhetherItHelpedAndWhenItDidNotConverge)
     }
     // Every pass's standard errors in the trace, one column per parameter.
     EXPECT_NE(read(out / "em_trace.csv").find(",se_a_Vv,"), std::string::npos);
+    EXPECT_NE(read(out / "em_trace.csv").find(",held_for_se\n"), std::string::npos);
     EXPECT_NE(read(out / "learned_motion.ini").find("(not determined by this log)"), std::string::npos);
     // ... and the variance at the operating point, which this log determines.
     const std::string learned = read(out / "learned_motion.ini");

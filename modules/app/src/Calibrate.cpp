@@ -44,14 +44,15 @@ std::vector<filter::StepStats> stepThrough(const RawlogRun& in, filter::Particle
 }
 
 /// em_trace.csv: per iteration the log-evidence, M-step objective, RMSE, the
-/// parameters and their standard errors (se_<name>, from that pass's trajectories).
+/// parameters and their standard errors (se_<name>, from that pass's trajectories),
+/// and the coefficients held for the conditional ones (held_for_se, space-separated).
 template <class Noise>
 std::string traceCsv(const em::BatchResult<Noise>& br, const std::vector<std::string>& names)
 {
     std::string trace = "iteration,log_evidence,mstep_objective,rmse_xy";
     for (const auto& n : names) trace += "," + n;
     for (const auto& n : names) trace += ",se_" + n;
-    trace += "\n";
+    trace += ",held_for_se\n";
     for (size_t i = 0; i < br.trace.size(); ++i)
     {
         const auto& it = br.trace[i];
@@ -60,7 +61,11 @@ std::string traceCsv(const em::BatchResult<Noise>& br, const std::vector<std::st
         for (const auto& n : names) trace += "," + config::formatDouble(motion::parameter(it.params, Noise::names(), n));
         const motion::NoiseTable se = it.uncertainty.stdErrors();
         for (const auto& n : names) trace += "," + config::formatDouble(motion::parameter(se, Noise::names(), n));
-        trace += "\n";
+        std::string held;
+        for (const auto& ch : it.uncertainty.channels)
+            if (ch)
+                for (const auto& h : ch->heldNames()) held += (held.empty() ? "" : " ") + h;
+        trace += "," + held + "\n";
     }
     return trace;
 }
