@@ -27,7 +27,10 @@
 // Σ I_kk·a_k²) are held, and se(fᵀθ)² = f_Kᵀ (I_KK)⁻¹ f_K over the kept set K —
 // only while the held coefficients carry at most max_held_fraction of the
 // variance at the operating point (and of fᵀa, for a variance); otherwise ∞.
-// A held coefficient itself has no standard error.
+// A held coefficient itself has no standard error. A negative diagonal entry
+// makes the estimate indefinite too: the scaled form zeroes its row, so the
+// errors the pseudo-inverse gives the others are conditional on it, and are
+// marked and guarded as such.
 #pragma once
 
 #include <Eigen/Core>
@@ -56,7 +59,7 @@ struct Identifiability
     int rank = 0;  ///< dim θ − dim N
 
     std::array<double, 3> a{};                 ///< estimate
-    std::array<double, 3> a_std_error{};       ///< ∞ if not determined
+    std::array<double, 3> a_std_error{};       ///< ∞ where the information gives none
     std::array<bool, 3> a_determined{};        ///< se/a < rel_se_max and no null component
     std::array<bool, 3> a_at_floor{};          ///< held at a_min by the bound
     std::array<bool, 3> a_conditional{};       ///< a_std_error is conditional on `held`
