@@ -63,8 +63,7 @@ std::string traceCsv(const em::BatchResult<Noise>& br, const std::vector<std::st
         for (const auto& n : names) trace += "," + config::formatDouble(motion::parameter(se, Noise::names(), n));
         std::string held;
         for (const auto& ch : it.uncertainty.channels)
-            if (ch)
-                for (const auto& h : ch->heldNames()) held += (held.empty() ? "" : " ") + h;
+            if (ch && !ch->held.empty()) held += (held.empty() ? "" : " ") + ch->heldList(" ");
         trace += "," + held + "\n";
     }
     return trace;
@@ -267,9 +266,7 @@ std::string identifiabilityComments(const em::Uncertainty& u, const motion::Nois
     {
         if (!u.channels[c]) continue;
         const auto& id = *u.channels[c];
-        std::string held;
-        for (const auto& h : id.heldNames()) held += (held.empty() ? "" : ", ") + h;
-        const std::string conditional = "  (conditional on " + held + " held)";
+        const std::string conditional = "  (conditional on " + id.heldList(", ") + " held)";
         for (int k = 0; k < 3; ++k)
         {
             char line[240];

@@ -94,9 +94,8 @@ Identifiability Identifiability::analyse(int channel, const motion::NoiseNames& 
         id.a_determined[k] = std::isfinite(id.a_std_error[k]) && !at_floor[k] &&
                              id.a_std_error[k] < rel_se_max * std::abs(a[k]);
     id.op_variance = id.variance(op);
-    id.op_variance_std_error = id.varianceStdError(op);
+    id.op_variance_std_error = id.stdError(id.varianceFunctional(op), id.op_variance_conditional);
     id.op_variance_determined = id.varianceDetermined(op);
-    id.op_variance_conditional = id.varianceConditional(op);
     if (has_bias)
         id.b_determined = std::isfinite(id.b_std_error) &&
                           id.b_std_error < rel_se_max * std::sqrt(std::max(id.op_variance, 0.0));
@@ -253,6 +252,13 @@ std::vector<std::string> Identifiability::heldNames() const
     return out;
 }
 
+std::string Identifiability::heldList(const std::string& separator) const
+{
+    std::string out;
+    for (const auto& h : heldNames()) out += (out.empty() ? "" : separator) + h;
+    return out;
+}
+
 bool Identifiability::varianceDetermined(const motion::Regressor& r) const
 {
     const double se = varianceStdError(r);
@@ -283,10 +289,8 @@ std::string Identifiability::summary() const
         op_variance_conditional || a_conditional[0] || a_conditional[1] || a_conditional[2] || b_conditional;
     if (any_conditional)
     {
-        const auto h = heldNames();
-        o << "\n  (the standard errors marked conditional are conditional on ";
-        for (size_t i = 0; i < h.size(); ++i) o << (i ? ", " : "") << h[i];
-        o << (h.size() == 1 ? " held at its estimate: the estimated information is indefinite unless it is held)"
+        o << "\n  (the standard errors marked conditional are conditional on " << heldList(", ");
+        o << (held.size() == 1 ? " held at its estimate: the estimated information is indefinite unless it is held)"
                             : " held at their estimates: the estimated information is indefinite unless they are held)");
     }
     const bool any_a = a_determined[0] || a_determined[1] || a_determined[2];

@@ -730,6 +730,16 @@ BearingRun runLearningBearing(uint64_t seed, bool learn_bearing, em::EmConfig ec
     sensors::RangeBearingSensor rb(s.map, sensors::RangeSensorConfig{});
     const auto& steps = s.dataset.steps;
     BearingRun r;
+    // One callback per std: the range's or the bearing's residuals of each measurement.
+    const auto residuals = [&](bool bearing) {
+        return [&, bearing](size_t t, const motion::Pose2& x, double& ss, size_t& n) {
+            ++r.residual_calls;
+            double unused = 0;
+            if (t >= 1 && t <= steps.size())
+                rb.addSquaredResiduals(steps[t - 1].bearings, x.x, x.y, x.yaw, bearing ? unused : ss,
+                                       bearing ? ss : unused, n);
+        };
+    };
     size_t kr = 0, kb = 1;
     if (grouped)
         kr = online.learnSensorNoises(
@@ -742,23 +752,11 @@ BearingRun runLearningBearing(uint64_t seed, bool learn_bearing, em::EmConfig ec
                 n[1] += m;
             });
     else
-        kr = online.learnSensorNoise(
-            "range",
-            [&](size_t t, const motion::Pose2& x, double& ss, size_t& n) {
-                ++r.residual_calls;
-                double unused = 0;
-                if (t >= 1 && t <= steps.size()) rb.addSquaredResiduals(steps[t - 1].bearings, x.x, x.y, x.yaw, ss, unused, n);
-            },
-            rb.rangeStd(), ec.range_std_min_m);
-    if (learn_bearing && !grouped)
-        kb = online.learnSensorNoise(
-            "bearing",
-            [&](size_t t, const motion::Pose2& x, double& ss, size_t& n) {
-                ++r.residual_calls;
-                double unused = 0;
-                if (t >= 1 && t <= steps.size()) rb.addSquaredResiduals(steps[t - 1].bearings, x.x, x.y, x.yaw, unused, ss, n);
-            },
-            rb.bearingStd(), ec.bearing_std_min_deg);
+    {
+        kr = online.learnSensorNoise("range", residuals(false), rb.rangeStd(), ec.range_std_min_m);
+        if (learn_bearing)
+            kb = online.learnSensorNoise("bearing", residuals(true), rb.bearingStd(), ec.bearing_std_min_deg);
+    }
     EXPECT_EQ(online.sensorNoises(), learn_bearing ? 2u : 1u);
     EXPECT_EQ(online.sensorNoiseName(kr), "range");
     if (learn_bearing)

@@ -99,6 +99,8 @@ struct Identifiability
 
     /// Names of the held coefficients (and bias), e.g. {"a_Vw"}.
     std::vector<std::string> heldNames() const;
+    /// The same joined with `separator`, e.g. "a_Vw, a_V1" (empty when none).
+    std::string heldList(const std::string& separator) const;
 
     /// True iff every coefficient a_k (k = 0..2) is determined.
     bool allCoefficientsDetermined() const
