@@ -230,6 +230,26 @@ TEST(SonarApps, SurveyExperimentDrawsTheMapAndCountsPairsBySide)
     const auto csv = read(out / "seed_2" / "landmarks_adaptive.csv");
     EXPECT_EQ(csv.rfind("x,y,var,created_step,observations\n", 0), 0u);
     EXPECT_GT(std::count(csv.begin(), csv.end(), '\n'), 10);
+    // The association audit: every keypoint has one outcome, in summary.json and per step.
+    const auto& a = seed["modes"]["adaptive"]["sonar"]["associations"];
+    ASSERT_TRUE(a.is_object()) << seed["modes"]["adaptive"]["sonar"].dump();
+    size_t sum = 0;
+    for (const char* k : {"right", "wrong", "soft_right", "soft_wrong", "missed_descriptor", "missed_gate", "unseen"})
+        sum += a[k].get<size_t>();
+    EXPECT_EQ(sum, a["keypoints"].get<size_t>());
+    EXPECT_EQ(a["keypoints"].get<size_t>(), seed["modes"]["adaptive"]["sonar"]["keypoints"].get<size_t>());
+    // Two lines seen from opposite sides: every associated keypoint is one the audit judged.
+    EXPECT_EQ(a["right"].get<size_t>() + a["wrong"].get<size_t>() + a["soft_right"].get<size_t>() +
+                  a["soft_wrong"].get<size_t>(),
+              seed["modes"]["adaptive"]["sonar"]["matched"].get<size_t>())
+        << a.dump();
+    EXPECT_LE(a["missed_gate_sigma_only"].get<size_t>(), a["missed_gate"].get<size_t>());
+    const auto audit = read(out / "seed_2" / "associations_adaptive.csv");
+    EXPECT_EQ(audit.rfind("step,keypoints,right,wrong,soft_right,soft_wrong,missed_descriptor,missed_gate,unseen,"
+                          "gate_sigma_only\n",
+                          0),
+              0u);
+    EXPECT_EQ(std::count(audit.begin(), audit.end(), '\n'), 131);  // the header and one row per step
 }
 
 TEST(SonarApps, DvlChangeCountsAsTheChangeStep)

@@ -76,6 +76,17 @@ std::vector<std::optional<motion::Pose2>> truthOf(const sim::SimResult& s)
     for (size_t k = 1; k < s.truth.size(); ++k) t.emplace_back(s.truth[k]);
     return t;
 }
+
+/// The true track x_0..x_T at the step times (x_0 one step before the first).
+sonar::TrueTrack trueTrackOf(const sim::SimResult& s)
+{
+    const auto& steps = s.dataset.steps;
+    if (steps.empty() || s.truth.size() != steps.size() + 1) return {};
+    const double dt = steps.size() > 1 ? steps[1].t - steps[0].t : 1.0;
+    std::vector<double> t{steps[0].t - dt};
+    for (const auto& st : steps) t.push_back(st.t);
+    return {std::move(t), s.truth};
+}
 }  // namespace
 
 namespace
@@ -261,6 +272,7 @@ nlohmann::json runSeed(const ProjectConfig& cfg, const ExperimentOptions& opt, u
     const auto features = cfg.sonar_landmarks ? std::make_shared<sonar::FeatureCache>(cfg.sonar_processing) : nullptr;
     const auto oracle = oracleParams(sim);
     const auto truth = truthOf(sim);
+    const sonar::TrueTrack track = cfg.sonar_landmarks ? trueTrackOf(sim) : sonar::TrueTrack{};
     const auto& start = std::get<motion::VelocityNoise>(cfg.motion.noise);
     const std::string dir = "seed_" + std::to_string(seed) + "/";
     nlohmann::json js;
@@ -271,7 +283,7 @@ nlohmann::json runSeed(const ProjectConfig& cfg, const ExperimentOptions& opt, u
         const std::string mn = modeName(m);
         progress.setLabel(label + ", " + mn);
         RunTrace r = runFilter<motion::VelocityModel>(cfg, sim.dataset, RunMaps{sim.map, {}}, seed, m, start, &oracle, features,
-                                                      &progress);
+                                                      &progress, &track);
         js["modes"][mn] = errorJson(r, truth, afterFrom, T, mn, agg);
         js["modes"][mn]["wall_seconds"] = r.wall_seconds;
         js["modes"][mn]["log_evidence"] = r.log_evidence;
@@ -282,6 +294,14 @@ nlohmann::json runSeed(const ProjectConfig& cfg, const ExperimentOptions& opt, u
             m["sonar_matched"].push_back(static_cast<double>(r.sonar_matched));
             m["sonar_pairs_same_side"].push_back(static_cast<double>(r.sonar_pairs_same_side));
             m["sonar_pairs_opposite_side"].push_back(static_cast<double>(r.sonar_pairs_opposite_side));
+            if (!r.sonar_audit.empty())
+            {
+                sonar::AuditCounts n;
+                for (const auto& c : r.sonar_audit) n += c;
+                m["sonar_right"].push_back(static_cast<double>(n.right));
+                m["sonar_wrong"].push_back(static_cast<double>(n.wrong));
+                m["sonar_missed_gate"].push_back(static_cast<double>(n.missed_gate));
+            }
         }
         agg.wall_per_step[mn].push_back(r.wall_seconds / static_cast<double>(T));
         out.write(dir + "steps_" + mn + ".csv", formatStepsCsv(r, truth, true));
@@ -289,6 +309,7 @@ nlohmann::json runSeed(const ProjectConfig& cfg, const ExperimentOptions& opt, u
         {
             out.write(dir + "landmarks_adaptive.csv", formatLandmarksCsv(r));
             out.write(dir + "revisits_adaptive.csv", formatRevisitsCsv(r));
+            out.write(dir + "associations_adaptive.csv", formatAssociationsCsv(r));
         }
         runs.emplace(m, std::move(r));
     }

@@ -184,7 +184,7 @@ template <class Motion>
 RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const RunMaps& maps, uint64_t seed,
                    Mode mode, const typename Motion::Noise& noise,
                    const std::vector<typename Motion::Noise>* true_params, std::shared_ptr<sonar::FeatureCache> features,
-                   Progress* progress)
+                   Progress* progress, const sonar::TrueTrack* truth)
 {
     const auto t0 = std::chrono::steady_clock::now();
     if (mode == Mode::Oracle && (!true_params || true_params->size() < ds.steps.size()))
@@ -195,6 +195,12 @@ RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const RunM
     filter::ParticleFilter<Motion> pf(fc, noise, seed);
     StepSensors sensors(cfg, maps, std::move(features));
     Adapter<Motion> adapter(cfg, seed, mode, ds, sensors);
+    std::optional<sonar::AssociationAudit> audit;
+    if (truth && !truth->empty() && sensors.landmarks() && cfg.sonar_landmarks)
+    {
+        audit.emplace(*truth, *cfg.sonar_landmarks);
+        audit->attach(*sensors.landmarks());
+    }
     pf.initialize();
     RunTrace run;
     for (size_t k = 0; k < ds.steps.size(); ++k)
@@ -221,6 +227,12 @@ RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const RunM
         run.sonar_pairs_opposite_side = lm->pairs().opposite_side;
         run.sonar_map = lm->landmarks();
     }
+    if (audit)
+    {
+        run.sonar_audit = audit->perStep();
+        run.sonar_audit.resize(ds.steps.size());
+        run.sonar_audit_tolerance_m = audit->tolerance();
+    }
     if (const auto* rv = sensors.revisits())
     {
         run.sonar_revisit_windows = rv->windows();
@@ -236,15 +248,18 @@ RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const RunM
 template RunTrace runFilter<motion::VelocityModel>(const ProjectConfig&, const data::Dataset&, const RunMaps&,
                                                    uint64_t, Mode, const motion::VelocityNoise&,
                                                    const std::vector<motion::VelocityNoise>*,
-                                                   std::shared_ptr<sonar::FeatureCache>, Progress*);
+                                                   std::shared_ptr<sonar::FeatureCache>, Progress*,
+                                               const sonar::TrueTrack*);
 template RunTrace runFilter<motion::OdometryModel>(const ProjectConfig&, const data::Dataset&, const RunMaps&,
                                                    uint64_t, Mode, const motion::OdometryNoise&,
                                                    const std::vector<motion::OdometryNoise>*,
-                                                   std::shared_ptr<sonar::FeatureCache>, Progress*);
+                                                   std::shared_ptr<sonar::FeatureCache>, Progress*,
+                                               const sonar::TrueTrack*);
 template RunTrace runFilter<MrptOdometryModel>(const ProjectConfig&, const data::Dataset&, const RunMaps&,
                                                uint64_t, Mode, const MrptOdometryNoise&,
                                                const std::vector<MrptOdometryNoise>*,
-                                               std::shared_ptr<sonar::FeatureCache>, Progress*);
+                                               std::shared_ptr<sonar::FeatureCache>, Progress*,
+                                               const sonar::TrueTrack*);
 
 namespace
 {
@@ -598,9 +613,24 @@ std::string formatRevisitsCsv(const RunTrace& run)
     return s;
 }
 
+std::string formatAssociationsCsv(const RunTrace& run)
+{
+    std::string s = "step,keypoints,right,wrong,soft_right,soft_wrong,missed_descriptor,missed_gate,unseen,gate_sigma_only\n";
+    for (size_t k = 0; k < run.sonar_audit.size(); ++k)
+    {
+        const auto& c = run.sonar_audit[k];
+        s += std::to_string(k + 1);
+        for (const size_t v : {c.keypoints, c.right, c.wrong, c.soft_right, c.soft_wrong, c.missed_descriptor,
+                               c.missed_gate, c.unseen, c.gate_sigma_only})
+            s += "," + std::to_string(v);
+        s += "\n";
+    }
+    return s;
+}
+
 nlohmann::json sonarJson(const RunTrace& run)
 {
-    return {{"keypoints", run.sonar_keypoints},
+    nlohmann::json j = {{"keypoints", run.sonar_keypoints},
             {"matched", run.sonar_matched},
             {"landmarks", run.sonar_landmarks},
             {"pairs", {{"same_side", run.sonar_pairs_same_side}, {"opposite_side", run.sonar_pairs_opposite_side}}},
@@ -609,6 +639,22 @@ nlohmann::json sonarJson(const RunTrace& run)
               {"fits", run.sonar_revisit_fits},
               {"attempts", run.sonar_revisit_attempts},
               {"rejected_side", run.sonar_revisit_rejected_side}}}};
+    if (!run.sonar_audit.empty())
+    {
+        sonar::AuditCounts n;
+        for (const auto& c : run.sonar_audit) n += c;
+        j["associations"] = {{"tolerance_m", run.sonar_audit_tolerance_m},
+                             {"keypoints", n.keypoints},
+                             {"right", n.right},
+                             {"wrong", n.wrong},
+                             {"soft_right", n.soft_right},
+                             {"soft_wrong", n.soft_wrong},
+                             {"missed_descriptor", n.missed_descriptor},
+                             {"missed_gate", n.missed_gate},
+                             {"missed_gate_sigma_only", n.gate_sigma_only},
+                             {"unseen", n.unseen}};
+    }
+    return j;
 }
 
 nlohmann::json sonarJson(const sonar::SonarSimStats& st)

@@ -17,6 +17,7 @@
 #include "amm/filter/ParticleFilter.h"
 #include "amm/io/Tum.h"
 #include "amm/motion/NoiseTable.h"
+#include "amm/sonar/AssociationAudit.h"
 
 namespace amm::io
 {
@@ -55,6 +56,10 @@ struct RunTrace
     std::vector<std::array<size_t, 3>> sonar_revisit_log;
     /// The landmark map at the end (weighted means over the particles).
     std::vector<sonar::Landmark> sonar_map;
+    /// With a true track (runFilter's `truth`): the association audit per
+    /// step, element k − 1 for step k (empty otherwise), and its tolerance [m].
+    std::vector<sonar::AuditCounts> sonar_audit;
+    double sonar_audit_tolerance_m = 0;
     /// With [MetricMap]: observations MRPT's maps weighed with.
     size_t map_observations = 0;
     /// With [em] learn_range_noise (adaptive mode): the range std [m] the filter
@@ -79,12 +84,15 @@ Mode parseMode(const std::string& s);  ///< throws InputError
 /// side-scan landmark map, `features` shared by the runs over one dataset so
 /// SIFT runs once per block). Instantiated for motion::VelocityModel,
 /// motion::OdometryModel and app::MrptOdometryModel (static mode only).
-/// `progress` (optional) advances by one per step.
+/// `progress` (optional) advances by one per step. With `truth` (optional, the
+/// true track) and [sonar_landmarks] the run audits the map's associations
+/// (sonar::AssociationAudit, RunTrace::sonar_audit).
 template <class Motion>
 RunTrace runFilter(const ProjectConfig& cfg, const data::Dataset& ds, const RunMaps& maps, uint64_t seed,
                    Mode mode, const typename Motion::Noise& noise,
                    const std::vector<typename Motion::Noise>* true_params = nullptr,
-                   std::shared_ptr<sonar::FeatureCache> features = {}, Progress* progress = nullptr);
+                   std::shared_ptr<sonar::FeatureCache> features = {}, Progress* progress = nullptr,
+                   const sonar::TrueTrack* truth = nullptr);
 
 /// Calls f(noise) with the configured model's noise ([motion] model): the
 /// one place an app turns the configuration into a motion-model type, via
@@ -154,8 +162,13 @@ nlohmann::json laserSimSummary(const ProjectConfig& project, const sim::SimConfi
 std::string formatLandmarksCsv(const RunTrace& run);
 /// revisits.csv: step,earlier_step,inliers of the revisit fits that weighed the particles.
 std::string formatRevisitsCsv(const RunTrace& run);
+/// associations.csv: step,keypoints,right,wrong,soft_right,soft_wrong,missed_descriptor,
+/// missed_gate,unseen: the association audit of a run with a true track, one row per step.
+std::string formatAssociationsCsv(const RunTrace& run);
 /// summary.json's "sonar" of a run with [sonar_landmarks]: {keypoints, matched, landmarks,
-/// pairs {same_side, opposite_side}}.
+/// pairs {same_side, opposite_side}, revisit {…}}, and with a true track
+/// associations {tolerance_m, keypoints, right, wrong, soft_right, soft_wrong,
+/// missed_descriptor, missed_gate, unseen}.
 nlohmann::json sonarJson(const RunTrace& run);
 /// summary.json's "sonar" of a simulated mission: {blocks, pings, noise_lines, seabed_features}.
 nlohmann::json sonarJson(const sonar::SonarSimStats& st);

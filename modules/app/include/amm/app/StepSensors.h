@@ -55,6 +55,7 @@ class StepSensors
     size_t rejected() const;
     size_t unknownIds() const;
     const sonar::DynamicLandmarkMap* landmarks() const { return landmarks_ ? &*landmarks_ : nullptr; }
+    sonar::DynamicLandmarkMap* landmarks() { return landmarks_ ? &*landmarks_ : nullptr; }
     /// The revisit fits ([sonar_landmarks] revisit_fits; null without).
     const sonar::RevisitSensor* revisits() const { return revisits_ ? &*revisits_ : nullptr; }
     /// The beacon-range model (null when the map has no beacons).
