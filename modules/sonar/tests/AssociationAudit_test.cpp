@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "amm/filter/ParticleFilter.h"
@@ -118,6 +119,11 @@ TEST(AssociationAudit, AnAccurateDvlOnTheCircleAssociatesRightAndAShiftedTruthSa
             pf.step(u[k - 1], {&lm});
         }
         EXPECT_EQ(audit.total().keypoints, lm.keypoints());
+        auto d = audit.uniqueDistances();
+        std::sort(d.begin(), d.end());
+        if (!d.empty())
+            std::printf("unique associations: %zu, true distance median %.2f m, 90 %% %.2f m, largest %.2f m\n",
+                        d.size(), d[d.size() / 2], d[d.size() * 9 / 10], d.back());
         return audit.total();
     };
     const AuditCounts ok = run(r.truth);
