@@ -246,7 +246,7 @@ TEST(SonarApps, SurveyExperimentDrawsTheMapAndCountsPairsBySide)
     EXPECT_LE(a["missed_gate_sigma_only"].get<size_t>(), a["missed_gate"].get<size_t>());
     const auto audit = read(out / "seed_2" / "associations_adaptive.csv");
     EXPECT_EQ(audit.rfind("step,keypoints,right,wrong,soft_right,soft_wrong,missed_descriptor,missed_gate,unseen,"
-                          "gate_sigma_only\n",
+                          "missed_gate_sigma_only\n",
                           0),
               0u);
     EXPECT_EQ(std::count(audit.begin(), audit.end(), '\n'), 131);  // the header and one row per step

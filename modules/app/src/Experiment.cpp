@@ -76,17 +76,6 @@ std::vector<std::optional<motion::Pose2>> truthOf(const sim::SimResult& s)
     for (size_t k = 1; k < s.truth.size(); ++k) t.emplace_back(s.truth[k]);
     return t;
 }
-
-/// The true track x_0..x_T at the step times (x_0 one step before the first).
-sonar::TrueTrack trueTrackOf(const sim::SimResult& s)
-{
-    const auto& steps = s.dataset.steps;
-    if (steps.empty() || s.truth.size() != steps.size() + 1) return {};
-    const double dt = steps.size() > 1 ? steps[1].t - steps[0].t : 1.0;
-    std::vector<double> t{steps[0].t - dt};
-    for (const auto& st : steps) t.push_back(st.t);
-    return {std::move(t), s.truth};
-}
 }  // namespace
 
 namespace
@@ -272,7 +261,7 @@ nlohmann::json runSeed(const ProjectConfig& cfg, const ExperimentOptions& opt, u
     const auto features = cfg.sonar_landmarks ? std::make_shared<sonar::FeatureCache>(cfg.sonar_processing) : nullptr;
     const auto oracle = oracleParams(sim);
     const auto truth = truthOf(sim);
-    const sonar::TrueTrack track = cfg.sonar_landmarks ? trueTrackOf(sim) : sonar::TrueTrack{};
+    const sonar::TrueTrack track = cfg.sonar_landmarks ? sonar::TrueTrack::ofSimulation(sim) : sonar::TrueTrack{};
     const auto& start = std::get<motion::VelocityNoise>(cfg.motion.noise);
     const std::string dir = "seed_" + std::to_string(seed) + "/";
     nlohmann::json js;
@@ -296,8 +285,7 @@ nlohmann::json runSeed(const ProjectConfig& cfg, const ExperimentOptions& opt, u
             m["sonar_pairs_opposite_side"].push_back(static_cast<double>(r.sonar_pairs_opposite_side));
             if (!r.sonar_audit.empty())
             {
-                sonar::AuditCounts n;
-                for (const auto& c : r.sonar_audit) n += c;
+                const sonar::AuditCounts n = sonar::sum(r.sonar_audit);
                 m["sonar_right"].push_back(static_cast<double>(n.right));
                 m["sonar_wrong"].push_back(static_cast<double>(n.wrong));
                 m["sonar_missed_gate"].push_back(static_cast<double>(n.missed_gate));

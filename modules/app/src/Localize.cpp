@@ -615,13 +615,13 @@ std::string formatRevisitsCsv(const RunTrace& run)
 
 std::string formatAssociationsCsv(const RunTrace& run)
 {
-    std::string s = "step,keypoints,right,wrong,soft_right,soft_wrong,missed_descriptor,missed_gate,unseen,gate_sigma_only\n";
+    std::string s = "step,keypoints,right,wrong,soft_right,soft_wrong,missed_descriptor,missed_gate,unseen,missed_gate_sigma_only\n";
     for (size_t k = 0; k < run.sonar_audit.size(); ++k)
     {
         const auto& c = run.sonar_audit[k];
         s += std::to_string(k + 1);
         for (const size_t v : {c.keypoints, c.right, c.wrong, c.soft_right, c.soft_wrong, c.missed_descriptor,
-                               c.missed_gate, c.unseen, c.gate_sigma_only})
+                               c.missed_gate, c.unseen, c.missed_gate_sigma_only})
             s += "," + std::to_string(v);
         s += "\n";
     }
@@ -641,8 +641,7 @@ nlohmann::json sonarJson(const RunTrace& run)
               {"rejected_side", run.sonar_revisit_rejected_side}}}};
     if (!run.sonar_audit.empty())
     {
-        sonar::AuditCounts n;
-        for (const auto& c : run.sonar_audit) n += c;
+        const sonar::AuditCounts n = sonar::sum(run.sonar_audit);
         j["associations"] = {{"tolerance_m", run.sonar_audit_tolerance_m},
                              {"keypoints", n.keypoints},
                              {"right", n.right},
@@ -651,7 +650,7 @@ nlohmann::json sonarJson(const RunTrace& run)
                              {"soft_wrong", n.soft_wrong},
                              {"missed_descriptor", n.missed_descriptor},
                              {"missed_gate", n.missed_gate},
-                             {"missed_gate_sigma_only", n.gate_sigma_only},
+                             {"missed_gate_sigma_only", n.missed_gate_sigma_only},
                              {"unseen", n.unseen}};
     }
     return j;

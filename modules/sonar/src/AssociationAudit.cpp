@@ -2,7 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
+#include <variant>
+
+#include "amm/sim/Simulator.h"
 
 namespace amm::sonar
 {
@@ -11,6 +15,17 @@ TrueTrack::TrueTrack(std::vector<double> t, std::vector<motion::Pose2> poses) : 
     if (t_.size() != poses_.size()) throw std::invalid_argument("TrueTrack: one pose per time");
     for (size_t i = 1; i < t_.size(); ++i)
         if (!(t_[i] > t_[i - 1])) throw std::invalid_argument("TrueTrack: times must increase strictly");
+}
+
+TrueTrack TrueTrack::ofSimulation(const sim::SimResult& s)
+{
+    const auto& steps = s.dataset.steps;
+    if (steps.empty() || s.truth.size() != steps.size() + 1) return {};
+    const auto* u = std::get_if<motion::VelocityControl>(&steps[0].u);
+    const double dt = u ? u->dt : steps.size() > 1 ? steps[1].t - steps[0].t : 1.0;
+    std::vector<double> t{steps[0].t - dt};
+    for (const auto& st : steps) t.push_back(st.t);
+    return {std::move(t), s.truth};
 }
 
 std::optional<motion::Pose2> TrueTrack::at(double t) const
@@ -30,8 +45,15 @@ AuditCounts& AuditCounts::operator+=(const AuditCounts& o)
     keypoints += o.keypoints;
     right += o.right, wrong += o.wrong, soft_right += o.soft_right, soft_wrong += o.soft_wrong;
     missed_descriptor += o.missed_descriptor, missed_gate += o.missed_gate, unseen += o.unseen;
-    gate_sigma_only += o.gate_sigma_only;
+    missed_gate_sigma_only += o.missed_gate_sigma_only;
     return *this;
+}
+
+AuditCounts sum(const std::vector<AuditCounts>& steps)
+{
+    AuditCounts s;
+    for (const auto& c : steps) s += c;
+    return s;
 }
 
 AssociationAudit::AssociationAudit(TrueTrack truth, const LandmarkConfig& cfg, double tolerance_m)
@@ -46,15 +68,7 @@ AssociationAudit::AssociationAudit(TrueTrack truth, const LandmarkConfig& cfg, d
 
 void AssociationAudit::attach(DynamicLandmarkMap& map)
 {
-    map_ = &map;
     map.setObserver([this](const DynamicLandmarkMap::Event& e) { observe(e); });
-}
-
-AuditCounts AssociationAudit::total() const
-{
-    AuditCounts s;
-    for (const auto& c : steps_) s += c;
-    return s;
 }
 
 int AssociationAudit::rightLandmark(double x, double y, double look_x, double look_y, size_t step) const
@@ -74,14 +88,16 @@ int AssociationAudit::rightLandmark(double x, double y, double look_x, double lo
 
 void AssociationAudit::observe(const DynamicLandmarkMap::Event& e)
 {
-    if (e.step == 0) return;
-    if (steps_.size() < e.step) steps_.resize(e.step);
+    const size_t step = std::max<size_t>(e.step, 1);
+    if (steps_.size() < step) steps_.resize(step);
+    if (e.created >= 0 && landmarks_.size() <= static_cast<size_t>(e.created))
+        landmarks_.resize(static_cast<size_t>(e.created) + 1);
     const auto p = truth_.at(e.t);
-    if (!p)
+    const auto known = [&](int j) { return j >= 0 && static_cast<size_t>(j) < landmarks_.size() && landmarks_[static_cast<size_t>(j)]; };
+    const auto untimed = [&](int j) { return !known(j); };
+    if (!p || std::any_of(e.associated.begin(), e.associated.end(), untimed))
     {
         ++untimed_;
-        if (e.created >= 0 && landmarks_.size() <= static_cast<size_t>(e.created))
-            landmarks_.resize(static_cast<size_t>(e.created) + 1);
         return;
     }
     // z* = x*(t_r) ⊕ (0, y); the look direction is the heading turned +90° for port.
@@ -89,39 +105,38 @@ void AssociationAudit::observe(const DynamicLandmarkMap::Event& e)
     const double x = p->x - s * e.y_m, y = p->y + c * e.y_m;
     const double side = e.y_m > 0 ? 1.0 : -1.0;
     const double lx = -side * s, ly = side * c;
-    auto& n = steps_[e.step - 1];
+    auto& n = steps_[step - 1];
     ++n.keypoints;
-    const auto isRight = [&](int j) {
-        const auto& L = landmarks_.at(static_cast<size_t>(j));
-        return L && std::hypot(L->x - x, L->y - y) <= tol_;
+    const auto distance = [&](int j) {
+        if (!known(j)) return std::numeric_limits<double>::infinity();
+        const auto& L = *landmarks_[static_cast<size_t>(j)];
+        return std::hypot(L.x - x, L.y - y);
     };
+    const auto isRight = [&](int j) { return distance(j) <= tol_; };
     if (e.associated.size() == 1)
     {
-        const auto& L = landmarks_.at(static_cast<size_t>(e.associated[0]));
-        if (L) distances_.push_back(std::hypot(L->x - x, L->y - y));
+        distances_.push_back(distance(e.associated[0]));
         ++(isRight(e.associated[0]) ? n.right : n.wrong);
     }
     else if (!e.associated.empty())
         ++(std::any_of(e.associated.begin(), e.associated.end(), isRight) ? n.soft_right : n.soft_wrong);
-    else if (const int r = rightLandmark(x, y, lx, ly, e.step); r >= 0)
+    else if (const int r = rightLandmark(x, y, lx, ly, step); r >= 0)
     {
-        const bool candidate = std::any_of(e.candidates.begin(), e.candidates.end(),
-                                           [&](const auto& dc) { return dc.second == r || isRight(dc.second); });
-        ++(candidate ? n.missed_descriptor : n.missed_gate);
-        if (!candidate && map_ && static_cast<size_t>(r) < map_->landmarks().size())
+        const auto holdsRight = [&](const std::pair<double, int>& dc) { return dc.second == r || isRight(dc.second); };
+        if (std::any_of(e.candidates.begin(), e.candidates.end(), holdsRight))
+            ++n.missed_descriptor;
+        else
         {
-            const auto& L = map_->landmarks()[static_cast<size_t>(r)];
-            if (std::hypot(L.x - e.qx, L.y - e.qy) <= gate_m_) ++n.gate_sigma_only;
+            ++n.missed_gate;
+            // Refused by the gate in standard deviations although within gate_m.
+            if (std::any_of(e.gated.begin(), e.gated.end(),
+                            [&](const auto& g) { return holdsRight(g) && g.first <= gate_m_; }))
+                ++n.missed_gate_sigma_only;
         }
     }
     else
         ++n.unseen;
-    if (e.created >= 0)
-    {
-        const auto j = static_cast<size_t>(e.created);
-        if (landmarks_.size() <= j) landmarks_.resize(j + 1);
-        landmarks_[j] = TrueLandmark{x, y, lx, ly, e.step};
-    }
+    if (e.created >= 0) landmarks_[static_cast<size_t>(e.created)] = TrueLandmark{x, y, lx, ly, step};
 }
 
 }  // namespace amm::sonar

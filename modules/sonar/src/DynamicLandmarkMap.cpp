@@ -317,7 +317,11 @@ DynamicLandmarkMap::Association DynamicLandmarkMap::associate(const SeabedLandma
             continue;
         }
         const double v = 0.5 * (L.pxx + L.pyy + pr.Rxx + pr.Ryy) + std::max(0.0, 0.5 * ((nxx - nx * nx) + (nyy - ny * ny)));
-        if (g > cfg_.gate_m || g * g > cfg_.gate_sigma * cfg_.gate_sigma * v) continue;
+        if (g > cfg_.gate_m || g * g > cfg_.gate_sigma * cfg_.gate_sigma * v)
+        {
+            if (observer_) as.gated.push_back({g, static_cast<int>(j)});
+            continue;
+        }
         const double look_cos = L.look_x * pr.look_x + L.look_y * pr.look_y;
         ++(look_cos >= 0 ? pairs_.same_side : pairs_.opposite_side);
         if (look_cos < min_look_cos) continue;
@@ -456,10 +460,10 @@ bool DynamicLandmarkMap::addLogLikelihood(const filter::ParticleView& view, doub
                 createLandmark(kp, pred_);
                 created = static_cast<int>(map_.size() - 1);
             }
-            if (observer_) observer_({step_, f->t[k], kp.y_m, created, {}, as.candidates, pred_.qx, pred_.qy});
+            if (observer_) observer_({step_, f->t[k], kp.y_m, created, {}, as.candidates, as.gated, pred_.qx, pred_.qy});
             continue;
         }
-        if (observer_) observer_({step_, f->t[k], kp.y_m, -1, as.use, as.candidates, pred_.qx, pred_.qy});
+        if (observer_) observer_({step_, f->t[k], kp.y_m, -1, as.use, as.candidates, as.gated, pred_.qx, pred_.qy});
         if (as.use.size() > 1) ++ambiguous_;
         for (const int j : as.use) ++map_[j].observations;
         ++matched_;

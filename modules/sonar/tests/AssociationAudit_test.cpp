@@ -30,12 +30,14 @@ TEST(TrueTrack, InterpolatesPositionAndTheShorterWayRoundInHeading)
 namespace
 {
 DynamicLandmarkMap::Event event(size_t step, double t, double y, int created = -1, std::vector<int> associated = {},
-                                std::vector<std::pair<double, int>> candidates = {})
+                                std::vector<std::pair<double, int>> candidates = {},
+                                std::vector<std::pair<double, int>> gated = {})
 {
     DynamicLandmarkMap::Event e;
     e.step = step, e.t = t, e.y_m = y, e.created = created;
     e.associated = std::move(associated);
     e.candidates = std::move(candidates);
+    e.gated = std::move(gated);
     return e;
 }
 }  // namespace
@@ -60,7 +62,11 @@ TEST(AssociationAudit, JudgesEachOutcomeAgainstTheTruePositions)
     a.observe(event(33, 10, 5.5, -1, {1, 1}));
     // Step 34: (10, 5) not associated while landmark 0 was a candidate: the descriptor missed it.
     a.observe(event(34, 10, 5, -1, {}, {{400, 0}}));
-    // Step 35: the same without the candidate: outside the position gate.
+    // Step 35: the same without the candidate: outside the position gate. The
+    // map's gate refused landmark 0 at 2 m (within gate_m = 6: the gate in
+    // standard deviations did), then at 8 m (beyond gate_m), then not at all.
+    a.observe(event(35, 10, 5, -1, {}, {}, {{2.0, 0}}));
+    a.observe(event(35, 10, 5, -1, {}, {}, {{8.0, 0}}));
     a.observe(event(35, 10, 5, -1, {}, {}));
     // Step 36, t = 190 on the way back along y = 10 heading west: starboard is
     // north, port (y > 0) south. Port y = 5 is (11, 5), 1 m from landmark 0
@@ -70,20 +76,24 @@ TEST(AssociationAudit, JudgesEachOutcomeAgainstTheTruePositions)
     a.observe(event(37, 190, -5));
     // Step 38: a keypoint at (11, 5) seen looking south again: landmark 2 is only 2 steps old.
     a.observe(event(38, 190, 5));
-    // Outside the track's times: not judged.
-    a.observe(event(39, 500, 5));
+    // Outside the track's times: not judged, and neither is a later association
+    // with the landmark made from such a keypoint.
+    a.observe(event(39, 500, 5, 3));
+    a.observe(event(40, 10, 5, -1, {3}));
 
     const AuditCounts n = a.total();
-    EXPECT_EQ(n.keypoints, 12u);
+    EXPECT_EQ(n.keypoints, 14u);
     EXPECT_EQ(n.right, 1u);
     EXPECT_EQ(n.wrong, 2u);
     EXPECT_EQ(n.soft_right, 1u);
     EXPECT_EQ(n.soft_wrong, 1u);
     EXPECT_EQ(n.missed_descriptor, 1u);
-    EXPECT_EQ(n.missed_gate, 1u);
+    EXPECT_EQ(n.missed_gate, 3u);
+    EXPECT_EQ(n.missed_gate_sigma_only, 1u);
     EXPECT_EQ(n.unseen, 5u);  // the two new landmarks, both keypoints of the way back, the young twin
-    EXPECT_EQ(a.untimed(), 1u);
-    ASSERT_EQ(a.perStep().size(), 39u);
+    EXPECT_EQ(a.untimed(), 2u);
+    ASSERT_EQ(a.perStep().size(), 40u);
+    EXPECT_EQ(a.perStep()[34].missed_gate, 3u);
     EXPECT_EQ(a.perStep()[29].right, 1u);
     EXPECT_EQ(a.perStep()[30].wrong, 1u);
     ASSERT_EQ(a.uniqueDistances().size(), 3u);  // steps 30, 31 and the second of 32
@@ -100,17 +110,18 @@ TEST(AssociationAudit, AnAccurateDvlOnTheCircleAssociatesRightAndAShiftedTruthSa
     // there miss the landmarks of the first lap.
     const int steps = 150;
     const auto r = test::circleMission(1, steps, 0.001, 1e-5);
-    std::vector<double> t{r.dataset.steps[0].t - (r.dataset.steps[1].t - r.dataset.steps[0].t)};
-    for (const auto& s : r.dataset.steps) t.push_back(s.t);
-    auto shifted = r.truth;
-    for (size_t k = 90; k < shifted.size(); ++k) shifted[k].x += 5;
-    const auto run = [&](const std::vector<motion::Pose2>& truth) {
+    const TrueTrack track = TrueTrack::ofSimulation(r);
+    ASSERT_FALSE(track.empty());
+    EXPECT_NEAR(track.at(r.dataset.steps[0].t)->x, r.truth[1].x, 1e-9);
+    auto shifted = r;
+    for (size_t k = 90; k < shifted.truth.size(); ++k) shifted.truth[k].x += 5;
+    const auto run = [&](const TrueTrack& truth) {
         const auto fc = test::startAtTheTruth(r, 300);
         filter::ParticleFilter<motion::VelocityModel> pf(fc, r.true_params[0], 1);
         pf.initialize();
         LandmarkConfig lc;
         DynamicLandmarkMap lm(lc, std::make_shared<FeatureCache>(ProcessingParams{}));
-        AssociationAudit audit(TrueTrack(t, truth), lc);
+        AssociationAudit audit(truth, lc);
         audit.attach(lm);
         const auto u = data::velocityControls(r.dataset);
         for (int k = 1; k <= steps; ++k)
@@ -126,14 +137,14 @@ TEST(AssociationAudit, AnAccurateDvlOnTheCircleAssociatesRightAndAShiftedTruthSa
                         d.size(), d[d.size() / 2], d[d.size() * 9 / 10], d.back());
         return audit.total();
     };
-    const AuditCounts ok = run(r.truth);
+    const AuditCounts ok = run(track);
     std::printf("true track: %zu right, %zu wrong, %zu soft, %zu missed (descriptor), %zu missed (gate), %zu unseen\n",
                 ok.right, ok.wrong, ok.soft_right + ok.soft_wrong, ok.missed_descriptor, ok.missed_gate, ok.unseen);
     EXPECT_GT(ok.right, 20u);
     EXPECT_LT(ok.wrong * 10, ok.right);
     // On the true track every landmark missed by the gate was within gate_m of the prediction.
-    EXPECT_EQ(ok.gate_sigma_only, ok.missed_gate);
-    const AuditCounts off = run(shifted);
+    EXPECT_EQ(ok.missed_gate_sigma_only, ok.missed_gate);
+    const AuditCounts off = run(TrueTrack::ofSimulation(shifted));
     std::printf("shifted track: %zu right, %zu wrong, %zu missed (gate)\n", off.right, off.wrong, off.missed_gate);
     EXPECT_GT(off.wrong, 2 * ok.wrong + 10);
     EXPECT_LT(off.right, ok.right / 2);

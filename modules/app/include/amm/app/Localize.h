@@ -163,12 +163,13 @@ std::string formatLandmarksCsv(const RunTrace& run);
 /// revisits.csv: step,earlier_step,inliers of the revisit fits that weighed the particles.
 std::string formatRevisitsCsv(const RunTrace& run);
 /// associations.csv: step,keypoints,right,wrong,soft_right,soft_wrong,missed_descriptor,
-/// missed_gate,unseen: the association audit of a run with a true track, one row per step.
+/// missed_gate,unseen,missed_gate_sigma_only: the association audit of a run with a true
+/// track (sonar::AssociationAudit), one row per step.
 std::string formatAssociationsCsv(const RunTrace& run);
 /// summary.json's "sonar" of a run with [sonar_landmarks]: {keypoints, matched, landmarks,
 /// pairs {same_side, opposite_side}, revisit {…}}, and with a true track
 /// associations {tolerance_m, keypoints, right, wrong, soft_right, soft_wrong,
-/// missed_descriptor, missed_gate, unseen}.
+/// missed_descriptor, missed_gate, missed_gate_sigma_only, unseen}.
 nlohmann::json sonarJson(const RunTrace& run);
 /// summary.json's "sonar" of a simulated mission: {blocks, pings, noise_lines, seabed_features}.
 nlohmann::json sonarJson(const sonar::SonarSimStats& st);

@@ -17,14 +17,18 @@
 //                    the descriptors differed too much
 //   missed_gate      not associated, a right landmark old enough and seen from the
 //                    same side existed, but outside the position gate: the
-//                    estimate had drifted away from it. Of these, gate_sigma_only
-//                    counts those whose predicted position lay within gate_m of
-//                    the landmark's map position: the gate in standard
-//                    deviations (gate_sigma) shut them out, not the one in metres
+//                    estimate had drifted away from it (or, rarely, the map's
+//                    look-angle test with the estimated headings refused it). Of
+//                    these, missed_gate_sigma_only counts those the map's gate
+//                    refused with |ν̄| ≤ gate_m: the gate in standard deviations
+//                    (gate_sigma) shut them out, not the one in metres
 //   unseen           none of the above: the keypoint was new (or only its young
 //                    twin of this pass existed)
 // "Seen from the same side" uses the true look directions and the map's
-// max_look_angle_deg; "old enough" its min_age_steps.
+// max_look_angle_deg; "old enough" its min_age_steps. Keypoints whose time, or
+// whose associated landmarks' keypoint times, lie outside the true track are
+// not judged (untimed()). Runs with associate_keypoints = false have no
+// keypoint events.
 #pragma once
 
 #include <cstddef>
@@ -33,6 +37,11 @@
 
 #include "amm/motion/Pose2.h"
 #include "amm/sonar/DynamicLandmarkMap.h"
+
+namespace amm::sim
+{
+struct SimResult;
+}
 
 namespace amm::sonar
 {
@@ -45,6 +54,8 @@ class TrueTrack
     TrueTrack() = default;
     /// t strictly increasing, one pose per time; throws std::invalid_argument otherwise.
     TrueTrack(std::vector<double> t, std::vector<motion::Pose2> poses);
+    /// A simulation's x_0..x_T at its step times, x_0 one control interval before the first step.
+    static TrueTrack ofSimulation(const sim::SimResult& s);
     /// The pose at time t; nothing outside [t.front(), t.back()].
     std::optional<motion::Pose2> at(double t) const;
     bool empty() const { return t_.empty(); }
@@ -60,27 +71,29 @@ struct AuditCounts
     size_t keypoints = 0;
     size_t right = 0, wrong = 0, soft_right = 0, soft_wrong = 0;
     size_t missed_descriptor = 0, missed_gate = 0, unseen = 0;
-    size_t gate_sigma_only = 0;  ///< of missed_gate: within gate_m of the landmark's map position
+    size_t missed_gate_sigma_only = 0;  ///< of missed_gate: refused by gate_sigma alone
 
     AuditCounts& operator+=(const AuditCounts& o);
 };
+
+/// The sum of per-step counts.
+AuditCounts sum(const std::vector<AuditCounts>& steps);
 
 class AssociationAudit
 {
    public:
     AssociationAudit(TrueTrack truth, const LandmarkConfig& cfg, double tolerance_m = 1.5);
-    /// Observes `map` from now on (DynamicLandmarkMap::setObserver; replaces any
-    /// observer). The map must outlive the audit's observing.
+    /// Observes `map` from now on (DynamicLandmarkMap::setObserver; replaces any observer).
     void attach(DynamicLandmarkMap& map);
     /// Judges one keypoint event of the map (what attach() installs).
     void observe(const DynamicLandmarkMap::Event& e);
 
     /// Outcomes per step: element k − 1 for step k (steps without a keypoint are zero).
     const std::vector<AuditCounts>& perStep() const { return steps_; }
-    AuditCounts total() const;
+    AuditCounts total() const { return sum(steps_); }
     /// Distances [m] between the true positions of each unique association's keypoint and landmark.
     const std::vector<double>& uniqueDistances() const { return distances_; }
-    /// Keypoints whose time lies outside the true track (not judged).
+    /// Keypoints not judged: their time, or that of an associated landmark's keypoint, lies outside the true track.
     size_t untimed() const { return untimed_; }
     double tolerance() const { return tol_; }
 
@@ -95,7 +108,6 @@ class AssociationAudit
     int rightLandmark(double x, double y, double look_x, double look_y, size_t step) const;
 
     TrueTrack truth_;
-    const DynamicLandmarkMap* map_ = nullptr;  ///< set by attach(): the landmarks' map positions
     double tol_, gate_m_, min_look_cos_;
     size_t min_age_;
     std::vector<std::optional<TrueLandmark>> landmarks_;  ///< by the map's index; empty if its keypoint was untimed

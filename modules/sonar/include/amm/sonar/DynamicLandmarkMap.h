@@ -238,6 +238,9 @@ class DynamicLandmarkMap : public filter::SensorModel
         int created = -1;            ///< index of the landmark made from it (at the next step), or −1
         std::vector<int> associated; ///< landmarks it was associated with (empty: none)
         std::vector<std::pair<double, int>> candidates;  ///< (descriptor distance, landmark) in the gate
+        /// (|ν̄|, landmark) of the old landmarks the position gate refused (filled only
+        /// when an observer is set): beyond gate_m or beyond gate_sigma.
+        std::vector<std::pair<double, int>> gated;
         double qx = 0, qy = 0;       ///< predicted world position [m]
     };
     void setObserver(std::function<void(const Event&)> f) { observer_ = std::move(f); }
@@ -260,6 +263,7 @@ class DynamicLandmarkMap : public filter::SensorModel
     {
         std::vector<int> use;
         std::vector<std::pair<double, int>> candidates;
+        std::vector<std::pair<double, int>> gated;  ///< refused by the position gate (observed runs only)
         bool young = false;
     };
 
