@@ -249,12 +249,12 @@ template RunTrace runFilter<motion::VelocityModel>(const ProjectConfig&, const d
                                                    uint64_t, Mode, const motion::VelocityNoise&,
                                                    const std::vector<motion::VelocityNoise>*,
                                                    std::shared_ptr<sonar::FeatureCache>, Progress*,
-                                               const sonar::TrueTrack*);
+                                                   const sonar::TrueTrack*);
 template RunTrace runFilter<motion::OdometryModel>(const ProjectConfig&, const data::Dataset&, const RunMaps&,
                                                    uint64_t, Mode, const motion::OdometryNoise&,
                                                    const std::vector<motion::OdometryNoise>*,
                                                    std::shared_ptr<sonar::FeatureCache>, Progress*,
-                                               const sonar::TrueTrack*);
+                                                   const sonar::TrueTrack*);
 template RunTrace runFilter<MrptOdometryModel>(const ProjectConfig&, const data::Dataset&, const RunMaps&,
                                                uint64_t, Mode, const MrptOdometryNoise&,
                                                const std::vector<MrptOdometryNoise>*,

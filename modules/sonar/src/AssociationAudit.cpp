@@ -93,9 +93,11 @@ void AssociationAudit::observe(const DynamicLandmarkMap::Event& e)
     if (e.created >= 0 && landmarks_.size() <= static_cast<size_t>(e.created))
         landmarks_.resize(static_cast<size_t>(e.created) + 1);
     const auto p = truth_.at(e.t);
-    const auto known = [&](int j) { return j >= 0 && static_cast<size_t>(j) < landmarks_.size() && landmarks_[static_cast<size_t>(j)]; };
-    const auto untimed = [&](int j) { return !known(j); };
-    if (!p || std::any_of(e.associated.begin(), e.associated.end(), untimed))
+    // A landmark is known when its keypoint was judged (its time on the track).
+    const auto known = [&](int j) {
+        return j >= 0 && static_cast<size_t>(j) < landmarks_.size() && landmarks_[static_cast<size_t>(j)];
+    };
+    if (!p || !std::all_of(e.associated.begin(), e.associated.end(), known))
     {
         ++untimed_;
         return;
@@ -122,7 +124,7 @@ void AssociationAudit::observe(const DynamicLandmarkMap::Event& e)
         ++(std::any_of(e.associated.begin(), e.associated.end(), isRight) ? n.soft_right : n.soft_wrong);
     else if (const int r = rightLandmark(x, y, lx, ly, step); r >= 0)
     {
-        const auto holdsRight = [&](const std::pair<double, int>& dc) { return dc.second == r || isRight(dc.second); };
+        const auto holdsRight = [&](const std::pair<double, int>& dc) { return isRight(dc.second); };  // r or a twin
         if (std::any_of(e.candidates.begin(), e.candidates.end(), holdsRight))
             ++n.missed_descriptor;
         else
